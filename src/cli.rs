@@ -1,0 +1,63 @@
+//! Command-line interface (clap derive). Viewer flags follow Rerun's own CLI (`--save`,
+//! `--connect`, `--spawn`, `--headless`).
+
+use crate::viewer::args::ViewerArgs;
+use clap::Parser;
+use std::path::PathBuf;
+
+/// Simulate magnetic core-shell colloids (iron cores, silica shells) with DEM and stream the run
+/// to the Rerun viewer or save it as an .rrd recording.
+#[derive(Parser, Debug)]
+#[command(name = "coreshell-view", version, about, long_about = None)]
+pub struct Cli {
+    /// Shipped preset name (see --list-presets) or path to a preset .toml file.
+    #[arg(long, default_value = "06-C05", value_name = "NAME|PATH")]
+    pub preset: String,
+
+    /// List the shipped presets (name, d_p, d_c, RST, sigma) and exit.
+    #[arg(long)]
+    pub list_presets: bool,
+
+    /// List every parameter key with its unit, range and value in the chosen preset, and exit.
+    #[arg(long)]
+    pub list_params: bool,
+
+    /// Set a parameter, e.g. --set surface_charge_mC_per_m2=15 (repeatable; see --list-params).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+
+    /// Simulated time in seconds (same as --set duration_s=...).
+    #[arg(long, value_name = "SECONDS")]
+    pub duration: Option<String>,
+
+    /// Seed of the arrangement and the noise (same as --set seed=...).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<String>,
+
+    /// Write one CSV row of metrics per sample interval to this file.
+    #[arg(long, value_name = "FILE.csv")]
+    pub metrics: Option<PathBuf>,
+
+    /// No progress bar and no summary.
+    #[arg(long, short)]
+    pub quiet: bool,
+
+    /// Where the recording goes.
+    #[command(flatten)]
+    pub viewer: ViewerArgs,
+}
+
+impl Cli {
+    /// All `key=value` assignments, in the order they apply (--duration and --seed first).
+    pub fn assignments(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Some(d) = &self.duration {
+            out.push(format!("duration_s={d}"));
+        }
+        if let Some(s) = &self.seed {
+            out.push(format!("seed={s}"));
+        }
+        out.extend(self.set.iter().cloned());
+        out
+    }
+}

@@ -1,0 +1,225 @@
+//! Every number of a run, in SI units, with its default.
+//!
+//! Defaults are the paper's Table 1 and the values `notes/physics.md` §1.1 recommends for what the
+//! paper leaves out. The user-facing keys (preset files and `--set key=value`) are listed in
+//! [`crate::presets::keys`], which carries each key's unit and allowed range; inside the engine
+//! every value is SI.
+
+use std::f64::consts::PI;
+
+/// Vacuum permeability mu0, T m/A.
+pub const MU0: f64 = 4.0e-7 * PI;
+/// Vacuum permittivity epsilon0, F/m.
+pub const EPSILON0: f64 = 8.8541878128e-12;
+/// Boltzmann constant, J/K.
+pub const BOLTZMANN: f64 = 1.380649e-23;
+/// Apery's constant zeta(3): the bond tension of an infinite head-to-tail chain in units of the
+/// pair force at contact.
+pub const ZETA3: f64 = 1.202056903159594;
+
+/// The time integrator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IntegratorKind {
+    /// The paper's explicit scheme: symplectic (semi-implicit) Euler on m dv/dt = F, with Stokes
+    /// drag and the eq. 4 Brownian force held constant over the step.
+    Euler,
+    /// Inertial Langevin dynamics by the BAOAB splitting (Leimkuhler & Matthews 2013): velocity
+    /// Verlet halves around an exact Ornstein-Uhlenbeck step for drag and noise.
+    Langevin,
+    /// Overdamped Brownian dynamics, Euler-Maruyama: dx = F/gamma dt + sqrt(2 kT dt / gamma) xi.
+    Overdamped,
+}
+
+impl IntegratorKind {
+    /// All integrators, in the order shown to users.
+    pub const ALL: [IntegratorKind; 3] = [Self::Euler, Self::Langevin, Self::Overdamped];
+
+    /// The name used in presets and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Euler => "euler",
+            Self::Langevin => "langevin",
+            Self::Overdamped => "overdamped",
+        }
+    }
+
+    /// Parses a user-facing name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// True for the schemes that carry velocities (inertia).
+    pub fn is_inertial(self) -> bool {
+        !matches!(self, Self::Overdamped)
+    }
+}
+
+/// All parameters of a run (SI units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parameters {
+    // --- particles (Table 1, Table 2) ---
+    /// Particle (core + shell) diameter d_p, m. Default 0.6 um (case 06-C05).
+    pub particle_diameter_m: f64,
+    /// Magnetic core diameter d_c, m. Default 0.5 um.
+    pub core_diameter_m: f64,
+    /// Core density (iron), kg/m^3. Default 7860.
+    pub core_density_kg_per_m3: f64,
+    /// Shell density (silica), kg/m^3. Default 2200.
+    pub shell_density_kg_per_m3: f64,
+    /// Core magnetisation M, A/m. Default 0.228 T / mu0 = 1.8144e5 (one tenth of iron's
+    /// saturation; notes §1.1 explain why not the rounded 1.8e5 of Table 1).
+    pub core_magnetisation_a_per_m: f64,
+    /// Young's modulus of the shell (used for every contact, also RST = 0), Pa. Default 70 GPa.
+    pub shell_youngs_modulus_pa: f64,
+    /// Poisson's ratio of the shell. Default 0.17 (fused silica).
+    pub shell_poisson_ratio: f64,
+
+    // --- fluid and double layer ---
+    /// Fluid viscosity eta, Pa s. Default 1e-3 (water).
+    pub viscosity_pa_s: f64,
+    /// Temperature T, K. Default 298.15.
+    pub temperature_k: f64,
+    /// Relative permittivity of the fluid. Default 80.
+    pub relative_permittivity: f64,
+    /// Debye length 1/kappa, m. Default 3 nm (10 mM 1:1 salt).
+    pub debye_length_m: f64,
+    /// Surface charge density sigma, C/m^2 (0 switches the EDL force off). Default 0.
+    pub surface_charge_c_per_m2: f64,
+
+    // --- system ---
+    /// Number of particles N. Default 500.
+    pub n_particles: usize,
+    /// Solid volume fraction phi. Default 0.0039.
+    pub volume_fraction: f64,
+    /// Applied field on (moments m = M V_core along +z) or off (moments zero). Default on.
+    pub field_on: bool,
+
+    // --- which forces (a force that is off costs nothing) ---
+    /// Magnetic dipole-dipole force (eq. 6). Default on.
+    pub magnetic_force: bool,
+    /// Hertz contact force (eq. 2). Default on.
+    pub contact_force: bool,
+    /// Stokes drag (eq. 3). Default on.
+    pub drag_force: bool,
+    /// Brownian force (eq. 4). Default on.
+    pub brownian_force: bool,
+    /// Range of the EDL force in Debye lengths of surface gap; beyond it the force is dropped
+    /// (at 12 Debye lengths it is 6e-6 of its contact value). Default 12.
+    pub edl_cutoff_debye_lengths: f64,
+    /// Dipole sum: 0 means all pairs with the minimum image (default); a positive value is a
+    /// spherical cut-off in particle diameters (notes §2.3 item 6: short cut-offs are wrong).
+    pub dipole_cutoff_dp: f64,
+
+    // --- integration ---
+    /// The integrator. Default Langevin (BAOAB).
+    pub integrator: IntegratorKind,
+    /// Time step, s; 0 derives it from the case (see `integrate::timestep`). Default 0.
+    pub time_step_s: f64,
+    /// Fraction of the Hertz contact period used by the automatic inertial step. Default 1/20.
+    pub dt_fraction_of_contact_period: f64,
+    /// Fraction of the momentum relaxation time m/gamma used by the automatic inertial step.
+    /// Default 0.1.
+    pub dt_fraction_of_momentum_time: f64,
+    /// Fraction of the overdamped stability limit gamma/k used by the automatic overdamped step.
+    /// Default 0.1.
+    pub dt_fraction_of_overdamped_limit: f64,
+
+    // --- run ---
+    /// Simulated time, s. Default 1e-5.
+    pub duration_s: f64,
+    /// Interval between metric samples (CSV rows), s. Default 1e-6.
+    pub sample_interval_s: f64,
+    /// Seed of the initial arrangement and the Brownian noise. Default 1.
+    pub seed: u64,
+    /// Interval between viewer frames, s; 0 picks about 200 frames per run. Default 0.
+    pub frame_interval_s: f64,
+
+    // --- neighbours ---
+    /// Verlet-list skin, in particle diameters. Default 0.1.
+    pub neighbour_skin_dp: f64,
+
+    // --- stability guard ---
+    /// Largest allowed Hertz overlap as a fraction of the particle radius. Default 0.05.
+    pub guard_max_overlap_fraction_of_radius: f64,
+    /// Largest allowed displacement in one step as a fraction of the skin. Default 0.25.
+    pub guard_max_step_fraction_of_skin: f64,
+
+    // --- analysis ---
+    /// Aligned (non-touching) chains: largest surface gap of a bond, in particle diameters.
+    /// Default 0.05 (30 nm for 06-C05, beyond the EDL gaps of 2-19 nm, notes §2.1).
+    pub aligned_gap_max_dp: f64,
+    /// Aligned chains: largest angle between a bond and the field, degrees. Default 30.
+    pub aligned_angle_max_deg: f64,
+}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Self {
+            particle_diameter_m: 0.6e-6,
+            core_diameter_m: 0.5e-6,
+            core_density_kg_per_m3: 7860.0,
+            shell_density_kg_per_m3: 2200.0,
+            core_magnetisation_a_per_m: 0.228 / MU0,
+            shell_youngs_modulus_pa: 70e9,
+            shell_poisson_ratio: 0.17,
+            viscosity_pa_s: 1e-3,
+            temperature_k: 298.15,
+            relative_permittivity: 80.0,
+            debye_length_m: 3e-9,
+            surface_charge_c_per_m2: 0.0,
+            n_particles: 500,
+            volume_fraction: 0.0039,
+            field_on: true,
+            magnetic_force: true,
+            contact_force: true,
+            drag_force: true,
+            brownian_force: true,
+            edl_cutoff_debye_lengths: 12.0,
+            dipole_cutoff_dp: 0.0,
+            integrator: IntegratorKind::Langevin,
+            time_step_s: 0.0,
+            dt_fraction_of_contact_period: 0.05,
+            dt_fraction_of_momentum_time: 0.1,
+            dt_fraction_of_overdamped_limit: 0.1,
+            duration_s: 1e-5,
+            sample_interval_s: 1e-6,
+            seed: 1,
+            frame_interval_s: 0.0,
+            neighbour_skin_dp: 0.1,
+            guard_max_overlap_fraction_of_radius: 0.05,
+            guard_max_step_fraction_of_skin: 0.25,
+            aligned_gap_max_dp: 0.05,
+            aligned_angle_max_deg: 30.0,
+        }
+    }
+}
+
+impl Parameters {
+    /// Relative shell thickness RST = (d_p - d_c) / d_p (eq. 7).
+    pub fn relative_shell_thickness(&self) -> f64 {
+        (self.particle_diameter_m - self.core_diameter_m) / self.particle_diameter_m
+    }
+
+    /// Thermal energy kT, J.
+    pub fn thermal_energy_j(&self) -> f64 {
+        BOLTZMANN * self.temperature_k
+    }
+
+    /// True when the EDL force acts (sigma > 0).
+    pub fn edl_on(&self) -> bool {
+        self.surface_charge_c_per_m2 > 0.0
+    }
+
+    /// True when the dipole force acts (switched on, field on, non-zero core).
+    pub fn magnetic_on(&self) -> bool {
+        self.magnetic_force
+            && self.field_on
+            && self.core_diameter_m > 0.0
+            && self.core_magnetisation_a_per_m > 0.0
+    }
+
+    /// True when the Brownian force acts.
+    pub fn brownian_on(&self) -> bool {
+        self.brownian_force && self.temperature_k > 0.0
+    }
+}

@@ -1,0 +1,100 @@
+//! Pairs for the short-range forces (contact, EDL) and the contact analysis.
+//!
+//! A Verlet list holds every pair closer than `cutoff + skin` at the time it was built; it stays
+//! valid until some particle has moved half the skin, when [`NeighbourList::update`] rebuilds it
+//! (HOOMD-blue's buffer rule). Builds use a cell grid of cells no smaller than `cutoff + skin`, so
+//! only the 27 surrounding cells are searched; a grid under 3 cells per side falls back to all
+//! pairs. [`brute_force_pairs`] is the test oracle. Distances in m, minimum image throughout.
+
+mod cell_grid;
+
+use crate::forces::magnetic::wrapped_minimum_image;
+use crate::model::PeriodicBox;
+use glam::DVec3;
+
+/// A Verlet neighbour list with a skin.
+#[derive(Clone, Debug)]
+pub struct NeighbourList {
+    cutoff_m: f64,
+    skin_m: f64,
+    pairs: Vec<[u32; 2]>,
+    reference_position_m: Vec<DVec3>,
+    builds: u64,
+}
+
+impl NeighbourList {
+    /// An empty list for pairs within `cutoff_m`, kept valid with a skin of `skin_m`.
+    pub fn new(cutoff_m: f64, skin_m: f64) -> Self {
+        Self {
+            cutoff_m,
+            skin_m,
+            pairs: Vec::new(),
+            reference_position_m: Vec::new(),
+            builds: 0,
+        }
+    }
+
+    /// The pairs `[i, j]`, `i < j`, closer than cutoff + skin at the last build.
+    pub fn pairs(&self) -> &[[u32; 2]] {
+        &self.pairs
+    }
+
+    /// The cut-off the list guarantees, m.
+    pub fn cutoff_m(&self) -> f64 {
+        self.cutoff_m
+    }
+
+    /// The skin, m.
+    pub fn skin_m(&self) -> f64 {
+        self.skin_m
+    }
+
+    /// How many times the list has been built.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Rebuilds when needed (first call, particle count changed, or some particle moved more than
+    /// half the skin since the last build). Returns true when it rebuilt.
+    pub fn update(&mut self, position_m: &[DVec3], bx: &PeriodicBox) -> bool {
+        if self.reference_position_m.len() == position_m.len() && !self.moved_half_skin(position_m, bx)
+        {
+            return false;
+        }
+        self.rebuild(position_m, bx);
+        true
+    }
+
+    /// Builds the list from scratch.
+    pub fn rebuild(&mut self, position_m: &[DVec3], bx: &PeriodicBox) {
+        let list_distance = self.cutoff_m + self.skin_m;
+        cell_grid::pairs_within(position_m, bx, list_distance, &mut self.pairs);
+        self.reference_position_m.clear();
+        self.reference_position_m.extend_from_slice(position_m);
+        self.builds += 1;
+    }
+
+    fn moved_half_skin(&self, position_m: &[DVec3], bx: &PeriodicBox) -> bool {
+        let limit2 = 0.25 * self.skin_m * self.skin_m;
+        let half = 0.5 * bx.length_m;
+        position_m
+            .iter()
+            .zip(&self.reference_position_m)
+            .any(|(x, x0)| wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2)
+    }
+}
+
+/// All pairs `[i, j]`, `i < j`, with minimum-image distance below `distance_m`, by testing every
+/// pair: the oracle for the cell grid.
+pub fn brute_force_pairs(position_m: &[DVec3], bx: &PeriodicBox, distance_m: f64) -> Vec<[u32; 2]> {
+    let d2 = distance_m * distance_m;
+    let mut out = Vec::new();
+    for i in 0..position_m.len() {
+        for j in (i + 1)..position_m.len() {
+            if bx.minimum_image(position_m[j] - position_m[i]).length_squared() < d2 {
+                out.push([i as u32, j as u32]);
+            }
+        }
+    }
+    out
+}

@@ -1,0 +1,89 @@
+//! The metrics table: one CSV row per sample interval, flushed row by row so that a run stopped
+//! by a signal or the stability guard keeps every row written so far. Non-finite values are never
+//! written: the guard stops the run first, and a missing quantity is an empty cell.
+
+use crate::analysis::Metrics;
+use crate::model::Parameters;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+/// Column names, in order.
+pub const COLUMNS: [&str; 18] = [
+    "time_s",
+    "step",
+    "dt_s",
+    "singlet_ratio",
+    "coordination_number",
+    "largest_fragment_ratio",
+    "min_surface_gap_m",
+    "n_contacts",
+    "n_chains",
+    "mean_chain_size",
+    "aligned_singlet_ratio",
+    "aligned_coordination_number",
+    "aligned_largest_fragment_ratio",
+    "aligned_n_chains",
+    "surface_charge_mC_per_m2",
+    "debye_length_m",
+    "field_on",
+    "wall_s",
+];
+
+/// A metrics CSV being written.
+pub struct MetricsCsv {
+    writer: csv::Writer<BufWriter<File>>,
+    rows: u64,
+}
+
+impl MetricsCsv {
+    /// Creates (truncates) the file and writes the header.
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        let mut writer = csv::Writer::from_writer(BufWriter::new(File::create(path)?));
+        writer.write_record(COLUMNS)?;
+        writer.flush()?;
+        Ok(Self { writer, rows: 0 })
+    }
+
+    /// Appends one row and flushes it.
+    pub fn write_row(
+        &mut self,
+        time_s: f64,
+        step: u64,
+        dt_s: f64,
+        m: &Metrics,
+        p: &Parameters,
+        wall_s: f64,
+    ) -> std::io::Result<()> {
+        let real = |x: f64| if x.is_finite() { format!("{x:e}") } else { String::new() };
+        let record = [
+            real(time_s),
+            step.to_string(),
+            real(dt_s),
+            real(m.singlet_ratio),
+            real(m.coordination_number),
+            real(m.largest_fragment_ratio),
+            real(m.min_surface_gap_m),
+            m.n_contacts.to_string(),
+            m.n_chains.to_string(),
+            real(m.mean_chain_size),
+            real(m.aligned_singlet_ratio),
+            real(m.aligned_coordination_number),
+            real(m.aligned_largest_fragment_ratio),
+            m.aligned_n_chains.to_string(),
+            real(p.surface_charge_c_per_m2 * 1e3),
+            real(p.debye_length_m),
+            p.field_on.to_string(),
+            format!("{wall_s:.3}"),
+        ];
+        self.writer.write_record(&record)?;
+        self.writer.flush()?;
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// Rows written.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+}

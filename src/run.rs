@@ -1,0 +1,261 @@
+//! The simulation thread's loop: steps, schedule, metric samples (CSV rows), frames for the logger,
+//! progress and the run summary.
+//!
+//! Cadences are in simulation time: a metric sample every `sample_interval_s` (and at t = 0), a
+//! frame every `frame_interval_s`. The analysis is computed only when one of them is due. Frames go
+//! through a bounded channel with `try_send`: a slow viewer loses frames (counted), never rows.
+
+use crate::analysis::{Analysis, Metrics};
+use crate::integrate::guard::BlowUp;
+use crate::output::metrics_csv::MetricsCsv;
+use crate::presets::ScheduleEntry;
+use crate::simulation::{Simulation, StageTimers};
+use crate::viewer::channel::FrameSender;
+use crate::viewer::frame::{Event, EventLevel, Frame, MetricsSample};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// How a run is driven.
+pub struct RunConfig {
+    /// Changes applied when their time is reached.
+    pub schedule: Vec<ScheduleEntry>,
+    /// Where to write the metrics CSV.
+    pub metrics_path: Option<PathBuf>,
+    /// The channel to the logger thread, if anything is recorded.
+    pub frames: Option<FrameSender>,
+    /// Simulation time between frames, s.
+    pub frame_interval_s: f64,
+    /// Show a progress bar (only drawn on a terminal).
+    pub progress: bool,
+    /// Set to a signal number (2, 15) by the signal handler to stop the run cleanly.
+    pub stop_signal: Arc<AtomicUsize>,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunEnd {
+    /// The requested duration was simulated.
+    Completed,
+    /// Stopped by a signal (its number).
+    Signal(usize),
+    /// Stopped by the stability guard.
+    BlowUp(BlowUp),
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    /// How it ended.
+    pub end: RunEnd,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Wall time of the loop.
+    pub wall: Duration,
+    /// Stage times.
+    pub timers: StageTimers,
+    /// CSV rows written.
+    pub rows: u64,
+    /// Frames handed to the channel.
+    pub frames_sent: u64,
+    /// Frames dropped because the channel was full.
+    pub frames_dropped: u64,
+    /// The last metrics sample.
+    pub last_metrics: Option<Metrics>,
+}
+
+impl RunSummary {
+    /// Steps per wall-clock second.
+    pub fn steps_per_s(&self) -> f64 {
+        self.steps as f64 / self.wall.as_secs_f64().max(1e-9)
+    }
+
+    /// The human-readable summary printed at the end of a run.
+    pub fn report(&self, sim: &Simulation) -> String {
+        let t = &self.timers;
+        let total = self.wall.as_secs_f64().max(1e-9);
+        let stage = |name: &str, d: Duration| format!("{name} {:.2} s ({:.0} %)", d.as_secs_f64(), 100.0 * d.as_secs_f64() / total);
+        let end = match &self.end {
+            RunEnd::Completed => "completed".to_string(),
+            RunEnd::Signal(s) => format!("stopped by signal {s}"),
+            RunEnd::BlowUp(b) => format!("stopped: {b}"),
+        };
+        format!(
+            "{end}: {} steps, t = {:.4e} s, dt = {:.3e} s ({}), {} neighbour builds\n\
+             wall {:.2} s, {:.0} steps/s; stages: {}, {}, {}, {}\n\
+             metrics rows: {}; frames: {} sent, {} dropped",
+            self.steps,
+            self.sim_time_s,
+            sim.dt_s(),
+            sim.params().integrator.name(),
+            sim.neighbours().builds(),
+            total,
+            self.steps_per_s(),
+            stage("neighbours", t.neighbours),
+            stage("forces", t.forces),
+            stage("integrate", t.integrate),
+            stage("analysis", t.analysis),
+            self.rows,
+            self.frames_sent,
+            self.frames_dropped,
+        )
+    }
+}
+
+/// The default frame interval: about 200 frames over the run.
+pub fn default_frame_interval_s(duration_s: f64) -> f64 {
+    duration_s / 200.0
+}
+
+/// Runs the simulation to its duration, a stop signal or a blow-up.
+pub fn run(sim: &mut Simulation, cfg: RunConfig) -> std::io::Result<RunSummary> {
+    let duration = sim.params().duration_s;
+    let mut csv = cfg.metrics_path.as_deref().map(MetricsCsv::create).transpose()?;
+    let progress = progress_bar(cfg.progress, duration);
+    let start = Instant::now();
+    let mut schedule = cfg.schedule.into_iter().peekable();
+    let mut next_sample = 0.0;
+    let mut next_frame = 0.0;
+    let mut events: Vec<Event> = Vec::new();
+    let mut pending_metrics: Option<MetricsSample> = None;
+    let mut last_metrics: Option<Metrics> = None;
+    let mut frames_sent = 0u64;
+    let mut last_sample_wall = start;
+    let mut last_sample_step = 0u64;
+    let mut contacts_at_change: Option<usize> = None;
+    let end;
+    loop {
+        let t = sim.time_s();
+        let half_dt = 0.5 * sim.dt_s();
+        while let Some(entry) = schedule.next_if(|e| e.time_s <= t + half_dt) {
+            let sigma_before = sim.params().surface_charge_c_per_m2;
+            let dt_before = sim.dt_s();
+            sim.change_parameters(|p| entry.apply(p));
+            let mut text = format!("t = {t:.4e} s: schedule sets {}", entry.describe());
+            if sim.dt_s() != dt_before {
+                text.push_str(&format!("; time step {dt_before:.3e} -> {:.3e} s", sim.dt_s()));
+            }
+            events.push(Event { level: EventLevel::Info, text });
+            contacts_at_change = (sim.params().surface_charge_c_per_m2 > sigma_before)
+                .then(|| last_metrics.map_or(0, |m| m.n_contacts));
+        }
+        let sample_due = t + half_dt >= next_sample;
+        let frame_due = cfg.frames.is_some() && t + half_dt >= next_frame;
+        let finished = t + half_dt >= duration;
+        if sample_due || frame_due || finished {
+            let analysis: Analysis = sim.analyse();
+            let m = analysis.metrics;
+            if sample_due || finished {
+                let now = Instant::now();
+                let steps_per_s = (sim.step_count() - last_sample_step) as f64
+                    / (now - last_sample_wall).as_secs_f64().max(1e-9);
+                last_sample_wall = now;
+                last_sample_step = sim.step_count();
+                if let Some(w) = csv.as_mut() {
+                    w.write_row(t, sim.step_count(), sim.dt_s(), &m, sim.params(), start.elapsed().as_secs_f64())?;
+                }
+                if let Some(before) = contacts_at_change {
+                    if before > 0 && 2 * m.n_contacts <= before {
+                        events.push(Event {
+                            level: EventLevel::Info,
+                            text: format!(
+                                "t = {t:.4e} s: the EDL opened contacts: {before} -> {} (sigma = {} mC/m^2)",
+                                m.n_contacts,
+                                sim.params().surface_charge_c_per_m2 * 1e3
+                            ),
+                        });
+                        contacts_at_change = (m.n_contacts > 0).then_some(m.n_contacts);
+                    }
+                }
+                pending_metrics = Some(metrics_sample(&m, sim.dt_s(), steps_per_s));
+                last_metrics = Some(m);
+                while next_sample <= t + half_dt {
+                    next_sample += sim.params().sample_interval_s;
+                }
+                progress.set_position((t / duration * 1000.0) as u64);
+            }
+            if let Some(tx) = cfg.frames.as_ref().filter(|_| frame_due || finished) {
+                let frame = Frame {
+                    step: sim.step_count(),
+                    time_s: t,
+                    positions_m: sim.state().position_m.iter().map(|p| p.as_vec3().to_array()).collect(),
+                    cluster_of: analysis.cluster_of,
+                    metrics: pending_metrics.take(),
+                    events: std::mem::take(&mut events),
+                };
+                tx.try_send(frame);
+                frames_sent += 1;
+                while next_frame <= t + half_dt {
+                    next_frame += cfg.frame_interval_s;
+                }
+            }
+        }
+        if finished {
+            end = RunEnd::Completed;
+            break;
+        }
+        let signal = cfg.stop_signal.load(Ordering::Relaxed);
+        if signal != 0 {
+            end = RunEnd::Signal(signal);
+            break;
+        }
+        if let Err(b) = sim.step() {
+            if let Some(tx) = cfg.frames.as_ref() {
+                tx.try_send(Frame {
+                    step: b.step,
+                    time_s: b.time_s,
+                    positions_m: Vec::new(),
+                    cluster_of: Vec::new(),
+                    metrics: None,
+                    events: vec![Event { level: EventLevel::Warn, text: b.to_string() }],
+                });
+            }
+            end = RunEnd::BlowUp(b);
+            break;
+        }
+    }
+    progress.finish_and_clear();
+    Ok(RunSummary {
+        end,
+        steps: sim.step_count(),
+        sim_time_s: sim.time_s(),
+        wall: start.elapsed(),
+        timers: sim.timers,
+        rows: csv.as_ref().map_or(0, |c| c.rows()),
+        frames_sent,
+        frames_dropped: cfg.frames.as_ref().map_or(0, |f| f.dropped()),
+        last_metrics,
+    })
+}
+
+fn metrics_sample(m: &Metrics, dt_s: f64, steps_per_s: f64) -> MetricsSample {
+    MetricsSample {
+        singlet_ratio: m.singlet_ratio,
+        coordination_number: m.coordination_number,
+        largest_fragment_ratio: m.largest_fragment_ratio,
+        min_surface_gap_m: m.min_surface_gap_m,
+        n_chains: m.n_chains,
+        mean_chain_size: m.mean_chain_size,
+        aligned_singlet_ratio: m.aligned_singlet_ratio,
+        aligned_largest_fragment_ratio: m.aligned_largest_fragment_ratio,
+        aligned_n_chains: m.aligned_n_chains,
+        dt_s,
+        steps_per_s,
+    }
+}
+
+fn progress_bar(show: bool, duration_s: f64) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% of {msg} simulated, eta {eta}")
+            .expect("valid template"),
+    );
+    bar.set_message(format!("{duration_s:.3e} s"));
+    bar
+}

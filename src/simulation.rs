@@ -1,0 +1,263 @@
+//! One simulation: the state, the derived constants and the scratch buffers of a step.
+//!
+//! A step is: integrator first half -> wrap into the box -> neighbour update -> force pass ->
+//! integrator second half -> stability guard. The analysis runs only when asked for (on its
+//! cadence). Stage times are accumulated in [`StageTimers`].
+
+use crate::analysis::{Analysis, AnalysisCriteria, analyse};
+use crate::forces::brownian::NoiseSource;
+use crate::forces::{ForceField, ForceReport};
+use crate::initial::{PlacementError, random_positions_dp};
+use crate::integrate::guard::{BlowUp, Guard};
+use crate::integrate::timestep::TimeScales;
+use crate::integrate::{Integrator, IntegratorInputs};
+use crate::model::{Parameters, Particles, PeriodicBox, Species};
+use crate::neighbours::NeighbourList;
+use glam::DVec3;
+use std::time::{Duration, Instant};
+
+/// Wall time spent in each stage of the step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimers {
+    /// Neighbour-list checks and rebuilds.
+    pub neighbours: Duration,
+    /// Force pass.
+    pub forces: Duration,
+    /// Integrator halves, wrapping and the guard.
+    pub integrate: Duration,
+    /// Analysis.
+    pub analysis: Duration,
+}
+
+/// A running simulation.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    params: Parameters,
+    species: Species,
+    field: ForceField,
+    bx: PeriodicBox,
+    criteria: AnalysisCriteria,
+    scales: TimeScales,
+    integrator: Integrator,
+    guard: Guard,
+    state: Particles,
+    nlist: NeighbourList,
+    force_n: Vec<DVec3>,
+    previous_m: Vec<DVec3>,
+    noise: NoiseSource,
+    report: ForceReport,
+    step: u64,
+    time_s: f64,
+    /// Stage timers since the start.
+    pub timers: StageTimers,
+}
+
+impl Simulation {
+    /// Sets up a run: random arrangement from the seed, or `initial_dp` (centres in units of d_p).
+    pub fn new(params: Parameters, initial_dp: Option<&[DVec3]>) -> Result<Self, PlacementError> {
+        let species = Species::from_parameters(&params);
+        let bx = PeriodicBox::for_volume_fraction(
+            params.n_particles,
+            params.particle_diameter_m,
+            params.volume_fraction,
+        );
+        let box_dp = bx.length_m / params.particle_diameter_m;
+        let positions_dp = match initial_dp {
+            Some(p) => p.to_vec(),
+            None => random_positions_dp(params.n_particles, box_dp, params.seed)?,
+        };
+        let position_m = positions_dp
+            .iter()
+            .map(|p| bx.wrap(*p * params.particle_diameter_m).0)
+            .collect();
+        let state = Particles::at_rest(position_m);
+        let n = state.len();
+        let field = ForceField::new(&params, &species);
+        let mut sim = Self {
+            scales: TimeScales::of(&params, &species, &field),
+            criteria: criteria_of(&params, &species),
+            integrator: Integrator::new(IntegratorInputs {
+                kind: params.integrator,
+                dt_s: 1.0,
+                mass_kg: 1.0,
+                friction_kg_per_s: 0.0,
+                thermal_energy_j: 0.0,
+            }),
+            guard: Guard {
+                max_overlap_m: 0.0,
+                max_step_m: 0.0,
+                radius_m: species.radius_m,
+            },
+            nlist: NeighbourList::new(0.0, 0.0),
+            noise: NoiseSource::new(params.seed, 1),
+            params,
+            species,
+            field,
+            bx,
+            state,
+            force_n: vec![DVec3::ZERO; n],
+            previous_m: vec![DVec3::ZERO; n],
+            report: ForceReport::default(),
+            step: 0,
+            time_s: 0.0,
+            timers: StageTimers::default(),
+        };
+        sim.derive_from_parameters();
+        Ok(sim)
+    }
+
+    /// Recomputes everything derived from the parameters (after a change), keeps the state.
+    fn derive_from_parameters(&mut self) {
+        let p = &self.params;
+        self.species = Species::from_parameters(p);
+        self.field = ForceField::new(p, &self.species);
+        self.criteria = criteria_of(p, &self.species);
+        self.scales = TimeScales::of(p, &self.species, &self.field);
+        let dt_s = if p.time_step_s > 0.0 {
+            p.time_step_s
+        } else {
+            self.scales.default_dt_s(p, &self.field, &self.species)
+        };
+        self.integrator = Integrator::new(IntegratorInputs {
+            kind: p.integrator,
+            dt_s,
+            mass_kg: self.species.mass_kg,
+            friction_kg_per_s: if p.drag_force { self.species.friction_kg_per_s } else { 0.0 },
+            thermal_energy_j: if p.brownian_on() && p.drag_force { p.thermal_energy_j() } else { 0.0 },
+        });
+        let skin_m = p.neighbour_skin_dp * p.particle_diameter_m;
+        self.guard = Guard {
+            max_overlap_m: p.guard_max_overlap_fraction_of_radius * self.species.radius_m,
+            max_step_m: p.guard_max_step_fraction_of_skin * skin_m,
+            radius_m: self.species.radius_m,
+        };
+        let cutoff = self.field.short_range_m().max(self.criteria.required_cutoff_m());
+        self.nlist = NeighbourList::new(cutoff, skin_m);
+        self.nlist.rebuild(&self.state.position_m, &self.bx);
+        self.report =
+            self.field
+                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.force_n);
+    }
+
+    /// Changes parameters between steps (schedules, live controls) and re-derives the constants,
+    /// the time step (when automatic) and the neighbour list. The particle state is kept.
+    pub fn change_parameters(&mut self, change: impl FnOnce(&mut Parameters)) {
+        change(&mut self.params);
+        self.derive_from_parameters();
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) -> Result<(), BlowUp> {
+        let t0 = Instant::now();
+        self.previous_m.copy_from_slice(&self.state.position_m);
+        self.integrator
+            .before_forces(&mut self.state, &self.force_n, &mut self.noise);
+        for (x, img) in self.state.position_m.iter_mut().zip(&mut self.state.image) {
+            let (w, shift) = self.bx.wrap(*x);
+            *x = w;
+            for k in 0..3 {
+                img[k] += shift[k];
+            }
+        }
+        let t1 = Instant::now();
+        self.nlist.update(&self.state.position_m, &self.bx);
+        let t2 = Instant::now();
+        self.report =
+            self.field
+                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.force_n);
+        let t3 = Instant::now();
+        self.integrator.after_forces(&mut self.state, &self.force_n);
+        self.step += 1;
+        self.time_s += self.integrator.dt_s();
+        let checked = self.guard.check(
+            self.step,
+            self.time_s,
+            &self.state,
+            &self.previous_m,
+            &self.force_n,
+            &self.report,
+            &self.bx,
+        );
+        let t4 = Instant::now();
+        self.timers.integrate += (t1 - t0) + (t4 - t3);
+        self.timers.neighbours += t2 - t1;
+        self.timers.forces += t3 - t2;
+        checked
+    }
+
+    /// The paper's metrics and the chain labels of the current configuration (timed).
+    pub fn analyse(&mut self) -> Analysis {
+        let t0 = Instant::now();
+        let a = analyse(&self.state.position_m, &self.bx, &self.nlist, &self.criteria);
+        self.timers.analysis += t0.elapsed();
+        a
+    }
+
+    /// Parameters in force.
+    pub fn params(&self) -> &Parameters {
+        &self.params
+    }
+    /// The species.
+    pub fn species(&self) -> &Species {
+        &self.species
+    }
+    /// The force field.
+    pub fn field(&self) -> &ForceField {
+        &self.field
+    }
+    /// The periodic box.
+    pub fn periodic_box(&self) -> &PeriodicBox {
+        &self.bx
+    }
+    /// The time scales of the case.
+    pub fn time_scales(&self) -> &TimeScales {
+        &self.scales
+    }
+    /// The particle state.
+    pub fn state(&self) -> &Particles {
+        &self.state
+    }
+    /// Forces at the current positions, N.
+    pub fn forces_n(&self) -> &[DVec3] {
+        &self.force_n
+    }
+    /// Mutable particle state (tests and set-up; call before stepping).
+    pub fn state_mut(&mut self) -> &mut Particles {
+        &mut self.state
+    }
+    /// Recomputes forces and neighbours after the state was edited through [`Self::state_mut`].
+    pub fn refresh(&mut self) {
+        self.nlist.rebuild(&self.state.position_m, &self.bx);
+        self.report =
+            self.field
+                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.force_n);
+    }
+    /// The neighbour list.
+    pub fn neighbours(&self) -> &NeighbourList {
+        &self.nlist
+    }
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+    /// Simulation time, s.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+    /// Current time step, s.
+    pub fn dt_s(&self) -> f64 {
+        self.integrator.dt_s()
+    }
+    /// Analysis criteria.
+    pub fn criteria(&self) -> &AnalysisCriteria {
+        &self.criteria
+    }
+}
+
+fn criteria_of(p: &Parameters, s: &Species) -> AnalysisCriteria {
+    AnalysisCriteria {
+        radius_m: s.radius_m,
+        aligned_gap_max_m: p.aligned_gap_max_dp * p.particle_diameter_m,
+        aligned_cos_min: p.aligned_angle_max_deg.to_radians().cos(),
+    }
+}

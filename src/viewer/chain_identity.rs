@@ -1,0 +1,482 @@
+//! Stable chain identities across frames, and the colour of each chain.
+//!
+//! The engine labels contact clusters afresh every frame ([`Frame::cluster_of`]); those labels
+//! mean nothing from one frame to the next. [`ChainTracker`] matches each frame's clusters with
+//! the previous frame's chains by the particles they share, so a chain keeps one [`ChainId`] (and
+//! one colour) for its whole life:
+//!
+//! - **grow / shrink**: a chain keeps its id while it gains or loses particles;
+//! - **merge**: the merged chain keeps the id of the predecessor that contributed most particles;
+//! - **split**: the part holding most of the old chain's particles keeps the id, the others get
+//!   new ids;
+//! - **dissolve**: a chain whose particles are all singlets again retires its id.
+//!
+//! The matching is greedy on shared particle counts (largest first, ties to the older id, then to
+//! the cluster holding the lowest particle index), so the result does not depend on how the
+//! engine numbers its clusters. Ids are never reused. Only clusters of two or more particles are
+//! chains; a cluster label held by a single particle counts as a singlet. No physics units here:
+//! everything is counted in particles.
+//!
+//! [`Frame::cluster_of`]: super::frame::Frame::cluster_of
+
+use std::collections::HashMap;
+use std::fmt;
+
+/// Stable identity of one chain, unique over a run (never reused).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ChainId(pub u32);
+
+impl fmt::Display for ChainId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "#{}", self.0)
+    }
+}
+
+/// A change in the chain population between two frames.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ChainEvent {
+    /// A chain appeared from particles that were all singlets.
+    Formed {
+        /// The new chain.
+        id: ChainId,
+        /// Particles in it.
+        size: usize,
+    },
+    /// Particles of two or more previous chains are now one chain.
+    Merged {
+        /// The merged chain (the largest contributor's id, unless that id went elsewhere).
+        into: ChainId,
+        /// The contributing previous chains, largest contribution first.
+        from: Vec<ChainId>,
+        /// Particles in the merged chain.
+        size: usize,
+    },
+    /// The particles of one previous chain now lie in two or more chains.
+    Broken {
+        /// The previous chain.
+        id: ChainId,
+        /// The chains holding its particles and how many of them each holds, largest first.
+        parts: Vec<(ChainId, usize)>,
+        /// Its particles that became singlets.
+        freed: usize,
+    },
+    /// Every particle of a previous chain is a singlet again.
+    Dissolved {
+        /// The retired chain.
+        id: ChainId,
+        /// Particles it had.
+        size: usize,
+    },
+}
+
+impl ChainEvent {
+    /// The chain whose colour suits this event in the log.
+    pub fn chain(&self) -> ChainId {
+        match self {
+            Self::Formed { id, .. } | Self::Broken { id, .. } | Self::Dissolved { id, .. } => *id,
+            Self::Merged { into, .. } => *into,
+        }
+    }
+}
+
+impl fmt::Display for ChainEvent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Formed { id, size } => write!(f, "chain {id} formed ({size} particles)"),
+            Self::Merged { into, from, size } => {
+                let from = join(from.iter().map(ChainId::to_string));
+                write!(f, "chains {from} merged into {into} ({size} particles)")
+            }
+            Self::Broken { id, parts, freed } => {
+                let parts = join(parts.iter().map(|(part, n)| format!("{part} ({n})")));
+                write!(f, "chain {id} broke into {parts}")?;
+                if *freed > 0 {
+                    write!(f, ", {freed} freed")?;
+                }
+                Ok(())
+            }
+            Self::Dissolved { id, size } => write!(f, "chain {id} dissolved ({size} particles)"),
+        }
+    }
+}
+
+fn join(items: impl Iterator<Item = String>) -> String {
+    items.collect::<Vec<_>>().join(" + ")
+}
+
+/// Gives the clusters of each frame the ids of the chains they continue.
+#[derive(Clone, Debug, Default)]
+pub struct ChainTracker {
+    chain_of: Vec<Option<ChainId>>,
+    next_id: u32,
+}
+
+/// One chain of the current frame while it is being matched.
+struct Cluster {
+    members: Vec<usize>,
+    /// Previous chain id -> how many of `members` belonged to it.
+    overlap: HashMap<ChainId, usize>,
+    id: Option<ChainId>,
+}
+
+impl ChainTracker {
+    /// A tracker that has seen no frame yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The chain of each particle after the last [`Self::update`] (`None` for a singlet).
+    pub fn chain_of(&self) -> &[Option<ChainId>] {
+        &self.chain_of
+    }
+
+    /// Takes the next frame's cluster labels, assigns stable ids and returns what changed.
+    ///
+    /// If the number of particles differs from the previous frame, the history is dropped and
+    /// every chain counts as newly formed.
+    pub fn update(&mut self, cluster_of: &[Option<u32>]) -> Vec<ChainEvent> {
+        if cluster_of.len() != self.chain_of.len() {
+            self.chain_of = vec![None; cluster_of.len()];
+        }
+        let mut clusters = group_clusters(cluster_of, &self.chain_of);
+        self.inherit_ids(&mut clusters);
+
+        let mut chain_of = vec![None; cluster_of.len()];
+        for cluster in &clusters {
+            for &i in &cluster.members {
+                chain_of[i] = cluster.id;
+            }
+        }
+        let mut events = splits_and_dissolutions(&self.chain_of, &chain_of);
+        events.extend(merges_and_formations(&clusters));
+        self.chain_of = chain_of;
+        events
+    }
+
+    /// Hands previous ids to the clusters that continue them and new ids to the rest.
+    fn inherit_ids(&mut self, clusters: &mut [Cluster]) {
+        let mut candidates: Vec<(usize, ChainId, usize)> = clusters
+            .iter()
+            .enumerate()
+            .flat_map(|(c, cluster)| cluster.overlap.iter().map(move |(&id, &n)| (n, id, c)))
+            .collect();
+        // Most shared particles first; ties to the older id, then to the lower cluster.
+        candidates.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let mut taken = std::collections::HashSet::new();
+        for (_, id, c) in candidates {
+            if clusters[c].id.is_none() && !taken.contains(&id) {
+                clusters[c].id = Some(id);
+                taken.insert(id);
+            }
+        }
+        for cluster in clusters.iter_mut().filter(|c| c.id.is_none()) {
+            self.next_id += 1;
+            cluster.id = Some(ChainId(self.next_id));
+        }
+    }
+}
+
+/// The chains (clusters of two or more) of this frame, ordered by their lowest particle index,
+/// each with its overlap with the previous chains.
+fn group_clusters(cluster_of: &[Option<u32>], previous: &[Option<ChainId>]) -> Vec<Cluster> {
+    let mut by_label: HashMap<u32, Vec<usize>> = HashMap::new();
+    for (i, label) in cluster_of.iter().enumerate() {
+        if let Some(label) = label {
+            by_label.entry(*label).or_default().push(i);
+        }
+    }
+    let mut clusters: Vec<Cluster> = by_label
+        .into_values()
+        .filter(|members| members.len() >= 2)
+        .map(|members| {
+            let mut overlap = HashMap::new();
+            for id in members.iter().filter_map(|&i| previous[i]) {
+                *overlap.entry(id).or_insert(0) += 1;
+            }
+            Cluster {
+                members,
+                overlap,
+                id: None,
+            }
+        })
+        .collect();
+    // Members are pushed in index order, so members[0] is the lowest index.
+    clusters.sort_by_key(|c| c.members[0]);
+    clusters
+}
+
+/// `Broken` and `Dissolved` events, by previous chain id.
+fn splits_and_dissolutions(
+    previous: &[Option<ChainId>],
+    current: &[Option<ChainId>],
+) -> Vec<ChainEvent> {
+    // Previous chain -> (its size, current chain -> how many of its particles are there).
+    let mut fate: HashMap<ChainId, (usize, HashMap<ChainId, usize>)> = HashMap::new();
+    for (old, new) in previous.iter().zip(current) {
+        if let Some(old) = old {
+            let (size, parts) = fate.entry(*old).or_default();
+            *size += 1;
+            if let Some(new) = new {
+                *parts.entry(*new).or_insert(0) += 1;
+            }
+        }
+    }
+    let mut fate: Vec<_> = fate.into_iter().collect();
+    fate.sort_by_key(|(id, _)| *id);
+    fate.into_iter()
+        .filter_map(|(id, (size, parts))| match parts.len() {
+            0 => Some(ChainEvent::Dissolved { id, size }),
+            1 => None,
+            _ => {
+                let mut parts: Vec<_> = parts.into_iter().collect();
+                parts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+                let freed = size - parts.iter().map(|(_, n)| n).sum::<usize>();
+                Some(ChainEvent::Broken { id, parts, freed })
+            }
+        })
+        .collect()
+}
+
+/// `Merged` and `Formed` events, by current chain id.
+fn merges_and_formations(clusters: &[Cluster]) -> Vec<ChainEvent> {
+    let mut events: Vec<(ChainId, ChainEvent)> = clusters
+        .iter()
+        .filter_map(|cluster| {
+            let id = cluster.id.expect("every cluster has an id after matching");
+            let size = cluster.members.len();
+            let event = match cluster.overlap.len() {
+                0 => ChainEvent::Formed { id, size },
+                1 => return None,
+                _ => {
+                    let mut from: Vec<_> = cluster.overlap.iter().map(|(&id, &n)| (id, n)).collect();
+                    from.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+                    let from = from.into_iter().map(|(id, _)| id).collect();
+                    ChainEvent::Merged {
+                        into: id,
+                        from,
+                        size,
+                    }
+                }
+            };
+            Some((id, event))
+        })
+        .collect();
+    events.sort_by_key(|(id, _)| *id);
+    events.into_iter().map(|(_, event)| event).collect()
+}
+
+/// Colour of particles that belong to no chain: a neutral mid grey (sRGB).
+pub const SINGLET_COLOR: [u8; 3] = [150, 150, 150];
+
+/// The colour of a chain (sRGB), or [`SINGLET_COLOR`] for `None`.
+///
+/// Hues walk the colour wheel by the golden ratio, so consecutive ids get well separated hues and
+/// the same id always gets the same colour. Saturation and value are fixed and high enough that
+/// no chain can be mistaken for the grey singlets.
+pub fn chain_color(chain: Option<ChainId>) -> [u8; 3] {
+    const GOLDEN_RATIO_CONJUGATE: f64 = 0.618_033_988_749_895;
+    match chain {
+        None => SINGLET_COLOR,
+        Some(ChainId(id)) => {
+            let hue = (0.05 + f64::from(id) * GOLDEN_RATIO_CONJUGATE).fract();
+            hsv_to_rgb(hue, 0.75, 0.95)
+        }
+    }
+}
+
+/// HSV (each in [0, 1]) to 8-bit sRGB.
+fn hsv_to_rgb(hue: f64, saturation: f64, value: f64) -> [u8; 3] {
+    let sector = hue * 6.0;
+    let chroma = value * saturation;
+    let x = chroma * (1.0 - (sector % 2.0 - 1.0).abs());
+    let (r, g, b) = match sector as u32 {
+        0 => (chroma, x, 0.0),
+        1 => (x, chroma, 0.0),
+        2 => (0.0, chroma, x),
+        3 => (0.0, x, chroma),
+        4 => (x, 0.0, chroma),
+        _ => (chroma, 0.0, x),
+    };
+    let m = value - chroma;
+    [r, g, b].map(|c| ((c + m) * 255.0).round() as u8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Cluster labels from a compact string: `.` singlet, a letter is a cluster label.
+    fn labels(pattern: &str) -> Vec<Option<u32>> {
+        pattern
+            .chars()
+            .map(|c| (c != '.').then(|| c as u32))
+            .collect()
+    }
+
+    fn ids(tracker: &ChainTracker) -> Vec<Option<u32>> {
+        tracker.chain_of().iter().map(|c| c.map(|id| id.0)).collect()
+    }
+
+    #[test]
+    fn a_chain_forms_then_keeps_its_id_while_it_grows() {
+        let mut t = ChainTracker::new();
+        assert_eq!(t.update(&labels("......")), []);
+        let events = t.update(&labels("aa...."));
+        assert_eq!(
+            events,
+            [ChainEvent::Formed {
+                id: ChainId(1),
+                size: 2
+            }]
+        );
+        // The engine relabels freely: same chain, different label, one more particle.
+        assert_eq!(t.update(&labels("zzz...")), []);
+        assert_eq!(t.update(&labels("qqqq.q")), []);
+        assert_eq!(ids(&t), [Some(1), Some(1), Some(1), Some(1), None, Some(1)]);
+    }
+
+    #[test]
+    fn a_merge_keeps_the_id_of_the_largest_contributor() {
+        let mut t = ChainTracker::new();
+        t.update(&labels("aa.bbb.."));
+        assert_eq!(ids(&t)[..6], [Some(1), Some(1), None, Some(2), Some(2), Some(2)]);
+        let events = t.update(&labels("xxxxxx.."));
+        assert_eq!(
+            events,
+            [ChainEvent::Merged {
+                into: ChainId(2),
+                from: vec![ChainId(2), ChainId(1)],
+                size: 6
+            }]
+        );
+        assert!(ids(&t)[..6].iter().all(|&id| id == Some(2)));
+        assert_eq!(events[0].to_string(), "chains #2 + #1 merged into #2 (6 particles)");
+    }
+
+    #[test]
+    fn a_split_keeps_the_id_on_the_largest_part_and_numbers_the_rest() {
+        let mut t = ChainTracker::new();
+        t.update(&labels("aaaaaaa"));
+        let events = t.update(&labels("bb.cccc"));
+        assert_eq!(
+            events,
+            [ChainEvent::Broken {
+                id: ChainId(1),
+                parts: vec![(ChainId(1), 4), (ChainId(2), 2)],
+                freed: 1
+            }]
+        );
+        assert_eq!(ids(&t), [Some(2), Some(2), None, Some(1), Some(1), Some(1), Some(1)]);
+        assert_eq!(events[0].to_string(), "chain #1 broke into #1 (4) + #2 (2), 1 freed");
+    }
+
+    #[test]
+    fn a_chain_dissolves_into_singlets_and_its_id_is_never_reused() {
+        let mut t = ChainTracker::new();
+        t.update(&labels("aa.bb"));
+        let events = t.update(&labels("...bb"));
+        assert_eq!(
+            events,
+            [ChainEvent::Dissolved {
+                id: ChainId(1),
+                size: 2
+            }]
+        );
+        let events = t.update(&labels("cc.bb"));
+        assert_eq!(
+            events,
+            [ChainEvent::Formed {
+                id: ChainId(3),
+                size: 2
+            }]
+        );
+    }
+
+    #[test]
+    fn shedding_a_particle_is_not_an_event_and_a_lone_label_is_a_singlet() {
+        let mut t = ChainTracker::new();
+        t.update(&labels("aaa."));
+        assert_eq!(t.update(&labels("aab.")), []);
+        assert_eq!(ids(&t), [Some(1), Some(1), None, None]);
+    }
+
+    #[test]
+    fn ids_do_not_depend_on_the_engines_cluster_numbering() {
+        let frames = ["aa.bb.cc", "aaabb.cc", "aaaaaccc"];
+        let relabelled = ["yy.xx.zz", "zzzqq.pp", "ooooommm"];
+        let (mut a, mut b) = (ChainTracker::new(), ChainTracker::new());
+        for (f, g) in frames.iter().zip(relabelled) {
+            assert_eq!(a.update(&labels(f)), b.update(&labels(g)));
+            assert_eq!(ids(&a), ids(&b));
+        }
+    }
+
+    #[test]
+    fn a_fragment_whose_parent_id_went_elsewhere_gets_a_new_id_on_merging() {
+        let mut t = ChainTracker::new();
+        t.update(&labels("aaaaaa.bbb")); // #1 = 0..6, #2 = 7..10
+        // #1 splits 4 + 2; the 2-piece takes particle 7 from #2; #2 keeps 8 and 9.
+        let events = t.update(&labels("ccccdd.dee"));
+        assert_eq!(
+            ids(&t),
+            [Some(1), Some(1), Some(1), Some(1), Some(3), Some(3), None, Some(3), Some(2), Some(2)]
+        );
+        assert_eq!(
+            events,
+            [
+                ChainEvent::Broken {
+                    id: ChainId(1),
+                    parts: vec![(ChainId(1), 4), (ChainId(3), 2)],
+                    freed: 0
+                },
+                ChainEvent::Broken {
+                    id: ChainId(2),
+                    parts: vec![(ChainId(2), 2), (ChainId(3), 1)],
+                    freed: 0
+                },
+                ChainEvent::Merged {
+                    into: ChainId(3),
+                    from: vec![ChainId(1), ChainId(2)],
+                    size: 3
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn a_new_particle_count_restarts_the_history() {
+        let mut t = ChainTracker::new();
+        t.update(&labels("aa"));
+        let events = t.update(&labels("aa."));
+        assert_eq!(
+            events,
+            [ChainEvent::Formed {
+                id: ChainId(2),
+                size: 2
+            }]
+        );
+    }
+
+    #[test]
+    fn colours_are_deterministic_distinct_and_never_grey() {
+        assert_eq!(chain_color(None), SINGLET_COLOR);
+        let colours: Vec<_> = (1..=12).map(|i| chain_color(Some(ChainId(i)))).collect();
+        assert_eq!(colours, (1..=12).map(|i| chain_color(Some(ChainId(i)))).collect::<Vec<_>>());
+        for (i, c) in colours.iter().enumerate() {
+            let spread = c.iter().max().unwrap() - c.iter().min().unwrap();
+            assert!(spread > 100, "chain {} colour {c:?} is too grey", i + 1);
+            for d in &colours[i + 1..] {
+                let dist: i32 = c.iter().zip(d).map(|(&a, &b)| (i32::from(a) - i32::from(b)).abs()).sum();
+                assert!(dist > 30, "{c:?} and {d:?} are too close");
+            }
+        }
+    }
+
+    #[test]
+    fn hsv_primaries() {
+        assert_eq!(hsv_to_rgb(0.0, 1.0, 1.0), [255, 0, 0]);
+        assert_eq!(hsv_to_rgb(1.0 / 3.0, 1.0, 1.0), [0, 255, 0]);
+        assert_eq!(hsv_to_rgb(2.0 / 3.0, 1.0, 1.0), [0, 0, 255]);
+        assert_eq!(hsv_to_rgb(0.5, 0.0, 0.5), [128, 128, 128]);
+    }
+}

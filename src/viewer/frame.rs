@@ -1,0 +1,90 @@
+//! Owned messages from the simulation thread to the logger thread.
+//!
+//! The simulation thread builds a [`Frame`] on its frame cadence and sends it through a bounded
+//! crossbeam channel; nothing is shared between the threads but these values. Lengths are in
+//! metres and times in seconds (SI, as everywhere in the engine); the logger converts to whatever
+//! the viewer wants.
+
+/// Static description of a run, sent once before the first frame.
+#[derive(Clone, Debug)]
+pub struct RunInfo {
+    /// Case label, e.g. `06-C05`.
+    pub label: String,
+    /// Number of particles.
+    pub n_particles: usize,
+    /// Edge of the periodic cube, m. The box spans `[0, L)` on each axis.
+    pub box_length_m: f64,
+    /// Particle (shell) radius, m.
+    pub particle_radius_m: f64,
+    /// Magnetic core radius, m.
+    pub core_radius_m: f64,
+    /// Unit vector of the applied field (the fixed dipole direction).
+    pub field_direction: [f64; 3],
+    /// Every parameter of the run, as `key = value  # unit` lines (shown as a text document).
+    pub parameters_text: String,
+    /// Nominal time step, s.
+    pub dt_s: f64,
+}
+
+/// Scalar observables sampled on the metrics cadence (the paper's outputs and a few more).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MetricsSample {
+    /// Fraction of particles with no contact.
+    pub singlet_ratio: f64,
+    /// 2 x contacts / N.
+    pub coordination_number: f64,
+    /// Particles in the largest contact cluster / N.
+    pub largest_fragment_ratio: f64,
+    /// Smallest surface-to-surface distance over all pairs, m (negative: overlap).
+    pub min_surface_gap_m: f64,
+    /// Number of contact clusters with two or more particles.
+    pub n_chains: usize,
+    /// Mean size of those clusters (0 when there are none).
+    pub mean_chain_size: f64,
+    /// Singlet ratio counting aligned near-contacts (gap below threshold, bond near the field) as bonds.
+    pub aligned_singlet_ratio: f64,
+    /// Largest fragment ratio of the aligned-bond graph.
+    pub aligned_largest_fragment_ratio: f64,
+    /// Number of aligned chains (two or more particles).
+    pub aligned_n_chains: usize,
+    /// Current time step, s.
+    pub dt_s: f64,
+    /// Simulation steps per wall-clock second since the previous sample.
+    pub steps_per_s: f64,
+}
+
+/// Something that happened, for the event log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// Severity, used as the TextLog level.
+    pub level: EventLevel,
+    /// One line of text.
+    pub text: String,
+}
+
+/// Severity of an [`Event`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventLevel {
+    /// Ordinary progress (chain formed, schedule applied).
+    Info,
+    /// Something the user should look at (guard close to its limit, frames dropped).
+    Warn,
+}
+
+/// One frame of the simulation, owned.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Step index.
+    pub step: u64,
+    /// Simulation time, s.
+    pub time_s: f64,
+    /// Particle centres, m, wrapped into the box.
+    pub positions_m: Vec<[f32; 3]>,
+    /// Contact-cluster label per particle: `None` for a singlet, otherwise an arbitrary cluster
+    /// index that is only meaningful within this frame (the logger gives chains stable colours).
+    pub cluster_of: Vec<Option<u32>>,
+    /// Metrics, when this frame falls on the metrics cadence.
+    pub metrics: Option<MetricsSample>,
+    /// Events since the previous frame.
+    pub events: Vec<Event>,
+}

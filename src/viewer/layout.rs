@@ -1,0 +1,228 @@
+//! What the recording contains and where: entity paths, timelines, units and the default
+//! blueprint (the viewer layout embedded in every recording).
+//!
+//! ```text
+//! world                       view coordinates: right-handed, Z up (static)
+//! ├── box                     Boxes3D wireframe of the periodic cube [0, L)³ (static)
+//! ├── field                   Arrows3D of the applied field direction, beside the box (static)
+//! └── particles
+//!     ├── shells              Ellipsoids3D, translucent, shell radius; centres every frame
+//!     └── cores               Points3D, solid, core radius; positions every frame
+//! run/parameters              TextDocument (markdown) of every run parameter (static)
+//! metrics/<quantity>[_unit]   Scalars on the metrics cadence (see METRICS)
+//! events                      TextLog: chain formed / merged / broken / dissolved, engine events
+//! ```
+//!
+//! **Units in the viewer**: lengths in **micrometres** (the engine works in metres; the particles
+//! are a few hundred nanometres to a few micrometres, so micrometres keep the numbers near 1),
+//! times in seconds. Metric series carry their unit in the path or the series name
+//! (`min_surface_gap_nm`, `dt_s`, `steps_per_s`); the others are dimensionless.
+//!
+//! Both particle entities get the chain colours (singlets grey) and can be toggled separately
+//! in the viewer. Shells are ellipsoids rather than points because Rerun 0.36 ignores the alpha
+//! of `Points3D` colours (it only darkens them) while a solid-filled ellipsoid honours it.
+//!
+//! **Timelines**: `step` (sequence, the engine's step index) and `sim_time` (duration, simulated
+//! seconds). Wall-clock `log_time` is turned off so a recording is reproducible.
+
+use rerun::blueprint::{
+    Blueprint, ContainerLike, Grid, Horizontal, Spatial3DView, Tabs, TextDocumentView,
+    TextLogView, TimePanel, TimeSeriesView, Vertical,
+};
+
+use super::frame::MetricsSample;
+
+/// Rerun application id; the viewer keys stored blueprints by it.
+pub const APPLICATION_ID: &str = "coreshell_view";
+
+/// Sequence timeline: the simulation step index.
+pub const STEP_TIMELINE: &str = "step";
+/// Duration timeline: simulated time, s.
+pub const SIM_TIME_TIMELINE: &str = "sim_time";
+
+/// Root of the 3D scene (carries the view coordinates).
+pub const WORLD: &str = "world";
+/// The periodic simulation box.
+pub const BOX: &str = "world/box";
+/// The applied field direction.
+pub const FIELD: &str = "world/field";
+/// Parent of the two particle entities.
+pub const PARTICLES: &str = "world/particles";
+/// Particle shells (translucent, shell radius).
+pub const SHELLS: &str = "world/particles/shells";
+/// Magnetic cores (solid, core radius).
+pub const CORES: &str = "world/particles/cores";
+/// The run's parameters as a text document.
+pub const PARAMETERS: &str = "run/parameters";
+/// The event log.
+pub const EVENTS: &str = "events";
+/// Frames the channel dropped so far (the logger's own series, not a [`MetricsSample`] field).
+pub const FRAMES_DROPPED: &str = "metrics/frames_dropped";
+
+/// Viewer length units per metre: the viewer shows micrometres.
+pub const VIEWER_UNITS_PER_M: f64 = 1e6;
+
+/// A length in metres as viewer units (micrometres).
+pub fn to_viewer_length(length_m: f64) -> f32 {
+    (length_m * VIEWER_UNITS_PER_M) as f32
+}
+
+/// Opacity of the shells, 0–255 (cores are opaque).
+pub const SHELL_ALPHA: u8 = 70;
+
+/// One metric entity: its path, the plot it goes in and its series.
+#[derive(Clone, Copy, Debug)]
+pub struct MetricSeries {
+    /// Entity path, with the unit as a suffix when the quantity has one.
+    pub path: &'static str,
+    /// Title of the plot that shows it; entities with the same title share a plot.
+    pub plot: &'static str,
+    /// Series names, one per value, with units where they have one.
+    pub names: &'static [&'static str],
+    /// The values of the series, in the order of `names`.
+    pub values: fn(&MetricsSample) -> Vec<f64>,
+}
+
+/// Every metric logged from a [`MetricsSample`], in plot order.
+pub const METRICS: &[MetricSeries] = &[
+    MetricSeries {
+        path: "metrics/singlet_ratio",
+        plot: "Singlet and largest-fragment ratios",
+        names: &["singlet ratio", "singlet ratio (aligned)"],
+        values: |m| vec![m.singlet_ratio, m.aligned_singlet_ratio],
+    },
+    MetricSeries {
+        path: "metrics/largest_fragment_ratio",
+        plot: "Singlet and largest-fragment ratios",
+        names: &["largest fragment ratio", "largest fragment ratio (aligned)"],
+        values: |m| vec![m.largest_fragment_ratio, m.aligned_largest_fragment_ratio],
+    },
+    MetricSeries {
+        path: "metrics/coordination_number",
+        plot: "Coordination number",
+        names: &["coordination number"],
+        values: |m| vec![m.coordination_number],
+    },
+    MetricSeries {
+        path: "metrics/n_chains",
+        plot: "Chains",
+        names: &["chains", "aligned chains"],
+        values: |m| vec![m.n_chains as f64, m.aligned_n_chains as f64],
+    },
+    MetricSeries {
+        path: "metrics/mean_chain_size",
+        plot: "Mean chain size",
+        names: &["particles per chain"],
+        values: |m| vec![m.mean_chain_size],
+    },
+    MetricSeries {
+        path: "metrics/min_surface_gap_nm",
+        plot: "Minimum surface gap (nm)",
+        names: &["min surface gap (nm)"],
+        values: |m| vec![m.min_surface_gap_m * 1e9],
+    },
+    MetricSeries {
+        path: "metrics/dt_s",
+        plot: "Time step (s)",
+        names: &["dt (s)"],
+        values: |m| vec![m.dt_s],
+    },
+    MetricSeries {
+        path: "metrics/steps_per_s",
+        plot: "Steps per wall-clock second",
+        names: &["steps/s"],
+        values: |m| vec![m.steps_per_s],
+    },
+];
+
+/// Title of the plot of [`FRAMES_DROPPED`].
+const FRAMES_DROPPED_PLOT: &str = "Frames dropped";
+
+/// The default layout: the 3D scene large on the left, the metric plots in a grid beside it, the
+/// event log (with the parameters in a second tab) below; the time panel on `sim_time`.
+pub fn default_blueprint() -> Blueprint {
+    let scene = Spatial3DView::new("Particles").with_origin(format!("/{WORLD}"));
+    let plots = Grid::new(metric_views()).with_grid_columns(2);
+    let top = Horizontal::new([scene.into(), plots.into()]).with_column_shares([3.0, 2.0]);
+    let bottom = Tabs::new([
+        TextLogView::new("Events")
+            .with_origin(format!("/{EVENTS}"))
+            .into(),
+        TextDocumentView::new("Parameters")
+            .with_origin(format!("/{PARAMETERS}"))
+            .into(),
+    ]);
+    let root = Vertical::new([top.into(), bottom.into()]).with_row_shares([3.0, 1.0]);
+    Blueprint::new(root).with_time_panel(TimePanel::new().with_timeline(SIM_TIME_TIMELINE))
+}
+
+/// One time-series view per distinct plot title, holding the entities with that title.
+fn metric_views() -> Vec<ContainerLike> {
+    let mut plots: Vec<(&str, Vec<String>)> = Vec::new();
+    let all = METRICS
+        .iter()
+        .map(|m| (m.plot, m.path))
+        .chain([(FRAMES_DROPPED_PLOT, FRAMES_DROPPED)]);
+    for (plot, path) in all {
+        let entity = format!("/{path}");
+        match plots.iter_mut().find(|(title, _)| *title == plot) {
+            Some((_, entities)) => entities.push(entity),
+            None => plots.push((plot, vec![entity])),
+        }
+    }
+    plots
+        .into_iter()
+        .map(|(title, entities)| {
+            TimeSeriesView::new(title)
+                .with_origin("/metrics")
+                .with_contents(entities)
+                .into()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_metric_has_one_name_per_value_and_a_unique_path() {
+        let sample = MetricsSample::default();
+        for metric in METRICS {
+            assert_eq!((metric.values)(&sample).len(), metric.names.len(), "{}", metric.path);
+            assert!(metric.path.starts_with("metrics/"), "{}", metric.path);
+            let same_path = METRICS.iter().filter(|m| m.path == metric.path).count();
+            assert_eq!(same_path, 1, "{} appears twice", metric.path);
+        }
+        assert!(METRICS.iter().all(|m| m.path != FRAMES_DROPPED));
+    }
+
+    #[test]
+    fn metric_values_convert_units() {
+        let sample = MetricsSample {
+            min_surface_gap_m: -2.5e-9,
+            n_chains: 3,
+            aligned_n_chains: 4,
+            ..MetricsSample::default()
+        };
+        let by_path = |path: &str| {
+            let metric = METRICS.iter().find(|m| m.path == path).unwrap();
+            (metric.values)(&sample)
+        };
+        let gap = by_path("metrics/min_surface_gap_nm");
+        assert!((gap[0] + 2.5).abs() < 1e-12, "{gap:?}");
+        assert_eq!(by_path("metrics/n_chains"), [3.0, 4.0]);
+    }
+
+    #[test]
+    fn plots_group_entities_by_title_in_table_order() {
+        let views = metric_views();
+        let titles: std::collections::BTreeSet<_> = METRICS.iter().map(|m| m.plot).collect();
+        assert_eq!(views.len(), titles.len() + 1, "one view per title plus frames dropped");
+    }
+
+    #[test]
+    fn lengths_are_shown_in_micrometres() {
+        assert_eq!(to_viewer_length(2.5e-6), 2.5);
+    }
+}

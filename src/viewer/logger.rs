@@ -1,0 +1,283 @@
+//! The logger thread: owns the Rerun recording stream, sets the timelines, logs every frame it
+//! receives, and closes the recording properly when the simulation drops its sender.
+//!
+//! Timelines are set here, on the thread that logs (Rerun keeps the current time per thread):
+//! `step` from [`Frame::step`] and `sim_time` from [`Frame::time_s`] in seconds.
+//!
+//! Shutdown: when the channel closes, the thread logs a final event (frames logged and, when the
+//! drop counter was passed in, frames the channel dropped), flushes with a timeout and drops the
+//! stream, which is what writes the `.rrd` footer. Nothing the viewer does can stop the run: a
+//! viewer that never answers or goes away only makes the flush fail, which is recorded in
+//! [`LoggerReport::errors`], and the file sink beside it is unaffected.
+
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use crossbeam_channel::Receiver;
+use rerun::{RecordingStream, Scalars};
+
+use super::args::SinkPlan;
+use super::channel::DroppedFrames;
+use super::error::ViewerError;
+use super::frame::{Event, EventLevel, Frame, RunInfo};
+use super::layout::{self, SIM_TIME_TIMELINE, STEP_TIMELINE};
+use super::recording;
+use super::scene::{SceneLogger, log_event, log_statics};
+
+/// Longest wait for the sinks to take the last data before the stream is dropped.
+///
+/// A gRPC client that never connected gives up after 5 s on its own; a file flushes in
+/// milliseconds.
+pub const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// Errors kept verbatim in a report; later ones are only counted.
+const MAX_REPORTED_ERRORS: usize = 20;
+
+/// What the logger thread did, returned when it ends.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LoggerReport {
+    /// Frames taken from the channel.
+    pub frames_received: u64,
+    /// Frames fully logged to the recording (0 when headless).
+    pub frames_logged: u64,
+    /// Non-fatal problems (viewer not started, logging or flush failures), first ones verbatim.
+    pub errors: Vec<String>,
+}
+
+/// Starts the logger thread for `plan`. It records until the last [`FrameSender`] is dropped.
+///
+/// Use [`spawn_logger_with_drops`] to also record how many frames the channel dropped.
+///
+/// Errors (all before anything is simulated): the `.rrd` cannot be created, the stream cannot
+/// start, or the thread cannot be spawned. A viewer that cannot be spawned is only a warning in
+/// the report; with a headless plan the thread just drains the channel.
+///
+/// [`FrameSender`]: super::channel::FrameSender
+pub fn spawn_logger(
+    plan: SinkPlan,
+    info: RunInfo,
+    rx: Receiver<Frame>,
+) -> Result<JoinHandle<LoggerReport>, ViewerError> {
+    start(plan, info, rx, None)
+}
+
+/// [`spawn_logger`], also logging the channel's drop count: as the `metrics/frames_dropped`
+/// series every frame and in the final event.
+pub fn spawn_logger_with_drops(
+    plan: SinkPlan,
+    info: RunInfo,
+    rx: Receiver<Frame>,
+    dropped: DroppedFrames,
+) -> Result<JoinHandle<LoggerReport>, ViewerError> {
+    start(plan, info, rx, Some(dropped))
+}
+
+fn start(
+    plan: SinkPlan,
+    info: RunInfo,
+    rx: Receiver<Frame>,
+    dropped: Option<DroppedFrames>,
+) -> Result<JoinHandle<LoggerReport>, ViewerError> {
+    let opened = recording::open(&plan, &info)?;
+    for warning in &opened.warnings {
+        eprintln!("coreshell-view: {warning}");
+    }
+    std::thread::Builder::new()
+        .name("rerun-logger".to_owned())
+        .spawn(move || {
+            let mut errors = Errors::default();
+            for warning in &opened.warnings {
+                errors.push(warning.clone());
+            }
+            let mut report = match opened.stream {
+                Some(rec) => record(
+                    rec,
+                    &rx,
+                    &info,
+                    dropped.as_ref(),
+                    &opened.warnings,
+                    &mut errors,
+                ),
+                None => LoggerReport {
+                    frames_received: rx.iter().count() as u64,
+                    ..LoggerReport::default()
+                },
+            };
+            report.errors = errors.finish();
+            report
+        })
+        .map_err(ViewerError::Thread)
+}
+
+/// The logging loop; returns when the channel closes, after the stream is flushed and dropped.
+/// `warnings` (from opening the stream) go to the top of the event log.
+fn record(
+    rec: RecordingStream,
+    rx: &Receiver<Frame>,
+    info: &RunInfo,
+    dropped: Option<&DroppedFrames>,
+    warnings: &[String],
+    errors: &mut Errors,
+) -> LoggerReport {
+    if let Err(err) = log_statics(&rec, info) {
+        errors.push(format!("logging the static scene: {err}"));
+    }
+    for warning in warnings {
+        let event = Event {
+            level: EventLevel::Warn,
+            text: warning.clone(),
+        };
+        if let Err(err) = log_event(&rec, &event) {
+            errors.push(format!("logging a warning: {err}"));
+        }
+    }
+
+    let mut scene = SceneLogger::default();
+    let mut report = LoggerReport::default();
+    for frame in rx.iter() {
+        report.frames_received += 1;
+        rec.set_time_sequence(STEP_TIMELINE, i64::try_from(frame.step).unwrap_or(i64::MAX));
+        rec.set_duration_secs(SIM_TIME_TIMELINE, frame.time_s);
+        match scene.log_frame(&rec, &frame) {
+            Ok(()) => report.frames_logged += 1,
+            Err(err) => errors.push(format!("logging step {}: {err}", frame.step)),
+        }
+        if let Some(dropped) = dropped {
+            let series = Scalars::single(dropped.get() as f64);
+            if let Err(err) = rec.log(layout::FRAMES_DROPPED, &series) {
+                errors.push(format!("logging the drop count: {err}"));
+            }
+        }
+    }
+
+    // At the time of the last frame.
+    if let Err(err) = log_event(&rec, &final_event(report.frames_logged, dropped)) {
+        errors.push(format!("logging the final event: {err}"));
+    }
+    if let Err(err) = rec.flush_with_timeout(FLUSH_TIMEOUT) {
+        errors.push(format!("flushing the recording (a viewer may be gone): {err}"));
+    }
+    // The last strong handle: dropping it drops the file sink, which writes the .rrd footer.
+    drop(rec);
+    report
+}
+
+/// The last line of the event log.
+fn final_event(frames_logged: u64, dropped: Option<&DroppedFrames>) -> Event {
+    match dropped.map(DroppedFrames::get) {
+        Some(0) => Event {
+            level: EventLevel::Info,
+            text: format!("run ended: {frames_logged} frames logged, none dropped"),
+        },
+        Some(n) => Event {
+            level: EventLevel::Warn,
+            text: format!(
+                "run ended: {frames_logged} frames logged, {n} dropped because the logger \
+                 could not keep up (raise --frame-every to send fewer)"
+            ),
+        },
+        None => Event {
+            level: EventLevel::Info,
+            text: format!("run ended: {frames_logged} frames logged"),
+        },
+    }
+}
+
+/// Error messages, the first [`MAX_REPORTED_ERRORS`] verbatim, the rest counted.
+#[derive(Debug, Default)]
+struct Errors {
+    kept: Vec<String>,
+    more: usize,
+}
+
+impl Errors {
+    fn push(&mut self, message: String) {
+        if self.kept.len() < MAX_REPORTED_ERRORS {
+            self.kept.push(message);
+        } else {
+            self.more += 1;
+        }
+    }
+
+    fn finish(mut self) -> Vec<String> {
+        if self.more > 0 {
+            self.kept.push(format!("... and {} more errors", self.more));
+        }
+        self.kept
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::viewer::channel::frame_channel;
+
+    fn info() -> RunInfo {
+        RunInfo {
+            label: "unit".to_owned(),
+            n_particles: 2,
+            box_length_m: 1e-6,
+            particle_radius_m: 1e-7,
+            core_radius_m: 5e-8,
+            field_direction: [0.0, 0.0, 1.0],
+            parameters_text: String::new(),
+            dt_s: 1e-9,
+        }
+    }
+
+    #[test]
+    fn headless_drains_the_channel_and_logs_nothing() {
+        let (tx, rx) = frame_channel(8);
+        let handle = spawn_logger(SinkPlan::headless(), info(), rx).unwrap();
+        for step in 0..5 {
+            let frame = Frame {
+                step,
+                time_s: 0.0,
+                positions_m: vec![[0.0; 3]; 2],
+                cluster_of: vec![None; 2],
+                metrics: None,
+                events: Vec::new(),
+            };
+            while tx.try_send(frame.clone()) != crate::viewer::channel::SendOutcome::Queued {
+                std::thread::yield_now();
+            }
+        }
+        drop(tx);
+        let report = handle.join().unwrap();
+        assert_eq!(report.frames_received, 5);
+        assert_eq!(report.frames_logged, 0);
+        assert!(report.errors.is_empty(), "{:?}", report.errors);
+    }
+
+    #[test]
+    fn errors_beyond_the_cap_are_counted() {
+        let mut errors = Errors::default();
+        for i in 0..MAX_REPORTED_ERRORS + 3 {
+            errors.push(format!("e{i}"));
+        }
+        let list = errors.finish();
+        assert_eq!(list.len(), MAX_REPORTED_ERRORS + 1);
+        assert_eq!(list.last().unwrap(), "... and 3 more errors");
+    }
+
+    #[test]
+    fn the_final_event_warns_only_when_frames_were_dropped() {
+        let counter = DroppedFrames::default();
+        assert_eq!(final_event(4, Some(&counter)).level, EventLevel::Info);
+        let (tx, _rx) = frame_channel(0);
+        let counter = tx.dropped_counter();
+        let frame = Frame {
+            step: 0,
+            time_s: 0.0,
+            positions_m: Vec::new(),
+            cluster_of: Vec::new(),
+            metrics: None,
+            events: Vec::new(),
+        };
+        let _ = tx.try_send(frame);
+        let event = final_event(4, Some(&counter));
+        assert_eq!(event.level, EventLevel::Warn);
+        assert!(event.text.contains("1 dropped"), "{}", event.text);
+        assert_eq!(final_event(4, None).text, "run ended: 4 frames logged");
+    }
+}

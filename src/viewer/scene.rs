@@ -1,0 +1,194 @@
+//! Turns [`RunInfo`] and [`Frame`]s into Rerun archetypes on the entities of [`layout`].
+//!
+//! Static data (box, field, parameters, series names, particle sizes) is logged once; each frame
+//! logs only what changes: positions, the chain colours when chain membership changed, metrics
+//! when the frame carries a sample, and events. Lengths arrive in metres and are logged in
+//! micrometres ([`layout::to_viewer_length`]). The caller sets the timelines before
+//! [`SceneLogger::log_frame`]; this module never touches time.
+
+use rerun::{
+    Arrows3D, Boxes3D, Color, Ellipsoids3D, FillMode, Points3D, RecordingStream,
+    RecordingStreamResult, Scalars, SeriesLines, TextDocument, TextLog, ViewCoordinates,
+    components::{MediaType, Radius, TextLogLevel},
+};
+
+use super::chain_identity::{ChainId, ChainTracker, chain_color};
+use super::frame::{Event, EventLevel, Frame, RunInfo};
+use super::layout::{self, METRICS, SHELL_ALPHA, to_viewer_length};
+
+/// Colour of the box edges (sRGB).
+const BOX_COLOR: [u8; 3] = [170, 170, 170];
+/// Colour of the field arrow (sRGB).
+const FIELD_COLOR: [u8; 3] = [240, 200, 40];
+
+/// Logs everything that is the same for the whole run, as static data.
+pub(crate) fn log_statics(rec: &RecordingStream, info: &RunInfo) -> RecordingStreamResult<()> {
+    let edge = to_viewer_length(info.box_length_m);
+    rec.log_static(layout::WORLD, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+    rec.log_static(
+        layout::BOX,
+        &Boxes3D::from_mins_and_sizes([[0.0; 3]], [[edge; 3]])
+            .with_fill_mode(FillMode::MajorWireframe)
+            .with_colors([BOX_COLOR])
+            .with_radii([Radius::new_ui_points(1.0)]),
+    )?;
+    rec.log_static(layout::FIELD, &field_arrow(info))?;
+    rec.log_static(
+        layout::PARAMETERS,
+        &TextDocument::new(parameters_markdown(info)).with_media_type(MediaType::markdown()),
+    )?;
+    for metric in METRICS {
+        rec.log_static(
+            metric.path,
+            &SeriesLines::new().with_names(metric.names.iter().copied()),
+        )?;
+    }
+    rec.log_static(
+        layout::FRAMES_DROPPED,
+        &SeriesLines::new().with_names(["frames dropped"]),
+    )?;
+
+    // Sizes never change: log them once, positions follow every frame as partial updates.
+    let shell = to_viewer_length(info.particle_radius_m);
+    rec.log_static(
+        layout::SHELLS,
+        &Ellipsoids3D::update_fields()
+            .with_half_sizes(vec![[shell; 3]; info.n_particles])
+            .with_fill_mode(FillMode::Solid),
+    )?;
+    rec.log_static(
+        layout::CORES,
+        &Points3D::update_fields().with_radii([to_viewer_length(info.core_radius_m)]),
+    )?;
+    Ok(())
+}
+
+/// The field direction as an arrow of 0.4 L, starting just outside the box's lower corner.
+fn field_arrow(info: &RunInfo) -> Arrows3D {
+    let edge = to_viewer_length(info.box_length_m);
+    let norm = info.field_direction.iter().map(|c| c * c).sum::<f64>().sqrt();
+    let unit = if norm > 0.0 {
+        info.field_direction.map(|c| (c / norm) as f32)
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    Arrows3D::from_vectors([unit.map(|c| c * 0.4 * edge)])
+        .with_origins([[-0.15 * edge; 3]])
+        .with_colors([FIELD_COLOR])
+        .with_labels(["field"])
+}
+
+/// The parameters document: a short summary in viewer units, then the engine's own listing.
+fn parameters_markdown(info: &RunInfo) -> String {
+    let [x, y, z] = info.field_direction;
+    format!(
+        "# Run {label}\n\n\
+         - {n} particles, shell radius {r:.1} nm, core radius {rc:.1} nm\n\
+         - periodic box edge {l:.3} µm (viewer lengths are in µm)\n\
+         - field direction ({x:.3}, {y:.3}, {z:.3}), nominal dt {dt:.3e} s\n\n\
+         ```text\n{text}\n```\n",
+        label = info.label,
+        n = info.n_particles,
+        r = info.particle_radius_m * 1e9,
+        rc = info.core_radius_m * 1e9,
+        l = info.box_length_m * 1e6,
+        dt = info.dt_s,
+        text = info.parameters_text.trim_end(),
+    )
+}
+
+/// Per-run state of the frame logging: the chain identities and what was last coloured.
+#[derive(Debug, Default)]
+pub(crate) struct SceneLogger {
+    tracker: ChainTracker,
+    /// Chain of each particle when the colours were last logged.
+    coloured: Option<Vec<Option<ChainId>>>,
+}
+
+impl SceneLogger {
+    /// Logs one frame at the time the caller has set.
+    pub(crate) fn log_frame(
+        &mut self,
+        rec: &RecordingStream,
+        frame: &Frame,
+    ) -> RecordingStreamResult<()> {
+        let positions: Vec<[f32; 3]> = frame
+            .positions_m
+            .iter()
+            .map(|p| p.map(|c| (f64::from(c) * layout::VIEWER_UNITS_PER_M) as f32))
+            .collect();
+        let chain_events = self.tracker.update(&frame.cluster_of);
+
+        let mut cores = Points3D::update_fields().with_positions(positions.iter().copied());
+        let mut shells = Ellipsoids3D::update_fields().with_centers(positions.iter().copied());
+        let chains = self.tracker.chain_of();
+        if self.coloured.as_deref() != Some(chains) {
+            let colours: Vec<[u8; 3]> = chains.iter().map(|&c| chain_color(c)).collect();
+            cores = cores.with_colors(colours.iter().map(|&[r, g, b]| Color::from_rgb(r, g, b)));
+            shells = shells.with_colors(
+                colours
+                    .iter()
+                    .map(|&[r, g, b]| Color::from_unmultiplied_rgba(r, g, b, SHELL_ALPHA)),
+            );
+            self.coloured = Some(chains.to_vec());
+        }
+        rec.log(layout::CORES, &cores)?;
+        rec.log(layout::SHELLS, &shells)?;
+
+        if let Some(sample) = &frame.metrics {
+            for metric in METRICS {
+                rec.log(metric.path, &Scalars::new((metric.values)(sample)))?;
+            }
+        }
+        for event in &chain_events {
+            let [r, g, b] = chain_color(Some(event.chain()));
+            let line = TextLog::new(event.to_string())
+                .with_level(TextLogLevel::INFO)
+                .with_color(Color::from_rgb(r, g, b));
+            rec.log(layout::EVENTS, &line)?;
+        }
+        for event in &frame.events {
+            log_event(rec, event)?;
+        }
+        Ok(())
+    }
+}
+
+/// Logs one engine event to the event log.
+pub(crate) fn log_event(rec: &RecordingStream, event: &Event) -> RecordingStreamResult<()> {
+    let level = match event.level {
+        EventLevel::Info => TextLogLevel::INFO,
+        EventLevel::Warn => TextLogLevel::WARN,
+    };
+    rec.log(
+        layout::EVENTS,
+        &TextLog::new(event.text.as_str()).with_level(level),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info() -> RunInfo {
+        RunInfo {
+            label: "06-C05".to_owned(),
+            n_particles: 3,
+            box_length_m: 10e-6,
+            particle_radius_m: 500e-9,
+            core_radius_m: 250e-9,
+            field_direction: [0.0, 0.0, 2.0],
+            parameters_text: "phi = 0.05  # volume fraction\n".to_owned(),
+            dt_s: 1e-9,
+        }
+    }
+
+    #[test]
+    fn the_parameters_document_shows_viewer_units_and_the_listing() {
+        let text = parameters_markdown(&info());
+        assert!(text.starts_with("# Run 06-C05"), "{text}");
+        assert!(text.contains("shell radius 500.0 nm"), "{text}");
+        assert!(text.contains("box edge 10.000 µm"), "{text}");
+        assert!(text.contains("```text\nphi = 0.05  # volume fraction\n```"), "{text}");
+    }
+}

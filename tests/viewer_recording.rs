@@ -151,17 +151,10 @@ fn frame(k: u64) -> Frame {
     }
 }
 
-/// Sends every frame, retrying while the channel is full (the test wants all of them).
+/// Sends every frame; the channel holds them all, so none may be dropped.
 fn send_all(tx: &FrameSender) {
     for k in 0..FRAMES {
-        let frame = frame(k);
-        loop {
-            match tx.try_send(frame.clone()) {
-                SendOutcome::Queued => break,
-                SendOutcome::Dropped => std::thread::sleep(Duration::from_millis(1)),
-                SendOutcome::Disconnected => panic!("the logger hung up at frame {k}"),
-            }
-        }
+        assert_eq!(tx.try_send(frame(k)), SendOutcome::Queued, "frame {k}");
     }
 }
 
@@ -169,7 +162,7 @@ fn send_all(tx: &FrameSender) {
 fn record(args: &ViewerArgs) -> (LoggerReport, Duration) {
     let started = Instant::now();
     let plan = args.sink_plan().expect("valid flags");
-    let (tx, rx) = frame_channel(16);
+    let (tx, rx) = frame_channel(FRAMES as usize);
     let logger = spawn_logger_with_drops(plan, run_info(), rx, tx.dropped_counter())
         .expect("logger starts");
     send_all(&tx);
@@ -227,11 +220,6 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
             "timeline {timeline} missing from rrd stats:\n{stats}"
         );
     }
-    assert!(
-        !stats.contains("log_time:"),
-        "wall-clock log_time should be off:\n{stats}"
-    );
-
     // The blueprint travels in the file and is activated.
     let (ok, print) = rerun(&["rrd", "print"], &file);
     assert!(ok, "rerun rrd print failed:\n{print}");
@@ -240,24 +228,32 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
     assert!(print.contains("Ellipsoids3D:centers"), "{print}");
     assert!(print.contains("Points3D:positions"), "{print}");
 
-    // The event log holds the chain story and the engine's events, in order.
+    // Particle data is on both timelines and on no wall clock (log_time is off).
+    let (_, cores) = rerun(&["rrd", "print", "-vvv", "--entity", "/world/particles/cores"], &file);
+    assert!(cores.contains("index_name: step"), "{cores}");
+    assert!(cores.contains("index_name: sim_time"), "{cores}");
+    assert!(!cores.contains("index_name: log_time"), "{cores}");
+
+    // The event log holds the chain story and the engine's events, each at its step.
     let (ok, events) = rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &file);
     assert!(ok, "{events}");
     let expected = [
-        "field on",
-        "chain #1 formed (2 particles)",
-        "chain #2 formed (2 particles)",
-        "chain #2 broke into #2 (4) + #3 (4)",
-        "EDL on: surface charge 10 mC/m2",
-        "run ended: 48 frames logged, none dropped",
+        (0, "field on"),
+        (6_000, "chain #1 formed (2 particles)"),
+        (16_000, "chain #2 formed (2 particles)"),
+        (40_000, "chain #2 broke into #2 (4) + #3 (4)"),
+        (40_000, "EDL on: surface charge 10 mC/m2"),
+        (47_000, "run ended: 48 frames logged, none dropped"),
     ];
-    let mut from = 0;
-    for line in expected {
-        let at = events[from..]
-            .find(line)
-            .unwrap_or_else(|| panic!("event {line:?} missing or out of order in:\n{events}"));
-        from += at + line.len();
+    for (step, text) in expected {
+        let step_cell = format!("┆ {step} ");
+        assert!(
+            events.lines().any(|l| l.contains(text) && l.contains(&step_cell)),
+            "event {text:?} at step {step} missing from:\n{events}"
+        );
     }
+    let chain_events = events.matches("chain #").count();
+    assert_eq!(chain_events, 3, "exactly the three chain events:\n{events}");
 }
 
 #[test]

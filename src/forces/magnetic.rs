@@ -90,14 +90,11 @@ pub fn add_all_pair_forces(
 /// instead of a rounding call.
 #[inline(always)]
 pub fn wrapped_minimum_image(d: DVec3, half: f64, l: f64) -> DVec3 {
+    // Written as selects so the compiler emits branch-free code.
     let fold = |c: f64| {
-        if c > half {
-            c - l
-        } else if c < -half {
-            c + l
-        } else {
-            c
-        }
+        let up = if c > half { l } else { 0.0 };
+        let down = if c < -half { l } else { 0.0 };
+        c - up + down
     };
     DVec3::new(fold(d.x), fold(d.y), fold(d.z))
 }

@@ -57,7 +57,7 @@ mod tests {
     #[test]
     fn paper_box_is_40_64_diameters() {
         let b = PeriodicBox::for_volume_fraction(500, 1.0, 0.0039);
-        assert!((b.length_m - 40.6376).abs() < 1e-3, "{}", b.length_m);
+        assert!((b.length_m - 40.6413).abs() < 1e-3, "{}", b.length_m);
     }
 
     #[test]

@@ -278,7 +278,8 @@ pub fn chain_color(chain: Option<ChainId>) -> [u8; 3] {
     match chain {
         None => SINGLET_COLOR,
         Some(ChainId(id)) => {
-            let hue = (0.05 + f64::from(id) * GOLDEN_RATIO_CONJUGATE).fract();
+            // Offset so chain #1 is orange, away from the viewer's blue selection highlight.
+            let hue = (0.46 + f64::from(id) * GOLDEN_RATIO_CONJUGATE).fract();
             hsv_to_rgb(hue, 0.75, 0.95)
         }
     }

@@ -25,9 +25,10 @@
 //! **Timelines**: `step` (sequence, the engine's step index) and `sim_time` (duration, simulated
 //! seconds). Wall-clock `log_time` is turned off so a recording is reproducible.
 
+use rerun::blueprint::components::{PanelState, PlayState};
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Grid, Horizontal, Spatial3DView, Tabs, TextDocumentView,
-    TextLogView, TimePanel, TimeSeriesView, Vertical,
+    Blueprint, BlueprintPanel, ContainerLike, Grid, Horizontal, SelectionPanel, Spatial3DView,
+    Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
 use super::frame::MetricsSample;
@@ -139,7 +140,8 @@ pub const METRICS: &[MetricSeries] = &[
 const FRAMES_DROPPED_PLOT: &str = "Frames dropped";
 
 /// The default layout: the 3D scene large on the left, the metric plots in a grid beside it, the
-/// event log (with the parameters in a second tab) below; the time panel on `sim_time`.
+/// event log (with the parameters in a second tab) below. The side panels and the time panel
+/// start collapsed to leave the room to the data; time follows the newest frame on `sim_time`.
 pub fn default_blueprint() -> Blueprint {
     let scene = Spatial3DView::new("Particles").with_origin(format!("/{WORLD}"));
     let plots = Grid::new(metric_views()).with_grid_columns(2);
@@ -153,7 +155,14 @@ pub fn default_blueprint() -> Blueprint {
             .into(),
     ]);
     let root = Vertical::new([top.into(), bottom.into()]).with_row_shares([3.0, 1.0]);
-    Blueprint::new(root).with_time_panel(TimePanel::new().with_timeline(SIM_TIME_TIMELINE))
+    let time = TimePanel::new()
+        .with_timeline(SIM_TIME_TIMELINE)
+        .with_play_state(PlayState::Following)
+        .with_state(PanelState::Collapsed);
+    Blueprint::new(root)
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+        .with_time_panel(time)
 }
 
 /// One time-series view per distinct plot title, holding the entities with that title.

@@ -20,6 +20,11 @@ use super::layout::{self, METRICS, SHELL_ALPHA, to_viewer_length};
 const BOX_COLOR: [u8; 3] = [170, 170, 170];
 /// Colour of the field arrow (sRGB).
 const FIELD_COLOR: [u8; 3] = [240, 200, 40];
+/// Text colour of informational engine events (every log line gets an explicit colour, so none
+/// borrows the colour of a chain event).
+const INFO_TEXT_COLOR: [u8; 3] = [215, 215, 215];
+/// Text colour of warnings.
+const WARN_TEXT_COLOR: [u8; 3] = [255, 170, 60];
 
 /// Logs everything that is the same for the whole run, as static data.
 pub(crate) fn log_statics(rec: &RecordingStream, info: &RunInfo) -> RecordingStreamResult<()> {
@@ -156,14 +161,14 @@ impl SceneLogger {
 
 /// Logs one engine event to the event log.
 pub(crate) fn log_event(rec: &RecordingStream, event: &Event) -> RecordingStreamResult<()> {
-    let level = match event.level {
-        EventLevel::Info => TextLogLevel::INFO,
-        EventLevel::Warn => TextLogLevel::WARN,
+    let (level, [r, g, b]) = match event.level {
+        EventLevel::Info => (TextLogLevel::INFO, INFO_TEXT_COLOR),
+        EventLevel::Warn => (TextLogLevel::WARN, WARN_TEXT_COLOR),
     };
-    rec.log(
-        layout::EVENTS,
-        &TextLog::new(event.text.as_str()).with_level(level),
-    )
+    let line = TextLog::new(event.text.as_str())
+        .with_level(level)
+        .with_color(Color::from_rgb(r, g, b));
+    rec.log(layout::EVENTS, &line)
 }
 
 #[cfg(test)]

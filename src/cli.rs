@@ -34,6 +34,10 @@ pub struct Cli {
     #[arg(long, value_name = "N")]
     pub seed: Option<String>,
 
+    /// Run exactly this many steps of the case's time step (overrides the duration).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub steps: Option<u64>,
+
     /// Write one CSV row of metrics per sample interval to this file.
     #[arg(long, value_name = "FILE.csv")]
     pub metrics: Option<PathBuf>,
@@ -48,16 +52,17 @@ pub struct Cli {
 }
 
 impl Cli {
-    /// All `key=value` assignments, in the order they apply (--duration and --seed first).
-    pub fn assignments(&self) -> Vec<String> {
+    /// All `(option, key=value)` assignments, in the order they apply (--duration and --seed
+    /// first).
+    pub fn assignments(&self) -> Vec<(&'static str, String)> {
         let mut out = Vec::new();
         if let Some(d) = &self.duration {
-            out.push(format!("duration_s={d}"));
+            out.push(("--duration", format!("duration_s={d}")));
         }
         if let Some(s) = &self.seed {
-            out.push(format!("seed={s}"));
+            out.push(("--seed", format!("seed={s}")));
         }
-        out.extend(self.set.iter().cloned());
+        out.extend(self.set.iter().map(|a| ("--set", a.clone())));
         out
     }
 }

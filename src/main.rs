@@ -53,6 +53,14 @@ fn main() -> ExitCode {
         Err(e) => return input_error(InputError::new(&preset.source, e.to_string())),
     };
 
+    if let Some(steps) = cli.steps {
+        let duration_s = steps as f64 * sim.dt_s();
+        sim.change_parameters(|p| {
+            p.duration_s = duration_s;
+            p.sample_interval_s = p.sample_interval_s.min(duration_s);
+        });
+    }
+
     let stop_signal = Arc::new(AtomicUsize::new(0));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         // The handler only stores the signal number; the simulation thread reads it every step.
@@ -65,7 +73,7 @@ fn main() -> ExitCode {
         .viewer
         .frame_every
         .or((preset.params.frame_interval_s > 0.0).then_some(preset.params.frame_interval_s))
-        .unwrap_or_else(|| run::default_frame_interval_s(preset.params.duration_s));
+        .unwrap_or_else(|| run::default_frame_interval_s(sim.params().duration_s));
     let info = run_info(&preset, &sim);
     let (frames, logger) = if plan.is_headless() {
         (None, None)
@@ -140,8 +148,8 @@ fn main() -> ExitCode {
 
 fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
     let mut preset = presets::load(&cli.preset)?;
-    for a in cli.assignments() {
-        presets::apply_set(&mut preset, &a)?;
+    for (option, a) in cli.assignments() {
+        presets::apply_assignment(&mut preset, &a, option)?;
     }
     Ok(preset)
 }

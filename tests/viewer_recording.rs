@@ -11,12 +11,12 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use coreshell_view::viewer::{
-    Event, EventLevel, Frame, FrameSender, LoggerReport, MetricsSample, RunInfo, SendOutcome,
-    ViewerArgs, frame_channel, spawn_logger_with_drops,
+    ChainId, Event, EventLevel, Frame, FrameSender, LoggerReport, MetricsSample, RunInfo,
+    SendOutcome, ViewerArgs, chain_color, frame_channel, spawn_logger_with_drops,
 };
 
 const N: usize = 24;
-const BOX_M: f64 = 10e-6;
+const BOX_M: f64 = 16e-6;
 const RADIUS_M: f64 = 0.5e-6;
 const FRAMES: u64 = 48;
 
@@ -74,7 +74,7 @@ fn run_info() -> RunInfo {
         particle_radius_m: RADIUS_M,
         core_radius_m: 0.3e-6,
         field_direction: [0.0, 0.0, 1.0],
-        parameters_text: "n_particles = 24\nbox_length_m = 1e-5  # m\n".to_owned(),
+        parameters_text: "n_particles = 24\nbox_length_m = 1.6e-5  # m\n".to_owned(),
         dt_s: 1e-6,
     }
 }
@@ -83,39 +83,12 @@ fn run_info() -> RunInfo {
 /// chain B (12..20) from frame 13; from frame 40 chain B is broken in two halves. Cluster
 /// labels change every frame, as the engine's would.
 fn frame(k: u64) -> Frame {
-    let l = BOX_M as f32;
-    let d = 2.0 * RADIUS_M as f32;
-    let mut positions = Vec::with_capacity(N);
-    let mut cluster_of = vec![None; N];
     let joined_a = (k / 3).min(12) as usize;
     let joined_b = (k.saturating_sub(10) / 3).min(8) as usize;
-    let broken = k >= 40;
-    let relabel = (k % 5) as u32 * 10;
-    for i in 0..N {
-        // A scattered position for free particles (a fixed pseudo-random walk per particle).
-        let h = (i as u64 * 2_654_435_761 + k * 40_503) % 1_000_003;
-        let free = [
-            (i as f32 * 0.37 + 0.05).fract() * l,
-            ((h as f32 / 1_000_003.0) * 0.2 + i as f32 * 0.61).fract() * l,
-            (i as f32 * 0.73 + 0.11).fract() * l,
-        ];
-        let p = if i < joined_a {
-            cluster_of[i] = Some(relabel + 1);
-            [0.3 * l, 0.5 * l, 0.1 * l + i as f32 * d]
-        } else if (12..12 + joined_b).contains(&i) {
-            let j = i - 12;
-            let second_half = broken && j >= 4;
-            cluster_of[i] = Some(relabel + if second_half { 3 } else { 2 });
-            let gap = if second_half { d } else { 0.0 };
-            [0.7 * l, 0.5 * l, 0.1 * l + j as f32 * d + gap]
-        } else {
-            free
-        };
-        positions.push(p);
-    }
+    let (positions, cluster_of) = (0..N).map(|i| particle(i, k, joined_a, joined_b)).unzip();
     // A "chain" of one particle (frames 3 to 5) is a singlet to the tracker.
     let in_chains = joined_a + joined_b;
-    let metrics = (k % 2 == 0).then(|| MetricsSample {
+    let metrics = k.is_multiple_of(2).then(|| MetricsSample {
         singlet_ratio: (N - in_chains) as f64 / N as f64,
         coordination_number: 2.0 * in_chains as f64 / N as f64,
         largest_fragment_ratio: joined_a.max(1) as f64 / N as f64,
@@ -151,6 +124,38 @@ fn frame(k: u64) -> Frame {
     }
 }
 
+/// Position (m) and cluster label of particle `i` in frame `k`, with `joined_a` and `joined_b`
+/// particles in the two chains.
+fn particle(i: usize, k: u64, joined_a: usize, joined_b: usize) -> ([f32; 3], Option<u32>) {
+    let l = BOX_M as f32;
+    let d = 2.0 * RADIUS_M as f32;
+    let relabel = (k % 5) as u32 * 10;
+    if i < joined_a {
+        return (
+            [0.3 * l, 0.5 * l, 0.1 * l + i as f32 * d],
+            Some(relabel + 1),
+        );
+    }
+    if (12..12 + joined_b).contains(&i) {
+        let j = i - 12;
+        let second_half = k >= 40 && j >= 4;
+        let gap = if second_half { d } else { 0.0 };
+        let label = relabel + if second_half { 3 } else { 2 };
+        return (
+            [0.7 * l, 0.5 * l, 0.1 * l + j as f32 * d + gap],
+            Some(label),
+        );
+    }
+    // A free particle jitters around a fixed spot.
+    let h = (i as u64 * 2_654_435_761 + k * 40_503) % 1_000_003;
+    let free = [
+        (i as f32 * 0.37 + 0.05).fract() * l,
+        ((h as f32 / 1_000_003.0) * 0.02 + i as f32 * 0.61).fract() * l,
+        (i as f32 * 0.73 + 0.11).fract() * l,
+    ];
+    (free, None)
+}
+
 /// Sends every frame; the channel holds them all, so none may be dropped.
 fn send_all(tx: &FrameSender) {
     for k in 0..FRAMES {
@@ -163,8 +168,8 @@ fn record(args: &ViewerArgs) -> (LoggerReport, Duration) {
     let started = Instant::now();
     let plan = args.sink_plan().expect("valid flags");
     let (tx, rx) = frame_channel(FRAMES as usize);
-    let logger = spawn_logger_with_drops(plan, run_info(), rx, tx.dropped_counter())
-        .expect("logger starts");
+    let logger =
+        spawn_logger_with_drops(plan, run_info(), rx, tx.dropped_counter()).expect("logger starts");
     send_all(&tx);
     drop(tx);
     let report = logger.join().expect("logger thread does not panic");
@@ -210,13 +215,17 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
         "/metrics/frames_dropped",
     ] {
         assert!(
-            stats.lines().any(|line| line.trim_start().starts_with(&format!("{entity}:"))),
+            stats
+                .lines()
+                .any(|line| line.trim_start().starts_with(&format!("{entity}:"))),
             "entity {entity} missing from rrd stats:\n{stats}"
         );
     }
     for timeline in ["step", "sim_time"] {
         assert!(
-            stats.lines().any(|line| line.trim_start().starts_with(&format!("{timeline}:"))),
+            stats
+                .lines()
+                .any(|line| line.trim_start().starts_with(&format!("{timeline}:"))),
             "timeline {timeline} missing from rrd stats:\n{stats}"
         );
     }
@@ -229,7 +238,10 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
     assert!(print.contains("Points3D:positions"), "{print}");
 
     // Particle data is on both timelines and on no wall clock (log_time is off).
-    let (_, cores) = rerun(&["rrd", "print", "-vvv", "--entity", "/world/particles/cores"], &file);
+    let (_, cores) = rerun(
+        &["rrd", "print", "-vvv", "--entity", "/world/particles/cores"],
+        &file,
+    );
     assert!(cores.contains("index_name: step"), "{cores}");
     assert!(cores.contains("index_name: sim_time"), "{cores}");
     assert!(!cores.contains("index_name: log_time"), "{cores}");
@@ -248,7 +260,9 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
     for (step, text) in expected {
         let step_cell = format!("┆ {step} ");
         assert!(
-            events.lines().any(|l| l.contains(text) && l.contains(&step_cell)),
+            events
+                .lines()
+                .any(|l| l.contains(text) && l.contains(&step_cell)),
             "event {text:?} at step {step} missing from:\n{events}"
         );
     }
@@ -308,9 +322,16 @@ fn the_channel_drops_frames_under_a_slow_logger_without_blocking_the_simulation(
 
     // Blocking on the 20 ms consumer would take 400 x 20 ms = 8 s.
     assert!(producer_time < Duration::from_secs(1), "{producer_time:?}");
-    assert!(slowest < Duration::from_millis(50), "one send took {slowest:?}");
+    assert!(
+        slowest < Duration::from_millis(50),
+        "one send took {slowest:?}"
+    );
     assert!(dropped > 300, "only {dropped} of {sends} dropped");
-    assert_eq!(received + dropped, sends, "every frame is either delivered or counted");
+    assert_eq!(
+        received + dropped,
+        sends,
+        "every frame is either delivered or counted"
+    );
 }
 
 #[test]
@@ -332,7 +353,16 @@ fn dropped_frames_are_recorded_in_the_file() {
     assert_verifies(&file);
     let (_, events) = rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &file);
     assert!(events.contains("2 frames logged, 3 dropped"), "{events}");
-    let (_, drops) = rerun(&["rrd", "print", "-vvv", "--entity", "/metrics/frames_dropped"], &file);
+    let (_, drops) = rerun(
+        &[
+            "rrd",
+            "print",
+            "-vvv",
+            "--entity",
+            "/metrics/frames_dropped",
+        ],
+        &file,
+    );
     assert!(drops.contains("[3.0]"), "{drops}");
 }
 
@@ -378,29 +408,112 @@ fn the_real_viewer_renders_the_recording_headless() {
         String::from_utf8_lossy(&output.stderr)
     );
 
-    let decoder = png::Decoder::new(std::io::BufReader::new(
-        std::fs::File::open(&png_path).unwrap(),
-    ));
-    let mut reader = decoder.read_info().expect("a PNG");
-    let mut pixels = vec![0; reader.output_buffer_size().expect("image size fits in memory")];
-    let info = reader.next_frame(&mut pixels).expect("PNG data decodes");
-    let bytes_per_pixel = info.color_type.samples();
-    let pixels = &pixels[..info.buffer_size()];
+    let image = decode_rgb(&png_path);
     let mut counts = std::collections::HashMap::new();
-    for px in pixels.chunks_exact(bytes_per_pixel) {
-        *counts.entry(&px[..3.min(bytes_per_pixel)]).or_insert(0usize) += 1;
+    for px in &image.pixels {
+        *counts.entry(*px).or_insert(0usize) += 1;
     }
-    let total = pixels.len() / bytes_per_pixel;
+    let total = image.pixels.len();
     let most_common = counts.values().copied().max().unwrap_or(0);
     assert!(
         counts.len() > 500,
         "only {} distinct colours in a {}x{} screenshot",
         counts.len(),
-        info.width,
-        info.height
+        image.width,
+        image.height
     );
     assert!(
         most_common * 10 < total * 9,
         "one colour covers {most_common} of {total} pixels"
     );
+
+    // The particles themselves: chain #1 (12 shaded spheres) in its colour inside the 3D view,
+    // which the default blueprint puts in the left 55 % of the window, below the top bar.
+    let target = hue(chain_color(Some(ChainId(1))));
+    let in_scene = image.count_in(0.0..0.55, 0.08..0.70, |px| {
+        let (h, s, v) = hsv(px);
+        s > 0.5 && v > 0.4 && (h - target).abs() < 0.03
+    });
+    let scene_area = image.width as usize * image.height as usize / 3;
+    assert!(
+        in_scene > scene_area / 400,
+        "chain #1's colour covers only {in_scene} pixels of the 3D view: were the particles drawn?"
+    );
+}
+
+/// A decoded screenshot, 8-bit RGB.
+struct Rgb {
+    width: u32,
+    height: u32,
+    pixels: Vec<[u8; 3]>,
+}
+
+impl Rgb {
+    /// Pixels matching `keep` in the window region given as fractions of width and height.
+    fn count_in(
+        &self,
+        x: std::ops::Range<f64>,
+        y: std::ops::Range<f64>,
+        keep: impl Fn([u8; 3]) -> bool,
+    ) -> usize {
+        let (w, h) = (f64::from(self.width), f64::from(self.height));
+        let columns = (x.start * w) as usize..(x.end * w) as usize;
+        let rows = (y.start * h) as usize..(y.end * h) as usize;
+        rows.flat_map(|row| {
+            let start = row * self.width as usize;
+            self.pixels[start + columns.start..start + columns.end].iter()
+        })
+        .filter(|&&px| keep(px))
+        .count()
+    }
+}
+
+fn decode_rgb(path: &Path) -> Rgb {
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let mut decoder = png::Decoder::new(file);
+    decoder.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
+    let mut reader = decoder.read_info().expect("a PNG");
+    let size = reader
+        .output_buffer_size()
+        .expect("image size fits in memory");
+    let mut buffer = vec![0; size];
+    let info = reader.next_frame(&mut buffer).expect("PNG data decodes");
+    let samples = info.color_type.samples();
+    assert!(
+        samples >= 3,
+        "expected a colour screenshot, got {:?}",
+        info.color_type
+    );
+    let pixels = buffer[..info.buffer_size()]
+        .chunks_exact(samples)
+        .map(|px| [px[0], px[1], px[2]])
+        .collect();
+    Rgb {
+        width: info.width,
+        height: info.height,
+        pixels,
+    }
+}
+
+/// Hue, saturation and value of an sRGB colour, each in [0, 1].
+fn hsv([r, g, b]: [u8; 3]) -> (f64, f64, f64) {
+    let [r, g, b] = [r, g, b].map(|c| f64::from(c) / 255.0);
+    let max = r.max(g).max(b);
+    let min = r.min(g).min(b);
+    let delta = max - min;
+    let hue = if delta == 0.0 {
+        0.0
+    } else if max == r {
+        ((g - b) / delta).rem_euclid(6.0) / 6.0
+    } else if max == g {
+        ((b - r) / delta + 2.0) / 6.0
+    } else {
+        ((r - g) / delta + 4.0) / 6.0
+    };
+    let saturation = if max == 0.0 { 0.0 } else { delta / max };
+    (hue, saturation, max)
+}
+
+fn hue(rgb: [u8; 3]) -> f64 {
+    hsv(rgb).0
 }

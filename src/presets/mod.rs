@@ -192,7 +192,11 @@ pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError>
 
 /// Applies one `--set key=value` to a preset and re-checks it.
 pub fn apply_set(preset: &mut Preset, assignment: &str) -> Result<(), InputError> {
-    let source = "--set";
+    apply_assignment(preset, assignment, "--set")
+}
+
+/// Applies one `key=value` from the command-line option `source` and re-checks the preset.
+pub fn apply_assignment(preset: &mut Preset, assignment: &str, source: &str) -> Result<(), InputError> {
     let (k, v) = assignment.split_once('=').ok_or_else(|| {
         InputError::new(source, format!("'{assignment}': expected key=value, e.g. surface_charge_mC_per_m2=15"))
     })?;
@@ -249,7 +253,7 @@ fn parse_schedule_entry(e: &toml::Value, n: usize, source: &str) -> Result<Sched
     let time_s = match t.get("time_s") {
         Some(toml::Value::Float(x)) if *x >= 0.0 && x.is_finite() => *x,
         Some(toml::Value::Integer(i)) if *i >= 0 => *i as f64,
-        Some(v) => return Err(err(format!("key '{here}.time_s' = {v}: expected a number with 0 <= value s"))),
+        Some(v) => return Err(err(format!("key '{here}.time_s' = {v}: expected a number of seconds >= 0"))),
         None => return Err(err(format!("{here}: missing 'time_s' (when the change applies, s)"))),
     };
     let mut changes = Vec::new();
@@ -324,6 +328,19 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
                 pos.len(),
                 q.n_particles
             ));
+        }
+        let box_dp = (std::f64::consts::PI * q.n_particles as f64 / (6.0 * q.volume_fraction)).cbrt();
+        for i in 0..pos.len() {
+            for j in (i + 1)..pos.len() {
+                let mut d = pos[j] - pos[i];
+                d -= box_dp * (d / box_dp).round();
+                if d.length() < 1.0 {
+                    return err(format!(
+                        "key 'initial.positions_dp': particles {i} and {j} overlap (centres {:.4} d_p apart in the periodic box of {box_dp:.4} d_p; at least 1 is needed)",
+                        d.length()
+                    ));
+                }
+            }
         }
     }
     Ok(())

@@ -291,10 +291,7 @@ mod tests {
         let args = parse(&["--connect", url, "--save", file_arg]).unwrap();
         let plan = args.sink_plan_with_path(None).unwrap();
         assert_eq!(plan.save.as_deref(), Some(file.as_path()));
-        assert_eq!(
-            plan.live,
-            Some(LiveViewer::Connect(url.parse().unwrap()))
-        );
+        assert_eq!(plan.live, Some(LiveViewer::Connect(url.parse().unwrap())));
         assert!(!file.exists(), "validation must not create the file");
     }
 
@@ -429,6 +426,9 @@ mod tests {
             plan.describe(),
             "saving to run.rrd and streaming to a spawned viewer"
         );
-        assert_eq!(SinkPlan::headless().describe(), "headless: nothing is recorded");
+        assert_eq!(
+            SinkPlan::headless().describe(),
+            "headless: nothing is recorded"
+        );
     }
 }

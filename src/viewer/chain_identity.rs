@@ -248,7 +248,8 @@ fn merges_and_formations(clusters: &[Cluster]) -> Vec<ChainEvent> {
                 0 => ChainEvent::Formed { id, size },
                 1 => return None,
                 _ => {
-                    let mut from: Vec<_> = cluster.overlap.iter().map(|(&id, &n)| (id, n)).collect();
+                    let mut from: Vec<_> =
+                        cluster.overlap.iter().map(|(&id, &n)| (id, n)).collect();
                     from.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
                     let from = from.into_iter().map(|(id, _)| id).collect();
                     ChainEvent::Merged {
@@ -310,12 +311,16 @@ mod tests {
     fn labels(pattern: &str) -> Vec<Option<u32>> {
         pattern
             .chars()
-            .map(|c| (c != '.').then(|| c as u32))
+            .map(|c| (c != '.').then_some(c as u32))
             .collect()
     }
 
     fn ids(tracker: &ChainTracker) -> Vec<Option<u32>> {
-        tracker.chain_of().iter().map(|c| c.map(|id| id.0)).collect()
+        tracker
+            .chain_of()
+            .iter()
+            .map(|c| c.map(|id| id.0))
+            .collect()
     }
 
     #[test]
@@ -340,7 +345,10 @@ mod tests {
     fn a_merge_keeps_the_id_of_the_largest_contributor() {
         let mut t = ChainTracker::new();
         t.update(&labels("aa.bbb.."));
-        assert_eq!(ids(&t)[..6], [Some(1), Some(1), None, Some(2), Some(2), Some(2)]);
+        assert_eq!(
+            ids(&t)[..6],
+            [Some(1), Some(1), None, Some(2), Some(2), Some(2)]
+        );
         let events = t.update(&labels("xxxxxx.."));
         assert_eq!(
             events,
@@ -351,7 +359,10 @@ mod tests {
             }]
         );
         assert!(ids(&t)[..6].iter().all(|&id| id == Some(2)));
-        assert_eq!(events[0].to_string(), "chains #2 + #1 merged into #2 (6 particles)");
+        assert_eq!(
+            events[0].to_string(),
+            "chains #2 + #1 merged into #2 (6 particles)"
+        );
     }
 
     #[test]
@@ -367,8 +378,14 @@ mod tests {
                 freed: 1
             }]
         );
-        assert_eq!(ids(&t), [Some(2), Some(2), None, Some(1), Some(1), Some(1), Some(1)]);
-        assert_eq!(events[0].to_string(), "chain #1 broke into #1 (4) + #2 (2), 1 freed");
+        assert_eq!(
+            ids(&t),
+            [Some(2), Some(2), None, Some(1), Some(1), Some(1), Some(1)]
+        );
+        assert_eq!(
+            events[0].to_string(),
+            "chain #1 broke into #1 (4) + #2 (2), 1 freed"
+        );
     }
 
     #[test]
@@ -420,7 +437,18 @@ mod tests {
         let events = t.update(&labels("ccccdd.dee"));
         assert_eq!(
             ids(&t),
-            [Some(1), Some(1), Some(1), Some(1), Some(3), Some(3), None, Some(3), Some(2), Some(2)]
+            [
+                Some(1),
+                Some(1),
+                Some(1),
+                Some(1),
+                Some(3),
+                Some(3),
+                None,
+                Some(3),
+                Some(2),
+                Some(2)
+            ]
         );
         assert_eq!(
             events,
@@ -462,12 +490,21 @@ mod tests {
     fn colours_are_deterministic_distinct_and_never_grey() {
         assert_eq!(chain_color(None), SINGLET_COLOR);
         let colours: Vec<_> = (1..=12).map(|i| chain_color(Some(ChainId(i)))).collect();
-        assert_eq!(colours, (1..=12).map(|i| chain_color(Some(ChainId(i)))).collect::<Vec<_>>());
+        assert_eq!(
+            colours,
+            (1..=12)
+                .map(|i| chain_color(Some(ChainId(i))))
+                .collect::<Vec<_>>()
+        );
         for (i, c) in colours.iter().enumerate() {
             let spread = c.iter().max().unwrap() - c.iter().min().unwrap();
             assert!(spread > 100, "chain {} colour {c:?} is too grey", i + 1);
             for d in &colours[i + 1..] {
-                let dist: i32 = c.iter().zip(d).map(|(&a, &b)| (i32::from(a) - i32::from(b)).abs()).sum();
+                let dist: i32 = c
+                    .iter()
+                    .zip(d)
+                    .map(|(&a, &b)| (i32::from(a) - i32::from(b)).abs())
+                    .sum();
                 assert!(dist > 30, "{c:?} and {d:?} are too close");
             }
         }

@@ -198,7 +198,12 @@ mod tests {
     fn every_metric_has_one_name_per_value_and_a_unique_path() {
         let sample = MetricsSample::default();
         for metric in METRICS {
-            assert_eq!((metric.values)(&sample).len(), metric.names.len(), "{}", metric.path);
+            assert_eq!(
+                (metric.values)(&sample).len(),
+                metric.names.len(),
+                "{}",
+                metric.path
+            );
             assert!(metric.path.starts_with("metrics/"), "{}", metric.path);
             let same_path = METRICS.iter().filter(|m| m.path == metric.path).count();
             assert_eq!(same_path, 1, "{} appears twice", metric.path);
@@ -227,7 +232,11 @@ mod tests {
     fn plots_group_entities_by_title_in_table_order() {
         let views = metric_views();
         let titles: std::collections::BTreeSet<_> = METRICS.iter().map(|m| m.plot).collect();
-        assert_eq!(views.len(), titles.len() + 1, "one view per title plus frames dropped");
+        assert_eq!(
+            views.len(),
+            titles.len() + 1,
+            "one view per title plus frames dropped"
+        );
     }
 
     #[test]

@@ -155,7 +155,9 @@ fn record(
         errors.push(format!("logging the final event: {err}"));
     }
     if let Err(err) = rec.flush_with_timeout(FLUSH_TIMEOUT) {
-        errors.push(format!("flushing the recording (a viewer may be gone): {err}"));
+        errors.push(format!(
+            "flushing the recording (a viewer may be gone): {err}"
+        ));
     }
     // The last strong handle: dropping it drops the file sink, which writes the .rrd footer.
     drop(rec);

@@ -71,7 +71,12 @@ pub(crate) fn log_statics(rec: &RecordingStream, info: &RunInfo) -> RecordingStr
 /// The field direction as an arrow of 0.4 L, starting just outside the box's lower corner.
 fn field_arrow(info: &RunInfo) -> Arrows3D {
     let edge = to_viewer_length(info.box_length_m);
-    let norm = info.field_direction.iter().map(|c| c * c).sum::<f64>().sqrt();
+    let norm = info
+        .field_direction
+        .iter()
+        .map(|c| c * c)
+        .sum::<f64>()
+        .sqrt();
     let unit = if norm > 0.0 {
         info.field_direction.map(|c| (c / norm) as f32)
     } else {
@@ -194,6 +199,9 @@ mod tests {
         assert!(text.starts_with("# Run 06-C05"), "{text}");
         assert!(text.contains("shell radius 500.0 nm"), "{text}");
         assert!(text.contains("box edge 10.000 µm"), "{text}");
-        assert!(text.contains("```text\nphi = 0.05  # volume fraction\n```"), "{text}");
+        assert!(
+            text.contains("```text\nphi = 0.05  # volume fraction\n```"),
+            "{text}"
+        );
     }
 }

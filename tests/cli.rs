@@ -1,0 +1,145 @@
+//! End-to-end runs of the binary: every shipped preset runs, bad input gives its exact message,
+//! exit code 2 and writes nothing, and the metrics CSV has the promised columns.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn binary() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+}
+
+fn run(args: &[&str]) -> Output {
+    binary().args(args).output().expect("run coreshell-view")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn every_shipped_preset_runs_a_few_steps() {
+    let list = run(&["--list-presets"]);
+    assert!(list.status.success());
+    let text = String::from_utf8(list.stdout).unwrap();
+    let names: Vec<&str> = text.lines().skip(1).filter_map(|l| l.split_whitespace().next()).collect();
+    assert!(names.len() >= 38, "{names:?}");
+    for must in ["05-C05", "20-C05", "10-C10", "40-C10", "20-C20", "120-C20", "40-C40", "210-C40", "06-C05", "41-C40", "48-C40", "15-C05", "120-C40"] {
+        assert!(names.contains(&must), "missing preset {must}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for name in names {
+        let csv = dir.path().join(format!("{name}.csv"));
+        let o = run(&["--preset", name, "--headless", "--steps", "3", "-q", "--set", "n_particles=50", "--metrics", csv.to_str().unwrap()]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let rows = std::fs::read_to_string(&csv).unwrap();
+        assert!(rows.lines().count() >= 2, "{name}: {rows}");
+    }
+}
+
+#[test]
+fn list_presets_shows_the_table_2_correction_for_210_c40() {
+    let text = String::from_utf8(run(&["--list-presets"]).stdout).unwrap();
+    let line = text.lines().find(|l| l.starts_with("210-C40")).unwrap();
+    let cols: Vec<&str> = line.split_whitespace().collect();
+    assert_eq!(&cols[1..4], &["21.00", "4.00", "0.810"], "{line}");
+}
+
+#[test]
+fn metrics_csv_has_the_promised_columns_and_finite_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("m.csv");
+    let o = run(&["--preset", "06-C05", "--headless", "--steps", "200", "--set", "sample_interval_s=2e-8", "--metrics", csv.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header = text.lines().next().unwrap();
+    for col in ["time_s", "step", "singlet_ratio", "coordination_number", "largest_fragment_ratio", "min_surface_gap_m", "n_chains", "wall_s"] {
+        assert!(header.split(',').any(|c| c == col), "missing column {col}: {header}");
+    }
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert!(rows.len() >= 4, "{text}");
+    for r in rows {
+        for cell in r.split(',') {
+            assert!(!cell.contains("NaN") && !cell.contains("inf"), "{r}");
+        }
+    }
+    // The summary reports steps, steps/s and the stage times.
+    let err = stderr(&o);
+    for word in ["200 steps", "steps/s", "neighbours", "forces", "integrate", "analysis"] {
+        assert!(err.contains(word), "summary lacks {word}: {err}");
+    }
+}
+
+fn bad_corpus() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir("tests/presets/bad")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn assert_rejected(args: &[&str], expected: &str, dir: &Path) {
+    let csv = dir.join("out.csv");
+    let rrd = dir.join("out.rrd");
+    let mut all: Vec<&str> = args.to_vec();
+    all.extend(["--steps", "2", "--metrics", csv.to_str().unwrap(), "--save", rrd.to_str().unwrap()]);
+    let o = run(&all);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    assert_eq!(stderr(&o).trim_end(), expected.trim_end(), "{args:?}");
+    assert_eq!(stderr(&o).lines().count(), 1, "one line: {}", stderr(&o));
+    assert!(!csv.exists() && !rrd.exists(), "{args:?} left output behind");
+}
+
+#[test]
+fn bad_preset_corpus_gives_exact_messages_and_exit_code_2() {
+    let corpus = bad_corpus();
+    assert!(corpus.len() >= 20, "{}", corpus.len());
+    let dir = tempfile::tempdir().unwrap();
+    for path in corpus {
+        let expected = std::fs::read_to_string(path.with_extension("expected")).unwrap();
+        assert_rejected(&["--preset", path.to_str().unwrap()], &expected, dir.path());
+    }
+}
+
+#[test]
+fn bad_flags_and_paths_are_rejected_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&[&str], &str); 6] = [
+        (&["--preset", "no-such-case"], "error: preset no-such-case: no shipped preset has this name (see --list-presets, or give a path to a .toml file)"),
+        (&["--set", "surface_charge_mC_per_m2=-1"], "error: --set: key 'surface_charge_mC_per_m2' = -1: expected a number with 0 <= value <= 1000 mC/m^2"),
+        (&["--set", "debye_length=3"], "error: --set: key 'debye_length' is not a parameter; did you mean 'debye_length_nm'? (--list-params shows them all)"),
+        (&["--set", "seed"], "error: --set: 'seed': expected key=value, e.g. surface_charge_mC_per_m2=15"),
+        (&["--duration=-1"], "error: --duration: key 'duration_s' = -1: expected a number with 0 < value <= 1000000 s"),
+        (&["--preset", "tests/presets/bad/does-not-exist.toml"], "error: tests/presets/bad/does-not-exist.toml: cannot read the preset file: No such file or directory (os error 2)"),
+    ];
+    for (args, expected) in cases {
+        assert_rejected(args, expected, dir.path());
+    }
+    // An output directory that does not exist.
+    let o = run(&["--headless", "--steps", "2", "--metrics", "/nonexistent-dir/m.csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).trim_end(), "error: /nonexistent-dir/m.csv: the directory /nonexistent-dir does not exist");
+    // clap's own usage errors also exit with 2.
+    assert_eq!(run(&["--no-such-flag"]).status.code(), Some(2));
+    assert_eq!(run(&["--steps", "0"]).status.code(), Some(2));
+}
+
+#[test]
+fn blow_up_is_reported_with_step_particle_and_quantity_and_exit_code_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("m.csv");
+    // A time step 40x the contact limit lets a magnetically pulled pair overshoot into overlap.
+    let o = run(&[
+        "--preset", "tests/presets/two-touching.toml", "--headless", "--set", "time_step_s=2e-7",
+        "--set", "integrator=euler", "--set", "duration_s=1e-4", "--set", "sample_interval_s=2e-7",
+        "--metrics", csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let err = stderr(&o);
+    let line = err.lines().find(|l| l.starts_with("error: numerical blow-up")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains("at step ") && line.contains("particle ") && line.contains("(t = "), "{line}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.lines().count() >= 2, "rows written before the blow-up are kept: {text}");
+    assert!(!text.contains("NaN") && !text.to_lowercase().contains("inf"), "{text}");
+}

@@ -6,7 +6,7 @@
 
 use crate::analysis::{Analysis, AnalysisCriteria, analyse};
 use crate::forces::brownian::NoiseSource;
-use crate::forces::{ForceField, ForceReport};
+use crate::forces::{FarFieldCache, ForceField, ForceReport};
 use crate::initial::{PlacementError, random_positions_dp};
 use crate::integrate::guard::{BlowUp, Guard};
 use crate::integrate::timestep::TimeScales;
@@ -43,6 +43,7 @@ pub struct Simulation {
     state: Particles,
     nlist: NeighbourList,
     force_n: Vec<DVec3>,
+    far_field: FarFieldCache,
     previous_m: Vec<DVec3>,
     noise: NoiseSource,
     report: ForceReport,
@@ -96,6 +97,7 @@ impl Simulation {
             bx,
             state,
             force_n: vec![DVec3::ZERO; n],
+            far_field: FarFieldCache::default(),
             previous_m: vec![DVec3::ZERO; n],
             report: ForceReport::default(),
             step: 0,
@@ -134,9 +136,10 @@ impl Simulation {
         let cutoff = self.field.short_range_m().max(self.criteria.required_cutoff_m());
         self.nlist = NeighbourList::new(cutoff, skin_m);
         self.nlist.rebuild(&self.state.position_m, &self.bx);
+        self.far_field.invalidate();
         self.report =
             self.field
-                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.force_n);
+                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.far_field, &mut self.force_n);
     }
 
     /// Changes parameters between steps (schedules, live controls) and re-derives the constants,
@@ -164,7 +167,7 @@ impl Simulation {
         let t2 = Instant::now();
         self.report =
             self.field
-                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.force_n);
+                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.far_field, &mut self.force_n);
         let t3 = Instant::now();
         self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;
@@ -228,9 +231,10 @@ impl Simulation {
     /// Recomputes forces and neighbours after the state was edited through [`Self::state_mut`].
     pub fn refresh(&mut self) {
         self.nlist.rebuild(&self.state.position_m, &self.bx);
+        self.far_field.invalidate();
         self.report =
             self.field
-                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.force_n);
+                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.far_field, &mut self.force_n);
     }
     /// The neighbour list.
     pub fn neighbours(&self) -> &NeighbourList {

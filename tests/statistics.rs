@@ -208,7 +208,6 @@ fn b1_overdamped_free_diffusion_msd_is_6_d_t() {
     let mut step_sum = 0.0;
     let mut start = unwrapped(&sim);
     let mut last = start.clone();
-    let t_start = sim.time_s();
     for _ in 0..windows {
         let t0 = sim.time_s();
         for _ in 0..steps {
@@ -231,7 +230,6 @@ fn b1_overdamped_free_diffusion_msd_is_6_d_t() {
             / (6.0 * ph.diff * t);
         start = last.clone();
     }
-    let _ = t_start;
     let ratio = window_sum / (n * windows) as f64;
     let sigma = REL_SD_SQUARED_DISPLACEMENT / ((n * windows) as f64).sqrt();
     let step_ratio = step_sum / (n * windows * steps) as f64 / (6.0 * ph.diff * dt);
@@ -305,6 +303,64 @@ fn b1_langevin_free_diffusion_msd_follows_the_inertial_formula() {
         );
     }
     eprintln!("B1 langevin: {:.1?}", started.elapsed());
+}
+
+/// B1 with the engine's automatic step (time_step_s = 0), overdamped, contact and magnetism off:
+/// the natural way to run the free-diffusion check. The run must not trip the stability guard,
+/// and MSD / 6Dt = 1 over 20 windows of 100 steps (notes B1: relative sigma = 0.0365 / sqrt(20),
+/// tolerance 4 sigma = 3.3 %). A guard trip here means the automatic step and the guard disagree:
+/// the free-diffusion step of `integrate::timestep` makes the rms 3-D displacement per step 1 %
+/// of d_p, while the guard stops a run at 2.5 % of d_p (0.25 x the 0.1 d_p skin), i.e. 4.33
+/// sigma per component: P(trip per particle-step) = 3.1e-4, about 14 % per step for N = 500.
+#[test]
+fn b1_overdamped_free_diffusion_runs_at_the_automatic_time_step() {
+    let started = Instant::now();
+    let p = free_brownian(IntegratorKind::Overdamped, 0.0, 13);
+    let ph = phys(&p);
+    let mut sim = Simulation::new(p, None).expect("placement");
+    let dt = sim.dt_s();
+    let guard_m = 0.25 * 0.1 * ph.d;
+    let rms_step_m = (6.0 * ph.diff * dt).sqrt();
+    eprintln!(
+        "B1 automatic step: dt = {dt:.3e} s, rms 3-D step {:.4} d_p, guard {:.4} d_p",
+        rms_step_m / ph.d,
+        guard_m / ph.d
+    );
+    let n = sim.state().len();
+    let (windows, steps) = (20usize, 100usize);
+    let mut sum = 0.0;
+    let mut start = unwrapped(&sim);
+    for w in 0..windows {
+        let t0 = sim.time_s();
+        for s in 0..steps {
+            if let Err(e) = sim.step() {
+                panic!(
+                    "automatic step dt = {dt:.3e} s (rms 3-D step {:.4} d_p vs guard {:.4} d_p) \
+                     tripped the guard after {} steps: {e}",
+                    rms_step_m / ph.d,
+                    guard_m / ph.d,
+                    w * steps + s
+                );
+            }
+        }
+        let now = unwrapped(&sim);
+        let t = sim.time_s() - t0;
+        sum += now
+            .iter()
+            .zip(&start)
+            .map(|(a, b)| (*a - *b).length_squared())
+            .sum::<f64>()
+            / (6.0 * ph.diff * t);
+        start = now;
+    }
+    let ratio = sum / (n * windows) as f64;
+    let sigma = REL_SD_SQUARED_DISPLACEMENT / ((n * windows) as f64).sqrt();
+    eprintln!(
+        "B1 automatic step: MSD/6Dt = {ratio:.4} (4 sigma {:.4}); {:.1?}",
+        4.0 * sigma,
+        started.elapsed()
+    );
+    assert!((ratio - 1.0).abs() < 4.0 * sigma, "MSD/6Dt = {ratio}");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1052,19 +1108,4 @@ fn e3_hertz_collision_converges_at_order_2_for_velocity_verlet() {
     );
     assert!((slope_t - 2.0).abs() < 0.15, "t_c slope {slope_t}");
     assert!((slope_d - 2.0).abs() < 0.15, "delta_max slope {slope_d}");
-}
-
-#[test]
-fn scratch_auto_dt() {
-    for (kind, contact) in [(IntegratorKind::Overdamped, false), (IntegratorKind::Overdamped, true), (IntegratorKind::Langevin, false), (IntegratorKind::Langevin, true), (IntegratorKind::Euler, false)] {
-        for seed in 1..4 {
-            let p = Parameters { contact_force: contact, ..free_brownian(kind, 0.0, seed) };
-            let mut sim = Simulation::new(p, None).unwrap();
-            let dt = sim.dt_s();
-            let mut res = Ok(());
-            let mut steps = 0;
-            for _ in 0..2000 { res = sim.step(); steps += 1; if res.is_err() { break; } }
-            eprintln!("{} contact {contact} seed {seed}: dt {dt:e} steps {steps} {:?}", kind.name(), res.err().map(|e| e.to_string()));
-        }
-    }
 }

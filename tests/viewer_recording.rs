@@ -280,6 +280,7 @@ fn a_dead_connect_address_neither_stalls_nor_breaks_save() {
         ..ViewerArgs::default()
     };
     let (report, took) = record(&args);
+    eprintln!("dead viewer: {took:?}, reported {:?}", report.errors);
     assert!(
         took < Duration::from_secs(30),
         "shutting down with a dead viewer took {took:?}"
@@ -293,6 +294,97 @@ fn a_dead_connect_address_neither_stalls_nor_breaks_save() {
     assert_verifies(&file);
     let (_, stats) = rerun(&["rrd", "stats"], &file);
     assert!(stats.contains("/world/particles/cores:"), "{stats}");
+}
+
+/// A `rerun --serve-grpc` server in its own process group (the pip `rerun` is a Python wrapper
+/// around the real binary), killed with the whole group when dropped.
+#[cfg(unix)]
+struct GrpcServer {
+    child: std::process::Child,
+    port: u16,
+}
+
+#[cfg(unix)]
+impl GrpcServer {
+    fn start() -> Self {
+        use std::os::unix::process::CommandExt as _;
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|listener| listener.local_addr())
+            .expect("a free port")
+            .port();
+        let child = Command::new(rerun_bin())
+            .args(["--serve-grpc", "--port", &port.to_string()])
+            .env("RERUN_ANALYTICS", "false")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .process_group(0)
+            .spawn()
+            .expect("rerun --serve-grpc starts");
+        let server = Self { child, port };
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(
+                Instant::now() < deadline,
+                "rerun --serve-grpc never listened on {port}"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        server
+    }
+
+    fn url(&self) -> String {
+        format!("rerun+http://127.0.0.1:{}/proxy", self.port)
+    }
+
+    /// SIGKILL to the server's process group (wrapper and viewer binary alike).
+    fn kill(&mut self) {
+        let group = format!("-{}", self.child.id());
+        let _ = Command::new("kill").args(["-KILL", "--", &group]).status();
+        let _ = self.child.wait();
+    }
+}
+
+#[cfg(unix)]
+impl Drop for GrpcServer {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn a_viewer_killed_mid_run_neither_stops_the_run_nor_harms_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("killed-viewer.rrd");
+    let mut server = GrpcServer::start();
+    let args = ViewerArgs {
+        save: Some(file.clone()),
+        connect: Some(server.url()),
+        ..ViewerArgs::default()
+    };
+    let started = Instant::now();
+    let (tx, rx) = frame_channel(FRAMES as usize);
+    let plan = args.sink_plan().unwrap();
+    let logger = spawn_logger_with_drops(plan, run_info(), rx, tx.dropped_counter()).unwrap();
+    for k in 0..FRAMES / 2 {
+        assert_eq!(tx.try_send(frame(k)), SendOutcome::Queued);
+    }
+    std::thread::sleep(Duration::from_millis(500)); // let the first half reach the server
+    server.kill();
+    for k in FRAMES / 2..FRAMES {
+        assert_eq!(tx.try_send(frame(k)), SendOutcome::Queued);
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    drop(tx);
+    let report = logger.join().expect("logger thread does not panic");
+    let took = started.elapsed();
+    eprintln!("killed viewer: {took:?}, reported {:?}", report.errors);
+
+    assert!(took < Duration::from_secs(30), "the run took {took:?}");
+    assert_eq!(report.frames_logged, FRAMES, "{:?}", report.errors);
+    assert_verifies(&file);
+    let (_, events) = rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &file);
+    assert!(events.contains("run ended: 48 frames logged"), "{events}");
 }
 
 #[test]

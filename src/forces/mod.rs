@@ -8,13 +8,48 @@
 
 pub mod brownian;
 pub mod contact;
+pub mod dipole_split;
 pub mod drag;
 pub mod edl;
 pub mod magnetic;
 
 use crate::model::{PairConstants, Parameters, PeriodicBox, Species};
 use crate::neighbours::NeighbourList;
+use dipole_split::Switch;
 use glam::DVec3;
+
+/// How the dipole sum is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DipoleSum {
+    /// All pairs every step, minimum image, with an optional spherical cut-off (m).
+    Direct {
+        /// Cut-off distance, m (None: all pairs).
+        cutoff_m: Option<f64>,
+    },
+    /// Multiple time stepping: near part every step over the Verlet list, far part every
+    /// `far_every_steps` steps over all pairs ([`dipole_split`]).
+    Split {
+        /// The near/far switch.
+        switch: Switch,
+        /// Steps between far-field updates.
+        far_every_steps: u32,
+    },
+}
+
+/// The far-field forces of a [`DipoleSum::Split`], kept between updates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FarFieldCache {
+    force_n: Vec<DVec3>,
+    age_steps: u32,
+    valid: bool,
+}
+
+impl FarFieldCache {
+    /// Forgets the cached far field (after a change of parameters or of positions by hand).
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+}
 
 /// Which position-dependent forces act, with their pair constants.
 #[derive(Clone, Debug, PartialEq)]
@@ -27,8 +62,8 @@ pub struct ForceField {
     pub edl: bool,
     /// Dipole-dipole on (field on, non-zero moment).
     pub magnetic: bool,
-    /// Dipole cut-off distance, m (None: all pairs, minimum image).
-    pub dipole_cutoff_m: Option<f64>,
+    /// How the dipole sum is evaluated.
+    pub dipole: DipoleSum,
 }
 
 /// What the force pass saw, for the stability guard.
@@ -48,48 +83,89 @@ impl ForceField {
             contact: p.contact_force,
             edl: p.edl_on(),
             magnetic: p.magnetic_on() && s.moment_a_m2 > 0.0,
-            dipole_cutoff_m: (p.dipole_cutoff_dp > 0.0)
-                .then(|| p.dipole_cutoff_dp * p.particle_diameter_m),
+            dipole: if p.dipole_far_every_steps > 1 {
+                DipoleSum::Split {
+                    switch: Switch {
+                        inner_m: p.dipole_near_inner_dp * p.particle_diameter_m,
+                        outer_m: p.dipole_near_outer_dp * p.particle_diameter_m,
+                    },
+                    far_every_steps: p.dipole_far_every_steps,
+                }
+            } else {
+                DipoleSum::Direct {
+                    cutoff_m: (p.dipole_cutoff_dp > 0.0).then(|| p.dipole_cutoff_dp * p.particle_diameter_m),
+                }
+            },
         }
     }
 
     /// Centre distance the short-range forces need from the neighbour list, m.
     pub fn short_range_m(&self) -> f64 {
+        let mut r = self.pair.contact_distance_m;
         if self.edl {
-            self.pair.edl_cutoff_distance_m
-        } else {
-            self.pair.contact_distance_m
+            r = r.max(self.pair.edl_cutoff_distance_m);
+        }
+        if let Some(s) = self.near_switch() {
+            r = r.max(s.outer_m);
+        }
+        r
+    }
+
+    /// The near/far switch when the dipole sum is split and magnetism is on.
+    fn near_switch(&self) -> Option<Switch> {
+        match self.dipole {
+            DipoleSum::Split { switch, .. } if self.magnetic => Some(switch),
+            _ => None,
         }
     }
 
-    /// Overwrites `force_n` with the sum of the position-dependent forces.
+    /// Overwrites `force_n` with the sum of the position-dependent forces. With a split dipole
+    /// sum, `far` holds the far field between its updates.
     pub fn compute(
         &self,
         position_m: &[DVec3],
         bx: &PeriodicBox,
         nlist: &NeighbourList,
+        far: &mut FarFieldCache,
         force_n: &mut [DVec3],
     ) -> ForceReport {
         force_n.fill(DVec3::ZERO);
-        let report = match (self.contact, self.edl) {
-            (true, true) => self.short_range::<true, true>(position_m, bx, nlist, force_n),
-            (true, false) => self.short_range::<true, false>(position_m, bx, nlist, force_n),
-            (false, true) => self.short_range::<false, true>(position_m, bx, nlist, force_n),
-            (false, false) => ForceReport::default(),
+        let near = self.near_switch().is_some();
+        let report = match (self.contact, self.edl, near) {
+            (true, true, true) => self.short_range::<true, true, true>(position_m, bx, nlist, force_n),
+            (true, true, false) => self.short_range::<true, true, false>(position_m, bx, nlist, force_n),
+            (true, false, true) => self.short_range::<true, false, true>(position_m, bx, nlist, force_n),
+            (true, false, false) => self.short_range::<true, false, false>(position_m, bx, nlist, force_n),
+            (false, true, true) => self.short_range::<false, true, true>(position_m, bx, nlist, force_n),
+            (false, true, false) => self.short_range::<false, true, false>(position_m, bx, nlist, force_n),
+            (false, false, true) => self.short_range::<false, false, true>(position_m, bx, nlist, force_n),
+            (false, false, false) => ForceReport::default(),
         };
-        if self.magnetic {
-            magnetic::add_all_pair_forces(
-                self.pair.dipole_prefactor,
-                position_m,
-                bx,
-                self.dipole_cutoff_m,
-                force_n,
-            );
+        if !self.magnetic {
+            return report;
+        }
+        match self.dipole {
+            DipoleSum::Direct { cutoff_m } => {
+                magnetic::add_all_pair_forces(self.pair.dipole_prefactor, position_m, bx, cutoff_m, force_n);
+            }
+            DipoleSum::Split { switch, far_every_steps } => {
+                if !far.valid || far.age_steps >= far_every_steps || far.force_n.len() != position_m.len() {
+                    far.force_n.clear();
+                    far.force_n.resize(position_m.len(), DVec3::ZERO);
+                    dipole_split::add_far_forces(self.pair.dipole_prefactor, position_m, bx, &switch, &mut far.force_n);
+                    far.age_steps = 0;
+                    far.valid = true;
+                }
+                far.age_steps += 1;
+                for (f, g) in force_n.iter_mut().zip(&far.force_n) {
+                    *f += *g;
+                }
+            }
         }
         report
     }
 
-    fn short_range<const CONTACT: bool, const EDL: bool>(
+    fn short_range<const CONTACT: bool, const EDL: bool, const NEAR_DIPOLE: bool>(
         &self,
         position_m: &[DVec3],
         bx: &PeriodicBox,
@@ -99,7 +175,14 @@ impl ForceField {
         let c = &self.pair;
         let d = c.contact_distance_m;
         let edl_cut2 = c.edl_cutoff_distance_m * c.edl_cutoff_distance_m;
-        let reach2 = if EDL { edl_cut2.max(d * d) } else { d * d };
+        let switch = self.near_switch().unwrap_or(Switch { inner_m: 0.0, outer_m: 0.0 });
+        let mut reach2 = d * d;
+        if EDL {
+            reach2 = reach2.max(edl_cut2);
+        }
+        if NEAR_DIPOLE {
+            reach2 = reach2.max(switch.outer_m * switch.outer_m);
+        }
         let half = 0.5 * bx.length_m;
         let l = bx.length_m;
         let mut report = ForceReport::default();
@@ -126,7 +209,10 @@ impl ForceField {
                 f += edl::edl_force_n(c.edl_prefactor, c.kappa_per_m, d, r);
             }
             // Repulsive: pushes j along +r_vec, i along -r_vec.
-            let fv = r_vec * (f / r);
+            let mut fv = r_vec * (f / r);
+            if NEAR_DIPOLE && r < switch.outer_m {
+                fv += switch.near_weight(r) * magnetic::parallel_dipole_force_on_j(c.dipole_prefactor, r_vec);
+            }
             force_n[j] += fv;
             force_n[i] -= fv;
         }

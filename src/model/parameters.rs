@@ -109,6 +109,16 @@ pub struct Parameters {
     /// Dipole sum: 0 means all pairs with the minimum image (default); a positive value is a
     /// spherical cut-off in particle diameters (notes §2.3 item 6: short cut-offs are wrong).
     pub dipole_cutoff_dp: f64,
+    /// Multiple time stepping of the dipole far field: the far part is recomputed every this many
+    /// steps and held in between; the near part (smoothly switched off between
+    /// `dipole_near_inner_dp` and `dipole_near_outer_dp`) every step. 1 = no splitting. Default
+    /// 100: the held far field then differs from the full minimum-image sum by about 1e-4 of the
+    /// rms force (tests/fast_paths.rs).
+    pub dipole_far_every_steps: u32,
+    /// Inner radius of the near/far switch, d_p. Default 3.
+    pub dipole_near_inner_dp: f64,
+    /// Outer radius of the near/far switch, d_p. Default 4.
+    pub dipole_near_outer_dp: f64,
 
     // --- integration ---
     /// The integrator. Default Langevin (BAOAB).
@@ -176,6 +186,9 @@ impl Default for Parameters {
             brownian_force: true,
             edl_cutoff_debye_lengths: 12.0,
             dipole_cutoff_dp: 0.0,
+            dipole_far_every_steps: 100,
+            dipole_near_inner_dp: 3.0,
+            dipole_near_outer_dp: 4.0,
             integrator: IntegratorKind::Langevin,
             time_step_s: 0.0,
             dt_fraction_of_contact_period: 0.05,

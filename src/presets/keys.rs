@@ -193,6 +193,17 @@ pub static KEYS: &[Key] = &[
     real_key!("edl_cutoff_debye_lengths", "Debye lengths", "surface gap beyond which the EDL force is dropped", Kind::Real { min: 1.0, max: 100.0, min_exclusive: false }, false, edl_cutoff_debye_lengths, 1.0),
     real_key!("dipole_cutoff_dp", "d_p", "dipole cut-off (0: all pairs, minimum image)", non_negative(1e6), false, dipole_cutoff_dp, 1.0),
     Key {
+        name: "dipole_far_every_steps",
+        unit: "steps",
+        help: "multiple time stepping: recompute the dipole far field every n steps (1: every step)",
+        kind: Kind::Int { min: 1, max: 1_000_000 },
+        schedulable: false,
+        get: |p| Value::Int(p.dipole_far_every_steps as i64),
+        set: |p, v| p.dipole_far_every_steps = int(v) as u32,
+    },
+    real_key!("dipole_near_inner_dp", "d_p", "near/far dipole switch: inner radius", Kind::Real { min: 1.0, max: 1e3, min_exclusive: false }, false, dipole_near_inner_dp, 1.0),
+    real_key!("dipole_near_outer_dp", "d_p", "near/far dipole switch: outer radius (above the inner one)", Kind::Real { min: 1.0, max: 1e3, min_exclusive: true }, false, dipole_near_outer_dp, 1.0),
+    Key {
         name: "integrator",
         unit: "",
         help: "time integrator",

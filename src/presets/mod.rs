@@ -312,6 +312,12 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
             q.particle_diameter_m * 1e6
         ));
     }
+    if q.dipole_near_outer_dp <= q.dipole_near_inner_dp {
+        return err(format!(
+            "key 'dipole_near_outer_dp' = {}: must exceed dipole_near_inner_dp = {}",
+            q.dipole_near_outer_dp, q.dipole_near_inner_dp
+        ));
+    }
     if q.integrator == IntegratorKind::Overdamped && !q.drag_force {
         return err("key 'integrator' = \"overdamped\": needs drag_force = true (the mobility is 1/gamma)".into());
     }

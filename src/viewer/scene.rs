@@ -68,7 +68,8 @@ pub(crate) fn log_statics(rec: &RecordingStream, info: &RunInfo) -> RecordingStr
     Ok(())
 }
 
-/// The field direction as an arrow of 0.4 L, starting just outside the box's lower corner.
+/// The field direction as an arrow of 0.4 L, beside the box (outside its x = 0 and y = 0 faces,
+/// starting at 0.3 L height).
 fn field_arrow(info: &RunInfo) -> Arrows3D {
     let edge = to_viewer_length(info.box_length_m);
     let norm = info
@@ -83,7 +84,8 @@ fn field_arrow(info: &RunInfo) -> Arrows3D {
         [0.0, 0.0, 1.0]
     };
     Arrows3D::from_vectors([unit.map(|c| c * 0.4 * edge)])
-        .with_origins([[-0.15 * edge; 3]])
+        .with_origins([[-0.1 * edge, -0.1 * edge, 0.3 * edge]])
+        .with_radii([Radius::new_ui_points(2.0)])
         .with_colors([FIELD_COLOR])
         .with_labels(["field"])
 }

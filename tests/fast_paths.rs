@@ -1,0 +1,100 @@
+//! Fast paths against the reference path on small scenes: a change that breaks their accuracy
+//! fails here.
+
+use coreshell_view::forces::{FarFieldCache, ForceField};
+use coreshell_view::model::{Parameters, Species};
+use coreshell_view::neighbours::NeighbourList;
+use coreshell_view::simulation::Simulation;
+use glam::DVec3;
+
+fn rms_rel(a: &[DVec3], b: &[DVec3]) -> f64 {
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (*x - *y).length_squared()).sum();
+    let den: f64 = b.iter().map(|y| y.length_squared()).sum();
+    (num / den).sqrt()
+}
+
+/// Forces of `params` at the positions of `sim`, recomputed from scratch.
+fn fresh_forces(params: &Parameters, sim: &Simulation) -> Vec<DVec3> {
+    let s = Species::from_parameters(params);
+    let field = ForceField::new(params, &s);
+    let mut nlist = NeighbourList::new(field.short_range_m(), 0.1 * params.particle_diameter_m);
+    nlist.rebuild(&sim.state().position_m, sim.periodic_box());
+    let mut out = vec![DVec3::ZERO; sim.state().len()];
+    field.compute(&sim.state().position_m, sim.periodic_box(), &nlist, &mut FarFieldCache::default(), &mut out);
+    out
+}
+
+/// A 06-C05 state with some chains: every fourth particle stacked on its predecessor.
+fn chained_sim(params: Parameters) -> Simulation {
+    let mut sim = Simulation::new(params, None).unwrap();
+    let d = sim.params().particle_diameter_m;
+    let bx = *sim.periodic_box();
+    let n = sim.state().len();
+    for i in 0..n {
+        if i % 4 != 0 {
+            let p = sim.state().position_m[i - 1];
+            sim.state_mut().position_m[i] = bx.wrap(p + DVec3::new(0.0, 0.0, 1.0001 * d)).0;
+        }
+    }
+    sim.refresh();
+    sim
+}
+
+#[test]
+fn split_dipole_sum_equals_the_direct_sum_when_fresh() {
+    let direct = Parameters { n_particles: 400, contact_force: false, ..Parameters::default() };
+    let split = Parameters { dipole_far_every_steps: 25, ..direct.clone() };
+    let sim = chained_sim(direct.clone());
+    let err = rms_rel(&fresh_forces(&split, &sim), &fresh_forces(&direct, &sim));
+    assert!(err < 1e-12, "{err:e}");
+}
+
+#[test]
+fn held_far_field_stays_within_1e_3_of_the_full_sum() {
+    // Faithful 06-C05 dynamics with the far field recomputed every 200 steps: just before an
+    // update (199 steps stale) the force error must stay below 1e-3 of the rms force.
+    let params = Parameters { n_particles: 500, dipole_far_every_steps: 200, ..Parameters::default() };
+    let direct = Parameters { dipole_far_every_steps: 1, ..params.clone() };
+    let mut sim = Simulation::new(params, None).unwrap();
+    let mut worst: f64 = 0.0;
+    for step in 1..=1200 {
+        sim.step().unwrap();
+        if step % 200 == 199 {
+            worst = worst.max(rms_rel(sim.forces_n(), &fresh_forces(&direct, &sim)));
+        }
+    }
+    eprintln!("stale far-field error {worst:e}");
+    assert!(worst < 1e-3, "stale far-field error {worst:e}");
+    assert!(worst > 0.0, "the comparison must see a stale far field");
+}
+
+#[test]
+fn split_and_direct_trajectories_agree_without_noise() {
+    let base = Parameters { n_particles: 200, brownian_force: false, volume_fraction: 0.02, ..Parameters::default() };
+    let mut a = Simulation::new(base.clone(), None).unwrap();
+    let start = a.state().position_m.clone();
+    let mut b = Simulation::new(Parameters { dipole_far_every_steps: 50, ..base }, None).unwrap();
+    for _ in 0..3000 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    let d = a.params().particle_diameter_m;
+    let bx = *a.periodic_box();
+    let worst = a
+        .state()
+        .position_m
+        .iter()
+        .zip(&b.state().position_m)
+        .map(|(x, y)| bx.minimum_image(*x - *y).length())
+        .fold(0.0, f64::max);
+    let moved = a
+        .state()
+        .position_m
+        .iter()
+        .zip(&start)
+        .map(|(x, y)| bx.minimum_image(*x - *y).length())
+        .fold(0.0, f64::max);
+    eprintln!("largest displacement {:e} d_p, largest difference {:e} d_p", moved / d, worst / d);
+    assert!(moved > 1e-3 * d, "the scene must move: {:e} d_p", moved / d);
+    assert!(worst < 1e-3 * moved, "largest position difference {:e} d_p against a displacement of {:e} d_p", worst / d, moved / d);
+}

@@ -42,7 +42,7 @@ fn chained_sim(params: Parameters) -> Simulation {
 
 #[test]
 fn split_dipole_sum_equals_the_direct_sum_when_fresh() {
-    let direct = Parameters { n_particles: 400, contact_force: false, ..Parameters::default() };
+    let direct = Parameters { n_particles: 400, contact_force: false, dipole_far_every_steps: 1, ..Parameters::default() };
     let split = Parameters { dipole_far_every_steps: 25, ..direct.clone() };
     let sim = chained_sim(direct.clone());
     let err = rms_rel(&fresh_forces(&split, &sim), &fresh_forces(&direct, &sim));
@@ -70,7 +70,13 @@ fn held_far_field_stays_within_1e_3_of_the_full_sum() {
 
 #[test]
 fn split_and_direct_trajectories_agree_without_noise() {
-    let base = Parameters { n_particles: 200, brownian_force: false, volume_fraction: 0.02, ..Parameters::default() };
+    let base = Parameters {
+        n_particles: 200,
+        brownian_force: false,
+        volume_fraction: 0.02,
+        dipole_far_every_steps: 1,
+        ..Parameters::default()
+    };
     let mut a = Simulation::new(base.clone(), None).unwrap();
     let start = a.state().position_m.clone();
     let mut b = Simulation::new(Parameters { dipole_far_every_steps: 50, ..base }, None).unwrap();

@@ -49,6 +49,18 @@ pub struct Cli {
     /// Where the recording goes.
     #[command(flatten)]
     pub viewer: ViewerArgs,
+
+    /// A subcommand instead of a run.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Subcommands.
+#[derive(clap::Subcommand, Debug)]
+pub enum Command {
+    /// Benchmarks: run time against error.
+    #[command(subcommand)]
+    Bench(crate::bench::BenchCommand),
 }
 
 impl Cli {

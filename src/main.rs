@@ -4,7 +4,9 @@
 //! 130 / 143 stopped by SIGINT / SIGTERM (recording and CSV complete).
 
 use clap::Parser;
-use coreshell_view::cli::Cli;
+use coreshell_view::bench::BenchCommand;
+use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
+use coreshell_view::cli::{Cli, Command};
 use coreshell_view::presets::{self, InputError, Preset, keys};
 use coreshell_view::run::{self, RunConfig, RunEnd};
 use coreshell_view::simulation::Simulation;
@@ -21,6 +23,21 @@ const EXIT_BLOWUP: u8 = 3;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(Command::Bench(BenchCommand::WorkPrecision(args))) = &cli.command {
+        return match work_precision::run(args) {
+            Ok(report) => {
+                print!("{report}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(match e {
+                    WorkPrecisionError::BlowUp(_) => EXIT_BLOWUP,
+                    _ => EXIT_INPUT,
+                })
+            }
+        };
+    }
     if cli.list_presets {
         print!("{}", list_presets());
         return ExitCode::SUCCESS;

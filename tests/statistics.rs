@@ -845,6 +845,9 @@ fn inertial_approach(kind: IntegratorKind, dt: f64, steps: usize) -> f64 {
         ..case_40_c40()
     };
     let p = two_body(base, kind, dt);
+    // The pair stays inside the inner radius of the dipole near/far switch, so the whole dipole
+    // force is the near part evaluated every step (no held far field).
+    assert!(p.dipole_near_inner_dp >= 2.0, "far field would act");
     let start = pair_along_z(&p, 2.0);
     let mut sim = Simulation::new(p, Some(&start)).expect("placement");
     for _ in 0..steps {
@@ -912,6 +915,7 @@ fn overdamped_approach_time(dt: f64) -> f64 {
         ..case_05_c05()
     };
     let p = two_body(base, IntegratorKind::Overdamped, dt);
+    assert!(p.dipole_near_inner_dp >= 2.0, "far field would act");
     let d = p.particle_diameter_m;
     let start = pair_along_z(&p, 2.0);
     let mut sim = Simulation::new(p, Some(&start)).expect("placement");
@@ -1007,23 +1011,23 @@ fn hertz_collision(dt: f64, v_rel: f64, gap_dp: f64) -> (f64, f64, f64) {
         if t_on.is_some() {
             overlaps.push(d - r);
         }
-        if let Some(t0) = t_on {
-            if r >= d {
-                let k = overlaps
-                    .iter()
-                    .enumerate()
-                    .max_by(|a, b| a.1.total_cmp(b.1))
-                    .map(|(k, _)| k)
-                    .unwrap();
-                assert!(
-                    k > 0 && k + 1 < overlaps.len(),
-                    "too few samples in contact"
-                );
-                let (a, b, c) = (overlaps[k - 1], overlaps[k], overlaps[k + 1]);
-                let peak = b + (c - a) * (c - a) / (8.0 * (2.0 * b - a - c));
-                let v = &sim.state().velocity_m_per_s;
-                return (t_cross - t0, peak, v[1].z - v[0].z);
-            }
+        if let Some(t0) = t_on
+            && r >= d
+        {
+            let k = overlaps
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(k, _)| k)
+                .unwrap();
+            assert!(
+                k > 0 && k + 1 < overlaps.len(),
+                "too few samples in contact"
+            );
+            let (a, b, c) = (overlaps[k - 1], overlaps[k], overlaps[k + 1]);
+            let peak = b + (c - a) * (c - a) / (8.0 * (2.0 * b - a - c));
+            let v = &sim.state().velocity_m_per_s;
+            return (t_cross - t0, peak, v[1].z - v[0].z);
         }
         r_prev = r;
         assert!(sim.step_count() < 10_000_000, "no end of contact");

@@ -12,6 +12,7 @@ pub mod channel;
 pub mod error;
 pub mod frame;
 pub mod layout;
+mod live_sink;
 pub mod logger;
 mod recording;
 mod scene;

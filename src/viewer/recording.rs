@@ -3,26 +3,28 @@
 //! | plan              | sink                                                          |
 //! |-------------------|---------------------------------------------------------------|
 //! | save              | `FileSink` (the `.rrd` gets its footer when the stream drops) |
-//! | connect           | `GrpcSink` to the given proxy URL                             |
-//! | spawn             | start `rerun` from `PATH`, then a `GrpcSink` to its port      |
-//! | save + live       | both, through `set_sinks`: the file is complete even if the   |
-//! |                   | viewer is unreachable or dies                                 |
+//! | connect           | [`LiveSink`] (non-blocking gRPC) to the given proxy URL       |
+//! | spawn             | start `rerun` from `PATH`, then a [`LiveSink`] to its port    |
+//! | save + live       | both, file first, through `set_sinks`: the file is complete   |
+//! |                   | even if the viewer is unreachable or dies                     |
 //!
 //! A file that cannot be created is an error (nothing has been simulated yet). A viewer that
 //! cannot be spawned is not: the run goes on with the sinks that remain, and the reason is
 //! returned as a warning. A viewer that cannot be reached is never noticed here at all: the gRPC
-//! client retries in the background and gives up at flush time (see the logger).
+//! client retries in the background, [`LiveSink`] stops feeding it, and the flush at the end
+//! reports it (see the logger).
 
 use std::path::Path;
 
 use rerun::external::re_uri::ProxyUri;
-use rerun::sink::{FileSink, GrpcSink};
+use rerun::sink::FileSink;
 use rerun::{RecordingStream, RecordingStreamBuilder, SpawnOptions};
 
 use super::args::{LiveViewer, SinkPlan};
 use super::error::ViewerError;
 use super::frame::RunInfo;
 use super::layout::{APPLICATION_ID, default_blueprint};
+use super::live_sink::LiveSink;
 
 /// A freshly opened stream and the non-fatal problems met while opening it.
 pub(crate) struct Opened {
@@ -57,9 +59,9 @@ pub(crate) fn open(plan: &SinkPlan, info: &RunInfo) -> Result<Opened, ViewerErro
     let stream = match (&plan.save, live) {
         (None, None) => None,
         (Some(path), None) => Some(builder().set_sinks((file_sink(path)?,))),
-        (None, Some(uri)) => Some(builder().set_sinks((GrpcSink::new(uri),))),
+        (None, Some(uri)) => Some(builder().set_sinks((LiveSink::new(uri),))),
         (Some(path), Some(uri)) => {
-            Some(builder().set_sinks((GrpcSink::new(uri), file_sink(path)?)))
+            Some(builder().set_sinks((file_sink(path)?, LiveSink::new(uri))))
         }
     };
     let stream = stream
@@ -80,9 +82,12 @@ fn file_sink(path: &Path) -> Result<FileSink, ViewerError> {
 }
 
 /// Starts a viewer (or finds one already listening on the default port) and returns its URL.
+///
+/// Waits until the new viewer listens (a few seconds at most), so it gets the whole run.
 fn spawn_viewer() -> Result<ProxyUri, String> {
     let options = SpawnOptions {
         hide_welcome_screen: true,
+        wait_for_bind: true,
         ..SpawnOptions::default()
     };
     let spawned = rerun::spawn(&options).map_err(|err| err.to_string())?;

@@ -1,0 +1,60 @@
+//! The work-precision figure: largest error (in reference standard errors) against wall time,
+//! log-log, one point per configuration and metric. PNG and SVG, DejaVu Sans from `assets/`.
+
+use super::work_precision::{METRICS, Row};
+use plotters::prelude::*;
+use std::path::Path;
+
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Draws `work_precision.png` and `work_precision.svg` into `dir`.
+pub fn draw(dir: &Path, preset: &str, rows: &[Row]) -> Result<(), String> {
+    // Registering twice is harmless: the same bytes are kept.
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let png = dir.join("work_precision.png");
+    let svg = dir.join("work_precision.svg");
+    plot(BitMapBackend::new(&png, (1000, 650)).into_drawing_area(), preset, rows).map_err(|e| format!("{}: {e}", png.display()))?;
+    plot(SVGBackend::new(&svg, (1000, 650)).into_drawing_area(), preset, rows).map_err(|e| format!("{}: {e}", svg.display()))?;
+    Ok(())
+}
+
+fn plot<DB: DrawingBackend>(area: DrawingArea<DB, plotters::coord::Shift>, preset: &str, rows: &[Row]) -> Result<(), Box<dyn std::error::Error + 'static>>
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let floor = 1e-2;
+    let wall_min = rows.iter().map(|r| r.wall_s).fold(f64::INFINITY, f64::min).max(1e-3);
+    let wall_max = rows.iter().map(|r| r.wall_s).fold(0.0, f64::max).max(wall_min * 2.0);
+    let z_max = rows.iter().flat_map(|r| r.max_z).fold(2.0, f64::max) * 2.0;
+    let mut chart = ChartBuilder::on(&area)
+        .caption(format!("work-precision, {preset}: largest error vs wall time"), ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((wall_min / 1.5..wall_max * 1.5).log_scale(), (floor..z_max).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time over all seeds (s)")
+        .y_desc("max |mean - reference mean| / SE_ref")
+        .label_style(("sans-serif", 15))
+        .draw()?;
+    chart
+        .draw_series(LineSeries::new([(wall_min / 1.5, 2.0), (wall_max * 1.5, 2.0)], BLACK.mix(0.4)))?
+        .label("2 standard errors")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.4)));
+    for (m, name) in METRICS.iter().enumerate() {
+        let color = Palette99::pick(m).to_rgba();
+        chart
+            .draw_series(rows.iter().map(|r| Circle::new((r.wall_s.max(wall_min), r.max_z[m].max(floor)), 5, color.filled())))?
+            .label(*name)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
+    }
+    for r in rows {
+        let top = r.max_z.iter().copied().fold(floor, f64::max);
+        chart.draw_series(std::iter::once(Text::new(r.name.clone(), (r.wall_s.max(wall_min), top * 1.25), ("sans-serif", 13))))?;
+    }
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    area.present()?;
+    Ok(())
+}

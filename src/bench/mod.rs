@@ -1,0 +1,17 @@
+//! Benchmarks a user runs from the command line: `coreshell-view bench work-precision`.
+//!
+//! Speed is never reported without its error: every configuration is run on the same seeds as
+//! a reference configuration and its metric trajectories are compared with the reference
+//! ensemble ([`work_precision`]). Results go to a CSV and a log-log figure ([`figure`]).
+
+pub mod configs;
+pub mod ensemble;
+pub mod figure;
+pub mod work_precision;
+
+/// `bench` subcommands.
+#[derive(clap::Subcommand, Debug, Clone)]
+pub enum BenchCommand {
+    /// Run time against error for configurations of one preset, on several seeds.
+    WorkPrecision(work_precision::WorkPrecisionArgs),
+}

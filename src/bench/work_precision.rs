@@ -1,0 +1,278 @@
+//! The work-precision benchmark: run time against error for configurations of one preset.
+//!
+//! Every configuration runs on the same K seeds. At each checkpoint the ensemble mean of each
+//! metric (singlet ratio, coordination number, largest fragment ratio, minimum surface gap) is
+//! compared with the reference ensemble mean, in units of the reference's standard error
+//! `SE = sd / sqrt(K)` (floored at the metric's resolution: 1/N for ratios, 2/N for the
+//! coordination number, 1 pm for the gap, so that identical-seed agreement is not divided by 0).
+//! The table reports the largest such z over the checkpoints: z <= 2 means "within two standard
+//! errors at every checkpoint". `reference-half-dt` shows whether the reference is converged.
+//!
+//! `--deterministic` switches the noise off and starts every run from the same arrangement; it
+//! reports the rms position error against the smallest step and the fitted order of convergence.
+
+use super::configs::{self, Config};
+use super::ensemble::{Trajectory, run_seeds};
+use super::figure;
+use crate::analysis::Metrics;
+use crate::presets::{self, InputError};
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// Arguments of `bench work-precision`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct WorkPrecisionArgs {
+    /// Preset name or path.
+    #[arg(long, default_value = "06-C05")]
+    pub preset: String,
+    /// Simulated time per run, s [default: the preset's duration].
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Seeds per configuration.
+    #[arg(long, default_value_t = 4)]
+    pub seeds: u64,
+    /// Checkpoints per run.
+    #[arg(long, default_value_t = 10)]
+    pub checkpoints: usize,
+    /// Configurations, comma separated: names (see --list-configs) or name:key=value;key=value.
+    #[arg(long, value_delimiter = ',')]
+    pub configs: Vec<String>,
+    /// List the shipped configurations and exit.
+    #[arg(long)]
+    pub list_configs: bool,
+    /// Parameter changes applied to the preset before every configuration.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Noise off, same start: position error against step size and the fitted order.
+    #[arg(long)]
+    pub deterministic: bool,
+    /// Directory for work_precision.csv, .png and .svg.
+    #[arg(long, default_value = "work-precision")]
+    pub out: PathBuf,
+}
+
+/// Per-configuration result.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// Configuration name.
+    pub name: String,
+    /// Total wall time over the seeds, s.
+    pub wall_s: f64,
+    /// Total steps over the seeds.
+    pub steps: u64,
+    /// Mean step, s.
+    pub mean_dt_s: f64,
+    /// Largest z over checkpoints, per metric (singlet, CN, fragment, gap).
+    pub max_z: [f64; 4],
+    /// Largest |difference of means| of the minimum surface gap over checkpoints, m.
+    pub max_gap_diff_m: f64,
+}
+
+/// Names of the compared metrics, in [`Row::max_z`] order.
+pub const METRICS: [&str; 4] = ["singlet_ratio", "coordination_number", "largest_fragment_ratio", "min_surface_gap_m"];
+
+fn metric_values(m: &Metrics) -> [f64; 4] {
+    [m.singlet_ratio, m.coordination_number, m.largest_fragment_ratio, m.min_surface_gap_m]
+}
+
+fn mean_sd(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = if xs.len() > 1 { xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (mean, var.sqrt())
+}
+
+/// Mean and standard error per checkpoint and metric.
+fn ensemble_stats(runs: &[Trajectory]) -> Vec<[(f64, f64); 4]> {
+    let k = runs.len() as f64;
+    (0..runs[0].metrics.len())
+        .map(|c| {
+            std::array::from_fn(|m| {
+                let xs: Vec<f64> = runs.iter().map(|r| metric_values(&r.metrics[c])[m]).collect();
+                let (mean, sd) = mean_sd(&xs);
+                (mean, sd / k.sqrt())
+            })
+        })
+        .collect()
+}
+
+/// Compares a configuration's runs with the reference statistics.
+pub fn compare(name: &str, runs: &[Trajectory], reference: &[[(f64, f64); 4]], n_particles: usize) -> Row {
+    let stats = ensemble_stats(runs);
+    let n = n_particles as f64;
+    let floor = [1.0 / n, 2.0 / n, 1.0 / n, 1e-12];
+    let mut max_z = [0.0f64; 4];
+    let mut max_gap_diff_m = 0.0f64;
+    for (s, r) in stats.iter().zip(reference) {
+        for m in 0..4 {
+            let z = (s[m].0 - r[m].0).abs() / r[m].1.max(floor[m]);
+            max_z[m] = max_z[m].max(z);
+        }
+        max_gap_diff_m = max_gap_diff_m.max((s[3].0 - r[3].0).abs());
+    }
+    Row {
+        name: name.to_string(),
+        wall_s: runs.iter().map(|r| r.wall.as_secs_f64()).sum(),
+        steps: runs.iter().map(|r| r.steps).sum(),
+        mean_dt_s: runs.iter().map(|r| r.mean_dt_s).sum::<f64>() / runs.len() as f64,
+        max_z,
+        max_gap_diff_m,
+    }
+}
+
+/// Runs the benchmark; returns the printed report.
+pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
+    if args.list_configs {
+        let mut out = String::new();
+        for (n, a, what) in configs::NAMED {
+            let _ = writeln!(out, "{n:<20} {what}  [{}]", a.join("; "));
+        }
+        return Ok(out);
+    }
+    let mut preset = presets::load(&args.preset)?;
+    for a in &args.set {
+        presets::apply_set(&mut preset, a)?;
+    }
+    if let Some(d) = args.duration {
+        presets::apply_assignment(&mut preset, &format!("duration_s={d}"), "--duration")?;
+    }
+    if args.deterministic {
+        presets::apply_set(&mut preset, "brownian_force=false")?;
+    }
+    let specs: Vec<String> = if args.configs.is_empty() {
+        configs::DEFAULT_SET.iter().map(|s| s.to_string()).collect()
+    } else {
+        args.configs.clone()
+    };
+    let mut list: Vec<Config> = specs.iter().map(|s| configs::parse(s)).collect::<Result<_, _>>()?;
+    if !list.iter().any(|c| c.name == configs::REFERENCE) {
+        list.insert(0, configs::parse(configs::REFERENCE)?);
+    }
+    let prepared: Vec<(Config, presets::Preset)> = list
+        .into_iter()
+        .map(|c| configs::apply(&preset, &c).map(|p| (c, p)))
+        .collect::<Result<_, _>>()?;
+    std::fs::create_dir_all(&args.out).map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", args.out.display())))?;
+
+    let duration = preset.params.duration_s;
+    let checkpoints: Vec<f64> = (1..=args.checkpoints.max(1)).map(|k| duration * k as f64 / args.checkpoints.max(1) as f64).collect();
+    let seeds: Vec<u64> = if args.deterministic { vec![preset.params.seed] } else { (1..=args.seeds.max(2)).collect() };
+    let mut results: Vec<(String, Vec<Trajectory>)> = Vec::new();
+    for (c, p) in &prepared {
+        eprintln!("running {} on {} seed(s) for {duration:e} s ...", c.name, seeds.len());
+        let runs = run_seeds(&p.params, p.initial_positions_dp.as_deref(), &seeds, &checkpoints)
+            .map_err(|b| WorkPrecisionError::BlowUp(format!("configuration {}: {b}", c.name)))?;
+        results.push((c.name.clone(), runs));
+    }
+    let n = preset.params.n_particles;
+    let reference_runs = &results.iter().find(|(n, _)| n == configs::REFERENCE).expect("reference present").1;
+    let mut report = String::new();
+    let _ = writeln!(report, "work-precision: preset {}, {} seed(s), {duration:e} s per run, {} checkpoints", preset.name, seeds.len(), checkpoints.len());
+    let _ = writeln!(report, "reference: {} ({})", configs::REFERENCE, configs::NAMED[0].2);
+    let mut rows = Vec::new();
+    if args.deterministic {
+        report.push_str(&deterministic_report(&results, &preset.params));
+    } else {
+        let ref_stats = ensemble_stats(reference_runs);
+        for (name, runs) in &results {
+            rows.push(compare(name, runs, &ref_stats, n));
+        }
+        report.push_str(&table(&rows));
+        if let Some(half) = rows.iter().find(|r| r.name == "reference-half-dt") {
+            let worst = half.max_z.iter().copied().fold(0.0, f64::max);
+            let _ = writeln!(
+                report,
+                "reference converged: halving its step moves no metric by more than {worst:.2} standard errors ({})",
+                if worst <= 2.0 { "yes, within 2" } else { "NO: beyond 2; use a smaller reference step" }
+            );
+        }
+        write_csv(&args.out.join("work_precision.csv"), &rows)?;
+        figure::draw(&args.out, &preset.name, &rows).map_err(WorkPrecisionError::Output)?;
+        let _ = writeln!(report, "wrote {}/work_precision.{{csv,png,svg}}", args.out.display());
+    }
+    Ok(report)
+}
+
+fn table(rows: &[Row]) -> String {
+    let mut out = format!(
+        "{:<20} {:>10} {:>12} {:>11} {:>8} {:>8} {:>8} {:>8} {:>12}\n",
+        "config", "wall_s", "steps", "mean_dt_s", "z_single", "z_cn", "z_frag", "z_gap", "gap_diff_nm"
+    );
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "{:<20} {:>10.2} {:>12} {:>11.3e} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>12.4}",
+            r.name, r.wall_s, r.steps, r.mean_dt_s, r.max_z[0], r.max_z[1], r.max_z[2], r.max_z[3], r.max_gap_diff_m * 1e9
+        );
+    }
+    out
+}
+
+fn write_csv(path: &std::path::Path, rows: &[Row]) -> Result<(), WorkPrecisionError> {
+    let io = |e: std::io::Error| WorkPrecisionError::Output(format!("{}: {e}", path.display()));
+    let mut w = csv::Writer::from_path(path).map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", path.display())))?;
+    let mut header = vec!["config".to_string(), "wall_s".into(), "steps".into(), "mean_dt_s".into()];
+    header.extend(METRICS.iter().map(|m| format!("max_z_{m}")));
+    header.push("max_gap_diff_m".into());
+    w.write_record(&header).map_err(|e| io(e.into()))?;
+    for r in rows {
+        let mut rec = vec![r.name.clone(), format!("{}", r.wall_s), r.steps.to_string(), format!("{:e}", r.mean_dt_s)];
+        rec.extend(r.max_z.iter().map(|z| format!("{z}")));
+        rec.push(format!("{:e}", r.max_gap_diff_m));
+        w.write_record(&rec).map_err(|e| io(e.into()))?;
+    }
+    w.flush().map_err(io)
+}
+
+/// Deterministic mode: rms position error of each configuration against the one with the
+/// smallest mean step, and the order fitted over the configurations.
+fn deterministic_report(results: &[(String, Vec<Trajectory>)], p: &crate::model::Parameters) -> String {
+    let finest = results
+        .iter()
+        .min_by(|a, b| a.1[0].mean_dt_s.total_cmp(&b.1[0].mean_dt_s))
+        .expect("at least one configuration");
+    let l = (std::f64::consts::PI * p.n_particles as f64 / (6.0 * p.volume_fraction)).cbrt() * p.particle_diameter_m;
+    let bx = crate::model::PeriodicBox { length_m: l };
+    let mut out = format!("deterministic: noise off, same start; error = rms position difference to {} (finest step)\n", finest.0);
+    let mut points = Vec::new();
+    for (name, runs) in results {
+        if name == &finest.0 {
+            continue;
+        }
+        let a = &runs[0].final_positions_m;
+        let b = &finest.1[0].final_positions_m;
+        let rms = (a.iter().zip(b).map(|(x, y)| bx.minimum_image(*x - *y).length_squared()).sum::<f64>() / a.len() as f64).sqrt();
+        let _ = writeln!(out, "{name:<20} dt = {:.3e} s  rms error = {:.3e} m = {:.3e} d_p", runs[0].mean_dt_s, rms, rms / p.particle_diameter_m);
+        if rms > 0.0 {
+            points.push((runs[0].mean_dt_s.ln(), rms.ln()));
+        }
+    }
+    if points.len() >= 2 {
+        let _ = writeln!(out, "fitted order (log-log slope of error against dt): {:.2}", slope(&points));
+    }
+    out
+}
+
+/// Least-squares slope of y against x.
+pub fn slope(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+/// Why the benchmark could not finish.
+#[derive(Debug, thiserror::Error)]
+pub enum WorkPrecisionError {
+    /// Bad preset, configuration or flag (exit code 2).
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// A configuration blew up (exit code 3).
+    #[error("{0}")]
+    BlowUp(String),
+    /// Output could not be written (exit code 2).
+    #[error("{0}")]
+    Output(String),
+}

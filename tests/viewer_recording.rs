@@ -11,8 +11,8 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use coreshell_view::viewer::{
-    ChainId, Event, EventLevel, Frame, FrameSender, LoggerReport, MetricsSample, RunInfo,
-    SendOutcome, ViewerArgs, chain_color, frame_channel, spawn_logger_with_drops,
+    ChainId, Event, EventLevel, Frame, LoggerReport, MetricsSample, RunInfo, SendOutcome,
+    ViewerArgs, chain_color, frame_channel, spawn_logger_with_drops,
 };
 
 const N: usize = 24;
@@ -156,24 +156,54 @@ fn particle(i: usize, k: u64, joined_a: usize, joined_b: usize) -> ([f32; 3], Op
     (free, None)
 }
 
-/// Sends every frame; the channel holds them all, so none may be dropped.
-fn send_all(tx: &FrameSender) {
-    for k in 0..FRAMES {
-        assert_eq!(tx.try_send(frame(k)), SendOutcome::Queued, "frame {k}");
-    }
+/// Logs the synthetic run of [`FRAMES`] frames with `args`, sent at once.
+fn record(args: &ViewerArgs) -> (LoggerReport, Duration) {
+    record_with(args, FRAMES, Duration::ZERO, |_| {})
 }
 
-/// Logs the synthetic run with `args` and returns the report and how long it took.
-fn record(args: &ViewerArgs) -> (LoggerReport, Duration) {
+/// Logs `frames` synthetic frames with `args`, `pace` apart, calling `before_frame(k)` before
+/// frame `k` is sent; returns the report and the wall time from start to the logger's end.
+///
+/// The channel holds every frame, so none may be dropped. Fails, rather than hangs, when the
+/// logger has not finished 60 s after the last frame.
+fn record_with(
+    args: &ViewerArgs,
+    frames: u64,
+    pace: Duration,
+    mut before_frame: impl FnMut(u64),
+) -> (LoggerReport, Duration) {
     let started = Instant::now();
     let plan = args.sink_plan().expect("valid flags");
-    let (tx, rx) = frame_channel(FRAMES as usize);
+    let (tx, rx) = frame_channel(frames as usize);
     let logger =
         spawn_logger_with_drops(plan, run_info(), rx, tx.dropped_counter()).expect("logger starts");
-    send_all(&tx);
+    for k in 0..frames {
+        before_frame(k);
+        assert_eq!(tx.try_send(frame(k)), SendOutcome::Queued, "frame {k}");
+        std::thread::sleep(pace);
+    }
     drop(tx);
-    let report = logger.join().expect("logger thread does not panic");
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || done_tx.send(logger.join()));
+    let report = done_rx
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the logger did not finish within 60 s of the last frame")
+        .expect("logger thread does not panic");
     (report, started.elapsed())
+}
+
+/// The step values of the rows logged to `entity` (parsed from `rerun rrd print -vvv`).
+fn logged_steps(file: &Path, entity: &str) -> Vec<u64> {
+    let (ok, table) = rerun(&["rrd", "print", "-vvv", "--entity", entity], file);
+    assert!(ok, "rerun rrd print failed:\n{table}");
+    // Rows look like `│ │ row_… ┆ PT0.001S ┆ 1000 ┆ …` (sim_time, then step).
+    let mut steps: Vec<u64> = table
+        .lines()
+        .filter(|line| line.contains("row_"))
+        .filter_map(|line| line.split('┆').nth(2)?.trim().parse().ok())
+        .collect();
+    steps.sort_unstable();
+    steps
 }
 
 fn save_args(file: &Path) -> ViewerArgs {
@@ -270,6 +300,9 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
     assert_eq!(chain_events, 3, "exactly the three chain events:\n{events}");
 }
 
+/// Regression: Rerun's gRPC client blocks its sender once 100 messages wait for a viewer that
+/// never answers, which stalled the file sink beside it (the `.rrd` got no data past the first
+/// second) and made dropping the stream hang. A 3 s run produces well over 100 messages.
 #[test]
 fn a_dead_connect_address_neither_stalls_nor_breaks_save() {
     let dir = tempfile::tempdir().unwrap();
@@ -279,25 +312,28 @@ fn a_dead_connect_address_neither_stalls_nor_breaks_save() {
         connect: Some("rerun+http://127.0.0.1:1/proxy".to_owned()),
         ..ViewerArgs::default()
     };
-    let (report, took) = record(&args);
+    let frames = 150;
+    let (report, took) = record_with(&args, frames, Duration::from_millis(20), |_| {});
     eprintln!("dead viewer: {took:?}, reported {:?}", report.errors);
     assert!(
         took < Duration::from_secs(30),
-        "shutting down with a dead viewer took {took:?}"
+        "a run with a dead viewer took {took:?}"
     );
-    assert_eq!(report.frames_logged, FRAMES);
+    assert_eq!(report.frames_logged, frames);
     assert!(
         report.errors.iter().any(|e| e.contains("flushing")),
         "the dead viewer should show up as a flush error: {:?}",
         report.errors
     );
     assert_verifies(&file);
-    let (_, stats) = rerun(&["rrd", "stats"], &file);
-    assert!(stats.contains("/world/particles/cores:"), "{stats}");
+    let steps = logged_steps(&file, "/world/particles/cores");
+    let expected: Vec<u64> = (0..frames).map(|k| k * 1000).collect();
+    assert_eq!(steps, expected, "every frame reaches the file");
 }
 
-/// A `rerun --serve-grpc` server in its own process group (the pip `rerun` is a Python wrapper
-/// around the real binary), killed with the whole group when dropped.
+/// A `rerun --port P --save FILE` server (what a viewer receives, written to a file), in its
+/// own process group because the pip `rerun` is a Python wrapper around the real binary; the
+/// whole group is signalled, and killed when dropped.
 #[cfg(unix)]
 struct GrpcServer {
     child: std::process::Child,
@@ -306,40 +342,36 @@ struct GrpcServer {
 
 #[cfg(unix)]
 impl GrpcServer {
-    fn start() -> Self {
+    /// Starts the server on `port` and waits until it listens.
+    fn start(port: u16, save: &Path) -> Self {
         use std::os::unix::process::CommandExt as _;
-        let port = std::net::TcpListener::bind("127.0.0.1:0")
-            .and_then(|listener| listener.local_addr())
-            .expect("a free port")
-            .port();
         let child = Command::new(rerun_bin())
-            .args(["--serve-grpc", "--port", &port.to_string()])
+            .args(["--port", &port.to_string(), "--save"])
+            .arg(save)
             .env("RERUN_ANALYTICS", "false")
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .process_group(0)
             .spawn()
-            .expect("rerun --serve-grpc starts");
+            .expect("rerun --save starts");
         let server = Self { child, port };
         let deadline = Instant::now() + Duration::from_secs(20);
         while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
             assert!(
                 Instant::now() < deadline,
-                "rerun --serve-grpc never listened on {port}"
+                "rerun --port {port} --save never listened"
             );
             std::thread::sleep(Duration::from_millis(50));
         }
         server
     }
 
-    fn url(&self) -> String {
-        format!("rerun+http://127.0.0.1:{}/proxy", self.port)
-    }
-
-    /// SIGKILL to the server's process group (wrapper and viewer binary alike).
-    fn kill(&mut self) {
+    /// Sends `signal` (e.g. `TERM`, `KILL`) to the server's process group and waits for it.
+    fn stop(&mut self, signal: &str) {
         let group = format!("-{}", self.child.id());
-        let _ = Command::new("kill").args(["-KILL", "--", &group]).status();
+        let _ = Command::new("kill")
+            .args([&format!("-{signal}"), "--", &group])
+            .status();
         let _ = self.child.wait();
     }
 }
@@ -347,44 +379,92 @@ impl GrpcServer {
 #[cfg(unix)]
 impl Drop for GrpcServer {
     fn drop(&mut self) {
-        self.kill();
+        self.stop("KILL");
     }
+}
+
+/// A port nothing listens on (yet).
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|listener| listener.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+fn connect_url(port: u16) -> String {
+    format!("rerun+http://127.0.0.1:{port}/proxy")
 }
 
 #[cfg(unix)]
 #[test]
 fn a_viewer_killed_mid_run_neither_stops_the_run_nor_harms_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("killed-viewer.rrd");
-    let mut server = GrpcServer::start();
+    let file = dir.path().join("ours.rrd");
+    let received = dir.path().join("viewer.rrd");
+    let port = free_port();
+    let mut server = GrpcServer::start(port, &received);
     let args = ViewerArgs {
         save: Some(file.clone()),
-        connect: Some(server.url()),
+        connect: Some(connect_url(port)),
         ..ViewerArgs::default()
     };
-    let started = Instant::now();
-    let (tx, rx) = frame_channel(FRAMES as usize);
-    let plan = args.sink_plan().unwrap();
-    let logger = spawn_logger_with_drops(plan, run_info(), rx, tx.dropped_counter()).unwrap();
-    for k in 0..FRAMES / 2 {
-        assert_eq!(tx.try_send(frame(k)), SendOutcome::Queued);
-    }
-    std::thread::sleep(Duration::from_millis(500)); // let the first half reach the server
-    server.kill();
-    for k in FRAMES / 2..FRAMES {
-        assert_eq!(tx.try_send(frame(k)), SendOutcome::Queued);
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    drop(tx);
-    let report = logger.join().expect("logger thread does not panic");
-    let took = started.elapsed();
+    let frames = 2 * FRAMES;
+    let (report, took) = record_with(&args, frames, Duration::from_millis(10), |k| {
+        if k == FRAMES {
+            server.stop("KILL");
+        }
+    });
     eprintln!("killed viewer: {took:?}, reported {:?}", report.errors);
 
     assert!(took < Duration::from_secs(30), "the run took {took:?}");
-    assert_eq!(report.frames_logged, FRAMES, "{:?}", report.errors);
+    assert_eq!(report.frames_logged, frames, "{:?}", report.errors);
     assert_verifies(&file);
-    let (_, events) = rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &file);
-    assert!(events.contains("run ended: 48 frames logged"), "{events}");
+    let steps = logged_steps(&file, "/world/particles/cores");
+    assert_eq!(steps.len() as u64, frames, "every frame reaches our file");
+    // The viewer was live before it died: it got the first frames.
+    let (ok, text) = rerun(&["rrd", "verify", "--check-footers", "false"], &received);
+    assert!(ok, "{text}");
+    let seen = logged_steps(&received, "/world/particles/cores");
+    assert!(
+        !seen.is_empty() && seen.len() < frames as usize,
+        "the viewer saw {} of {frames} frames",
+        seen.len()
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn a_viewer_started_late_gets_the_scene_and_the_rest_of_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let received = dir.path().join("viewer.rrd");
+    let port = free_port();
+    let args = ViewerArgs {
+        connect: Some(connect_url(port)),
+        ..ViewerArgs::default()
+    };
+    let frames = 100;
+    let mut server = None;
+    let (report, _) = record_with(&args, frames, Duration::from_millis(20), |k| {
+        if k == 30 {
+            server = Some(GrpcServer::start(port, &received));
+        }
+    });
+    assert_eq!(report.frames_logged, frames);
+    std::thread::sleep(Duration::from_millis(500)); // let the server write what it got
+    server.expect("the server was started").stop("TERM");
+
+    let (ok, text) = rerun(&["rrd", "verify", "--check-footers", "false"], &received);
+    assert!(ok, "{text}");
+    let (_, print) = rerun(&["rrd", "print"], &received);
+    assert!(print.contains("BlueprintActivationCommand"), "{print}");
+    assert!(print.contains("/world/box"), "{print}");
+    assert!(print.contains("/world/particles/shells"), "{print}");
+    let seen = logged_steps(&received, "/world/particles/cores");
+    let last = (frames - 1) * 1000;
+    assert!(
+        seen.contains(&last),
+        "the viewer missed the end of the run: {seen:?}"
+    );
 }
 
 #[test]

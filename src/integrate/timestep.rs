@@ -9,8 +9,9 @@
 //! * Inertial schemes: `dt = min(f_c T_osc, f_m tau_p)`, `tau_p = m / gamma`
 //!   (defaults f_c = 1/20, f_m = 0.1).
 //! * Overdamped: `dt = f_od gamma / k` (the Euler stability limit of the relative coordinate is
-//!   `gamma / k`; default f_od = 0.1), and never more than the step that drifts a particle 1 % of
-//!   its diameter under the head-to-tail contact force.
+//!   `gamma / k`; default f_od = 0.1), never more than the step that drifts a particle 1 % of
+//!   its diameter under the head-to-tail contact force, and never more than the step whose
+//!   Brownian displacement per component is a tenth of the stability guard's per-step limit.
 
 use crate::forces::{ForceField, contact, edl};
 use crate::model::{Parameters, Species, parameters::ZETA3};
@@ -90,10 +91,15 @@ impl TimeScales {
             let by_drift = if field.magnetic {
                 0.01 * p.particle_diameter_m * s.friction_kg_per_s / pull
             } else {
-                // Free diffusion: 1 % of a diameter as rms displacement per step.
-                let d = p.thermal_energy_j() / s.friction_kg_per_s;
-                (0.01 * p.particle_diameter_m).powi(2) / (6.0 * d.max(f64::MIN_POSITIVE))
+                f64::INFINITY
             };
+            // The Brownian displacement per component, sqrt(2 D dt), stays at a tenth of the
+            // guard's per-step limit, so the guard never trips on a Gaussian tail (a 10-sigma
+            // event has probability 1e-23).
+            let d = p.thermal_energy_j() / s.friction_kg_per_s;
+            let max_step_m = p.guard_max_step_fraction_of_skin * p.neighbour_skin_dp * p.particle_diameter_m;
+            let by_noise = if p.brownian_on() { (0.1 * max_step_m).powi(2) / (2.0 * d) } else { f64::INFINITY };
+            let by_drift = by_drift.min(by_noise);
             by_stiffness.min(by_drift)
         }
     }

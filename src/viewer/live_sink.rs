@@ -63,14 +63,17 @@ impl LogSink for LiveSink {
     }
 
     fn flush_blocking(&self, timeout: Duration) -> Result<(), SinkFlushError> {
-        self.inner.flush_blocking(timeout)?;
-        match self.discarded.load(Ordering::Relaxed) {
-            0 => Ok(()),
-            n => Err(SinkFlushError::failed(format!(
-                "{n} messages were not sent to the viewer at {} while it was unreachable",
-                self.uri
-            ))),
-        }
+        let flushed = self.inner.flush_blocking(timeout);
+        let discarded = match self.discarded.load(Ordering::Relaxed) {
+            0 => return flushed,
+            n => format!("{n} messages were not sent to the viewer at {}", self.uri),
+        };
+        Err(match flushed {
+            Ok(()) | Err(SinkFlushError::Timeout) => SinkFlushError::failed(discarded),
+            Err(SinkFlushError::Failed { message }) => {
+                SinkFlushError::failed(format!("{message}; {discarded}"))
+            }
+        })
     }
 
     fn default_batcher_config(&self) -> ChunkBatcherConfig {

@@ -17,7 +17,7 @@
 use std::path::Path;
 
 use rerun::external::re_uri::ProxyUri;
-use rerun::sink::FileSink;
+use rerun::sink::{FileSink, LogSink};
 use rerun::{RecordingStream, RecordingStreamBuilder, SpawnOptions};
 
 use super::args::{LiveViewer, SinkPlan};
@@ -56,14 +56,14 @@ pub(crate) fn open(plan: &SinkPlan, info: &RunInfo) -> Result<Opened, ViewerErro
             .enabled(true)
             .with_blueprint(default_blueprint())
     };
-    let stream = match (&plan.save, live) {
-        (None, None) => None,
-        (Some(path), None) => Some(builder().set_sinks((file_sink(path)?,))),
-        (None, Some(uri)) => Some(builder().set_sinks((LiveSink::new(uri),))),
-        (Some(path), Some(uri)) => {
-            Some(builder().set_sinks((file_sink(path)?, LiveSink::new(uri))))
-        }
-    };
+    let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
+    if let Some(path) = &plan.save {
+        sinks.push(Box::new(file_sink(path)?));
+    }
+    if let Some(uri) = live {
+        sinks.push(Box::new(LiveSink::new(uri)));
+    }
+    let stream = (!sinks.is_empty()).then(|| builder().set_sinks(sinks));
     let stream = stream
         .transpose()
         .map_err(|err| ViewerError::Stream(err.to_string()))?;

@@ -1,0 +1,101 @@
+//! Criterion benches: neighbour rebuild, force pass and a full step per preset, and the cost per
+//! particle-step as N grows from 500 to 50,000 at the paper's volume fraction.
+//!
+//! `cargo bench --bench engine` (all), `cargo bench --bench engine -- scaling` (one group).
+//! Speed targets live here and in `coreshell-view bench work-precision`, never in timed tests.
+
+use coreshell_view::forces::{FarFieldCache, ForceField};
+use coreshell_view::model::{Parameters, Species};
+use coreshell_view::neighbours::NeighbourList;
+use coreshell_view::presets;
+use coreshell_view::simulation::Simulation;
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use glam::DVec3;
+use std::hint::black_box;
+use std::time::Duration;
+
+/// A simulation of a shipped preset, advanced a little so that contacts and chains exist where
+/// the preset makes them.
+fn warmed(preset: &str, sets: &[&str], warm_steps: usize) -> Simulation {
+    let mut p = presets::load(preset).expect("shipped preset");
+    for s in sets {
+        presets::apply_set(&mut p, s).expect("valid assignment");
+    }
+    let mut sim = Simulation::new(p.params, p.initial_positions_dp.as_deref()).expect("placement");
+    for _ in 0..warm_steps {
+        sim.step().expect("stable");
+    }
+    sim
+}
+
+const PRESETS: [&str; 4] = ["06-C05", "chain-formation", "06-C05-sigma15", "40-C40"];
+
+fn neighbour_rebuild(c: &mut Criterion) {
+    let mut g = c.benchmark_group("neighbour_rebuild");
+    for name in PRESETS {
+        let sim = warmed(name, &[], 0);
+        let mut list = NeighbourList::new(sim.neighbours().cutoff_m(), sim.neighbours().skin_m());
+        g.bench_function(name, |b| b.iter(|| list.rebuild(black_box(&sim.state().position_m), sim.periodic_box())));
+    }
+    g.finish();
+}
+
+fn force_pass(c: &mut Criterion) {
+    let mut g = c.benchmark_group("force_pass");
+    for name in PRESETS {
+        let sim = warmed(name, &[], 0);
+        for (label, far_every) in [("direct", 1u32), ("far-every-100", 100)] {
+            let params = Parameters { dipole_far_every_steps: far_every, ..sim.params().clone() };
+            let field = ForceField::new(&params, &Species::from_parameters(&params));
+            let mut list = NeighbourList::new(field.short_range_m(), sim.neighbours().skin_m());
+            list.rebuild(&sim.state().position_m, sim.periodic_box());
+            let mut far = FarFieldCache::default();
+            let mut out = vec![DVec3::ZERO; sim.state().len()];
+            g.bench_function(BenchmarkId::new(name, label), |b| {
+                b.iter(|| field.compute(black_box(&sim.state().position_m), sim.periodic_box(), &list, &mut far, &mut out))
+            });
+        }
+    }
+    g.finish();
+}
+
+fn full_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("full_step_x100");
+    g.sample_size(20);
+    for name in PRESETS {
+        for (label, set) in [("default", "dipole_far_every_steps=100"), ("accurate", "dipole_far_every_steps=1")] {
+            let mut sim = warmed(name, &[set], 1000);
+            g.throughput(Throughput::Elements(100));
+            g.bench_function(BenchmarkId::new(name, label), |b| {
+                b.iter(|| {
+                    for _ in 0..100 {
+                        sim.step().expect("stable");
+                    }
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+fn scaling(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scaling_particle_steps");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(20));
+    for n in [500usize, 5_000, 50_000] {
+        let mut sim = warmed("06-C05", &[&format!("n_particles={n}")], 0);
+        // One iteration is one full multiple-time-stepping cycle (100 steps).
+        g.throughput(Throughput::Elements(100 * n as u64));
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| {
+                for _ in 0..100 {
+                    sim.step().expect("stable");
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, neighbour_rebuild, force_pass, full_step, scaling);
+criterion_main!(benches);

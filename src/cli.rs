@@ -34,6 +34,11 @@ pub struct Cli {
     #[arg(long, value_name = "N")]
     pub seed: Option<String>,
 
+    /// Use the reference configuration (the full dipole sum every step) instead of the fast
+    /// default (far field every 100 steps); see `bench work-precision`.
+    #[arg(long)]
+    pub accurate: bool,
+
     /// Run exactly this many steps of the case's time step (overrides the duration).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,
@@ -73,6 +78,9 @@ impl Cli {
         }
         if let Some(s) = &self.seed {
             out.push(("--seed", format!("seed={s}")));
+        }
+        if self.accurate {
+            out.push(("--accurate", "dipole_far_every_steps=1".to_string()));
         }
         out.extend(self.set.iter().map(|a| ("--set", a.clone())));
         out

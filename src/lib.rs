@@ -34,5 +34,6 @@ pub mod neighbours;
 pub mod output;
 pub mod presets;
 pub mod run;
+pub mod session;
 pub mod simulation;
 pub mod viewer;

@@ -8,10 +8,9 @@ use coreshell_view::bench::BenchCommand;
 use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
 use coreshell_view::cli::{Cli, Command};
 use coreshell_view::presets::{self, InputError, Preset, keys};
-use coreshell_view::run::{self, RunConfig, RunEnd};
+use coreshell_view::run::RunEnd;
+use coreshell_view::session::{SessionOptions, SessionOutcome, run_session};
 use coreshell_view::simulation::Simulation;
-use coreshell_view::viewer;
-use coreshell_view::viewer::frame::RunInfo;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
@@ -86,24 +85,6 @@ fn main() -> ExitCode {
         }
     }
 
-    let frame_interval_s = cli
-        .viewer
-        .frame_every
-        .or((preset.params.frame_interval_s > 0.0).then_some(preset.params.frame_interval_s))
-        .unwrap_or_else(|| run::default_frame_interval_s(sim.params().duration_s));
-    let info = run_info(&preset, &sim);
-    let (frames, logger) = if plan.is_headless() {
-        (None, None)
-    } else {
-        let (tx, rx) = viewer::channel::frame_channel(64);
-        match viewer::logger::spawn_logger_with_drops(plan.clone(), info, rx, tx.dropped_counter()) {
-            Ok(handle) => (Some(tx), Some(handle)),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(EXIT_INPUT);
-            }
-        }
-    };
     if !cli.quiet {
         eprintln!(
             "{} ({}): N = {}, box {:.4e} m, dt = {:.3e} s, {}; {}",
@@ -116,32 +97,21 @@ fn main() -> ExitCode {
             plan.describe()
         );
     }
-    let config = RunConfig {
-        schedule: preset.schedule.clone(),
+    let options = SessionOptions {
         metrics_path: cli.metrics.clone(),
-        frames,
-        frame_interval_s,
+        frame_every_s: cli.viewer.frame_every,
         progress: !cli.quiet,
         stop_signal: Arc::clone(&stop_signal),
     };
-    let sim_thread = std::thread::Builder::new()
-        .name("simulation".into())
-        .spawn(move || {
-            let summary = run::run(&mut sim, config);
-            (sim, summary)
-        })
-        .expect("spawn the simulation thread");
-    let (sim, summary) = sim_thread.join().expect("simulation thread panicked");
-    // The sender was dropped with the config: the logger drains, flushes and finalises the file.
-    if let Some(handle) = logger {
-        match handle.join() {
-            Ok(report) => {
-                for e in &report.errors {
-                    eprintln!("viewer: {e}");
-                }
-            }
-            Err(_) => eprintln!("viewer: the logger thread panicked"),
+    let SessionOutcome { sim, summary, logger } = match run_session(&preset, sim, &plan, options) {
+        Ok(outcome) => outcome,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_INPUT);
         }
+    };
+    for e in logger.iter().flat_map(|r| &r.errors) {
+        eprintln!("viewer: {e}");
     }
     let summary = match summary {
         Ok(s) => s,
@@ -210,17 +180,3 @@ fn list_presets() -> String {
     }
     out
 }
-
-fn run_info(preset: &Preset, sim: &Simulation) -> RunInfo {
-    RunInfo {
-        label: preset.case.clone().unwrap_or_else(|| preset.name.clone()),
-        n_particles: sim.state().len(),
-        box_length_m: sim.periodic_box().length_m,
-        particle_radius_m: sim.species().radius_m,
-        core_radius_m: sim.species().core_radius_m,
-        field_direction: [0.0, 0.0, 1.0],
-        parameters_text: format!("# preset {} ({})\n{}", preset.name, preset.source, keys::describe(sim.params())),
-        dt_s: sim.dt_s(),
-    }
-}
-

@@ -83,8 +83,15 @@ impl RunSummary {
             RunEnd::Signal(s) => format!("stopped by signal {s}"),
             RunEnd::BlowUp(b) => format!("stopped: {b}"),
         };
+        let far = sim.params().dipole_far_every_steps;
+        let configuration = if far > 1 {
+            format!("fast default: dipole far field every {far} steps; --accurate for the full sum every step")
+        } else {
+            "accurate: full dipole sum every step".to_string()
+        };
         format!(
             "{end}: {} steps, t = {:.4e} s, dt = {:.3e} s ({}), {} neighbour builds\n\
+             configuration: {configuration}\n\
              wall {:.2} s, {:.0} steps/s; stages: {}, {}, {}, {}\n\
              metrics rows: {}; frames: {} sent, {} dropped",
             self.steps,

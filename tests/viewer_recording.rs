@@ -337,7 +337,6 @@ fn a_dead_connect_address_neither_stalls_nor_breaks_save() {
 #[cfg(unix)]
 struct GrpcServer {
     child: std::process::Child,
-    port: u16,
 }
 
 #[cfg(unix)]
@@ -354,7 +353,7 @@ impl GrpcServer {
             .process_group(0)
             .spawn()
             .expect("rerun --save starts");
-        let server = Self { child, port };
+        let server = Self { child };
         let deadline = Instant::now() + Duration::from_secs(20);
         while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
             assert!(

@@ -17,9 +17,15 @@
 //! chains; a cluster label held by a single particle counts as a singlet. No physics units here:
 //! everything is counted in particles.
 //!
+//! Events can be limited to chains that matter ([`ChainTracker::with_min_event_size`]): a chain
+//! is *announced* with [`ChainEvent::Formed`] the first frame it has that many particles, and
+//! only announced chains are reported as merged, broken or dissolved. With the default of two,
+//! every chain is announced when it appears. Brownian contacts make dimers flicker in and out,
+//! so the recording uses a larger threshold ([`super::layout::MIN_REPORTED_CHAIN_SIZE`]).
+//!
 //! [`Frame::cluster_of`]: super::frame::Frame::cluster_of
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 
 /// Stable identity of one chain, unique over a run (never reused).
@@ -105,10 +111,20 @@ fn join(items: impl Iterator<Item = String>) -> String {
 }
 
 /// Gives the clusters of each frame the ids of the chains they continue.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct ChainTracker {
     chain_of: Vec<Option<ChainId>>,
     next_id: u32,
+    /// Particles a chain needs before it is announced.
+    min_event_size: usize,
+    /// Living chains that have been announced (or mentioned in a reported split or merge).
+    announced: HashSet<ChainId>,
+}
+
+impl Default for ChainTracker {
+    fn default() -> Self {
+        Self::with_min_event_size(2)
+    }
 }
 
 /// One chain of the current frame while it is being matched.
@@ -120,9 +136,19 @@ struct Cluster {
 }
 
 impl ChainTracker {
-    /// A tracker that has seen no frame yet.
+    /// A tracker that has seen no frame yet and reports every chain (two particles or more).
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A tracker that only reports chains once they have `min_size` particles (at least 2).
+    pub fn with_min_event_size(min_size: usize) -> Self {
+        Self {
+            chain_of: Vec::new(),
+            next_id: 0,
+            min_event_size: min_size.max(2),
+            announced: HashSet::new(),
+        }
     }
 
     /// The chain of each particle after the last [`Self::update`] (`None` for a singlet).
@@ -133,10 +159,11 @@ impl ChainTracker {
     /// Takes the next frame's cluster labels, assigns stable ids and returns what changed.
     ///
     /// If the number of particles differs from the previous frame, the history is dropped and
-    /// every chain counts as newly formed.
+    /// every chain counts as newly formed (old ids are not reported as dissolved).
     pub fn update(&mut self, cluster_of: &[Option<u32>]) -> Vec<ChainEvent> {
         if cluster_of.len() != self.chain_of.len() {
             self.chain_of = vec![None; cluster_of.len()];
+            self.announced.clear();
         }
         let mut clusters = group_clusters(cluster_of, &self.chain_of);
         self.inherit_ids(&mut clusters);
@@ -147,9 +174,53 @@ impl ChainTracker {
                 chain_of[i] = cluster.id;
             }
         }
-        let mut events = splits_and_dissolutions(&self.chain_of, &chain_of);
-        events.extend(merges_and_formations(&clusters));
+        let mut changes = splits_and_dissolutions(&self.chain_of, &chain_of);
+        changes.extend(merges(&clusters));
         self.chain_of = chain_of;
+        self.report(changes, &clusters)
+    }
+
+    /// Keeps the changes about announced chains and announces the chains that reached
+    /// `min_event_size` (silently when a reported split or merge already named them).
+    fn report(&mut self, changes: Vec<ChainEvent>, clusters: &[Cluster]) -> Vec<ChainEvent> {
+        let mut events = Vec::new();
+        let mut named = HashSet::new();
+        for change in changes {
+            let keep = match &change {
+                ChainEvent::Dissolved { id, .. } | ChainEvent::Broken { id, .. } => {
+                    self.announced.contains(id)
+                }
+                ChainEvent::Merged { from, .. } => {
+                    from.iter().filter(|id| self.announced.contains(id)).count() >= 2
+                }
+                ChainEvent::Formed { .. } => false,
+            };
+            if !keep {
+                continue;
+            }
+            match &change {
+                ChainEvent::Broken { parts, .. } => named.extend(parts.iter().map(|(id, _)| *id)),
+                ChainEvent::Merged { into, .. } => {
+                    named.insert(*into);
+                }
+                _ => {}
+            }
+            events.push(change);
+        }
+
+        let mut formed = Vec::new();
+        for cluster in clusters {
+            let id = cluster.id.expect("every cluster has an id after matching");
+            let size = cluster.members.len();
+            if size >= self.min_event_size && self.announced.insert(id) && !named.contains(&id) {
+                formed.push(ChainEvent::Formed { id, size });
+            }
+        }
+        formed.sort_by_key(ChainEvent::chain);
+        events.extend(formed);
+
+        let alive: HashSet<ChainId> = clusters.iter().filter_map(|c| c.id).collect();
+        self.announced.retain(|id| alive.contains(id));
         events
     }
 
@@ -162,7 +233,7 @@ impl ChainTracker {
             .collect();
         // Most shared particles first; ties to the older id, then to the lower cluster.
         candidates.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-        let mut taken = std::collections::HashSet::new();
+        let mut taken = HashSet::new();
         for (_, id, c) in candidates {
             if clusters[c].id.is_none() && !taken.contains(&id) {
                 clusters[c].id = Some(id);
@@ -237,33 +308,23 @@ fn splits_and_dissolutions(
         .collect()
 }
 
-/// `Merged` and `Formed` events, by current chain id.
-fn merges_and_formations(clusters: &[Cluster]) -> Vec<ChainEvent> {
-    let mut events: Vec<(ChainId, ChainEvent)> = clusters
+/// `Merged` events (clusters holding particles of two or more previous chains), by chain id.
+fn merges(clusters: &[Cluster]) -> Vec<ChainEvent> {
+    let mut events: Vec<ChainEvent> = clusters
         .iter()
-        .filter_map(|cluster| {
-            let id = cluster.id.expect("every cluster has an id after matching");
-            let size = cluster.members.len();
-            let event = match cluster.overlap.len() {
-                0 => ChainEvent::Formed { id, size },
-                1 => return None,
-                _ => {
-                    let mut from: Vec<_> =
-                        cluster.overlap.iter().map(|(&id, &n)| (id, n)).collect();
-                    from.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-                    let from = from.into_iter().map(|(id, _)| id).collect();
-                    ChainEvent::Merged {
-                        into: id,
-                        from,
-                        size,
-                    }
-                }
-            };
-            Some((id, event))
+        .filter(|cluster| cluster.overlap.len() >= 2)
+        .map(|cluster| {
+            let mut from: Vec<_> = cluster.overlap.iter().map(|(&id, &n)| (id, n)).collect();
+            from.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+            ChainEvent::Merged {
+                into: cluster.id.expect("every cluster has an id after matching"),
+                from: from.into_iter().map(|(id, _)| id).collect(),
+                size: cluster.members.len(),
+            }
         })
         .collect();
-    events.sort_by_key(|(id, _)| *id);
-    events.into_iter().map(|(_, event)| event).collect()
+    events.sort_by_key(ChainEvent::chain);
+    events
 }
 
 /// Colour of particles that belong to no chain: a neutral mid grey (sRGB).
@@ -482,6 +543,48 @@ mod tests {
             [ChainEvent::Formed {
                 id: ChainId(2),
                 size: 2
+            }]
+        );
+    }
+
+    #[test]
+    fn with_a_size_threshold_flickering_dimers_are_not_reported() {
+        let mut t = ChainTracker::with_min_event_size(3);
+        // A dimer appears and dissolves: nothing to report.
+        assert_eq!(t.update(&labels("aa....")), []);
+        assert_eq!(t.update(&labels("......")), []);
+        // Two dimers merge into a chain of four: it is announced, not reported as a merge.
+        assert_eq!(t.update(&labels("aa.bb.")), []);
+        let events = t.update(&labels("aaaa.."));
+        assert_eq!(
+            events,
+            [ChainEvent::Formed {
+                id: ChainId(2),
+                size: 4
+            }]
+        );
+        // Once announced, its split and its end are reported; the new dimer is not announced.
+        let events = t.update(&labels("aa.bb."));
+        assert_eq!(
+            events,
+            [ChainEvent::Broken {
+                id: ChainId(2),
+                parts: vec![(ChainId(2), 2), (ChainId(4), 2)],
+                freed: 0
+            }]
+        );
+        assert_eq!(
+            t.update(&labels("...bb.")),
+            [ChainEvent::Dissolved {
+                id: ChainId(2),
+                size: 2
+            }]
+        );
+        assert_eq!(
+            t.update(&labels("...bbb")),
+            [ChainEvent::Formed {
+                id: ChainId(4),
+                size: 3
             }]
         );
     }

@@ -10,6 +10,7 @@
 //!     └── cores               Points3D, solid, core radius; positions every frame
 //! run/parameters              TextDocument (markdown) of every run parameter (static)
 //! metrics/<quantity>[_unit]   Scalars on the metrics cadence (see METRICS)
+//! metrics/frames_dropped      Scalars every frame: frames the channel dropped so far
 //! events                      TextLog: chain formed / merged / broken / dissolved, engine events
 //! ```
 //!

@@ -11,7 +11,9 @@
 //!   static scene come first, so a late viewer still gets them), then nothing until it connects;
 //! - disconnected (the viewer went away; the client never reconnects): nothing.
 //!
-//! Discarded messages are counted and reported by [`LogSink::flush_blocking`].
+//! Discarded messages are counted and reported by [`LogSink::flush_blocking`]. A viewer that is
+//! connected but slow still applies backpressure: the logger then falls behind and the frame
+//! channel drops frames, but the simulation never waits.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;

@@ -49,8 +49,9 @@ pub struct LoggerReport {
 /// Use [`spawn_logger_with_drops`] to also record how many frames the channel dropped.
 ///
 /// Errors (all before anything is simulated): the `.rrd` cannot be created, the stream cannot
-/// start, or the thread cannot be spawned. A viewer that cannot be spawned is only a warning in
-/// the report; with a headless plan the thread just drains the channel.
+/// start, or the thread cannot be spawned. A viewer that cannot be spawned is only a warning,
+/// printed to stderr at once and kept in the report and the event log; with a headless plan the
+/// thread just drains the channel.
 ///
 /// [`FrameSender`]: super::channel::FrameSender
 pub fn spawn_logger(

@@ -53,12 +53,14 @@ pub(crate) fn log_statics(rec: &RecordingStream, info: &RunInfo) -> RecordingStr
         &SeriesLines::new().with_names(["frames dropped"]),
     )?;
 
-    // Sizes never change: log them once, positions follow every frame as partial updates.
+    // Sizes never change: log them once as one-element batches, which the viewer applies to
+    // every instance (checked on a rendered screenshot); positions follow every frame as partial
+    // updates.
     let shell = to_viewer_length(info.particle_radius_m);
     rec.log_static(
         layout::SHELLS,
         &Ellipsoids3D::update_fields()
-            .with_half_sizes(vec![[shell; 3]; info.n_particles])
+            .with_half_sizes([[shell; 3]])
             .with_fill_mode(FillMode::Solid),
     )?;
     rec.log_static(

@@ -281,8 +281,8 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
     assert!(ok, "{events}");
     let expected = [
         (0, "field on"),
-        (6_000, "chain #1 formed (2 particles)"),
-        (16_000, "chain #2 formed (2 particles)"),
+        (9_000, "chain #1 formed (3 particles)"),
+        (19_000, "chain #2 formed (3 particles)"),
         (40_000, "chain #2 broke into #2 (4) + #3 (4)"),
         (40_000, "EDL on: surface charge 10 mC/m2"),
         (47_000, "run ended: 48 frames logged, none dropped"),

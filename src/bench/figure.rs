@@ -1,4 +1,5 @@
-//! The work-precision figure: largest error (in reference standard errors) against wall time,
+//! The work-precision figure: largest error (in standard errors of the difference from the
+//! reference) against wall time,
 //! log-log, one point per configuration and metric. PNG and SVG, DejaVu Sans from `assets/`.
 
 use super::work_precision::{METRICS, Row};
@@ -36,7 +37,7 @@ where
     chart
         .configure_mesh()
         .x_desc("wall time over all seeds (s)")
-        .y_desc("max |mean - reference mean| / SE_ref")
+        .y_desc("max |mean - reference mean| / SE of the difference")
         .label_style(("sans-serif", 15))
         .draw()?;
     chart

@@ -2,11 +2,15 @@
 //!
 //! Every configuration runs on the same K seeds. At each checkpoint the ensemble mean of each
 //! metric (singlet ratio, coordination number, largest fragment ratio, minimum surface gap) is
-//! compared with the reference ensemble mean, in units of the reference's standard error
-//! `SE = sd / sqrt(K)` (floored at the metric's resolution: 1/N for ratios, 2/N for the
-//! coordination number, 1 pm for the gap, so that identical-seed agreement is not divided by 0).
-//! The table reports the largest such z over the checkpoints: z <= 2 means "within two standard
-//! errors at every checkpoint". `reference-half-dt` shows whether the reference is converged.
+//! compared with the reference ensemble mean in units of the standard error of that difference,
+//! `z = |mean - mean_ref| / sqrt(SE_ref^2 + SE^2)` with `SE = sd / sqrt(K)`. (Many-body runs
+//! decorrelate from their reference within a short time even on the same seeds, so the two means
+//! are independent estimates and both errors count; each SE is floored at the metric's resolution:
+//! 1/(N sqrt K) for ratios, 2/(N sqrt K) for the coordination number, 1 pm for the gap, so that
+//! exact agreement is not divided by 0.) The table reports the largest z over the checkpoints:
+//! z <= 2 means "within two standard errors at every checkpoint". With few seeds, and the maximum
+//! taken over checkpoints and metrics, values near 2-3 arise by chance. `reference-half-dt` shows
+//! whether the reference is converged.
 //!
 //! `--deterministic` switches the noise off and starts every run from the same arrangement; it
 //! reports the rms position error against the smallest step and the fitted order of convergence.
@@ -96,16 +100,18 @@ fn ensemble_stats(runs: &[Trajectory]) -> Vec<[(f64, f64); 4]> {
         .collect()
 }
 
-/// Compares a configuration's runs with the reference statistics.
+/// Compares a configuration's runs with the reference statistics (see the module docs for z).
 pub fn compare(name: &str, runs: &[Trajectory], reference: &[[(f64, f64); 4]], n_particles: usize) -> Row {
     let stats = ensemble_stats(runs);
     let n = n_particles as f64;
-    let floor = [1.0 / n, 2.0 / n, 1.0 / n, 1e-12];
+    let root_k = (runs.len() as f64).sqrt();
+    let floor = [1.0 / (n * root_k), 2.0 / (n * root_k), 1.0 / (n * root_k), 1e-12];
     let mut max_z = [0.0f64; 4];
     let mut max_gap_diff_m = 0.0f64;
     for (s, r) in stats.iter().zip(reference) {
         for m in 0..4 {
-            let z = (s[m].0 - r[m].0).abs() / r[m].1.max(floor[m]);
+            let se = (r[m].1.max(floor[m]).powi(2) + s[m].1.max(floor[m]).powi(2)).sqrt();
+            let z = (s[m].0 - r[m].0).abs() / se;
             max_z[m] = max_z[m].max(z);
         }
         max_gap_diff_m = max_gap_diff_m.max((s[3].0 - r[3].0).abs());
@@ -275,4 +281,41 @@ pub enum WorkPrecisionError {
     /// Output could not be written (exit code 2).
     #[error("{0}")]
     Output(String),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    fn traj(seed: u64, singlet: &[f64]) -> Trajectory {
+        Trajectory {
+            seed,
+            metrics: singlet.iter().map(|&s| Metrics { singlet_ratio: s, min_surface_gap_m: 1e-9, ..Metrics::default() }).collect(),
+            final_positions_m: vec![],
+            wall: Duration::from_secs(1),
+            steps: 10,
+            mean_dt_s: 1e-9,
+        }
+    }
+
+    #[test]
+    fn identical_ensembles_have_zero_error_and_shifted_ones_the_shift() {
+        let reference: Vec<Trajectory> = [0.4, 0.5, 0.6, 0.5].iter().enumerate().map(|(k, &s)| traj(k as u64, &[1.0, s])).collect();
+        let stats = ensemble_stats(&reference);
+        let same = compare("same", &reference, &stats, 1_000_000);
+        assert_eq!(same.max_z, [0.0; 4]);
+        // Shift every run by 0.1: sd = 0.0816, SE = 0.0408 for both, z = 0.1 / (0.0408 sqrt 2) = 1.73.
+        let shifted: Vec<Trajectory> = reference.iter().map(|t| traj(t.seed, &[1.0, t.metrics[1].singlet_ratio + 0.1])).collect();
+        let row = compare("shifted", &shifted, &stats, 1_000_000);
+        let se = (0.02f64 / 3.0).sqrt() / 2.0;
+        assert!((row.max_z[0] - 0.1 / (se * 2f64.sqrt())).abs() < 1e-9, "{:?}", row.max_z);
+        assert_eq!(row.steps, 40);
+    }
+
+    #[test]
+    fn slope_of_a_power_law() {
+        let pts: Vec<(f64, f64)> = [1e-9f64, 2e-9, 4e-9].iter().map(|&dt| (dt.ln(), (3.0 * dt * dt).ln())).collect();
+        assert!((slope(&pts) - 2.0).abs() < 1e-12);
+    }
 }

@@ -553,14 +553,15 @@ mod tests {
         // A dimer appears and dissolves: nothing to report.
         assert_eq!(t.update(&labels("aa....")), []);
         assert_eq!(t.update(&labels("......")), []);
-        // Two dimers merge into a chain of four: it is announced, not reported as a merge.
+        // Two dimers and a singlet merge into a chain of five: it is announced, not reported
+        // as a merge.
         assert_eq!(t.update(&labels("aa.bb.")), []);
-        let events = t.update(&labels("aaaa.."));
+        let events = t.update(&labels("aaaaa."));
         assert_eq!(
             events,
             [ChainEvent::Formed {
                 id: ChainId(2),
-                size: 4
+                size: 5
             }]
         );
         // Once announced, its split and its end are reported; the new dimer is not announced.
@@ -570,7 +571,7 @@ mod tests {
             [ChainEvent::Broken {
                 id: ChainId(2),
                 parts: vec![(ChainId(2), 2), (ChainId(4), 2)],
-                freed: 0
+                freed: 1
             }]
         );
         assert_eq!(

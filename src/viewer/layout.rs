@@ -69,6 +69,11 @@ pub fn to_viewer_length(length_m: f64) -> f32 {
     (length_m * VIEWER_UNITS_PER_M) as f32
 }
 
+/// Particles a chain needs before the event log announces it (and then reports its merges,
+/// splits and end). Contacts open and close under Brownian motion, so pairs come and go by the
+/// hundred in a run; from three particles on, a chain is worth a line.
+pub const MIN_REPORTED_CHAIN_SIZE: usize = 3;
+
 /// Opacity of the shells, 0–255 (cores are opaque).
 pub const SHELL_ALPHA: u8 = 70;
 

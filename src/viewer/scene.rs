@@ -112,11 +112,20 @@ fn parameters_markdown(info: &RunInfo) -> String {
 }
 
 /// Per-run state of the frame logging: the chain identities and what was last coloured.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(crate) struct SceneLogger {
     tracker: ChainTracker,
     /// Chain of each particle when the colours were last logged.
     coloured: Option<Vec<Option<ChainId>>>,
+}
+
+impl Default for SceneLogger {
+    fn default() -> Self {
+        Self {
+            tracker: ChainTracker::with_min_event_size(layout::MIN_REPORTED_CHAIN_SIZE),
+            coloured: None,
+        }
+    }
 }
 
 impl SceneLogger {

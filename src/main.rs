@@ -4,7 +4,7 @@
 //! 130 / 143 stopped by SIGINT / SIGTERM (recording and CSV complete).
 
 use clap::Parser;
-use coreshell_view::bench::BenchCommand;
+use coreshell_view::bench::{BenchCommand, save_cost};
 use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
 use coreshell_view::cli::{Cli, Command};
 use coreshell_view::presets::{self, InputError, Preset, keys};
@@ -22,6 +22,15 @@ const EXIT_BLOWUP: u8 = 3;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(Command::Bench(BenchCommand::SaveCost(args))) = &cli.command {
+        return match save_cost::run(args) {
+            Ok(report) => {
+                print!("{report}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => input_error(e),
+        };
+    }
     if let Some(Command::Bench(BenchCommand::WorkPrecision(args))) = &cli.command {
         return match work_precision::run(args) {
             Ok(report) => {

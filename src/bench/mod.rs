@@ -7,6 +7,7 @@
 pub mod configs;
 pub mod ensemble;
 pub mod figure;
+pub mod save_cost;
 pub mod work_precision;
 
 /// `bench` subcommands.
@@ -14,4 +15,6 @@ pub mod work_precision;
 pub enum BenchCommand {
     /// Run time against error for configurations of one preset, on several seeds.
     WorkPrecision(work_precision::WorkPrecisionArgs),
+    /// Wall time of a run with --save against the same run headless.
+    SaveCost(save_cost::SaveCostArgs),
 }

@@ -2,7 +2,8 @@
 //!
 //! | flags                          | result                                                    |
 //! |--------------------------------|-----------------------------------------------------------|
-//! | (none)                         | spawn the viewer if `rerun` is on `PATH`, else headless   |
+//! | (none)                         | spawn the viewer if `rerun` is on `PATH` and a display is |
+//! |                                | available, else headless with a one-line hint             |
 //! | `--save FILE.rrd`              | write a recording file                                    |
 //! | `--connect [URL]`              | stream to a running viewer over gRPC                      |
 //! | `--spawn`                      | start a viewer and stream to it                           |
@@ -115,14 +116,19 @@ impl SinkPlan {
 impl ViewerArgs {
     /// Resolves the flags into sinks, validating them before anything is written.
     ///
-    /// With no sink flag this spawns the viewer when a `rerun` executable is on `PATH`, and
-    /// otherwise runs headless with a [`SinkPlan::notice`] saying how to install it.
+    /// With no sink flag this spawns the viewer when a `rerun` executable is on `PATH` (and,
+    /// on Linux, a display is set), and otherwise runs headless with a [`SinkPlan::notice`]
+    /// saying why and what to do.
     pub fn sink_plan(&self) -> Result<SinkPlan, ViewerError> {
-        self.sink_plan_with_path(std::env::var_os("PATH").as_deref())
+        let path = std::env::var_os("PATH");
+        self.plan_on(&Host {
+            path: path.as_deref(),
+            has_display: has_display(),
+        })
     }
 
-    /// [`Self::sink_plan`] with an explicit `PATH` value (for tests).
-    fn sink_plan_with_path(&self, path_var: Option<&OsStr>) -> Result<SinkPlan, ViewerError> {
+    /// [`Self::sink_plan`] on a given host (for tests).
+    fn plan_on(&self, host: &Host<'_>) -> Result<SinkPlan, ViewerError> {
         let any_sink = self.save.is_some() || self.connect.is_some() || self.spawn;
         if self.headless {
             if any_sink {
@@ -139,7 +145,10 @@ impl ViewerArgs {
         }
 
         let save = self.save.as_deref().map(validate_save_path).transpose()?;
-        let viewer_on_path = || path_var.and_then(|p| find_executable(VIEWER_EXECUTABLE, p));
+        let viewer_on_path = || {
+            host.path
+                .and_then(|p| find_executable(VIEWER_EXECUTABLE, p))
+        };
 
         let (live, notice) = if let Some(url) = &self.connect {
             (Some(LiveViewer::Connect(parse_connect_url(url)?)), None)
@@ -150,16 +159,38 @@ impl ViewerArgs {
             (Some(LiveViewer::Spawn), None)
         } else if save.is_some() {
             (None, None)
-        } else if viewer_on_path().is_some() {
+        } else if viewer_on_path().is_some() && host.has_display {
             let notice = "no --save/--connect/--spawn given: spawning the Rerun viewer \
                           (--headless records nothing)";
             (Some(LiveViewer::Spawn), Some(notice.to_owned()))
+        } else if viewer_on_path().is_some() {
+            let notice = "no display for the Rerun viewer, running headless; \
+                          use --save FILE.rrd to record the run";
+            (None, Some(notice.to_owned()))
         } else {
             let notice = format!("no Rerun viewer on PATH, running headless; {INSTALL_HINT}");
             (None, Some(notice))
         };
         Ok(SinkPlan { save, live, notice })
     }
+}
+
+/// What the auto-spawn decision looks at.
+struct Host<'a> {
+    /// The `PATH` value.
+    path: Option<&'a OsStr>,
+    /// Whether a viewer window can open.
+    has_display: bool,
+}
+
+/// Whether a window can open: on Linux and the BSDs only with an X11 or Wayland display.
+fn has_display() -> bool {
+    if cfg!(any(target_os = "macos", target_os = "windows")) {
+        return true;
+    }
+    ["DISPLAY", "WAYLAND_DISPLAY"]
+        .iter()
+        .any(|var| std::env::var_os(var).is_some_and(|v| !v.is_empty()))
 }
 
 /// Checks that `path` can become a recording: extension `.rrd`, parent directory present, not a
@@ -237,6 +268,14 @@ mod tests {
     use clap::Parser;
     use std::ffi::OsString;
 
+    /// A host with a display and this `PATH`.
+    fn host(path: Option<&OsStr>) -> Host<'_> {
+        Host {
+            path,
+            has_display: true,
+        }
+    }
+
     /// A `PATH` value made of the given directories.
     fn path_of(dirs: &[&Path]) -> OsString {
         std::env::join_paths(dirs).expect("test directories contain no path separator")
@@ -276,7 +315,7 @@ mod tests {
     fn connect_without_value_uses_the_default_url() {
         let args = parse(&["--connect"]).unwrap();
         assert_eq!(args.connect.as_deref(), Some(DEFAULT_CONNECT_URL));
-        let plan = args.sink_plan_with_path(None).unwrap();
+        let plan = args.plan_on(&host(None)).unwrap();
         let expected = DEFAULT_CONNECT_URL.parse::<ProxyUri>().unwrap();
         assert_eq!(plan.live, Some(LiveViewer::Connect(expected)));
         assert_eq!(plan.save, None);
@@ -289,7 +328,7 @@ mod tests {
         let file_arg = file.to_str().unwrap();
         let url = "rerun+http://127.0.0.1:9999/proxy";
         let args = parse(&["--connect", url, "--save", file_arg]).unwrap();
-        let plan = args.sink_plan_with_path(None).unwrap();
+        let plan = args.plan_on(&host(None)).unwrap();
         assert_eq!(plan.save.as_deref(), Some(file.as_path()));
         assert_eq!(plan.live, Some(LiveViewer::Connect(url.parse().unwrap())));
         assert!(!file.exists(), "validation must not create the file");
@@ -298,7 +337,7 @@ mod tests {
     #[test]
     fn connect_rejects_a_url_that_is_not_a_proxy() {
         let args = parse(&["--connect", "http://example.com/not-rerun"]).unwrap();
-        let err = args.sink_plan_with_path(None).unwrap_err();
+        let err = args.plan_on(&host(None)).unwrap_err();
         assert!(matches!(err, ViewerError::ConnectUrl { .. }), "{err}");
     }
 
@@ -316,7 +355,7 @@ mod tests {
             ..ViewerArgs::default()
         };
         assert!(matches!(
-            manual.sink_plan_with_path(None),
+            manual.plan_on(&host(None)),
             Err(ViewerError::ConflictingFlags(_))
         ));
     }
@@ -333,11 +372,11 @@ mod tests {
         let (_dir, with, without) = fake_paths();
         let args = parse(&[]).unwrap();
 
-        let plan = args.sink_plan_with_path(Some(&with)).unwrap();
+        let plan = args.plan_on(&host(Some(&with))).unwrap();
         assert_eq!(plan.live, Some(LiveViewer::Spawn));
         assert!(plan.notice.is_some());
 
-        let plan = args.sink_plan_with_path(Some(&without)).unwrap();
+        let plan = args.plan_on(&host(Some(&without))).unwrap();
         assert!(plan.is_headless());
         let notice = plan.notice.unwrap();
         assert!(notice.contains("pip install rerun-sdk==0.36.3"), "{notice}");
@@ -345,14 +384,29 @@ mod tests {
     }
 
     #[test]
+    fn no_flag_without_a_display_runs_headless_and_says_how_to_record() {
+        let (_dir, with, _without) = fake_paths();
+        let no_display = Host {
+            path: Some(&with),
+            has_display: false,
+        };
+        let plan = parse(&[]).unwrap().plan_on(&no_display).unwrap();
+        assert!(plan.is_headless());
+        assert!(plan.notice.unwrap().contains("--save FILE.rrd"));
+        // An explicit --spawn is the user's call.
+        let plan = parse(&["--spawn"]).unwrap().plan_on(&no_display).unwrap();
+        assert_eq!(plan.live, Some(LiveViewer::Spawn));
+    }
+
+    #[test]
     fn explicit_spawn_without_a_viewer_is_an_error() {
         let (_dir, with, without) = fake_paths();
         let args = parse(&["--spawn"]).unwrap();
         assert_eq!(
-            args.sink_plan_with_path(Some(&with)).unwrap().live,
+            args.plan_on(&host(Some(&with))).unwrap().live,
             Some(LiveViewer::Spawn)
         );
-        let err = args.sink_plan_with_path(Some(&without)).unwrap_err();
+        let err = args.plan_on(&host(Some(&without))).unwrap_err();
         assert!(matches!(err, ViewerError::ViewerNotFound));
         assert!(err.to_string().contains("pip install rerun-sdk==0.36.3"));
     }
@@ -362,7 +416,7 @@ mod tests {
         let (dir, with, _without) = fake_paths();
         let file = dir.path().join("out.rrd");
         let args = parse(&["--save", file.to_str().unwrap()]).unwrap();
-        let plan = args.sink_plan_with_path(Some(&with)).unwrap();
+        let plan = args.plan_on(&host(Some(&with))).unwrap();
         assert_eq!(plan.live, None);
         assert_eq!(plan.save, Some(file));
     }
@@ -380,7 +434,7 @@ mod tests {
                 save: Some(path.clone()),
                 ..ViewerArgs::default()
             };
-            let err = args.sink_plan_with_path(None).unwrap_err();
+            let err = args.plan_on(&host(None)).unwrap_err();
             let text = err.to_string();
             assert!(matches!(err, ViewerError::SavePath { .. }), "{text}");
             assert!(text.contains(&path.display().to_string()), "{text}");
@@ -392,7 +446,7 @@ mod tests {
             save: Some(a_dir),
             ..ViewerArgs::default()
         };
-        assert!(args.sink_plan_with_path(None).is_err());
+        assert!(args.plan_on(&host(None)).is_err());
     }
 
     #[test]

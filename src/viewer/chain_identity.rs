@@ -41,7 +41,9 @@ impl fmt::Display for ChainId {
 /// A change in the chain population between two frames.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ChainEvent {
-    /// A chain appeared from particles that were all singlets.
+    /// A chain is announced: it has reached the tracker's minimum size for the first time (with
+    /// the default of two: it has just appeared). Parts of a reported split or merge are not
+    /// announced again.
     Formed {
         /// The new chain.
         id: ChainId,

@@ -6,6 +6,9 @@
 //! `$HOME/.cache/rerun-venv/bin/rerun`, then `rerun` on `PATH`; without it these tests fail
 //! (they never pass silently). Install it with `pip install rerun-sdk==0.36.3`.
 
+mod common;
+
+use common::{rerun, rerun_bin};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -20,45 +23,6 @@ const BOX_M: f64 = 16e-6;
 const RADIUS_M: f64 = 0.5e-6;
 const FRAMES: u64 = 48;
 
-fn rerun_bin() -> PathBuf {
-    if let Some(bin) = std::env::var_os("RERUN_BIN") {
-        return PathBuf::from(bin);
-    }
-    if let Some(home) = std::env::var_os("HOME") {
-        let venv = Path::new(&home).join(".cache/rerun-venv/bin/rerun");
-        if venv.is_file() {
-            return venv;
-        }
-    }
-    let on_path = std::env::var_os("PATH").and_then(|path| {
-        std::env::split_paths(&path)
-            .map(|dir| dir.join("rerun"))
-            .find(|candidate| candidate.is_file())
-    });
-    on_path.unwrap_or_else(|| {
-        panic!(
-            "these tests need the Rerun 0.36.3 CLI: set RERUN_BIN, or \
-             `python3 -m venv ~/.cache/rerun-venv && ~/.cache/rerun-venv/bin/pip install \
-             rerun-sdk==0.36.3`"
-        )
-    })
-}
-
-/// Runs `rerun <args>` and returns (success, stdout + stderr).
-fn rerun(args: &[&str], file: &Path) -> (bool, String) {
-    let output = Command::new(rerun_bin())
-        .args(args)
-        .arg(file)
-        .env("RERUN_ANALYTICS", "false")
-        .output()
-        .expect("the rerun CLI runs");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    (output.status.success(), text)
-}
 
 fn assert_verifies(file: &Path) {
     let (ok, text) = rerun(&["rrd", "verify"], file);

@@ -1,0 +1,59 @@
+//! SIGINT and SIGTERM during a run: the simulation stops, the logger flushes and drops the stream
+//! so the `.rrd` has its footer (verified by the real Rerun CLI), the CSV is complete, and the exit
+//! code is 130 or 143.
+
+mod common;
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn interrupted_run(signal: &str, expected_code: i32) {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("run.rrd");
+    let csv = dir.path().join("run.csv");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+        .args(["--preset", "chain-formation", "--set", "n_particles=200", "--set", "sample_interval_s=1e-7", "--quiet"])
+        .arg("--save")
+        .arg(&rrd)
+        .arg("--metrics")
+        .arg(&csv)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the run is under way (rows are being written), then signal it.
+    let start = Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 5 {
+        assert!(start.elapsed() < Duration::from_secs(60), "the run did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(expected_code), "{err}");
+    assert!(start.elapsed() < Duration::from_secs(60));
+
+    let (ok, text) = common::rerun(&["rrd", "verify"], &rrd);
+    assert!(ok, "the recording must verify with its footer: {text}");
+    let table = std::fs::read_to_string(&csv).unwrap();
+    assert!(table.ends_with('\n'), "the last row is complete");
+    let columns = table.lines().next().unwrap().split(',').count();
+    for line in table.lines() {
+        assert_eq!(line.split(',').count(), columns, "{line}");
+    }
+    let rows = table.lines().count() - 1;
+    assert!(rows >= 5, "{rows} rows");
+    let last_time: f64 = table.lines().last().unwrap().split(',').next().unwrap().parse().unwrap();
+    assert!(last_time < 4e-4, "the run was stopped early: t = {last_time}");
+}
+
+#[test]
+fn sigint_leaves_a_verified_recording_and_a_complete_csv() {
+    interrupted_run("-INT", 130);
+}
+
+#[test]
+fn sigterm_leaves_a_verified_recording_and_a_complete_csv() {
+    interrupted_run("-TERM", 143);
+}

@@ -165,7 +165,7 @@ fn a9_minimum_image_dipole_sum_against_replica_sum() {
     let bx = PeriodicBox { length_m: l };
     let pos = random_positions_dp(500, l, 5).unwrap();
     let mut mi = vec![DVec3::ZERO; 500];
-    magnetic::add_all_pair_forces(1.0, &pos, &bx, None, &mut mi);
+    magnetic::add_all_pair_forces(1.0, &pos, &bx, None, 1, &mut mi);
     let r1 = magnetic::replica_sum_forces(1.0, &pos, &bx, 1);
     let r2 = magnetic::replica_sum_forces(1.0, &pos, &bx, 2);
     let r3 = magnetic::replica_sum_forces(1.0, &pos, &bx, 3);
@@ -180,18 +180,19 @@ fn a9_minimum_image_dipole_sum_against_replica_sum() {
     assert!(d23 < 0.5 * d13, "replica convergence {d23:e} vs {d13:e}");
     // A cut-off at 10 d_p is worse than the minimum image (notes §2.3 item 6).
     let mut cut = vec![DVec3::ZERO; 500];
-    magnetic::add_all_pair_forces(1.0, &pos, &bx, Some(10.0), &mut cut);
+    magnetic::add_all_pair_forces(1.0, &pos, &bx, Some(10.0), 2, &mut cut);
     assert!(rms_error(&cut, &r3, &all) > 2.0 * err);
 }
 
 fn metrics_csv(seed: u64, steps: f64) -> String {
     let mut preset = presets::load("06-C05").unwrap();
     presets::apply_set(&mut preset, "n_particles=60").unwrap();
+    presets::apply_set(&mut preset, "threads=2").unwrap();
     presets::apply_set(&mut preset, &format!("seed={seed}")).unwrap();
     let mut sim = Simulation::new(preset.params.clone(), None).unwrap();
     let dt = sim.dt_s();
-    presets::apply_set(&mut preset, &format!("duration_s={}", steps * dt)).unwrap();
     presets::apply_set(&mut preset, &format!("sample_interval_s={}", steps * dt / 10.0)).unwrap();
+    presets::apply_set(&mut preset, &format!("duration_s={}", steps * dt)).unwrap();
     sim.change_parameters(|p| *p = preset.params.clone());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("m.csv");

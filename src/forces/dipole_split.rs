@@ -10,7 +10,7 @@
 //! holding it costs little accuracy; [`crate::forces::ForceField`] measures nothing itself, the
 //! tests and the work-precision benchmark do.
 
-use super::magnetic::{parallel_dipole_force_on_j, wrapped_minimum_image};
+use super::magnetic::parallel_dipole_force_on_j;
 use crate::model::PeriodicBox;
 use glam::DVec3;
 
@@ -38,25 +38,14 @@ impl Switch {
     }
 }
 
-/// Adds the far part `(1 - S) F` of every pair to `force_n` (positions wrapped into the box).
-pub fn add_far_forces(prefactor: f64, position_m: &[DVec3], bx: &PeriodicBox, switch: &Switch, force_n: &mut [DVec3]) {
-    let n = position_m.len();
-    let half = 0.5 * bx.length_m;
-    let l = bx.length_m;
+/// Adds the far part `(1 - S) F` of every pair to `force_n` (positions wrapped into the box),
+/// split over `parts` deterministic parts ([`super::pair_sum`]).
+pub fn add_far_forces(prefactor: f64, position_m: &[DVec3], bx: &PeriodicBox, switch: &Switch, parts: usize, force_n: &mut [DVec3]) {
     let outer2 = switch.outer_m * switch.outer_m;
-    for i in 0..n {
-        let xi = position_m[i];
-        let mut fi = DVec3::ZERO;
-        for j in (i + 1)..n {
-            let r = wrapped_minimum_image(position_m[j] - xi, half, l);
-            let r2 = r.length_squared();
-            let mut f = parallel_dipole_force_on_j(prefactor, r);
-            if r2 < outer2 {
-                f *= 1.0 - switch.near_weight(r2.sqrt());
-            }
-            fi -= f;
-            force_n[j] += f;
-        }
-        force_n[i] += fi;
-    }
+    let kernel = |r: DVec3| {
+        let r2 = r.length_squared();
+        let f = parallel_dipole_force_on_j(prefactor, r);
+        if r2 < outer2 { f * (1.0 - switch.near_weight(r2.sqrt())) } else { f }
+    };
+    super::pair_sum::add_pair_forces(position_m, bx, parts, kernel, force_n);
 }

@@ -58,31 +58,25 @@ pub fn parallel_dipole_energy(prefactor: f64, r: DVec3) -> f64 {
 }
 
 /// Adds the dipole forces of all pairs (minimum image; optional spherical cut-off `cutoff_m`)
-/// to `force_n`. Positions must be wrapped into the box.
+/// to `force_n`, split over `parts` deterministic parts ([`super::pair_sum`]). Positions must be
+/// wrapped into the box.
 pub fn add_all_pair_forces(
     prefactor: f64,
     position_m: &[DVec3],
     bx: &PeriodicBox,
     cutoff_m: Option<f64>,
+    parts: usize,
     force_n: &mut [DVec3],
 ) {
-    let n = position_m.len();
-    let cut2 = cutoff_m.map_or(f64::INFINITY, |c| c * c);
-    let half = 0.5 * bx.length_m;
-    let l = bx.length_m;
-    for i in 0..n {
-        let xi = position_m[i];
-        let mut fi = DVec3::ZERO;
-        for j in (i + 1)..n {
-            let r = wrapped_minimum_image(position_m[j] - xi, half, l);
-            if r.length_squared() >= cut2 {
-                continue;
-            }
-            let f = parallel_dipole_force_on_j(prefactor, r);
-            fi -= f;
-            force_n[j] += f;
+    match cutoff_m {
+        None => super::pair_sum::add_pair_forces(position_m, bx, parts, |r| parallel_dipole_force_on_j(prefactor, r), force_n),
+        Some(c) => {
+            let cut2 = c * c;
+            let kernel = |r: DVec3| {
+                if r.length_squared() < cut2 { parallel_dipole_force_on_j(prefactor, r) } else { DVec3::ZERO }
+            };
+            super::pair_sum::add_pair_forces(position_m, bx, parts, kernel, force_n)
         }
-        force_n[i] += fi;
     }
 }
 

@@ -12,6 +12,7 @@ pub mod dipole_split;
 pub mod drag;
 pub mod edl;
 pub mod magnetic;
+pub mod pair_sum;
 
 use crate::model::{PairConstants, Parameters, PeriodicBox, Species};
 use crate::neighbours::NeighbourList;
@@ -64,6 +65,8 @@ pub struct ForceField {
     pub magnetic: bool,
     /// How the dipole sum is evaluated.
     pub dipole: DipoleSum,
+    /// Parts the all-pairs sums are split into (the run's thread count; it fixes the result).
+    pub threads: usize,
 }
 
 /// What the force pass saw, for the stability guard.
@@ -83,6 +86,7 @@ impl ForceField {
             contact: p.contact_force,
             edl: p.edl_on(),
             magnetic: p.magnetic_on() && s.moment_a_m2 > 0.0,
+            threads: p.resolved_threads(),
             dipole: if p.dipole_far_every_steps > 1 {
                 DipoleSum::Split {
                     switch: Switch {
@@ -146,13 +150,13 @@ impl ForceField {
         }
         match self.dipole {
             DipoleSum::Direct { cutoff_m } => {
-                magnetic::add_all_pair_forces(self.pair.dipole_prefactor, position_m, bx, cutoff_m, force_n);
+                magnetic::add_all_pair_forces(self.pair.dipole_prefactor, position_m, bx, cutoff_m, self.threads, force_n);
             }
             DipoleSum::Split { switch, far_every_steps } => {
                 if !far.valid || far.age_steps >= far_every_steps || far.force_n.len() != position_m.len() {
                     far.force_n.clear();
                     far.force_n.resize(position_m.len(), DVec3::ZERO);
-                    dipole_split::add_far_forces(self.pair.dipole_prefactor, position_m, bx, &switch, &mut far.force_n);
+                    dipole_split::add_far_forces(self.pair.dipole_prefactor, position_m, bx, &switch, self.threads, &mut far.force_n);
                     far.age_steps = 0;
                     far.valid = true;
                 }

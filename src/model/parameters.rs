@@ -143,6 +143,9 @@ pub struct Parameters {
     pub seed: u64,
     /// Interval between viewer frames, s; 0 picks about 200 frames per run. Default 0.
     pub frame_interval_s: f64,
+    /// Threads for the all-pairs dipole sums; 0 uses every core. The pair sums are split into
+    /// this many fixed parts, so the same seed and thread count give the same run. Default 0.
+    pub threads: usize,
 
     // --- neighbours ---
     /// Verlet-list skin, in particle diameters. Default 0.1.
@@ -198,6 +201,7 @@ impl Default for Parameters {
             sample_interval_s: 1e-6,
             seed: 1,
             frame_interval_s: 0.0,
+            threads: 0,
             neighbour_skin_dp: 0.1,
             guard_max_overlap_fraction_of_radius: 0.05,
             guard_max_step_fraction_of_skin: 0.25,
@@ -229,6 +233,15 @@ impl Parameters {
             && self.field_on
             && self.core_diameter_m > 0.0
             && self.core_magnetisation_a_per_m > 0.0
+    }
+
+    /// The thread count in force: `threads`, or the number of cores when it is 0.
+    pub fn resolved_threads(&self) -> usize {
+        if self.threads > 0 {
+            self.threads
+        } else {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        }
     }
 
     /// True when the Brownian force acts.

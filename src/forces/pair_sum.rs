@@ -1,0 +1,111 @@
+//! The all-pairs sum behind the dipole force, split over threads deterministically.
+//!
+//! The rows `i` of the pair triangle (`j > i`, minimum image) are cut into `parts` contiguous
+//! ranges holding equal numbers of pairs; each part accumulates into its own force buffer with
+//! Newton's third law, and the buffers are added in part order. The result therefore depends on
+//! `parts` (the run's `threads` parameter), never on how rayon schedules the parts: the same seed
+//! and thread count give the same run. `parts = 1` is the plain serial double loop.
+
+use super::magnetic::wrapped_minimum_image;
+use crate::model::PeriodicBox;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Adds `force_on_j(r)` for every pair (`r = x_j - x_i`, minimum image; `-force` on i) to
+/// `force_n`. Positions must be wrapped into the box.
+pub fn add_pair_forces<F>(position_m: &[DVec3], bx: &PeriodicBox, parts: usize, force_on_j: F, force_n: &mut [DVec3])
+where
+    F: Fn(DVec3) -> DVec3 + Sync,
+{
+    let n = position_m.len();
+    let parts = parts.clamp(1, n.max(1));
+    if parts == 1 {
+        accumulate_rows(position_m, bx, 0..n, &force_on_j, force_n);
+        return;
+    }
+    let bounds = balanced_row_bounds(n, parts);
+    let partial: Vec<Vec<DVec3>> = (0..parts)
+        .into_par_iter()
+        .map(|k| {
+            let mut buffer = vec![DVec3::ZERO; n];
+            accumulate_rows(position_m, bx, bounds[k]..bounds[k + 1], &force_on_j, &mut buffer);
+            buffer
+        })
+        .collect();
+    for buffer in &partial {
+        for (f, b) in force_n.iter_mut().zip(buffer) {
+            *f += *b;
+        }
+    }
+}
+
+fn accumulate_rows<F>(position_m: &[DVec3], bx: &PeriodicBox, rows: std::ops::Range<usize>, force_on_j: &F, force_n: &mut [DVec3])
+where
+    F: Fn(DVec3) -> DVec3,
+{
+    let half = 0.5 * bx.length_m;
+    let l = bx.length_m;
+    for i in rows {
+        let xi = position_m[i];
+        let mut fi = DVec3::ZERO;
+        for j in (i + 1)..position_m.len() {
+            let f = force_on_j(wrapped_minimum_image(position_m[j] - xi, half, l));
+            fi -= f;
+            force_n[j] += f;
+        }
+        force_n[i] += fi;
+    }
+}
+
+/// Row boundaries `0 = b_0 < ... < b_parts = n` with about equal pair counts per range.
+fn balanced_row_bounds(n: usize, parts: usize) -> Vec<usize> {
+    let total = n * n.saturating_sub(1) / 2;
+    let mut bounds = vec![0usize; parts + 1];
+    let mut row = 0usize;
+    let mut done = 0usize;
+    for (k, b) in bounds.iter_mut().enumerate().skip(1) {
+        let target = total * k / parts;
+        while row < n && done < target {
+            done += n - 1 - row;
+            row += 1;
+        }
+        *b = if k == parts { n } else { row };
+    }
+    bounds
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bounds_cover_every_row_once_with_balanced_pairs() {
+        let b = balanced_row_bounds(1000, 4);
+        assert_eq!((b[0], b[4]), (0, 1000));
+        let pairs = |r: std::ops::Range<usize>| r.map(|i| 999 - i).sum::<usize>();
+        for k in 0..4 {
+            let p = pairs(b[k]..b[k + 1]) as f64;
+            assert!((p / (499_500.0 / 4.0) - 1.0).abs() < 0.01, "part {k}: {p}");
+        }
+    }
+
+    #[test]
+    fn partitioned_sums_agree_with_the_serial_sum() {
+        let bx = PeriodicBox { length_m: 10.0 };
+        let mut noise = crate::forces::brownian::NoiseSource::new(3, 0);
+        let pos: Vec<DVec3> = (0..300).map(|_| bx.wrap(noise.standard_normal() * 3.0).0).collect();
+        let kernel = |r: DVec3| r / r.length_squared().powi(2);
+        let mut serial = vec![DVec3::ZERO; 300];
+        add_pair_forces(&pos, &bx, 1, kernel, &mut serial);
+        for parts in [2, 3, 8] {
+            let mut split = vec![DVec3::ZERO; 300];
+            add_pair_forces(&pos, &bx, parts, kernel, &mut split);
+            let mut again = vec![DVec3::ZERO; 300];
+            add_pair_forces(&pos, &bx, parts, kernel, &mut again);
+            assert_eq!(split, again, "deterministic for a given part count");
+            for (a, b) in split.iter().zip(&serial) {
+                assert!((*a - *b).length() <= 1e-12 * b.length().max(1e-30), "{a} vs {b}");
+            }
+        }
+    }
+}

@@ -8,7 +8,7 @@ use crate::analysis::{Analysis, AnalysisCriteria, analyse};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::{FarFieldCache, ForceField, ForceReport};
 use crate::initial::{PlacementError, random_positions_dp};
-use crate::integrate::guard::{BlowUp, Guard};
+use crate::integrate::guard::{AfterStep, BlowUp, Guard};
 use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
 use crate::model::{Parameters, Particles, PeriodicBox, Species};
@@ -172,15 +172,15 @@ impl Simulation {
         self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;
         self.time_s += self.integrator.dt_s();
-        let checked = self.guard.check(
-            self.step,
-            self.time_s,
-            &self.state,
-            &self.previous_m,
-            &self.force_n,
-            &self.report,
-            &self.bx,
-        );
+        let after = AfterStep {
+            step: self.step,
+            time_s: self.time_s,
+            state: &self.state,
+            previous_m: &self.previous_m,
+            force_n: &self.force_n,
+            report: &self.report,
+        };
+        let checked = self.guard.check(&after, &self.bx);
         let t4 = Instant::now();
         self.timers.integrate += (t1 - t0) + (t4 - t3);
         self.timers.neighbours += t2 - t1;

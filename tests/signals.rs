@@ -11,7 +11,7 @@ fn interrupted_run(signal: &str, expected_code: i32) {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("run.rrd");
     let csv = dir.path().join("run.csv");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+    let child = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
         .args(["--preset", "chain-formation", "--set", "n_particles=200", "--set", "sample_interval_s=1e-7", "--quiet"])
         .arg("--save")
         .arg(&rrd)

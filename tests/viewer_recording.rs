@@ -9,7 +9,7 @@
 mod common;
 
 use common::{rerun, rerun_bin};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 

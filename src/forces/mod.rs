@@ -97,7 +97,7 @@ impl ForceField {
                 }
             } else {
                 DipoleSum::Direct {
-                    cutoff_m: (p.dipole_cutoff_dp > 0.0).then(|| p.dipole_cutoff_dp * p.particle_diameter_m),
+                    cutoff_m: (p.dipole_cutoff_dp > 0.0).then_some(p.dipole_cutoff_dp * p.particle_diameter_m),
                 }
             },
         }

@@ -45,30 +45,36 @@ impl fmt::Display for BlowUp {
     }
 }
 
+/// What the guard looks at after a step.
+#[derive(Clone, Copy, Debug)]
+pub struct AfterStep<'a> {
+    /// Step just completed.
+    pub step: u64,
+    /// Simulation time after it, s.
+    pub time_s: f64,
+    /// The state after the step.
+    pub state: &'a Particles,
+    /// Wrapped positions before the step, m.
+    pub previous_m: &'a [DVec3],
+    /// Forces at the new positions, N.
+    pub force_n: &'a [DVec3],
+    /// What the force pass saw.
+    pub report: &'a ForceReport,
+}
+
 impl Guard {
-    /// Checks the state after a step. `previous_m` are the wrapped positions before the step.
-    pub fn check(
-        &self,
-        step: u64,
-        time_s: f64,
-        state: &Particles,
-        previous_m: &[DVec3],
-        force_n: &[DVec3],
-        report: &ForceReport,
-        bx: &PeriodicBox,
-    ) -> Result<(), BlowUp> {
+    /// Checks the state after a step.
+    pub fn check(&self, after: &AfterStep<'_>, bx: &PeriodicBox) -> Result<(), BlowUp> {
+        let AfterStep { step, time_s, state, previous_m, force_n, report } = *after;
         let fail = |particle: usize, what: String| BlowUp {
             step,
             time_s,
             particle,
             what,
         };
-        for i in 0..state.len() {
-            let checks = [
-                ("position", state.position_m[i], "m"),
-                ("velocity", state.velocity_m_per_s[i], "m/s"),
-                ("force", force_n[i], "N"),
-            ];
+        let per_particle = state.position_m.iter().zip(&state.velocity_m_per_s).zip(force_n);
+        for (i, ((x, v), f)) in per_particle.enumerate() {
+            let checks = [("position", *x, "m"), ("velocity", *v, "m/s"), ("force", *f, "N")];
             for (name, value, unit) in checks {
                 if !value.is_finite() {
                     return Err(fail(i, format!("{name} is not finite ({value} {unit})")));

@@ -243,7 +243,7 @@ pub fn parse_case(label: &str) -> Option<(f64, f64)> {
     let (p, c) = label.split_once("-C")?;
     let digits = |s: &str| (!s.is_empty() && s.bytes().all(|b| b.is_ascii_digit())).then(|| s.parse::<u32>().ok()).flatten();
     let (p, c) = (digits(p)?, digits(c)?);
-    (p > 0 && c <= p).then(|| (p as f64 * 1e-7, c as f64 * 1e-7))
+    (p > 0 && c <= p).then_some((p as f64 * 1e-7, c as f64 * 1e-7))
 }
 
 fn parse_schedule_entry(e: &toml::Value, n: usize, source: &str) -> Result<ScheduleEntry, InputError> {

@@ -147,6 +147,19 @@ macro_rules! real_key {
         }
     };
 }
+macro_rules! int_key {
+    ($name:literal, $unit:literal, $help:literal, $min:expr, $max:expr, $field:ident, $ty:ty) => {
+        Key {
+            name: $name,
+            unit: $unit,
+            help: $help,
+            kind: Kind::Int { min: $min, max: $max },
+            schedulable: false,
+            get: |p| Value::Int(p.$field as i64),
+            set: |p, v| p.$field = int(v) as $ty,
+        }
+    };
+}
 macro_rules! bool_key {
     ($name:literal, $help:literal, $sched:literal, $field:ident) => {
         Key {
@@ -175,15 +188,7 @@ pub static KEYS: &[Key] = &[
     real_key!("relative_permittivity", "", "relative permittivity of the fluid", Kind::Real { min: 1.0, max: 1e3, min_exclusive: false }, false, relative_permittivity, 1.0),
     real_key!("debye_length_nm", "nm", "Debye length 1/kappa", positive(1e4), true, debye_length_m, 1e-9),
     real_key!("surface_charge_mC_per_m2", "mC/m^2", "surface charge density sigma (0: EDL off)", non_negative(1000.0), true, surface_charge_c_per_m2, 1e-3),
-    Key {
-        name: "n_particles",
-        unit: "",
-        help: "number of particles N",
-        kind: Kind::Int { min: 1, max: 10_000_000 },
-        schedulable: false,
-        get: |p| Value::Int(p.n_particles as i64),
-        set: |p, v| p.n_particles = int(v) as usize,
-    },
+    int_key!("n_particles", "", "number of particles N", 1, 10_000_000, n_particles, usize),
     real_key!("volume_fraction", "", "solid volume fraction phi (sets the box, eq. 9)", positive(0.5), false, volume_fraction, 1.0),
     bool_key!("field_on", "applied field on (moments along +z) or off (moments zero)", true, field_on),
     bool_key!("magnetic_force", "dipole-dipole force (eq. 6)", false, magnetic_force),
@@ -192,15 +197,7 @@ pub static KEYS: &[Key] = &[
     bool_key!("brownian_force", "Brownian force (eq. 4)", false, brownian_force),
     real_key!("edl_cutoff_debye_lengths", "Debye lengths", "surface gap beyond which the EDL force is dropped", Kind::Real { min: 1.0, max: 100.0, min_exclusive: false }, false, edl_cutoff_debye_lengths, 1.0),
     real_key!("dipole_cutoff_dp", "d_p", "dipole cut-off (0: all pairs, minimum image)", non_negative(1e6), false, dipole_cutoff_dp, 1.0),
-    Key {
-        name: "dipole_far_every_steps",
-        unit: "steps",
-        help: "multiple time stepping: recompute the dipole far field every n steps (1: every step)",
-        kind: Kind::Int { min: 1, max: 1_000_000 },
-        schedulable: false,
-        get: |p| Value::Int(p.dipole_far_every_steps as i64),
-        set: |p, v| p.dipole_far_every_steps = int(v) as u32,
-    },
+    int_key!("dipole_far_every_steps", "steps", "multiple time stepping: recompute the dipole far field every n steps (1: every step)", 1, 1_000_000, dipole_far_every_steps, u32),
     real_key!("dipole_near_inner_dp", "d_p", "near/far dipole switch: inner radius", Kind::Real { min: 1.0, max: 1e3, min_exclusive: false }, false, dipole_near_inner_dp, 1.0),
     real_key!("dipole_near_outer_dp", "d_p", "near/far dipole switch: outer radius (above the inner one)", Kind::Real { min: 1.0, max: 1e3, min_exclusive: true }, false, dipole_near_outer_dp, 1.0),
     Key {
@@ -223,24 +220,8 @@ pub static KEYS: &[Key] = &[
     real_key!("duration_s", "s", "simulated time", positive(1e6), false, duration_s, 1.0),
     real_key!("sample_interval_s", "s", "interval between metric samples (CSV rows)", positive(1e6), false, sample_interval_s, 1.0),
     real_key!("frame_interval_s", "s", "interval between viewer frames (0: about 200 per run)", non_negative(1e6), false, frame_interval_s, 1.0),
-    Key {
-        name: "seed",
-        unit: "",
-        help: "seed of the arrangement and the noise",
-        kind: Kind::Int { min: 0, max: i64::MAX },
-        schedulable: false,
-        get: |p| Value::Int(p.seed as i64),
-        set: |p, v| p.seed = int(v) as u64,
-    },
-    Key {
-        name: "threads",
-        unit: "",
-        help: "threads for the dipole pair sums (0: every core); results depend on it, reproducibly",
-        kind: Kind::Int { min: 0, max: 1024 },
-        schedulable: false,
-        get: |p| Value::Int(p.threads as i64),
-        set: |p, v| p.threads = int(v) as usize,
-    },
+    int_key!("seed", "", "seed of the arrangement and the noise", 0, i64::MAX, seed, u64),
+    int_key!("threads", "", "threads for the dipole pair sums (0: every core); results depend on it, reproducibly", 0, 1024, threads, usize),
     real_key!("neighbour_skin_dp", "d_p", "Verlet-list skin", positive(10.0), false, neighbour_skin_dp, 1.0),
     real_key!("guard_max_overlap_fraction_of_radius", "R", "stability guard: largest Hertz overlap", positive(1.0), false, guard_max_overlap_fraction_of_radius, 1.0),
     real_key!("guard_max_step_fraction_of_skin", "skin", "stability guard: largest displacement per step", positive(0.5), false, guard_max_step_fraction_of_skin, 1.0),

@@ -88,3 +88,48 @@ pub struct Frame {
     /// Events since the previous frame.
     pub events: Vec<Event>,
 }
+
+/// The values the live controls act on, as the `controls/*` series show them (SI, like the rest
+/// of the engine).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlValues {
+    /// Surface charge density sigma, C/m^2 (0: EDL off).
+    pub surface_charge_c_per_m2: f64,
+    /// Debye length, m.
+    pub debye_length_m: f64,
+    /// Applied field on.
+    pub field_on: bool,
+    /// Stepping paused.
+    pub paused: bool,
+    /// Simulated time between frames, s.
+    pub frame_interval_s: f64,
+}
+
+/// What a live control did, for the recording.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControlChange {
+    /// The values in force: at the start, after every accepted change and at the end.
+    Values(ControlValues),
+    /// A line for the event log: an accepted change with its new value (info) or a refusal
+    /// (warning).
+    Event(Event),
+    /// The particle centres at a snapshot, m, to be kept as a static entity.
+    Snapshot {
+        /// Particle centres, m, wrapped into the box.
+        positions_m: Vec<[f32; 3]>,
+    },
+}
+
+/// One [`ControlChange`] at the step and time it was applied.
+///
+/// These travel on their own unbounded channel, not inside [`Frame`]s: a frame may be dropped
+/// when the logger falls behind, a presenter's change must not be.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlRecord {
+    /// Step index when it was applied (between this step and the next).
+    pub step: u64,
+    /// Simulation time, s.
+    pub time_s: f64,
+    /// What happened.
+    pub change: ControlChange,
+}

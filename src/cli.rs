@@ -51,6 +51,16 @@ pub struct Cli {
     #[arg(long, short)]
     pub quiet: bool,
 
+    /// Read the live-control keys from this file, FIFO or pipe ('-': standard input) instead of
+    /// the terminal, e.g. for a scripted demo (the keys are those of the terminal; newlines are
+    /// ignored).
+    #[arg(long, value_name = "PATH", conflicts_with = "no_controls")]
+    pub controls_from: Option<PathBuf>,
+
+    /// No live controls, even on a terminal (they are on when standard input is a terminal).
+    #[arg(long)]
+    pub no_controls: bool,
+
     /// Where the recording goes.
     #[command(flatten)]
     pub viewer: ViewerArgs,

@@ -26,6 +26,7 @@
 pub mod analysis;
 pub mod bench;
 pub mod cli;
+pub mod controls;
 pub mod forces;
 pub mod initial;
 pub mod integrate;

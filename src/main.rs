@@ -1,15 +1,20 @@
 //! coreshell-view: parse the command line, load the preset, start the simulation and logger
 //! threads, join them, and map the outcome to an exit code:
 //! 0 done, 2 bad input (nothing written), 3 numerical blow-up (rows so far kept),
-//! 130 / 143 stopped by SIGINT / SIGTERM (recording and CSV complete).
+//! 130 / 143 stopped by SIGINT / SIGTERM, or 130 by the live controls' quit key or Ctrl-C
+//! (recording and CSV complete).
+//!
+//! The live controls are on when standard input is a terminal (or with `--controls-from`); the
+//! session restores the terminal before anything below prints.
 
 use clap::Parser;
 use coreshell_view::bench::{BenchCommand, save_cost};
 use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
 use coreshell_view::cli::{Cli, Command};
+use coreshell_view::controls;
 use coreshell_view::presets::{self, InputError, Preset, keys};
 use coreshell_view::run::RunEnd;
-use coreshell_view::session::{SessionOptions, SessionOutcome, run_session};
+use coreshell_view::session::{SessionOptions, SessionOutcome, run_session_with_controls};
 use coreshell_view::simulation::Simulation;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -19,6 +24,8 @@ use std::sync::atomic::AtomicUsize;
 const EXIT_INPUT: u8 = 2;
 /// Exit code for a numerical blow-up.
 const EXIT_BLOWUP: u8 = 3;
+/// Exit code for the quit key: the same as for SIGINT.
+const EXIT_QUIT: u8 = 130;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -61,6 +68,12 @@ fn main() -> ExitCode {
     if let Some(path) = &cli.metrics {
         if let Err(e) = check_output_path(path) {
             return input_error(e);
+        }
+    }
+    if let Some(path) = cli.controls_from.as_deref().filter(|p| p.as_os_str() != "-") {
+        // Only checked here: a FIFO is opened by the input thread, which may wait for a writer.
+        if !path.exists() {
+            return input_error(InputError::new(path.display().to_string(), "--controls-from: no such file or FIFO"));
         }
     }
     let plan = match cli.viewer.sink_plan() {
@@ -112,7 +125,8 @@ fn main() -> ExitCode {
         progress: !cli.quiet,
         stop_signal: Arc::clone(&stop_signal),
     };
-    let SessionOutcome { sim, summary, logger } = match run_session(&preset, sim, &plan, options) {
+    let controls = controls::input::choose(cli.controls_from.as_deref(), cli.no_controls);
+    let SessionOutcome { sim, summary, logger } = match run_session_with_controls(&preset, sim, &plan, options, controls) {
         Ok(outcome) => outcome,
         Err(e) => {
             eprintln!("error: {e}");
@@ -135,6 +149,7 @@ fn main() -> ExitCode {
     match &summary.end {
         RunEnd::Completed => ExitCode::SUCCESS,
         RunEnd::Signal(s) => ExitCode::from(128u8.saturating_add(*s as u8)),
+        RunEnd::Quit => ExitCode::from(EXIT_QUIT),
         RunEnd::BlowUp(b) => {
             eprintln!("error: {b}");
             ExitCode::from(EXIT_BLOWUP)

@@ -4,8 +4,14 @@
 //! Cadences are in simulation time: a metric sample every `sample_interval_s` (and at t = 0), a
 //! frame every `frame_interval_s`. The analysis is computed only when one of them is due. Frames go
 //! through a bounded channel with `try_send`: a slow viewer loses frames (counted), never rows.
+//!
+//! With live controls ([`run_with_controls`]) the loop reads one atomic flag per step; pending
+//! commands are applied between two steps (parameters, frame cadence, pause, snapshot, quit).
+//! While paused it takes no step and sleeps on the controls, still answering commands and the
+//! stop signal.
 
 use crate::analysis::{Analysis, Metrics};
+use crate::controls::LiveControls;
 use crate::integrate::guard::BlowUp;
 use crate::output::metrics_csv::MetricsCsv;
 use crate::presets::ScheduleEntry;
@@ -38,8 +44,10 @@ pub struct RunConfig {
 pub enum RunEnd {
     /// The requested duration was simulated.
     Completed,
-    /// Stopped by a signal (its number).
+    /// Stopped by a signal (its number), or by Ctrl-C in the controls' raw terminal (2).
     Signal(usize),
+    /// Stopped by the live controls' quit key (exit code 130, like SIGINT).
+    Quit,
     /// Stopped by the stability guard.
     BlowUp(BlowUp),
 }
@@ -81,6 +89,7 @@ impl RunSummary {
         let end = match &self.end {
             RunEnd::Completed => "completed".to_string(),
             RunEnd::Signal(s) => format!("stopped by signal {s}"),
+            RunEnd::Quit => "stopped by the quit key".to_string(),
             RunEnd::BlowUp(b) => format!("stopped: {b}"),
         };
         let far = sim.params().dipole_far_every_steps;
@@ -119,7 +128,17 @@ pub fn default_frame_interval_s(duration_s: f64) -> f64 {
 
 /// Runs the simulation to its duration, a stop signal or a blow-up.
 pub fn run(sim: &mut Simulation, cfg: RunConfig) -> std::io::Result<RunSummary> {
+    run_with_controls(sim, cfg, None)
+}
+
+/// [`run`], steered between steps by live controls when `controls` is given (it may also end
+/// with [`RunEnd::Quit`]).
+pub fn run_with_controls(sim: &mut Simulation, cfg: RunConfig, mut controls: Option<LiveControls>) -> std::io::Result<RunSummary> {
     let duration = sim.params().duration_s;
+    let mut frame_interval_s = cfg.frame_interval_s;
+    if let Some(c) = &controls {
+        c.record_values(sim, frame_interval_s);
+    }
     let mut csv = cfg.metrics_path.as_deref().map(MetricsCsv::create).transpose()?;
     let progress = progress_bar(cfg.progress, duration);
     let start = Instant::now();
@@ -148,6 +167,9 @@ pub fn run(sim: &mut Simulation, cfg: RunConfig) -> std::io::Result<RunSummary> 
             events.push(Event { level: EventLevel::Info, text });
             contacts_at_change = (sim.params().surface_charge_c_per_m2 > sigma_before)
                 .then(|| last_metrics.map_or(0, |m| m.n_contacts));
+            if let Some(c) = &controls {
+                c.record_values(sim, frame_interval_s);
+            }
         }
         let sample_due = t + half_dt >= next_sample;
         let frame_due = cfg.frames.is_some() && t + half_dt >= next_frame;
@@ -196,13 +218,37 @@ pub fn run(sim: &mut Simulation, cfg: RunConfig) -> std::io::Result<RunSummary> 
                 tx.try_send(frame);
                 frames_sent += 1;
                 while next_frame <= t + half_dt {
-                    next_frame += cfg.frame_interval_s;
+                    next_frame += frame_interval_s;
                 }
             }
         }
         if finished {
             end = RunEnd::Completed;
             break;
+        }
+        if let Some(c) = controls.as_mut() {
+            // One atomic load per step; the loop stays here while paused.
+            let mut quit = false;
+            loop {
+                if c.is_pending() {
+                    let applied = c.apply_pending(sim, &mut frame_interval_s);
+                    if let Some(raised) = applied.sigma_raised {
+                        contacts_at_change = raised.then(|| last_metrics.map_or(0, |m| m.n_contacts));
+                    }
+                    if applied.frame_interval_changed {
+                        next_frame = next_frame.min(sim.time_s() + frame_interval_s);
+                    }
+                    quit = applied.quit;
+                }
+                if quit || !c.is_paused() || cfg.stop_signal.load(Ordering::Relaxed) != 0 {
+                    break;
+                }
+                c.wait_while_paused();
+            }
+            if quit {
+                end = RunEnd::Quit;
+                break;
+            }
         }
         let signal = cfg.stop_signal.load(Ordering::Relaxed);
         if signal != 0 {
@@ -225,6 +271,10 @@ pub fn run(sim: &mut Simulation, cfg: RunConfig) -> std::io::Result<RunSummary> 
         }
     }
     progress.finish_and_clear();
+    if let Some(c) = &controls {
+        // The last point of the controls series, at the end of the run.
+        c.record_values(sim, frame_interval_s);
+    }
     Ok(RunSummary {
         end,
         steps: sim.step_count(),

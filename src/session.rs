@@ -1,7 +1,13 @@
 //! One run of a preset with its two threads: the simulation thread advances the model and sends
 //! frames through a bounded channel; the logger thread owns the Rerun stream. Used by the binary
 //! and by the benchmarks, so both measure the same thing.
+//!
+//! With live controls ([`run_session_with_controls`]) a third thread reads the keys; their
+//! records reach the logger on a channel of their own that never drops. The terminal is put in
+//! raw mode only after the logger has started and is restored as soon as the simulation thread
+//! is done, whatever ended the run.
 
+use crate::controls::{self, CheckpointTarget, ControlState, LiveControls, Source};
 use crate::presets::{Preset, keys};
 use crate::run::{self, RunConfig, RunSummary};
 use crate::simulation::Simulation;
@@ -58,31 +64,77 @@ pub fn run_info(preset: &Preset, sim: &Simulation) -> RunInfo {
 
 /// Runs `sim` (set up from `preset`) to its end, recording to `plan`. The logger is started
 /// first; an error there is returned before any step is taken.
-pub fn run_session(preset: &Preset, mut sim: Simulation, plan: &SinkPlan, opts: SessionOptions) -> Result<SessionOutcome, ViewerError> {
+pub fn run_session(preset: &Preset, sim: Simulation, plan: &SinkPlan, opts: SessionOptions) -> Result<SessionOutcome, ViewerError> {
+    run_session_with_controls(preset, sim, plan, opts, None)
+}
+
+/// [`run_session`] with live controls read from `controls` (none: exactly [`run_session`]).
+///
+/// The progress bar is not drawn while the controls are on (their lines would garble it).
+/// Checkpoints go next to the recording, else the metrics CSV, else the working directory. If
+/// the controls cannot start (raw mode refused), a line says so and the run goes on without.
+pub fn run_session_with_controls(
+    preset: &Preset,
+    mut sim: Simulation,
+    plan: &SinkPlan,
+    opts: SessionOptions,
+    controls: Option<Source>,
+) -> Result<SessionOutcome, ViewerError> {
     let frame_interval_s = frame_interval_s(opts.frame_every_s, &sim);
-    let (frames, logger) = if plan.is_headless() {
+    let recorded = !plan.is_headless();
+    let (records_tx, records_rx) = match (&controls, recorded) {
+        (Some(_), true) => {
+            let (tx, rx) = crossbeam_channel::unbounded();
+            (Some(tx), Some(rx))
+        }
+        _ => (None, None),
+    };
+    let (frames, logger) = if !recorded {
         (None, None)
     } else {
         let (tx, rx) = viewer::channel::frame_channel(FRAME_CHANNEL_CAPACITY);
-        let handle = viewer::logger::spawn_logger_with_drops(plan.clone(), run_info(preset, &sim), rx, tx.dropped_counter())?;
+        let info = run_info(preset, &sim);
+        let handle = match records_rx {
+            Some(records) => viewer::logger::spawn_logger_with_controls(plan.clone(), info, rx, tx.dropped_counter(), records)?,
+            None => viewer::logger::spawn_logger_with_drops(plan.clone(), info, rx, tx.dropped_counter())?,
+        };
         (Some(tx), Some(handle))
     };
+    let mut input = None;
+    let mut live = None;
+    if let Some(source) = controls {
+        let state = Arc::new(ControlState::new());
+        match controls::input::start(source, Arc::clone(&state), Arc::clone(&opts.stop_signal)) {
+            Ok(handle) => {
+                let console = handle.console();
+                console.line(controls::HELP);
+                let checkpoints = CheckpointTarget::next_to(plan.save.as_deref(), opts.metrics_path.as_deref(), preset);
+                live = Some(LiveControls::new(state, console, records_tx, checkpoints, remembered_sigma_mc_per_m2(preset)));
+                input = Some(handle);
+            }
+            Err(e) => eprintln!("coreshell-view: the live controls are off: cannot use the terminal: {e}"),
+        }
+    }
     let config = RunConfig {
         schedule: preset.schedule.clone(),
         metrics_path: opts.metrics_path,
         frames,
         frame_interval_s,
-        progress: opts.progress,
+        progress: opts.progress && live.is_none(),
         stop_signal: opts.stop_signal,
     };
     let sim_thread = std::thread::Builder::new()
         .name("simulation".into())
         .spawn(move || {
-            let summary = run::run(&mut sim, config);
+            let summary = run::run_with_controls(&mut sim, config, live);
             (sim, summary)
         })
         .expect("spawn the simulation thread");
-    let (sim, summary) = sim_thread.join().expect("simulation thread panicked");
+    let joined = sim_thread.join();
+    // The terminal is restored before anything else is printed (a panic hook did it already if
+    // the simulation thread panicked).
+    drop(input);
+    let (sim, summary) = joined.expect("simulation thread panicked");
     // The sender was dropped with the config: the logger drains, flushes and finalises the file.
     let logger = logger.map(|h| {
         h.join().unwrap_or_else(|_| LoggerReport {
@@ -92,4 +144,17 @@ pub fn run_session(preset: &Preset, mut sim: Simulation, plan: &SinkPlan, opts: 
         })
     });
     Ok(SessionOutcome { sim, summary, logger })
+}
+
+/// The sigma (mC/m^2) that `e` switches on while sigma is 0: the preset's own, else the first
+/// non-zero one in its schedule.
+fn remembered_sigma_mc_per_m2(preset: &Preset) -> Option<f64> {
+    let key = keys::find(controls::parameter::SURFACE_CHARGE_KEY)?;
+    let scheduled = preset.schedule.iter().flat_map(|e| &e.changes).filter(|(k, _)| k.name == key.name).map(|(_, v)| v);
+    std::iter::once((key.get)(&preset.params))
+        .chain(scheduled.cloned())
+        .find_map(|v| match v {
+            keys::Value::Real(x) if x > 0.0 => Some(x),
+            _ => None,
+        })
 }

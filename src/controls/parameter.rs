@@ -30,7 +30,7 @@ pub const FIRST_SURFACE_CHARGE_MC_PER_M2: f64 = 1.0;
 pub const DEFAULT_EDL_SURFACE_CHARGE_MC_PER_M2: f64 = 25.0;
 
 /// A checked change of one parameter.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct ParameterChange {
     /// The key.
     pub key: &'static Key,

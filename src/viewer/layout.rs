@@ -11,7 +11,13 @@
 //! run/parameters              TextDocument (markdown) of every run parameter (static)
 //! metrics/<quantity>[_unit]   Scalars on the metrics cadence (see METRICS)
 //! metrics/frames_dropped      Scalars every frame: frames the channel dropped so far
-//! events                      TextLog: chain formed / merged / broken / dissolved, engine events
+//! events                      TextLog: chain formed / merged / broken / dissolved, engine events,
+//!                             live-control changes (with the new value) and refusals
+//! controls/<value>[_unit]     Scalars, live controls only: the values they act on, one point at the
+//!                             start, two at every change (before and after, so the plot is a step)
+//!                             and one at the end (see CONTROL_SERIES)
+//! snapshots                   view coordinates and the box, once the first snapshot is taken (static)
+//! └── step_<N>                Points3D, the particle centres at step N, shell radius (static)
 //! ```
 //!
 //! **Units in the viewer**: lengths in **micrometres** (the engine works in metres; the particles
@@ -32,7 +38,7 @@ use rerun::blueprint::{
     Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
-use super::frame::MetricsSample;
+use super::frame::{ControlValues, MetricsSample};
 
 /// Rerun application id; the viewer keys stored blueprints by it.
 pub const APPLICATION_ID: &str = "coreshell_view";
@@ -60,6 +66,65 @@ pub const PARAMETERS: &str = "run/parameters";
 pub const EVENTS: &str = "events";
 /// Frames the channel dropped so far (the logger's own series, not a [`MetricsSample`] field).
 pub const FRAMES_DROPPED: &str = "metrics/frames_dropped";
+
+/// Root of the live controls' series.
+pub const CONTROLS: &str = "controls";
+/// Root of the snapshots.
+pub const SNAPSHOTS: &str = "snapshots";
+/// The box drawn with the snapshots.
+pub const SNAPSHOT_BOX: &str = "snapshots/box";
+
+/// The static entity of the snapshot taken at `step`.
+pub fn snapshot_path(step: u64) -> String {
+    format!("{SNAPSHOTS}/step_{step}")
+}
+
+/// One series of the live controls.
+#[derive(Clone, Copy, Debug)]
+pub struct ControlSeries {
+    /// Entity path, with the unit as a suffix when the value has one.
+    pub path: &'static str,
+    /// Title of the plot that shows it; entities with the same title share a plot.
+    pub plot: &'static str,
+    /// Series name, with its unit.
+    pub name: &'static str,
+    /// The value plotted, in the unit of the path.
+    pub value: fn(&ControlValues) -> f64,
+}
+
+/// Every series of the live controls, in plot order.
+pub const CONTROL_SERIES: &[ControlSeries] = &[
+    ControlSeries {
+        path: "controls/surface_charge_mC_per_m2",
+        plot: "Surface charge (mC/m^2)",
+        name: "sigma (mC/m^2)",
+        value: |v| v.surface_charge_c_per_m2 * 1e3,
+    },
+    ControlSeries {
+        path: "controls/debye_length_nm",
+        plot: "Debye length (nm)",
+        name: "Debye length (nm)",
+        value: |v| v.debye_length_m * 1e9,
+    },
+    ControlSeries {
+        path: "controls/field_on",
+        plot: "Field on, paused (1 = yes)",
+        name: "field on",
+        value: |v| f64::from(u8::from(v.field_on)),
+    },
+    ControlSeries {
+        path: "controls/paused",
+        plot: "Field on, paused (1 = yes)",
+        name: "paused",
+        value: |v| f64::from(u8::from(v.paused)),
+    },
+    ControlSeries {
+        path: "controls/frame_interval_s",
+        plot: "Frame interval (s)",
+        name: "frame interval (s)",
+        value: |v| v.frame_interval_s,
+    },
+];
 
 /// Viewer length units per metre: the viewer shows micrometres.
 pub const VIEWER_UNITS_PER_M: f64 = 1e6;
@@ -146,20 +211,27 @@ pub const METRICS: &[MetricSeries] = &[
 const FRAMES_DROPPED_PLOT: &str = "Frames dropped";
 
 /// The default layout: the 3D scene large on the left, the metric plots in a grid beside it, the
-/// event log (with the parameters in a second tab) below. The side panels and the time panel
-/// start collapsed to leave the room to the data; time follows the newest frame on `sim_time`.
+/// event log (with the parameters and the snapshots in further tabs) below, and beside it the
+/// live controls' plots in tabs (empty when the run had no controls). The side panels and the
+/// time panel start collapsed to leave the room to the data; time follows the newest frame on
+/// `sim_time`.
 pub fn default_blueprint() -> Blueprint {
     let scene = Spatial3DView::new("Particles").with_origin(format!("/{WORLD}"));
     let plots = Grid::new(metric_views()).with_grid_columns(2);
     let top = Horizontal::new([scene.into(), plots.into()]).with_column_shares([3.0, 2.0]);
-    let bottom = Tabs::new([
+    let log = Tabs::new([
         TextLogView::new("Events")
             .with_origin(format!("/{EVENTS}"))
             .into(),
         TextDocumentView::new("Parameters")
             .with_origin(format!("/{PARAMETERS}"))
             .into(),
+        Spatial3DView::new("Snapshots")
+            .with_origin(format!("/{SNAPSHOTS}"))
+            .into(),
     ]);
+    let bottom = Horizontal::new([log.into(), Tabs::new(control_views()).into()])
+        .with_column_shares([3.0, 2.0]);
     let root = Vertical::new([top.into(), bottom.into()]).with_row_shares([3.0, 1.0]);
     let time = TimePanel::new()
         .with_timeline(SIM_TIME_TIMELINE)
@@ -169,6 +241,27 @@ pub fn default_blueprint() -> Blueprint {
         .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
         .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
         .with_time_panel(time)
+}
+
+/// One time-series view per distinct plot title of the live controls.
+fn control_views() -> Vec<ContainerLike> {
+    let mut plots: Vec<(&str, Vec<String>)> = Vec::new();
+    for series in CONTROL_SERIES {
+        let entity = format!("/{}", series.path);
+        match plots.iter_mut().find(|(title, _)| *title == series.plot) {
+            Some((_, entities)) => entities.push(entity),
+            None => plots.push((series.plot, vec![entity])),
+        }
+    }
+    plots
+        .into_iter()
+        .map(|(title, entities)| {
+            TimeSeriesView::new(title)
+                .with_origin(format!("/{CONTROLS}"))
+                .with_contents(entities)
+                .into()
+        })
+        .collect()
 }
 
 /// One time-series view per distinct plot title, holding the entities with that title.
@@ -243,6 +336,26 @@ mod tests {
             titles.len() + 1,
             "one view per title plus frames dropped"
         );
+    }
+
+    #[test]
+    fn control_series_have_unique_paths_under_controls_and_four_plots() {
+        for series in CONTROL_SERIES {
+            assert!(series.path.starts_with("controls/"), "{}", series.path);
+            assert_eq!(CONTROL_SERIES.iter().filter(|s| s.path == series.path).count(), 1);
+        }
+        assert_eq!(control_views().len(), 4);
+        let v = ControlValues {
+            surface_charge_c_per_m2: 0.025,
+            debye_length_m: 3e-9,
+            field_on: true,
+            paused: false,
+            frame_interval_s: 1e-6,
+        };
+        let values: Vec<f64> = CONTROL_SERIES.iter().map(|s| (s.value)(&v)).collect();
+        assert!((values[0] - 25.0).abs() < 1e-12 && (values[1] - 3.0).abs() < 1e-12, "{values:?}");
+        assert_eq!(&values[2..], [1.0, 0.0, 1e-6]);
+        assert_eq!(snapshot_path(42), "snapshots/step_42");
     }
 
     #[test]

@@ -4,6 +4,10 @@
 //! Timelines are set here, on the thread that logs (Rerun keeps the current time per thread):
 //! `step` from [`Frame::step`] and `sim_time` from [`Frame::time_s`] in seconds.
 //!
+//! With live controls ([`spawn_logger_with_controls`]) the thread also waits on a second channel
+//! of [`ControlRecord`]s and logs each at its own step and time, at once, even while no frame
+//! comes (a paused run): events, the `controls/*` series and snapshots.
+//!
 //! Shutdown: when the channel closes, the thread logs a final event (frames logged and, when the
 //! drop counter was passed in, frames the channel dropped), flushes with a timeout and drops the
 //! stream, which is what writes the `.rrd` footer. Nothing the viewer does can stop the run: a
@@ -13,16 +17,16 @@
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use crossbeam_channel::Receiver;
+use crossbeam_channel::{Receiver, select};
 use rerun::{RecordingStream, Scalars};
 
 use super::args::SinkPlan;
 use super::channel::DroppedFrames;
 use super::error::ViewerError;
-use super::frame::{Event, EventLevel, Frame, RunInfo};
+use super::frame::{ControlRecord, Event, EventLevel, Frame, RunInfo};
 use super::layout::{self, SIM_TIME_TIMELINE, STEP_TIMELINE};
 use super::recording;
-use super::scene::{SceneLogger, log_event, log_statics};
+use super::scene::{ControlsLogger, SceneLogger, log_event, log_statics};
 
 /// Longest wait for the sinks to take the last data before the stream is dropped.
 ///
@@ -59,7 +63,7 @@ pub fn spawn_logger(
     info: RunInfo,
     rx: Receiver<Frame>,
 ) -> Result<JoinHandle<LoggerReport>, ViewerError> {
-    start(plan, info, rx, None)
+    start(plan, info, rx, None, None)
 }
 
 /// [`spawn_logger`], also logging the channel's drop count: as the `metrics/frames_dropped`
@@ -70,7 +74,19 @@ pub fn spawn_logger_with_drops(
     rx: Receiver<Frame>,
     dropped: DroppedFrames,
 ) -> Result<JoinHandle<LoggerReport>, ViewerError> {
-    start(plan, info, rx, Some(dropped))
+    start(plan, info, rx, Some(dropped), None)
+}
+
+/// [`spawn_logger_with_drops`], also logging the live controls' records from `controls` as they
+/// arrive. The thread ends when the frame channel closes, after logging the records sent so far.
+pub fn spawn_logger_with_controls(
+    plan: SinkPlan,
+    info: RunInfo,
+    rx: Receiver<Frame>,
+    dropped: DroppedFrames,
+    controls: Receiver<ControlRecord>,
+) -> Result<JoinHandle<LoggerReport>, ViewerError> {
+    start(plan, info, rx, Some(dropped), Some(controls))
 }
 
 fn start(
@@ -78,6 +94,7 @@ fn start(
     info: RunInfo,
     rx: Receiver<Frame>,
     dropped: Option<DroppedFrames>,
+    controls: Option<Receiver<ControlRecord>>,
 ) -> Result<JoinHandle<LoggerReport>, ViewerError> {
     let opened = recording::open(&plan, &info)?;
     for warning in &opened.warnings {
@@ -93,9 +110,12 @@ fn start(
             let mut report = match opened.stream {
                 Some(rec) => record(
                     rec,
-                    &rx,
+                    Inputs {
+                        frames: &rx,
+                        controls: controls.as_ref(),
+                        dropped: dropped.as_ref(),
+                    },
                     &info,
-                    dropped.as_ref(),
                     &opened.warnings,
                     &mut errors,
                 ),
@@ -110,16 +130,27 @@ fn start(
         .map_err(ViewerError::Thread)
 }
 
-/// The logging loop; returns when the channel closes, after the stream is flushed and dropped.
-/// `warnings` (from opening the stream) go to the top of the event log.
+/// What the logging loop reads.
+struct Inputs<'a> {
+    frames: &'a Receiver<Frame>,
+    controls: Option<&'a Receiver<ControlRecord>>,
+    dropped: Option<&'a DroppedFrames>,
+}
+
+/// The logging loop; returns when the frame channel closes, after the stream is flushed and
+/// dropped. `warnings` (from opening the stream) go to the top of the event log.
 fn record(
     rec: RecordingStream,
-    rx: &Receiver<Frame>,
+    inputs: Inputs<'_>,
     info: &RunInfo,
-    dropped: Option<&DroppedFrames>,
     warnings: &[String],
     errors: &mut Errors,
 ) -> LoggerReport {
+    let Inputs {
+        frames: rx,
+        controls,
+        dropped,
+    } = inputs;
     if let Err(err) = log_statics(&rec, info) {
         errors.push(format!("logging the static scene: {err}"));
     }
@@ -134,8 +165,36 @@ fn record(
     }
 
     let mut scene = SceneLogger::default();
+    let mut controls_scene = ControlsLogger::new(info);
+    let mut log_control = |record: ControlRecord, errors: &mut Errors| {
+        rec.set_time_sequence(STEP_TIMELINE, i64::try_from(record.step).unwrap_or(i64::MAX));
+        rec.set_duration_secs(SIM_TIME_TIMELINE, record.time_s);
+        if let Err(err) = controls_scene.log(&rec, &record) {
+            errors.push(format!("logging a live control at step {}: {err}", record.step));
+        }
+    };
+    let never = crossbeam_channel::never();
+    let mut controls_rx = controls.unwrap_or(&never);
     let mut report = LoggerReport::default();
-    for frame in rx.iter() {
+    loop {
+        let frame = select! {
+            recv(rx) -> frame => match frame {
+                Ok(frame) => frame,
+                Err(_) => break,
+            },
+            recv(controls_rx) -> record => {
+                match record {
+                    Ok(record) => log_control(record, errors),
+                    // The controls are gone; frames may still come.
+                    Err(_) => controls_rx = &never,
+                }
+                continue;
+            }
+        };
+        // Records sent before this frame are logged before it.
+        for record in controls_rx.try_iter() {
+            log_control(record, errors);
+        }
         report.frames_received += 1;
         rec.set_time_sequence(STEP_TIMELINE, i64::try_from(frame.step).unwrap_or(i64::MAX));
         rec.set_duration_secs(SIM_TIME_TIMELINE, frame.time_s);
@@ -151,7 +210,11 @@ fn record(
         }
     }
 
-    // At the time of the last frame.
+    // Every record was sent before the frame channel closed.
+    for record in controls_rx.try_iter() {
+        log_control(record, errors);
+    }
+    // At the time of the last frame (or of the last record after it).
     if let Err(err) = log_event(&rec, &final_event(report.frames_logged, dropped)) {
         errors.push(format!("logging the final event: {err}"));
     }

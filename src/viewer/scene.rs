@@ -4,7 +4,7 @@
 //! logs only what changes: positions, the chain colours when chain membership changed, metrics
 //! when the frame carries a sample, and events. Lengths arrive in metres and are logged in
 //! micrometres ([`layout::to_viewer_length`]). The caller sets the timelines before
-//! [`SceneLogger::log_frame`]; this module never touches time.
+//! [`SceneLogger::log_frame`] and [`ControlsLogger::log`]; this module never touches time.
 
 use rerun::{
     Arrows3D, Boxes3D, Color, Ellipsoids3D, FillMode, Points3D, RecordingStream,
@@ -13,8 +13,8 @@ use rerun::{
 };
 
 use super::chain_identity::{ChainId, ChainTracker, chain_color};
-use super::frame::{Event, EventLevel, Frame, RunInfo};
-use super::layout::{self, METRICS, SHELL_ALPHA, to_viewer_length};
+use super::frame::{ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, RunInfo};
+use super::layout::{self, CONTROL_SERIES, METRICS, SHELL_ALPHA, to_viewer_length};
 
 /// Colour of the box edges (sRGB).
 const BOX_COLOR: [u8; 3] = [170, 170, 170];
@@ -25,6 +25,8 @@ const FIELD_COLOR: [u8; 3] = [240, 200, 40];
 const INFO_TEXT_COLOR: [u8; 3] = [215, 215, 215];
 /// Text colour of warnings.
 const WARN_TEXT_COLOR: [u8; 3] = [255, 170, 60];
+/// Colour of the particles of a snapshot (sRGB).
+const SNAPSHOT_COLOR: [u8; 3] = [120, 200, 160];
 
 /// Logs everything that is the same for the whole run, as static data.
 pub(crate) fn log_statics(rec: &RecordingStream, info: &RunInfo) -> RecordingStreamResult<()> {
@@ -175,6 +177,80 @@ impl SceneLogger {
         }
         Ok(())
     }
+}
+
+/// Logs the live controls' records: events, the `controls/*` series and snapshots.
+#[derive(Debug)]
+pub(crate) struct ControlsLogger {
+    /// Values last logged to the series.
+    last: Option<ControlValues>,
+    /// Whether the snapshots' static scene (view coordinates, box) is logged.
+    snapshot_scene: bool,
+    box_edge: f32,
+    shell_radius: f32,
+}
+
+impl ControlsLogger {
+    /// For the run described by `info`.
+    pub(crate) fn new(info: &RunInfo) -> Self {
+        Self {
+            last: None,
+            snapshot_scene: false,
+            box_edge: to_viewer_length(info.box_length_m),
+            shell_radius: to_viewer_length(info.particle_radius_m),
+        }
+    }
+
+    /// Logs one record at the time the caller has set.
+    pub(crate) fn log(&mut self, rec: &RecordingStream, record: &ControlRecord) -> RecordingStreamResult<()> {
+        match &record.change {
+            ControlChange::Values(values) => {
+                match self.last {
+                    None => {
+                        for series in CONTROL_SERIES {
+                            rec.log_static(series.path, &SeriesLines::new().with_names([series.name]))?;
+                        }
+                    }
+                    // The old values again at the time of the change: the plot steps.
+                    Some(last) if last != *values => log_control_values(rec, &last)?,
+                    Some(_) => {}
+                }
+                log_control_values(rec, values)?;
+                self.last = Some(*values);
+            }
+            ControlChange::Event(event) => log_event(rec, event)?,
+            ControlChange::Snapshot { positions_m } => {
+                if !self.snapshot_scene {
+                    rec.log_static(layout::SNAPSHOTS, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+                    rec.log_static(
+                        layout::SNAPSHOT_BOX,
+                        &Boxes3D::from_mins_and_sizes([[0.0; 3]], [[self.box_edge; 3]])
+                            .with_fill_mode(FillMode::MajorWireframe)
+                            .with_colors([BOX_COLOR])
+                            .with_radii([Radius::new_ui_points(1.0)]),
+                    )?;
+                    self.snapshot_scene = true;
+                }
+                let positions = positions_m
+                    .iter()
+                    .map(|p| p.map(|c| (f64::from(c) * layout::VIEWER_UNITS_PER_M) as f32));
+                rec.log_static(
+                    layout::snapshot_path(record.step),
+                    &Points3D::new(positions)
+                        .with_radii([self.shell_radius])
+                        .with_colors([SNAPSHOT_COLOR]),
+                )?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn log_control_values(rec: &RecordingStream, values: &ControlValues) -> RecordingStreamResult<()> {
+    for series in CONTROL_SERIES {
+        rec.log(series.path, &Scalars::single((series.value)(values)))?;
+    }
+    Ok(())
 }
 
 /// Logs one engine event to the event log.

@@ -57,7 +57,8 @@ pub struct Cli {
     #[arg(long, value_name = "PATH", conflicts_with = "no_controls")]
     pub controls_from: Option<PathBuf>,
 
-    /// No live controls, even on a terminal (they are on when standard input is a terminal).
+    /// No live controls, even on a terminal (they are on when standard input and standard error
+    /// are the terminal and the run is not a background job).
     #[arg(long)]
     pub no_controls: bool,
 

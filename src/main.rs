@@ -4,12 +4,13 @@
 //! 130 / 143 stopped by SIGINT / SIGTERM, or 130 by the live controls' quit key or Ctrl-C
 //! (recording and CSV complete).
 //!
-//! The live controls are on when standard input is a terminal (or with `--controls-from`); the
-//! session restores the terminal before anything below prints.
+//! The live controls are on when a presenter is at the terminal (standard input and standard
+//! error are the terminal, not a background job) or with `--controls-from`; the session restores
+//! the terminal before anything below prints.
 
 use clap::Parser;
-use coreshell_view::bench::{BenchCommand, save_cost};
 use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
+use coreshell_view::bench::{BenchCommand, save_cost};
 use coreshell_view::cli::{Cli, Command};
 use coreshell_view::controls;
 use coreshell_view::presets::{self, InputError, Preset, keys};
@@ -65,15 +66,22 @@ fn main() -> ExitCode {
         print!("{}", keys::describe(&preset.params));
         return ExitCode::SUCCESS;
     }
-    if let Some(path) = &cli.metrics {
-        if let Err(e) = check_output_path(path) {
-            return input_error(e);
-        }
+    if let Some(path) = &cli.metrics
+        && let Err(e) = check_output_path(path)
+    {
+        return input_error(e);
     }
-    if let Some(path) = cli.controls_from.as_deref().filter(|p| p.as_os_str() != "-") {
+    if let Some(path) = cli
+        .controls_from
+        .as_deref()
+        .filter(|p| p.as_os_str() != "-")
+    {
         // Only checked here: a FIFO is opened by the input thread, which may wait for a writer.
         if !path.exists() {
-            return input_error(InputError::new(path.display().to_string(), "--controls-from: no such file or FIFO"));
+            return input_error(InputError::new(
+                path.display().to_string(),
+                "--controls-from: no such file or FIFO",
+            ));
         }
     }
     let plan = match cli.viewer.sink_plan() {
@@ -86,7 +94,10 @@ fn main() -> ExitCode {
     if let Some(notice) = &plan.notice {
         eprintln!("{notice}");
     }
-    let mut sim = match Simulation::new(preset.params.clone(), preset.initial_positions_dp.as_deref()) {
+    let mut sim = match Simulation::new(
+        preset.params.clone(),
+        preset.initial_positions_dp.as_deref(),
+    ) {
         Ok(sim) => sim,
         Err(e) => return input_error(InputError::new(&preset.source, e.to_string())),
     };
@@ -102,7 +113,9 @@ fn main() -> ExitCode {
     let stop_signal = Arc::new(AtomicUsize::new(0));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         // The handler only stores the signal number; the simulation thread reads it every step.
-        if let Err(e) = signal_hook::flag::register_usize(sig, Arc::clone(&stop_signal), sig as usize) {
+        if let Err(e) =
+            signal_hook::flag::register_usize(sig, Arc::clone(&stop_signal), sig as usize)
+        {
             eprintln!("warning: cannot install the handler for signal {sig}: {e}");
         }
     }
@@ -126,7 +139,11 @@ fn main() -> ExitCode {
         stop_signal: Arc::clone(&stop_signal),
     };
     let controls = controls::input::choose(cli.controls_from.as_deref(), cli.no_controls);
-    let SessionOutcome { sim, summary, logger } = match run_session_with_controls(&preset, sim, &plan, options, controls) {
+    let SessionOutcome {
+        sim,
+        summary,
+        logger,
+    } = match run_session_with_controls(&preset, sim, &plan, options, controls) {
         Ok(outcome) => outcome,
         Err(e) => {
             eprintln!("error: {e}");
@@ -139,7 +156,12 @@ fn main() -> ExitCode {
     let summary = match summary {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("error: writing {}: {e}", cli.metrics.as_ref().map_or("output".into(), |p| p.display().to_string()));
+            eprintln!(
+                "error: writing {}: {e}",
+                cli.metrics
+                    .as_ref()
+                    .map_or("output".into(), |p| p.display().to_string())
+            );
             return ExitCode::from(EXIT_INPUT);
         }
     };
@@ -173,22 +195,44 @@ fn input_error(e: InputError) -> ExitCode {
 fn check_output_path(path: &std::path::Path) -> Result<(), InputError> {
     let shown = path.display().to_string();
     if path.is_dir() {
-        return Err(InputError::new(shown, "is a directory; --metrics needs a file path"));
+        return Err(InputError::new(
+            shown,
+            "is a directory; --metrics needs a file path",
+        ));
     }
-    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
     if !parent.is_dir() {
-        return Err(InputError::new(shown, format!("the directory {} does not exist", parent.display())));
+        return Err(InputError::new(
+            shown,
+            format!("the directory {} does not exist", parent.display()),
+        ));
     }
     Ok(())
 }
 
 fn list_presets() -> String {
-    let mut out = format!("{:<16} {:>8} {:>8} {:>6} {:>14}  {}\n", "name", "d_p_um", "d_c_um", "RST", "sigma_mC_m2", "description");
+    let mut out = format!(
+        "{:<16} {:>8} {:>8} {:>6} {:>14}  {}\n",
+        "name", "d_p_um", "d_c_um", "RST", "sigma_mC_m2", "description"
+    );
     let mut shipped = presets::shipped();
     // Paper cases by core, then particle diameter, then charge; demos last.
     shipped.sort_by(|a, b| {
-        let key = |p: &Preset| (p.case.is_none(), p.params.core_diameter_m, p.params.particle_diameter_m, p.params.surface_charge_c_per_m2);
-        key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal).then_with(|| a.name.cmp(&b.name))
+        let key = |p: &Preset| {
+            (
+                p.case.is_none(),
+                p.params.core_diameter_m,
+                p.params.particle_diameter_m,
+                p.params.surface_charge_c_per_m2,
+            )
+        };
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+            .then_with(|| a.name.cmp(&b.name))
     });
     for p in shipped {
         let q = &p.params;

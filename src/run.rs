@@ -85,7 +85,13 @@ impl RunSummary {
     pub fn report(&self, sim: &Simulation) -> String {
         let t = &self.timers;
         let total = self.wall.as_secs_f64().max(1e-9);
-        let stage = |name: &str, d: Duration| format!("{name} {:.2} s ({:.0} %)", d.as_secs_f64(), 100.0 * d.as_secs_f64() / total);
+        let stage = |name: &str, d: Duration| {
+            format!(
+                "{name} {:.2} s ({:.0} %)",
+                d.as_secs_f64(),
+                100.0 * d.as_secs_f64() / total
+            )
+        };
         let end = match &self.end {
             RunEnd::Completed => "completed".to_string(),
             RunEnd::Signal(s) => format!("stopped by signal {s}"),
@@ -94,7 +100,9 @@ impl RunSummary {
         };
         let far = sim.params().dipole_far_every_steps;
         let configuration = if far > 1 {
-            format!("fast default: dipole far field every {far} steps; --accurate for the full sum every step")
+            format!(
+                "fast default: dipole far field every {far} steps; --accurate for the full sum every step"
+            )
         } else {
             "accurate: full dipole sum every step".to_string()
         };
@@ -133,13 +141,21 @@ pub fn run(sim: &mut Simulation, cfg: RunConfig) -> std::io::Result<RunSummary> 
 
 /// [`run`], steered between steps by live controls when `controls` is given (it may also end
 /// with [`RunEnd::Quit`]).
-pub fn run_with_controls(sim: &mut Simulation, cfg: RunConfig, mut controls: Option<LiveControls>) -> std::io::Result<RunSummary> {
+pub fn run_with_controls(
+    sim: &mut Simulation,
+    cfg: RunConfig,
+    mut controls: Option<LiveControls>,
+) -> std::io::Result<RunSummary> {
     let duration = sim.params().duration_s;
     let mut frame_interval_s = cfg.frame_interval_s;
     if let Some(c) = &controls {
         c.record_values(sim, frame_interval_s);
     }
-    let mut csv = cfg.metrics_path.as_deref().map(MetricsCsv::create).transpose()?;
+    let mut csv = cfg
+        .metrics_path
+        .as_deref()
+        .map(MetricsCsv::create)
+        .transpose()?;
     let progress = progress_bar(cfg.progress, duration);
     let start = Instant::now();
     let mut schedule = cfg.schedule.into_iter().peekable();
@@ -162,9 +178,15 @@ pub fn run_with_controls(sim: &mut Simulation, cfg: RunConfig, mut controls: Opt
             sim.change_parameters(|p| entry.apply(p));
             let mut text = format!("t = {t:.4e} s: schedule sets {}", entry.describe());
             if sim.dt_s() != dt_before {
-                text.push_str(&format!("; time step {dt_before:.3e} -> {:.3e} s", sim.dt_s()));
+                text.push_str(&format!(
+                    "; time step {dt_before:.3e} -> {:.3e} s",
+                    sim.dt_s()
+                ));
             }
-            events.push(Event { level: EventLevel::Info, text });
+            events.push(Event {
+                level: EventLevel::Info,
+                text,
+            });
             contacts_at_change = (sim.params().surface_charge_c_per_m2 > sigma_before)
                 .then(|| last_metrics.map_or(0, |m| m.n_contacts));
             if let Some(c) = &controls {
@@ -184,20 +206,28 @@ pub fn run_with_controls(sim: &mut Simulation, cfg: RunConfig, mut controls: Opt
                 last_sample_wall = now;
                 last_sample_step = sim.step_count();
                 if let Some(w) = csv.as_mut() {
-                    w.write_row(t, sim.step_count(), sim.dt_s(), &m, sim.params(), start.elapsed().as_secs_f64())?;
+                    w.write_row(
+                        t,
+                        sim.step_count(),
+                        sim.dt_s(),
+                        &m,
+                        sim.params(),
+                        start.elapsed().as_secs_f64(),
+                    )?;
                 }
-                if let Some(before) = contacts_at_change {
-                    if before > 0 && 2 * m.n_contacts <= before {
-                        events.push(Event {
-                            level: EventLevel::Info,
-                            text: format!(
-                                "t = {t:.4e} s: the EDL opened contacts: {before} -> {} (sigma = {} mC/m^2)",
-                                m.n_contacts,
-                                sim.params().surface_charge_c_per_m2 * 1e3
-                            ),
-                        });
-                        contacts_at_change = (m.n_contacts > 0).then_some(m.n_contacts);
-                    }
+                if let Some(before) = contacts_at_change
+                    && before > 0
+                    && 2 * m.n_contacts <= before
+                {
+                    events.push(Event {
+                        level: EventLevel::Info,
+                        text: format!(
+                            "t = {t:.4e} s: the EDL opened contacts: {before} -> {} (sigma = {} mC/m^2)",
+                            m.n_contacts,
+                            sim.params().surface_charge_c_per_m2 * 1e3
+                        ),
+                    });
+                    contacts_at_change = (m.n_contacts > 0).then_some(m.n_contacts);
                 }
                 pending_metrics = Some(metrics_sample(&m, sim.dt_s(), steps_per_s));
                 last_metrics = Some(m);
@@ -210,7 +240,12 @@ pub fn run_with_controls(sim: &mut Simulation, cfg: RunConfig, mut controls: Opt
                 let frame = Frame {
                     step: sim.step_count(),
                     time_s: t,
-                    positions_m: sim.state().position_m.iter().map(|p| p.as_vec3().to_array()).collect(),
+                    positions_m: sim
+                        .state()
+                        .position_m
+                        .iter()
+                        .map(|p| p.as_vec3().to_array())
+                        .collect(),
                     cluster_of: analysis.cluster_of,
                     metrics: pending_metrics.take(),
                     events: std::mem::take(&mut events),
@@ -233,7 +268,8 @@ pub fn run_with_controls(sim: &mut Simulation, cfg: RunConfig, mut controls: Opt
                 if c.is_pending() {
                     let applied = c.apply_pending(sim, &mut frame_interval_s);
                     if let Some(raised) = applied.sigma_raised {
-                        contacts_at_change = raised.then(|| last_metrics.map_or(0, |m| m.n_contacts));
+                        contacts_at_change =
+                            raised.then(|| last_metrics.map_or(0, |m| m.n_contacts));
                     }
                     if applied.frame_interval_changed {
                         next_frame = next_frame.min(sim.time_s() + frame_interval_s);
@@ -263,7 +299,10 @@ pub fn run_with_controls(sim: &mut Simulation, cfg: RunConfig, mut controls: Opt
                     positions_m: Vec::new(),
                     cluster_of: Vec::new(),
                     metrics: None,
-                    events: vec![Event { level: EventLevel::Warn, text: b.to_string() }],
+                    events: vec![Event {
+                        level: EventLevel::Warn,
+                        text: b.to_string(),
+                    }],
                 });
             }
             end = RunEnd::BlowUp(b);
@@ -310,8 +349,10 @@ fn progress_bar(show: bool, duration_s: f64) -> indicatif::ProgressBar {
     }
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% of {msg} simulated, eta {eta}")
-            .expect("valid template"),
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {percent:>3}% of {msg} simulated, eta {eta}",
+        )
+        .expect("valid template"),
     );
     bar.set_message(format!("{duration_s:.3e} s"));
     bar

@@ -57,14 +57,24 @@ pub fn run_info(preset: &Preset, sim: &Simulation) -> RunInfo {
         particle_radius_m: sim.species().radius_m,
         core_radius_m: sim.species().core_radius_m,
         field_direction: [0.0, 0.0, 1.0],
-        parameters_text: format!("# preset {} ({})\n{}", preset.name, preset.source, keys::describe(sim.params())),
+        parameters_text: format!(
+            "# preset {} ({})\n{}",
+            preset.name,
+            preset.source,
+            keys::describe(sim.params())
+        ),
         dt_s: sim.dt_s(),
     }
 }
 
 /// Runs `sim` (set up from `preset`) to its end, recording to `plan`. The logger is started
 /// first; an error there is returned before any step is taken.
-pub fn run_session(preset: &Preset, sim: Simulation, plan: &SinkPlan, opts: SessionOptions) -> Result<SessionOutcome, ViewerError> {
+pub fn run_session(
+    preset: &Preset,
+    sim: Simulation,
+    plan: &SinkPlan,
+    opts: SessionOptions,
+) -> Result<SessionOutcome, ViewerError> {
     run_session_with_controls(preset, sim, plan, opts, None)
 }
 
@@ -95,8 +105,19 @@ pub fn run_session_with_controls(
         let (tx, rx) = viewer::channel::frame_channel(FRAME_CHANNEL_CAPACITY);
         let info = run_info(preset, &sim);
         let handle = match records_rx {
-            Some(records) => viewer::logger::spawn_logger_with_controls(plan.clone(), info, rx, tx.dropped_counter(), records)?,
-            None => viewer::logger::spawn_logger_with_drops(plan.clone(), info, rx, tx.dropped_counter())?,
+            Some(records) => viewer::logger::spawn_logger_with_controls(
+                plan.clone(),
+                info,
+                rx,
+                tx.dropped_counter(),
+                records,
+            )?,
+            None => viewer::logger::spawn_logger_with_drops(
+                plan.clone(),
+                info,
+                rx,
+                tx.dropped_counter(),
+            )?,
         };
         (Some(tx), Some(handle))
     };
@@ -108,11 +129,23 @@ pub fn run_session_with_controls(
             Ok(handle) => {
                 let console = handle.console();
                 console.line(controls::HELP);
-                let checkpoints = CheckpointTarget::next_to(plan.save.as_deref(), opts.metrics_path.as_deref(), preset);
-                live = Some(LiveControls::new(state, console, records_tx, checkpoints, remembered_sigma_mc_per_m2(preset)));
+                let checkpoints = CheckpointTarget::next_to(
+                    plan.save.as_deref(),
+                    opts.metrics_path.as_deref(),
+                    preset,
+                );
+                live = Some(LiveControls::new(
+                    state,
+                    console,
+                    records_tx,
+                    checkpoints,
+                    remembered_sigma_mc_per_m2(preset),
+                ));
                 input = Some(handle);
             }
-            Err(e) => eprintln!("coreshell-view: the live controls are off: cannot use the terminal: {e}"),
+            Err(e) => {
+                eprintln!("coreshell-view: the live controls are off: cannot use the terminal: {e}")
+            }
         }
     }
     let config = RunConfig {
@@ -143,14 +176,23 @@ pub fn run_session_with_controls(
             errors: vec!["the logger thread panicked".into()],
         })
     });
-    Ok(SessionOutcome { sim, summary, logger })
+    Ok(SessionOutcome {
+        sim,
+        summary,
+        logger,
+    })
 }
 
 /// The sigma (mC/m^2) that `e` switches on while sigma is 0: the preset's own, else the first
 /// non-zero one in its schedule.
 fn remembered_sigma_mc_per_m2(preset: &Preset) -> Option<f64> {
     let key = keys::find(controls::parameter::SURFACE_CHARGE_KEY)?;
-    let scheduled = preset.schedule.iter().flat_map(|e| &e.changes).filter(|(k, _)| k.name == key.name).map(|(_, v)| v);
+    let scheduled = preset
+        .schedule
+        .iter()
+        .flat_map(|e| &e.changes)
+        .filter(|(k, _)| k.name == key.name)
+        .map(|(_, v)| v);
     std::iter::once((key.get)(&preset.params))
         .chain(scheduled.cloned())
         .find_map(|v| match v {

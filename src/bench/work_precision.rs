@@ -53,6 +53,9 @@ pub struct WorkPrecisionArgs {
     /// Directory for work_precision.csv, .png and .svg.
     #[arg(long, default_value = "work-precision")]
     pub out: PathBuf,
+    /// Only redraw the figure from the work_precision.csv already in --out.
+    #[arg(long)]
+    pub replot: bool,
 }
 
 /// Per-configuration result.
@@ -136,6 +139,11 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         return Ok(out);
     }
     let mut preset = presets::load(&args.preset)?;
+    if args.replot {
+        let rows = read_csv(&args.out.join("work_precision.csv"))?;
+        figure::draw(&args.out, &preset.name, &rows).map_err(WorkPrecisionError::Output)?;
+        return Ok(format!("redrew {}/work_precision.{{png,svg}} from {} rows\n", args.out.display(), rows.len()));
+    }
     for a in &args.set {
         presets::apply_set(&mut preset, a)?;
     }
@@ -228,6 +236,25 @@ fn write_csv(path: &std::path::Path, rows: &[Row]) -> Result<(), WorkPrecisionEr
         w.write_record(&rec).map_err(|e| io(e.into()))?;
     }
     w.flush().map_err(io)
+}
+
+fn read_csv(path: &std::path::Path) -> Result<Vec<Row>, WorkPrecisionError> {
+    let bad = |m: String| WorkPrecisionError::Output(format!("{}: {m}", path.display()));
+    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+    let mut rows = Vec::new();
+    for record in reader.records() {
+        let r = record.map_err(|e| bad(e.to_string()))?;
+        let num = |k: usize| r.get(k).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| bad(format!("column {k} is not a number")));
+        rows.push(Row {
+            name: r.get(0).unwrap_or_default().to_string(),
+            wall_s: num(1)?,
+            steps: num(2)? as u64,
+            mean_dt_s: num(3)?,
+            max_z: [num(4)?, num(5)?, num(6)?, num(7)?],
+            max_gap_diff_m: num(8)?,
+        });
+    }
+    Ok(rows)
 }
 
 /// Deterministic mode: rms position error of each configuration against the one with the

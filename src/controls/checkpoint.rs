@@ -43,8 +43,13 @@ impl CheckpointTarget {
     pub fn next_to(recording: Option<&Path>, metrics: Option<&Path>, preset: &Preset) -> Self {
         let (dir, stem) = match recording.or(metrics) {
             Some(file) => (
-                file.parent().filter(|p| !p.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf),
-                file.file_stem().map_or_else(|| "coreshell".to_string(), |s| s.to_string_lossy().into_owned()),
+                file.parent()
+                    .filter(|p| !p.as_os_str().is_empty())
+                    .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+                file.file_stem().map_or_else(
+                    || "coreshell".to_string(),
+                    |s| s.to_string_lossy().into_owned(),
+                ),
             ),
             None => (PathBuf::from("."), "coreshell".to_string()),
         };
@@ -59,7 +64,8 @@ impl CheckpointTarget {
 
     /// The checkpoint file of step `step`.
     pub fn path_for(&self, step: u64) -> PathBuf {
-        self.dir.join(format!("{}-snapshot-step{step}.toml", self.stem))
+        self.dir
+            .join(format!("{}-snapshot-step{step}.toml", self.stem))
     }
 }
 
@@ -79,9 +85,21 @@ pub fn checkpoint_toml(target: &CheckpointTarget, sim: &Simulation) -> String {
     let separated = separate_contacts(&mut positions_dp, sim.neighbours().pairs(), box_dp);
 
     let mut out = String::new();
-    let _ = writeln!(out, "# coreshell-view checkpoint of preset {} ({})", target.preset_name, target.preset_source);
-    let _ = writeln!(out, "# taken at step {}, t = {:e} s; loading it starts again at t = 0", sim.step_count(), sim.time_s());
-    let _ = writeln!(out, "# not stored: velocities (the particles start at rest) and the rest of the schedule");
+    let _ = writeln!(
+        out,
+        "# coreshell-view checkpoint of preset {} ({})",
+        target.preset_name, target.preset_source
+    );
+    let _ = writeln!(
+        out,
+        "# taken at step {}, t = {:e} s; loading it starts again at t = 0",
+        sim.step_count(),
+        sim.time_s()
+    );
+    let _ = writeln!(
+        out,
+        "# not stored: velocities (the particles start at rest) and the rest of the schedule"
+    );
     if separated.pairs > 0 {
         let _ = writeln!(
             out,
@@ -91,17 +109,28 @@ pub fn checkpoint_toml(target: &CheckpointTarget, sim: &Simulation) -> String {
         );
     }
     if separated.remaining > 0 {
-        let _ = writeln!(out, "# warning: {} pairs still closer than 1 d_p; the loader will refuse this file", separated.remaining);
+        let _ = writeln!(
+            out,
+            "# warning: {} pairs still closer than 1 d_p; the loader will refuse this file",
+            separated.remaining
+        );
     }
     let _ = writeln!(out, "format_version = {FORMAT_VERSION}");
-    let description = format!("Checkpoint of {} at step {}, t = {:.4e} s", target.preset_name, sim.step_count(), sim.time_s());
+    let description = format!(
+        "Checkpoint of {} at step {}, t = {:.4e} s",
+        target.preset_name,
+        sim.step_count(),
+        sim.time_s()
+    );
     let _ = writeln!(out, "description = {}", toml::Value::String(description));
     if let Some(case) = &target.case {
         let _ = writeln!(out, "case = {}", toml::Value::String(case.clone()));
     }
     out.push_str("\n[parameters]\n");
     for key in KEYS {
-        if target.case.is_some() && (key.name == "particle_diameter_um" || key.name == "core_diameter_um") {
+        if target.case.is_some()
+            && (key.name == "particle_diameter_um" || key.name == "core_diameter_um")
+        {
             continue;
         }
         let _ = writeln!(out, "{} = {}", key.name, toml_value(&(key.get)(p)));
@@ -142,21 +171,26 @@ struct Separated {
 /// contact tightens the next.
 fn separate_contacts(x: &mut [DVec3], pairs: &[[u32; 2]], box_dp: f64) -> Separated {
     let image = |d: DVec3| d - box_dp * (d / box_dp).round();
+    let distance = |x: &[DVec3], [i, j]: [u32; 2]| image(x[j as usize] - x[i as usize]).length();
     let mut result = Separated::default();
-    let mut touched = vec![false; pairs.len()];
+    for &pair in pairs {
+        let r = distance(x, pair);
+        if r < 1.0 {
+            result.pairs += 1;
+            result.max_overlap_dp = result.max_overlap_dp.max(1.0 - r);
+        }
+    }
+    if result.pairs == 0 {
+        return result;
+    }
     for _ in 0..MAX_SWEEPS {
         let mut moved = false;
-        for (k, &[i, j]) in pairs.iter().enumerate() {
+        for &[i, j] in pairs {
             let (i, j) = (i as usize, j as usize);
             let d = image(x[j] - x[i]);
             let r = d.length();
             if r >= 1.0 {
                 continue;
-            }
-            if !touched[k] {
-                touched[k] = true;
-                result.pairs += 1;
-                result.max_overlap_dp = result.max_overlap_dp.max(1.0 - r);
             }
             let direction = if r > 0.0 { d / r } else { DVec3::Z };
             let push = 0.5 * (TOUCHING_DP - r) * direction;
@@ -168,7 +202,10 @@ fn separate_contacts(x: &mut [DVec3], pairs: &[[u32; 2]], box_dp: f64) -> Separa
             return result;
         }
     }
-    result.remaining = pairs.iter().filter(|&&[i, j]| image(x[j as usize] - x[i as usize]).length() < 1.0).count();
+    result.remaining = pairs
+        .iter()
+        .filter(|&&pair| distance(x, pair) < 1.0)
+        .count();
     result
 }
 
@@ -181,7 +218,9 @@ mod tests {
     fn a_chain_in_contact_is_opened_to_touching() {
         let box_dp = 10.0;
         // Five particles along z, each 0.01 d_p into the next, the last one across the boundary.
-        let mut x: Vec<DVec3> = (0..5).map(|k| DVec3::new(1.0, 1.0, (7.0 + 0.99 * k as f64) % box_dp)).collect();
+        let mut x: Vec<DVec3> = (0..5)
+            .map(|k| DVec3::new(1.0, 1.0, (7.0 + 0.99 * k as f64) % box_dp))
+            .collect();
         let pairs: Vec<[u32; 2]> = (0..4).map(|k| [k, k + 1]).collect();
         let s = separate_contacts(&mut x, &pairs, box_dp);
         assert_eq!(s.pairs, 4);
@@ -190,7 +229,11 @@ mod tests {
         for &[i, j] in &pairs {
             let mut d = x[j as usize] - x[i as usize];
             d -= box_dp * (d / box_dp).round();
-            assert!(d.length() >= 1.0 && d.length() < 1.0 + 1e-5, "{}", d.length());
+            assert!(
+                d.length() >= 1.0 && d.length() < 1.0 + 1e-5,
+                "{}",
+                d.length()
+            );
         }
     }
 
@@ -198,19 +241,29 @@ mod tests {
     fn a_checkpoint_loads_back_with_the_same_parameters_and_positions() {
         let mut preset = presets::load("tests/presets/two-touching.toml").unwrap();
         presets::apply_set(&mut preset, "surface_charge_mC_per_m2=12.5").unwrap();
-        let mut sim = Simulation::new(preset.params.clone(), preset.initial_positions_dp.as_deref()).unwrap();
+        let mut sim = Simulation::new(
+            preset.params.clone(),
+            preset.initial_positions_dp.as_deref(),
+        )
+        .unwrap();
         sim.change_parameters(|p| p.debye_length_m = 2.12132e-9);
         for _ in 0..10 {
             sim.step().unwrap();
         }
         let target = CheckpointTarget::next_to(Some(Path::new("out/run.rrd")), None, &preset);
-        assert_eq!(target.path_for(10), Path::new("out/run-snapshot-step10.toml"));
+        assert_eq!(
+            target.path_for(10),
+            Path::new("out/run-snapshot-step10.toml")
+        );
         let text = checkpoint_toml(&target, &sim);
         assert!(text.contains("# taken at step 10, t = "), "{text}");
-        let loaded = presets::parse(&text, "checkpoint", "checkpoint").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let loaded = presets::parse(&text, "checkpoint", "checkpoint")
+            .unwrap_or_else(|e| panic!("{e}\n{text}"));
         for key in presets::keys::KEYS {
             match ((key.get)(&loaded.params), (key.get)(sim.params())) {
-                (Value::Real(a), Value::Real(b)) => assert!((a - b).abs() <= 1e-12 * b.abs(), "{}: {a} != {b}", key.name),
+                (Value::Real(a), Value::Real(b)) => {
+                    assert!((a - b).abs() <= 1e-12 * b.abs(), "{}: {a} != {b}", key.name)
+                }
                 (a, b) => assert_eq!(a, b, "{}", key.name),
             }
         }
@@ -218,7 +271,11 @@ mod tests {
         let d_p = sim.params().particle_diameter_m;
         let back = loaded.initial_positions_dp.unwrap();
         for (a, b) in back.iter().zip(&sim.state().position_m) {
-            assert_eq!(*a, *b / d_p, "no contact here, so the centres are written exactly");
+            assert_eq!(
+                *a,
+                *b / d_p,
+                "no contact here, so the centres are written exactly"
+            );
         }
     }
 }

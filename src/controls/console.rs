@@ -43,8 +43,8 @@ impl Console {
         let _ = err.flush();
     }
 
-    /// Shows (raw mode only) the value being typed on the last line; an empty `text` after
-    /// [`Self::clear_prompt`] is not a prompt.
+    /// Shows the value being typed on the last line (raw mode; otherwise it is only kept, and
+    /// nothing is echoed).
     pub fn prompt(&self, text: &str) {
         let mut prompt = self.prompt.lock();
         *prompt = format!("{PREFIX}sigma (mC/m^2) = {text}");

@@ -34,34 +34,58 @@ pub enum Source {
     Stream(PathBuf),
 }
 
-/// Which source to use: `--controls-from` if given, else the terminal when standard input is
-/// one, else none (the controls are off and the run behaves as without them).
+/// Which source to use: `--controls-from` if given, else the terminal when [`terminal_usable`],
+/// else none (the controls are off and the run behaves as without them).
 pub fn choose(controls_from: Option<&Path>, disabled: bool) -> Option<Source> {
     if disabled {
         return None;
     }
     match controls_from {
         Some(path) => Some(Source::Stream(path.to_path_buf())),
-        None => std::io::stdin().is_terminal().then_some(Source::Terminal),
+        None => terminal_usable().then_some(Source::Terminal),
     }
+}
+
+/// Whether a presenter is at the terminal: standard input and standard error are both a
+/// terminal (the keys come in on one, the answers go out on the other; a run whose stderr is
+/// captured keeps its terminal untouched), and the process is not a background job of it (which
+/// SIGTTOU would stop as soon as it switched to raw mode).
+pub fn terminal_usable() -> bool {
+    std::io::stdin().is_terminal() && std::io::stderr().is_terminal() && !in_background()
+}
+
+/// Whether standard input is the controlling terminal and another process group is in its
+/// foreground.
+#[cfg(unix)]
+fn in_background() -> bool {
+    unsafe extern "C" {
+        fn tcgetpgrp(fd: std::ffi::c_int) -> std::ffi::c_int;
+        fn getpgrp() -> std::ffi::c_int;
+    }
+    // SAFETY: both calls only read the process and terminal state; an invalid descriptor or a
+    // terminal that is not the controlling one makes tcgetpgrp return -1.
+    let (foreground, own) = unsafe { (tcgetpgrp(0), getpgrp()) };
+    foreground >= 0 && foreground != own
+}
+
+/// Whether the process is a background job of its terminal (never known here).
+#[cfg(not(unix))]
+fn in_background() -> bool {
+    false
 }
 
 /// Keeps the input running and the terminal in raw mode; dropping it restores the terminal.
 #[derive(Debug)]
 pub struct InputHandle {
     console: Console,
-    raw: Option<RawMode>,
+    /// Held for its `Drop`.
+    _raw: Option<RawMode>,
 }
 
 impl InputHandle {
     /// The console matching the terminal's mode.
     pub fn console(&self) -> Console {
         self.console.clone()
-    }
-
-    /// Leaves raw mode now (also done on drop).
-    pub fn restore_terminal(&mut self) {
-        self.raw.take();
     }
 }
 
@@ -78,7 +102,11 @@ impl Drop for RawMode {
 /// Starts reading `source`: enters raw mode for the terminal, then spawns the input thread.
 /// Ctrl-C stores SIGINT in `stop_signal`. An error means the controls could not start (the run
 /// can go on without them).
-pub fn start(source: Source, state: Arc<ControlState>, stop_signal: Arc<AtomicUsize>) -> std::io::Result<InputHandle> {
+pub fn start(
+    source: Source,
+    state: Arc<ControlState>,
+    stop_signal: Arc<AtomicUsize>,
+) -> std::io::Result<InputHandle> {
     let raw = match source {
         Source::Terminal => {
             install_panic_hook();
@@ -95,7 +123,9 @@ pub fn start(source: Source, state: Arc<ControlState>, stop_signal: Arc<AtomicUs
             let reader: std::io::Result<Box<dyn Read>> = match &source {
                 Source::Terminal => Ok(Box::new(std::io::stdin())),
                 Source::Stream(path) if path.as_os_str() == "-" => Ok(Box::new(std::io::stdin())),
-                Source::Stream(path) => std::fs::File::open(path).map(|f| Box::new(f) as Box<dyn Read>),
+                Source::Stream(path) => {
+                    std::fs::File::open(path).map(|f| Box::new(f) as Box<dyn Read>)
+                }
             };
             match reader {
                 Ok(reader) => read_keys(reader, &state, &stop_signal, &thread_console),
@@ -104,15 +134,22 @@ pub fn start(source: Source, state: Arc<ControlState>, stop_signal: Arc<AtomicUs
                         Source::Stream(p) => p.display().to_string(),
                         Source::Terminal => "the terminal".into(),
                     };
-                    thread_console.line(&format!("cannot read keys from {shown}: {e}; the controls are off"));
+                    thread_console.line(&format!(
+                        "cannot read keys from {shown}: {e}; the controls are off"
+                    ));
                 }
             }
         })?;
-    Ok(InputHandle { console, raw })
+    Ok(InputHandle { console, _raw: raw })
 }
 
 /// Reads until the end of the input, acting on every key.
-fn read_keys(mut reader: Box<dyn Read>, state: &ControlState, stop_signal: &AtomicUsize, console: &Console) {
+fn read_keys(
+    mut reader: Box<dyn Read>,
+    state: &ControlState,
+    stop_signal: &AtomicUsize,
+    console: &Console,
+) {
     let mut parser = KeyParser::new();
     let mut buf = [0u8; 64];
     loop {
@@ -144,7 +181,9 @@ fn read_keys(mut reader: Box<dyn Read>, state: &ControlState, stop_signal: &Atom
                     console.clear_prompt();
                     console.line("typing cancelled");
                 }
-                Input::Unknown(key) => console.line(&format!("key '{key}' does nothing; ? shows the keys")),
+                Input::Unknown(key) => {
+                    console.line(&format!("key '{key}' does nothing; ? shows the keys"))
+                }
             }
         }
     }

@@ -11,12 +11,12 @@ use crate::presets::keys;
 use crate::simulation::Simulation;
 use crate::viewer::frame::{ControlChange, ControlRecord, ControlValues, Event, EventLevel};
 
+use super::HELP;
 use super::checkpoint::{self, CheckpointTarget};
 use super::command::{Command, Step};
 use super::console::Console;
 use super::parameter::{self, DEFAULT_EDL_SURFACE_CHARGE_MC_PER_M2};
 use super::state::ControlState;
-use super::HELP;
 
 /// Longest sleep of a paused run before it looks at the stop signal again.
 pub const PAUSE_POLL: Duration = Duration::from_millis(50);
@@ -96,7 +96,10 @@ impl LiveControls {
 
     /// Records the values in force (start, end, after a schedule entry).
     pub fn record_values(&self, sim: &Simulation, frame_interval_s: f64) {
-        self.record(sim, ControlChange::Values(self.values(sim, frame_interval_s)));
+        self.record(
+            sim,
+            ControlChange::Values(self.values(sim, frame_interval_s)),
+        );
     }
 
     /// Applies the pending commands, in order, between two steps.
@@ -111,9 +114,17 @@ impl LiveControls {
         applied
     }
 
-    fn apply(&mut self, command: Command, sim: &mut Simulation, frame_interval_s: &mut f64, applied: &mut Applied) {
+    fn apply(
+        &mut self,
+        command: Command,
+        sim: &mut Simulation,
+        frame_interval_s: &mut f64,
+        applied: &mut Applied,
+    ) {
         let here = format!("t = {:.4e} s (step {})", sim.time_s(), sim.step_count());
-        if let Some(planned) = parameter::plan(&command, sim.params(), self.remembered_sigma_mc_per_m2) {
+        if let Some(planned) =
+            parameter::plan(&command, sim.params(), self.remembered_sigma_mc_per_m2)
+        {
             match planned {
                 Ok(change) => {
                     let sigma_before = sim.params().surface_charge_c_per_m2;
@@ -129,7 +140,10 @@ impl LiveControls {
                     }
                     let mut text = change.describe();
                     if sim.dt_s() != dt_before {
-                        text.push_str(&format!("; time step {dt_before:.3e} -> {:.3e} s", sim.dt_s()));
+                        text.push_str(&format!(
+                            "; time step {dt_before:.3e} -> {:.3e} s",
+                            sim.dt_s()
+                        ));
                     }
                     self.accepted(sim, *frame_interval_s, &here, &text);
                 }
@@ -141,16 +155,30 @@ impl LiveControls {
             Command::TogglePause => {
                 self.paused = !self.paused;
                 let what = if self.paused { "paused" } else { "resumed" };
-                self.accepted(sim, *frame_interval_s, &here, &format!("{what} at step {}", sim.step_count()));
+                self.accepted(
+                    sim,
+                    *frame_interval_s,
+                    &here,
+                    &format!("{what} at step {}", sim.step_count()),
+                );
             }
-            Command::FrameCadence(step) => match self.frame_interval(step, *frame_interval_s, sim.dt_s()) {
-                Ok(next) => {
-                    let before = std::mem::replace(frame_interval_s, next);
-                    applied.frame_interval_changed = true;
-                    self.accepted(sim, next, &here, &format!("a frame every {next:e} s of simulated time (was {before:e} s)"));
+            Command::FrameCadence(step) => {
+                match self.frame_interval(step, *frame_interval_s, sim.dt_s()) {
+                    Ok(next) => {
+                        let before = std::mem::replace(frame_interval_s, next);
+                        applied.frame_interval_changed = true;
+                        self.accepted(
+                            sim,
+                            next,
+                            &here,
+                            &format!(
+                                "a frame every {next:e} s of simulated time (was {before:e} s)"
+                            ),
+                        );
+                    }
+                    Err(reason) => self.refused(sim, &here, &reason),
                 }
-                Err(reason) => self.refused(sim, &here, &reason),
-            },
+            }
             Command::Snapshot => self.snapshot(sim, &here),
             Command::Help => {
                 self.console.line(HELP);
@@ -158,7 +186,10 @@ impl LiveControls {
             }
             Command::Quit => {
                 applied.quit = true;
-                self.console.line(&format!("quit at step {}: finishing the recording and the CSV", sim.step_count()));
+                self.console.line(&format!(
+                    "quit at step {}: finishing the recording and the CSV",
+                    sim.step_count()
+                ));
                 self.event(sim, EventLevel::Info, format!("{here}: live control: quit"));
             }
             _ => unreachable!("parameter commands are planned above"),
@@ -168,48 +199,83 @@ impl LiveControls {
     /// The next frame interval, checked by the `frame_interval_s` key and never below one step.
     fn frame_interval(&self, step: Step, now_s: f64, dt_s: f64) -> Result<f64, String> {
         if self.records.is_none() {
-            return Err("nothing is recorded (headless): there are no frames to speed up or slow down".into());
+            return Err(
+                "nothing is recorded (headless): there are no frames to speed up or slow down"
+                    .into(),
+            );
         }
         let next = match step {
             Step::Up => now_s / 2.0,
             Step::Down => now_s * 2.0,
         };
         if next < dt_s {
-            return Err(format!("a frame is already sent every step or two (a frame every {now_s:e} s, time step {dt_s:e} s)"));
+            return Err(format!(
+                "a frame is already sent every step or two (a frame every {now_s:e} s, time step {dt_s:e} s)"
+            ));
         }
         let key = keys::find("frame_interval_s").expect("the key exists");
         let value = keys::Value::Real(next);
-        key.kind
-            .check(&value)
-            .map(|_| next)
-            .ok_or_else(|| format!("key '{}' = {value}: expected {}", key.name, key.kind.allowed(key.unit)))
+        key.kind.check(&value).map(|_| next).ok_or_else(|| {
+            format!(
+                "key '{}' = {value}: expected {}",
+                key.name,
+                key.kind.allowed(key.unit)
+            )
+        })
     }
 
     fn snapshot(&self, sim: &Simulation, here: &str) {
         match checkpoint::write(&self.checkpoints, sim) {
             Ok(path) => {
-                self.console.line(&format!("snapshot at step {}: checkpoint {}", sim.step_count(), path.display()));
-                self.event(sim, EventLevel::Info, format!("{here}: snapshot; checkpoint written to {}", path.display()));
+                self.console.line(&format!(
+                    "snapshot at step {}: checkpoint {}",
+                    sim.step_count(),
+                    path.display()
+                ));
+                self.event(
+                    sim,
+                    EventLevel::Info,
+                    format!("{here}: snapshot; checkpoint written to {}", path.display()),
+                );
             }
             Err(e) => {
                 let path = self.checkpoints.path_for(sim.step_count());
-                self.console.line(&format!("snapshot: cannot write {}: {e}", path.display()));
-                self.event(sim, EventLevel::Warn, format!("{here}: snapshot: cannot write {}: {e}", path.display()));
+                self.console
+                    .line(&format!("snapshot: cannot write {}: {e}", path.display()));
+                self.event(
+                    sim,
+                    EventLevel::Warn,
+                    format!("{here}: snapshot: cannot write {}: {e}", path.display()),
+                );
             }
         }
-        let positions_m = sim.state().position_m.iter().map(|p| p.as_vec3().to_array()).collect();
+        let positions_m = sim
+            .state()
+            .position_m
+            .iter()
+            .map(|p| p.as_vec3().to_array())
+            .collect();
         self.record(sim, ControlChange::Snapshot { positions_m });
     }
 
     fn accepted(&self, sim: &Simulation, frame_interval_s: f64, here: &str, text: &str) {
         self.console.line(text);
-        self.event(sim, EventLevel::Info, format!("{here}: live control: {text}"));
+        self.event(
+            sim,
+            EventLevel::Info,
+            format!("{here}: live control: {text}"),
+        );
         self.record_values(sim, frame_interval_s);
     }
 
     fn refused(&self, sim: &Simulation, here: &str, reason: &str) {
-        self.console.line(&format!("refused: {reason} (the run goes on)"));
-        self.event(sim, EventLevel::Warn, format!("{here}: live control refused: {reason}"));
+        self.console
+            .line(&format!("refused: {reason} (the run goes on)"));
+        self.event(
+            sim,
+            EventLevel::Warn,
+            format!("{here}: live control refused: {reason}"),
+        );
     }
 
     fn event(&self, sim: &Simulation, level: EventLevel, text: String) {
@@ -235,8 +301,8 @@ impl LiveControls {
             sim.step_count(),
             sim.time_s(),
             if self.paused { "paused" } else { "running" },
-            parameter::round6(p.surface_charge_c_per_m2 * 1e3),
-            parameter::round6(p.debye_length_m * 1e9),
+            parameter::tidy(p.surface_charge_c_per_m2 * 1e3),
+            parameter::tidy(p.debye_length_m * 1e9),
             if p.field_on { "on" } else { "off" },
             frame_interval_s
         )

@@ -26,8 +26,9 @@
 //! A change is applied between two steps with the checks of the preset loader
 //! ([`parameter`]); a refused value leaves the run going. Every change is an event in the
 //! recording (with the new value) and a point in the `controls/*` series, and the metrics CSV
-//! carries sigma, the Debye length and the field state in every row. When standard input is not
-//! a terminal (and no `--controls-from` is given) the controls are off and nothing changes.
+//! carries sigma, the Debye length and the field state in every row. When standard input or
+//! standard error is not a terminal, or the run is a background job (and no `--controls-from` is
+//! given), the controls are off and nothing changes ([`input::terminal_usable`]).
 
 pub mod checkpoint;
 pub mod command;

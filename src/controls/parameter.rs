@@ -4,9 +4,9 @@
 //! 0 <= value <= 1000 mC/m^2`). Only keys a schedule may change are touched:
 //! `surface_charge_mC_per_m2`, `debye_length_nm` and `field_on`.
 //!
-//! Stepped values are multiplied or divided by [`STEP_FACTOR`] (sqrt 2) and rounded to six
-//! significant digits, so that two steps up and two down return to a round value (25 -> 35.3553
-//! -> 50 -> 35.3553 -> 25).
+//! Stepped values are multiplied or divided by [`STEP_FACTOR`] (sqrt 2) and tidied ([`tidy`]): six
+//! significant digits, or three when those are within 2e-5 of the value, so that two steps return
+//! to a round value (1 -> 1.41421 -> 2, 25 -> 35.3553 -> 50 -> 35.3553 -> 25).
 //!
 //! [`Kind::check`]: crate::presets::keys::Kind::check
 
@@ -48,29 +48,46 @@ impl ParameterChange {
 
     /// `key = after unit (was before)`.
     pub fn describe(&self) -> String {
-        let unit = if self.key.unit.is_empty() { String::new() } else { format!(" {}", self.key.unit) };
-        format!("{} = {}{unit} (was {})", self.key.name, self.after, self.before)
+        let unit = if self.key.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.key.unit)
+        };
+        format!(
+            "{} = {}{unit} (was {})",
+            self.key.name, self.after, self.before
+        )
     }
 }
 
 /// The change a parameter command asks for, checked against `p`; `None` for commands that are
 /// not parameter changes. `remembered_sigma_mc_per_m2` is what `e` switches back on.
-pub fn plan(command: &Command, p: &Parameters, remembered_sigma_mc_per_m2: f64) -> Option<Result<ParameterChange, String>> {
+pub fn plan(
+    command: &Command,
+    p: &Parameters,
+    remembered_sigma_mc_per_m2: f64,
+) -> Option<Result<ParameterChange, String>> {
     let (name, proposed) = match command {
         Command::ToggleEdl => {
             let sigma = real(&get(SURFACE_CHARGE_KEY, p));
-            let next = if sigma > 0.0 { 0.0 } else { remembered_sigma_mc_per_m2 };
+            let next = if sigma > 0.0 {
+                0.0
+            } else {
+                remembered_sigma_mc_per_m2
+            };
             (SURFACE_CHARGE_KEY, Value::Real(next))
         }
         Command::SurfaceCharge(step) => {
             let sigma = real(&get(SURFACE_CHARGE_KEY, p));
             let next = match step {
                 Step::Up if sigma == 0.0 => FIRST_SURFACE_CHARGE_MC_PER_M2,
-                Step::Up => round6(sigma * STEP_FACTOR),
+                Step::Up => tidy(sigma * STEP_FACTOR),
                 Step::Down if sigma == 0.0 => {
-                    return Some(Err(format!("key '{SURFACE_CHARGE_KEY}' is already 0 (the EDL is off)")));
+                    return Some(Err(format!(
+                        "key '{SURFACE_CHARGE_KEY}' is already 0 (the EDL is off)"
+                    )));
                 }
-                Step::Down => round6(sigma / STEP_FACTOR),
+                Step::Down => tidy(sigma / STEP_FACTOR),
             };
             (SURFACE_CHARGE_KEY, Value::Real(next))
         }
@@ -78,8 +95,8 @@ pub fn plan(command: &Command, p: &Parameters, remembered_sigma_mc_per_m2: f64) 
         Command::DebyeLength(step) => {
             let debye = real(&get(DEBYE_LENGTH_KEY, p));
             let next = match step {
-                Step::Up => round6(debye * STEP_FACTOR),
-                Step::Down => round6(debye / STEP_FACTOR),
+                Step::Up => tidy(debye * STEP_FACTOR),
+                Step::Down => tidy(debye / STEP_FACTOR),
             };
             (DEBYE_LENGTH_KEY, Value::Real(next))
         }
@@ -87,13 +104,22 @@ pub fn plan(command: &Command, p: &Parameters, remembered_sigma_mc_per_m2: f64) 
         _ => return None,
     };
     let key = keys::find(name).expect("the controls' keys exist");
-    debug_assert!(key.schedulable, "{name} must be a key a schedule may change");
+    debug_assert!(
+        key.schedulable,
+        "{name} must be a key a schedule may change"
+    );
     let before = (key.get)(p);
     Some(
         key.kind
             .check(&proposed)
             .map(|after| ParameterChange { key, before, after })
-            .ok_or_else(|| format!("key '{}' = {proposed}: expected {}", key.name, key.kind.allowed(key.unit))),
+            .ok_or_else(|| {
+                format!(
+                    "key '{}' = {proposed}: expected {}",
+                    key.name,
+                    key.kind.allowed(key.unit)
+                )
+            }),
     )
 }
 
@@ -110,12 +136,22 @@ pub fn typed_value(text: &str) -> Value {
     }
 }
 
-/// Rounds to six significant digits.
-pub fn round6(x: f64) -> f64 {
+/// Rounds to six significant digits, or to three when those are within 2e-5 (relative) of `x`.
+pub fn tidy(x: f64) -> f64 {
+    let three = round_significant(x, 3);
+    if ((x - three) / x).abs() < 2e-5 {
+        three
+    } else {
+        round_significant(x, 6)
+    }
+}
+
+/// Rounds to `digits` significant digits (0 and non-finite values unchanged).
+fn round_significant(x: f64, digits: i32) -> f64 {
     if x == 0.0 || !x.is_finite() {
         return x;
     }
-    let scale = 10f64.powi(5 - x.abs().log10().floor() as i32);
+    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
     (x * scale).round() / scale
 }
 
@@ -132,6 +168,8 @@ fn real(v: &Value) -> f64 {
 }
 
 #[cfg(test)]
+// The tidied sqrt 2 steps (1.41421, 2.12132) are the values under test, not approximations.
+#[allow(clippy::approx_constant)]
 mod tests {
     use super::*;
     use crate::presets;
@@ -144,25 +182,54 @@ mod tests {
     }
 
     fn after(command: Command, p: &Parameters) -> Value {
-        plan(&command, p, DEFAULT_EDL_SURFACE_CHARGE_MC_PER_M2).unwrap().unwrap().after
+        plan(&command, p, DEFAULT_EDL_SURFACE_CHARGE_MC_PER_M2)
+            .unwrap()
+            .unwrap()
+            .after
     }
 
     #[test]
     fn sigma_steps_by_sqrt_2_and_starts_at_one_from_zero() {
-        assert_eq!(after(Command::SurfaceCharge(Step::Up), &params(0.0)), Value::Real(1.0));
-        assert_eq!(after(Command::SurfaceCharge(Step::Up), &params(1.0)), Value::Real(1.41421));
-        assert_eq!(after(Command::SurfaceCharge(Step::Up), &params(1.41421)), Value::Real(2.0));
-        assert_eq!(after(Command::SurfaceCharge(Step::Up), &params(25.0)), Value::Real(35.3553));
-        assert_eq!(after(Command::SurfaceCharge(Step::Up), &params(35.3553)), Value::Real(50.0));
-        assert_eq!(after(Command::SurfaceCharge(Step::Down), &params(35.3553)), Value::Real(25.0));
-        let refused = plan(&Command::SurfaceCharge(Step::Down), &params(0.0), 25.0).unwrap().unwrap_err();
+        assert_eq!(
+            after(Command::SurfaceCharge(Step::Up), &params(0.0)),
+            Value::Real(1.0)
+        );
+        assert_eq!(
+            after(Command::SurfaceCharge(Step::Up), &params(1.0)),
+            Value::Real(1.41421)
+        );
+        assert_eq!(
+            after(Command::SurfaceCharge(Step::Up), &params(1.41421)),
+            Value::Real(2.0)
+        );
+        assert_eq!(
+            after(Command::SurfaceCharge(Step::Up), &params(25.0)),
+            Value::Real(35.3553)
+        );
+        assert_eq!(
+            after(Command::SurfaceCharge(Step::Up), &params(35.3553)),
+            Value::Real(50.0)
+        );
+        assert_eq!(
+            after(Command::SurfaceCharge(Step::Down), &params(35.3553)),
+            Value::Real(25.0)
+        );
+        let refused = plan(&Command::SurfaceCharge(Step::Down), &params(0.0), 25.0)
+            .unwrap()
+            .unwrap_err();
         assert!(refused.contains("already 0"), "{refused}");
     }
 
     #[test]
     fn edl_off_and_back_on_uses_the_remembered_sigma() {
         assert_eq!(after(Command::ToggleEdl, &params(15.0)), Value::Real(0.0));
-        assert_eq!(plan(&Command::ToggleEdl, &params(0.0), 15.0).unwrap().unwrap().after, Value::Real(15.0));
+        assert_eq!(
+            plan(&Command::ToggleEdl, &params(0.0), 15.0)
+                .unwrap()
+                .unwrap()
+                .after,
+            Value::Real(15.0)
+        );
     }
 
     #[test]
@@ -170,26 +237,43 @@ mod tests {
         let p = params(0.0);
         let typed = |t: &str| plan(&Command::SetSurfaceCharge(t.into()), &p, 25.0).unwrap();
         assert_eq!(typed("12.5").unwrap().after, Value::Real(12.5));
-        assert_eq!(typed("30").unwrap().after, Value::Real(30.0), "integers are accepted as reals");
+        assert_eq!(
+            typed("30").unwrap().after,
+            Value::Real(30.0),
+            "integers are accepted as reals"
+        );
         let message = typed("2000").unwrap_err();
-        assert_eq!(message, "key 'surface_charge_mC_per_m2' = 2000: expected a number with 0 <= value <= 1000 mC/m^2");
+        assert_eq!(
+            message,
+            "key 'surface_charge_mC_per_m2' = 2000: expected a number with 0 <= value <= 1000 mC/m^2"
+        );
         // The same text as `--set` gives for the same value.
         let mut preset = presets::load("06-C05").unwrap();
         let loader = presets::apply_set(&mut preset, "surface_charge_mC_per_m2=2000").unwrap_err();
         assert_eq!(loader.message, message);
         assert!(typed("-1").unwrap_err().contains("= -1: expected"));
         assert!(typed("inf").is_err());
-        assert_eq!(typed("abc").unwrap_err(), "key 'surface_charge_mC_per_m2' = \"abc\": expected a number with 0 <= value <= 1000 mC/m^2");
+        assert_eq!(
+            typed("abc").unwrap_err(),
+            "key 'surface_charge_mC_per_m2' = \"abc\": expected a number with 0 <= value <= 1000 mC/m^2"
+        );
         // Stepping up past the range is refused the same way.
         let high = params(800.0);
-        let refused = plan(&Command::SurfaceCharge(Step::Up), &high, 25.0).unwrap().unwrap_err();
-        assert!(refused.starts_with("key 'surface_charge_mC_per_m2' = 1131.37: expected"), "{refused}");
+        let refused = plan(&Command::SurfaceCharge(Step::Up), &high, 25.0)
+            .unwrap()
+            .unwrap_err();
+        assert!(
+            refused.starts_with("key 'surface_charge_mC_per_m2' = 1131.37: expected"),
+            "{refused}"
+        );
     }
 
     #[test]
     fn debye_length_and_field_change_through_their_keys() {
         let mut p = params(0.0);
-        let down = plan(&Command::DebyeLength(Step::Down), &p, 25.0).unwrap().unwrap();
+        let down = plan(&Command::DebyeLength(Step::Down), &p, 25.0)
+            .unwrap()
+            .unwrap();
         assert_eq!(down.before, Value::Real(3.0));
         assert_eq!(down.after, Value::Real(2.12132));
         down.apply(&mut p);
@@ -203,9 +287,21 @@ mod tests {
     }
 
     #[test]
-    fn rounding_keeps_six_significant_digits() {
-        assert_eq!(round6(std::f64::consts::SQRT_2), 1.41421);
-        assert_eq!(round6(1234567.0), 1234570.0);
-        assert_eq!(round6(0.0), 0.0);
+    fn tidy_keeps_six_significant_digits_and_snaps_to_round_values() {
+        assert_eq!(tidy(std::f64::consts::SQRT_2), 1.41421);
+        assert_eq!(tidy(1234567.0), 1234570.0);
+        assert_eq!(tidy(0.0), 0.0);
+        assert_eq!(tidy(1.41421 * STEP_FACTOR), 2.0);
+        assert_eq!(tidy(2.82843 * STEP_FACTOR), 4.0);
+        assert_eq!(tidy(2.12132e-3), 2.12132e-3);
+        // Up and down again, many times, stays on the same values.
+        let mut x = 25.0;
+        for _ in 0..10 {
+            x = tidy(x * STEP_FACTOR);
+        }
+        for _ in 0..10 {
+            x = tidy(x / STEP_FACTOR);
+        }
+        assert_eq!(x, 25.0);
     }
 }

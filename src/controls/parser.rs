@@ -216,14 +216,29 @@ mod tests {
 
     #[test]
     fn newlines_are_ignored_and_other_keys_are_reported() {
-        assert_eq!(parse(b"p\n\r\tx"), [command(Command::TogglePause), Input::Unknown('x')]);
+        assert_eq!(
+            parse(b"p\n\r\tx"),
+            [command(Command::TogglePause), Input::Unknown('x')]
+        );
     }
 
     #[test]
     fn a_typed_value_is_collected_until_enter() {
         let inputs = parse(b"s12.5\r");
-        assert_eq!(inputs.last(), Some(&command(Command::SetSurfaceCharge("12.5".into()))));
-        let prompts: Vec<_> = inputs.iter().filter_map(|i| if let Input::Prompt(t) = i { Some(t.as_str()) } else { None }).collect();
+        assert_eq!(
+            inputs.last(),
+            Some(&command(Command::SetSurfaceCharge("12.5".into())))
+        );
+        let prompts: Vec<_> = inputs
+            .iter()
+            .filter_map(|i| {
+                if let Input::Prompt(t) = i {
+                    Some(t.as_str())
+                } else {
+                    None
+                }
+            })
+            .collect();
         assert_eq!(prompts, ["", "1", "12", "12.", "12.5"]);
         // Newline also ends it; spaces around the value are dropped; keys work again after it.
         assert_eq!(parse(b"s 30 \nq").last(), Some(&command(Command::Quit)));
@@ -233,15 +248,27 @@ mod tests {
     #[test]
     fn typing_keeps_what_is_typed_even_if_it_is_not_a_number() {
         // The check happens when the value is applied, with the preset loader's rules.
-        assert_eq!(parse(b"sabc\n").last(), Some(&command(Command::SetSurfaceCharge("abc".into()))));
+        assert_eq!(
+            parse(b"sabc\n").last(),
+            Some(&command(Command::SetSurfaceCharge("abc".into())))
+        );
         // Letters that are keys elsewhere are text while typing.
-        assert_eq!(parse(b"sqpe\n").last(), Some(&command(Command::SetSurfaceCharge("qpe".into()))));
+        assert_eq!(
+            parse(b"sqpe\n").last(),
+            Some(&command(Command::SetSurfaceCharge("qpe".into())))
+        );
     }
 
     #[test]
     fn backspace_edits_and_empty_enter_cancels() {
-        assert_eq!(parse(b"s15\x7f\x7f2\r").last(), Some(&command(Command::SetSurfaceCharge("2".into()))));
-        assert_eq!(parse(b"s15\x08\r").last(), Some(&command(Command::SetSurfaceCharge("1".into()))));
+        assert_eq!(
+            parse(b"s15\x7f\x7f2\r").last(),
+            Some(&command(Command::SetSurfaceCharge("2".into())))
+        );
+        assert_eq!(
+            parse(b"s15\x08\r").last(),
+            Some(&command(Command::SetSurfaceCharge("1".into())))
+        );
         assert_eq!(parse(b"s\r").last(), Some(&Input::Cancelled));
     }
 
@@ -255,11 +282,26 @@ mod tests {
         assert!(!p.is_typing());
         assert_eq!(p.feed(b"q"), [command(Command::Quit)]);
         // Arrow keys (CSI and SS3 forms) and a function key do nothing, not even '['.
-        assert_eq!(parse(b"\x1b[A\x1b[B\x1bOC\x1b[15~p"), [command(Command::TogglePause)]);
+        assert_eq!(
+            parse(b"\x1b[A\x1b[B\x1bOC\x1b[15~p"),
+            [command(Command::TogglePause)]
+        );
         // An arrow key while typing leaves the typed text alone.
-        assert_eq!(parse(b"s1\x1b[D2\r").last(), Some(&command(Command::SetSurfaceCharge("12".into()))));
+        assert_eq!(
+            parse(b"s1\x1b[D2\r").last(),
+            Some(&command(Command::SetSurfaceCharge("12".into())))
+        );
         // Esc then a key in the same chunk: typing is cancelled and the key counts.
-        assert_eq!(parse(b"s12\x1bq"), [Input::Prompt("".into()), Input::Prompt("1".into()), Input::Prompt("12".into()), Input::Cancelled, command(Command::Quit)]);
+        assert_eq!(
+            parse(b"s12\x1bq"),
+            [
+                Input::Prompt("".into()),
+                Input::Prompt("1".into()),
+                Input::Prompt("12".into()),
+                Input::Cancelled,
+                command(Command::Quit)
+            ]
+        );
     }
 
     #[test]
@@ -275,8 +317,14 @@ mod tests {
     #[test]
     fn a_value_may_arrive_in_several_chunks() {
         let mut p = KeyParser::new();
-        assert_eq!(p.feed(b"s2"), [Input::Prompt("".into()), Input::Prompt("2".into())]);
+        assert_eq!(
+            p.feed(b"s2"),
+            [Input::Prompt("".into()), Input::Prompt("2".into())]
+        );
         assert_eq!(p.feed(b"5"), [Input::Prompt("25".into())]);
-        assert_eq!(p.feed(b"\r"), [command(Command::SetSurfaceCharge("25".into()))]);
+        assert_eq!(
+            p.feed(b"\r"),
+            [command(Command::SetSurfaceCharge("25".into()))]
+        );
     }
 }

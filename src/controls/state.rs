@@ -82,7 +82,10 @@ mod tests {
         state.send(Command::TogglePause);
         state.send(Command::SurfaceCharge(Step::Up));
         assert!(state.is_pending());
-        assert_eq!(state.take(), [Command::TogglePause, Command::SurfaceCharge(Step::Up)]);
+        assert_eq!(
+            state.take(),
+            [Command::TogglePause, Command::SurfaceCharge(Step::Up)]
+        );
         assert!(!state.is_pending());
         assert!(state.take().is_empty());
     }

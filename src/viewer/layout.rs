@@ -342,7 +342,13 @@ mod tests {
     fn control_series_have_unique_paths_under_controls_and_four_plots() {
         for series in CONTROL_SERIES {
             assert!(series.path.starts_with("controls/"), "{}", series.path);
-            assert_eq!(CONTROL_SERIES.iter().filter(|s| s.path == series.path).count(), 1);
+            assert_eq!(
+                CONTROL_SERIES
+                    .iter()
+                    .filter(|s| s.path == series.path)
+                    .count(),
+                1
+            );
         }
         assert_eq!(control_views().len(), 4);
         let v = ControlValues {
@@ -353,7 +359,10 @@ mod tests {
             frame_interval_s: 1e-6,
         };
         let values: Vec<f64> = CONTROL_SERIES.iter().map(|s| (s.value)(&v)).collect();
-        assert!((values[0] - 25.0).abs() < 1e-12 && (values[1] - 3.0).abs() < 1e-12, "{values:?}");
+        assert!(
+            (values[0] - 25.0).abs() < 1e-12 && (values[1] - 3.0).abs() < 1e-12,
+            "{values:?}"
+        );
         assert_eq!(&values[2..], [1.0, 0.0, 1e-6]);
         assert_eq!(snapshot_path(42), "snapshots/step_42");
     }

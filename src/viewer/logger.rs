@@ -167,10 +167,16 @@ fn record(
     let mut scene = SceneLogger::default();
     let mut controls_scene = ControlsLogger::new(info);
     let mut log_control = |record: ControlRecord, errors: &mut Errors| {
-        rec.set_time_sequence(STEP_TIMELINE, i64::try_from(record.step).unwrap_or(i64::MAX));
+        rec.set_time_sequence(
+            STEP_TIMELINE,
+            i64::try_from(record.step).unwrap_or(i64::MAX),
+        );
         rec.set_duration_secs(SIM_TIME_TIMELINE, record.time_s);
         if let Err(err) = controls_scene.log(&rec, &record) {
-            errors.push(format!("logging a live control at step {}: {err}", record.step));
+            errors.push(format!(
+                "logging a live control at step {}: {err}",
+                record.step
+            ));
         }
     };
     let never = crossbeam_channel::never();

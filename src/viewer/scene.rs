@@ -13,7 +13,9 @@ use rerun::{
 };
 
 use super::chain_identity::{ChainId, ChainTracker, chain_color};
-use super::frame::{ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, RunInfo};
+use super::frame::{
+    ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, RunInfo,
+};
 use super::layout::{self, CONTROL_SERIES, METRICS, SHELL_ALPHA, to_viewer_length};
 
 /// Colour of the box edges (sRGB).
@@ -202,13 +204,20 @@ impl ControlsLogger {
     }
 
     /// Logs one record at the time the caller has set.
-    pub(crate) fn log(&mut self, rec: &RecordingStream, record: &ControlRecord) -> RecordingStreamResult<()> {
+    pub(crate) fn log(
+        &mut self,
+        rec: &RecordingStream,
+        record: &ControlRecord,
+    ) -> RecordingStreamResult<()> {
         match &record.change {
             ControlChange::Values(values) => {
                 match self.last {
                     None => {
                         for series in CONTROL_SERIES {
-                            rec.log_static(series.path, &SeriesLines::new().with_names([series.name]))?;
+                            rec.log_static(
+                                series.path,
+                                &SeriesLines::new().with_names([series.name]),
+                            )?;
                         }
                     }
                     // The old values again at the time of the change: the plot steps.

@@ -143,3 +143,42 @@ fn blow_up_is_reported_with_step_particle_and_quantity_and_exit_code_3() {
     assert!(text.lines().count() >= 2, "rows written before the blow-up are kept: {text}");
     assert!(!text.contains("NaN") && !text.to_lowercase().contains("inf"), "{text}");
 }
+
+#[test]
+fn stress_oversized_steps_stop_cleanly_or_stay_finite() {
+    // Paper cases at 5x and 10x their automatic step (1/4 and 1/2 of the contact period; the
+    // Verlet limit is 1/pi) with each inertial integrator: the run either
+    // completes with finite metrics or the guard stops it with exit code 3 and a located message;
+    // a non-finite value is never written.
+    let dir = tempfile::tempdir().unwrap();
+    let mut stopped = 0;
+    let mut completed = 0;
+    for name in ["05-C05", "06-C05", "20-C05", "40-C40", "210-C40", "06-C05-sigma15"] {
+        for integrator in ["euler", "langevin"] {
+            for factor in ["0.25", "0.5"] {
+                let csv = dir.path().join(format!("{name}-{integrator}-{factor}.csv"));
+                let o = run(&[
+                    "--preset", name, "--headless", "-q", "--steps", "4000",
+                    "--set", "n_particles=80", "--set", "volume_fraction=0.05",
+                    "--set", &format!("integrator={integrator}"),
+                    "--set", &format!("dt_fraction_of_contact_period={factor}"),
+                    "--set", "dt_fraction_of_momentum_time=10",
+                    "--metrics", csv.to_str().unwrap(),
+                ]);
+                let table = std::fs::read_to_string(&csv).unwrap_or_else(|e| panic!("{name}: {e}: {}", stderr(&o)));
+                assert!(!table.contains("NaN") && !table.to_lowercase().contains("inf"), "{name}: {table}");
+                match o.status.code() {
+                    Some(0) => completed += 1,
+                    Some(3) => {
+                        let err = stderr(&o);
+                        assert!(err.contains("numerical blow-up at step") && err.contains("particle "), "{err}");
+                        stopped += 1;
+                    }
+                    other => panic!("{name} {integrator} x{factor}: exit {other:?}: {}", stderr(&o)),
+                }
+            }
+        }
+    }
+    assert!(completed > 0, "some runs must be stable");
+    eprintln!("{completed} completed, {stopped} stopped by the guard");
+}

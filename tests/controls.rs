@@ -729,7 +729,22 @@ mod terminal {
         assert_eq!(wait(&mut child), Some(130), "{}", pty.output());
         assert!(pty.is_cooked(), "restored after quit");
         let out = pty.wait_for("stopped by the quit key");
-        assert!(!out.contains("\n\nstopped"), "{out:?}");
+        assert!(
+            !out.contains("simulated, eta"),
+            "no progress bar with the controls on: {out:?}"
+        );
+
+        // Standard error captured: no presenter, the terminal is left alone.
+        let pty = Pty::open();
+        let output = binary()
+            .args(["--preset", PAIR, "--headless", "--steps", "200000"])
+            .stdin(pty.slave.try_clone().unwrap())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(0), "{err}");
+        assert!(!err.contains("controls:"), "{err}");
+        assert!(pty.is_cooked());
 
         // Ctrl-C (no SIGINT in raw mode: the byte 0x03).
         let mut pty = Pty::open();

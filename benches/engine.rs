@@ -35,7 +35,9 @@ fn neighbour_rebuild(c: &mut Criterion) {
     for name in PRESETS {
         let sim = warmed(name, &[], 0);
         let mut list = NeighbourList::new(sim.neighbours().cutoff_m(), sim.neighbours().skin_m());
-        g.bench_function(name, |b| b.iter(|| list.rebuild(black_box(&sim.state().position_m), sim.periodic_box())));
+        g.bench_function(name, |b| {
+            b.iter(|| list.rebuild(black_box(&sim.state().position_m), sim.periodic_box()))
+        });
     }
     g.finish();
 }
@@ -45,14 +47,25 @@ fn force_pass(c: &mut Criterion) {
     for name in PRESETS {
         let sim = warmed(name, &[], 0);
         for (label, far_every) in [("direct", 1u32), ("far-every-100", 100)] {
-            let params = Parameters { dipole_far_every_steps: far_every, ..sim.params().clone() };
+            let params = Parameters {
+                dipole_far_every_steps: far_every,
+                ..sim.params().clone()
+            };
             let field = ForceField::new(&params, &Species::from_parameters(&params));
             let mut list = NeighbourList::new(field.short_range_m(), sim.neighbours().skin_m());
             list.rebuild(&sim.state().position_m, sim.periodic_box());
             let mut far = FarFieldCache::default();
             let mut out = vec![DVec3::ZERO; sim.state().len()];
             g.bench_function(BenchmarkId::new(name, label), |b| {
-                b.iter(|| field.compute(black_box(&sim.state().position_m), sim.periodic_box(), &list, &mut far, &mut out))
+                b.iter(|| {
+                    field.compute(
+                        black_box(&sim.state().position_m),
+                        sim.periodic_box(),
+                        &list,
+                        &mut far,
+                        &mut out,
+                    )
+                })
             });
         }
     }
@@ -63,7 +76,10 @@ fn full_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("full_step_x100");
     g.sample_size(20);
     for name in PRESETS {
-        for (label, set) in [("default", "dipole_far_every_steps=100"), ("accurate", "dipole_far_every_steps=1")] {
+        for (label, set) in [
+            ("default", "dipole_far_every_steps=100"),
+            ("accurate", "dipole_far_every_steps=1"),
+        ] {
             let mut sim = warmed(name, &[set], 1000);
             g.throughput(Throughput::Elements(100));
             g.bench_function(BenchmarkId::new(name, label), |b| {

@@ -11,7 +11,9 @@ use std::collections::HashMap;
 
 /// Why no arrangement could be made.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("could not place {n} non-overlapping particles in a box of {box_dp:.3} diameters after {attempts} attempts")]
+#[error(
+    "could not place {n} non-overlapping particles in a box of {box_dp:.3} diameters after {attempts} attempts"
+)]
 pub struct PlacementError {
     /// Particles requested.
     pub n: usize,
@@ -37,7 +39,11 @@ pub fn random_positions_dp(n: usize, box_dp: f64, seed: u64) -> Result<Vec<DVec3
     while out.len() < n {
         attempts += 1;
         if attempts > max_attempts {
-            return Err(PlacementError { n, box_dp, attempts });
+            return Err(PlacementError {
+                n,
+                box_dp,
+                attempts,
+            });
         }
         let p = DVec3::new(
             rng.random::<f64>() * box_dp,

@@ -124,8 +124,16 @@ impl Simulation {
             kind: p.integrator,
             dt_s,
             mass_kg: self.species.mass_kg,
-            friction_kg_per_s: if p.drag_force { self.species.friction_kg_per_s } else { 0.0 },
-            thermal_energy_j: if p.brownian_on() && p.drag_force { p.thermal_energy_j() } else { 0.0 },
+            friction_kg_per_s: if p.drag_force {
+                self.species.friction_kg_per_s
+            } else {
+                0.0
+            },
+            thermal_energy_j: if p.brownian_on() && p.drag_force {
+                p.thermal_energy_j()
+            } else {
+                0.0
+            },
         });
         let skin_m = p.neighbour_skin_dp * p.particle_diameter_m;
         self.guard = Guard {
@@ -133,13 +141,20 @@ impl Simulation {
             max_step_m: p.guard_max_step_fraction_of_skin * skin_m,
             radius_m: self.species.radius_m,
         };
-        let cutoff = self.field.short_range_m().max(self.criteria.required_cutoff_m());
+        let cutoff = self
+            .field
+            .short_range_m()
+            .max(self.criteria.required_cutoff_m());
         self.nlist = NeighbourList::new(cutoff, skin_m);
         self.nlist.rebuild(&self.state.position_m, &self.bx);
         self.far_field.invalidate();
-        self.report =
-            self.field
-                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.far_field, &mut self.force_n);
+        self.report = self.field.compute(
+            &self.state.position_m,
+            &self.bx,
+            &self.nlist,
+            &mut self.far_field,
+            &mut self.force_n,
+        );
     }
 
     /// Changes parameters between steps (schedules, live controls) and re-derives the constants,
@@ -165,9 +180,13 @@ impl Simulation {
         let t1 = Instant::now();
         self.nlist.update(&self.state.position_m, &self.bx);
         let t2 = Instant::now();
-        self.report =
-            self.field
-                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.far_field, &mut self.force_n);
+        self.report = self.field.compute(
+            &self.state.position_m,
+            &self.bx,
+            &self.nlist,
+            &mut self.far_field,
+            &mut self.force_n,
+        );
         let t3 = Instant::now();
         self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;
@@ -191,7 +210,12 @@ impl Simulation {
     /// The paper's metrics and the chain labels of the current configuration (timed).
     pub fn analyse(&mut self) -> Analysis {
         let t0 = Instant::now();
-        let a = analyse(&self.state.position_m, &self.bx, &self.nlist, &self.criteria);
+        let a = analyse(
+            &self.state.position_m,
+            &self.bx,
+            &self.nlist,
+            &self.criteria,
+        );
         self.timers.analysis += t0.elapsed();
         a
     }
@@ -232,9 +256,13 @@ impl Simulation {
     pub fn refresh(&mut self) {
         self.nlist.rebuild(&self.state.position_m, &self.bx);
         self.far_field.invalidate();
-        self.report =
-            self.field
-                .compute(&self.state.position_m, &self.bx, &self.nlist, &mut self.far_field, &mut self.force_n);
+        self.report = self.field.compute(
+            &self.state.position_m,
+            &self.bx,
+            &self.nlist,
+            &mut self.far_field,
+            &mut self.force_n,
+        );
     }
     /// The neighbour list.
     pub fn neighbours(&self) -> &NeighbourList {

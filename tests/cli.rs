@@ -21,15 +21,33 @@ fn every_shipped_preset_runs_a_few_steps() {
     let list = run(&["--list-presets"]);
     assert!(list.status.success());
     let text = String::from_utf8(list.stdout).unwrap();
-    let names: Vec<&str> = text.lines().skip(1).filter_map(|l| l.split_whitespace().next()).collect();
+    let names: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split_whitespace().next())
+        .collect();
     assert!(names.len() >= 38, "{names:?}");
-    for must in ["05-C05", "20-C05", "10-C10", "40-C10", "20-C20", "120-C20", "40-C40", "210-C40", "06-C05", "41-C40", "48-C40", "15-C05", "120-C40"] {
+    for must in [
+        "05-C05", "20-C05", "10-C10", "40-C10", "20-C20", "120-C20", "40-C40", "210-C40", "06-C05",
+        "41-C40", "48-C40", "15-C05", "120-C40",
+    ] {
         assert!(names.contains(&must), "missing preset {must}");
     }
     let dir = tempfile::tempdir().unwrap();
     for name in names {
         let csv = dir.path().join(format!("{name}.csv"));
-        let o = run(&["--preset", name, "--headless", "--steps", "3", "-q", "--set", "n_particles=50", "--metrics", csv.to_str().unwrap()]);
+        let o = run(&[
+            "--preset",
+            name,
+            "--headless",
+            "--steps",
+            "3",
+            "-q",
+            "--set",
+            "n_particles=50",
+            "--metrics",
+            csv.to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{name}: {}", stderr(&o));
         let rows = std::fs::read_to_string(&csv).unwrap();
         assert!(rows.lines().count() >= 2, "{name}: {rows}");
@@ -48,12 +66,34 @@ fn list_presets_shows_the_table_2_correction_for_210_c40() {
 fn metrics_csv_has_the_promised_columns_and_finite_values() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("m.csv");
-    let o = run(&["--preset", "06-C05", "--headless", "--steps", "200", "--set", "sample_interval_s=2e-8", "--metrics", csv.to_str().unwrap()]);
+    let o = run(&[
+        "--preset",
+        "06-C05",
+        "--headless",
+        "--steps",
+        "200",
+        "--set",
+        "sample_interval_s=2e-8",
+        "--metrics",
+        csv.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&csv).unwrap();
     let header = text.lines().next().unwrap();
-    for col in ["time_s", "step", "singlet_ratio", "coordination_number", "largest_fragment_ratio", "min_surface_gap_m", "n_chains", "wall_s"] {
-        assert!(header.split(',').any(|c| c == col), "missing column {col}: {header}");
+    for col in [
+        "time_s",
+        "step",
+        "singlet_ratio",
+        "coordination_number",
+        "largest_fragment_ratio",
+        "min_surface_gap_m",
+        "n_chains",
+        "wall_s",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "missing column {col}: {header}"
+        );
     }
     let rows: Vec<&str> = text.lines().skip(1).collect();
     assert!(rows.len() >= 4, "{text}");
@@ -64,7 +104,14 @@ fn metrics_csv_has_the_promised_columns_and_finite_values() {
     }
     // The summary reports steps, steps/s and the stage times.
     let err = stderr(&o);
-    for word in ["200 steps", "steps/s", "neighbours", "forces", "integrate", "analysis"] {
+    for word in [
+        "200 steps",
+        "steps/s",
+        "neighbours",
+        "forces",
+        "integrate",
+        "analysis",
+    ] {
         assert!(err.contains(word), "summary lacks {word}: {err}");
     }
 }
@@ -83,12 +130,22 @@ fn assert_rejected(args: &[&str], expected: &str, dir: &Path) {
     let csv = dir.join("out.csv");
     let rrd = dir.join("out.rrd");
     let mut all: Vec<&str> = args.to_vec();
-    all.extend(["--steps", "2", "--metrics", csv.to_str().unwrap(), "--save", rrd.to_str().unwrap()]);
+    all.extend([
+        "--steps",
+        "2",
+        "--metrics",
+        csv.to_str().unwrap(),
+        "--save",
+        rrd.to_str().unwrap(),
+    ]);
     let o = run(&all);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
     assert_eq!(stderr(&o).trim_end(), expected.trim_end(), "{args:?}");
     assert_eq!(stderr(&o).lines().count(), 1, "one line: {}", stderr(&o));
-    assert!(!csv.exists() && !rrd.exists(), "{args:?} left output behind");
+    assert!(
+        !csv.exists() && !rrd.exists(),
+        "{args:?} left output behind"
+    );
 }
 
 #[test]
@@ -106,20 +163,47 @@ fn bad_preset_corpus_gives_exact_messages_and_exit_code_2() {
 fn bad_flags_and_paths_are_rejected_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let cases: [(&[&str], &str); 6] = [
-        (&["--preset", "no-such-case"], "error: preset no-such-case: no shipped preset has this name (see --list-presets, or give a path to a .toml file)"),
-        (&["--set", "surface_charge_mC_per_m2=-1"], "error: --set: key 'surface_charge_mC_per_m2' = -1: expected a number with 0 <= value <= 1000 mC/m^2"),
-        (&["--set", "debye_length=3"], "error: --set: key 'debye_length' is not a parameter; did you mean 'debye_length_nm'? (--list-params shows them all)"),
-        (&["--set", "seed"], "error: --set: 'seed': expected key=value, e.g. surface_charge_mC_per_m2=15"),
-        (&["--duration=-1"], "error: --duration: key 'duration_s' = -1: expected a number with 0 < value <= 1000000 s"),
-        (&["--preset", "tests/presets/bad/does-not-exist.toml"], "error: tests/presets/bad/does-not-exist.toml: cannot read the preset file: No such file or directory (os error 2)"),
+        (
+            &["--preset", "no-such-case"],
+            "error: preset no-such-case: no shipped preset has this name (see --list-presets, or give a path to a .toml file)",
+        ),
+        (
+            &["--set", "surface_charge_mC_per_m2=-1"],
+            "error: --set: key 'surface_charge_mC_per_m2' = -1: expected a number with 0 <= value <= 1000 mC/m^2",
+        ),
+        (
+            &["--set", "debye_length=3"],
+            "error: --set: key 'debye_length' is not a parameter; did you mean 'debye_length_nm'? (--list-params shows them all)",
+        ),
+        (
+            &["--set", "seed"],
+            "error: --set: 'seed': expected key=value, e.g. surface_charge_mC_per_m2=15",
+        ),
+        (
+            &["--duration=-1"],
+            "error: --duration: key 'duration_s' = -1: expected a number with 0 < value <= 1000000 s",
+        ),
+        (
+            &["--preset", "tests/presets/bad/does-not-exist.toml"],
+            "error: tests/presets/bad/does-not-exist.toml: cannot read the preset file: No such file or directory (os error 2)",
+        ),
     ];
     for (args, expected) in cases {
         assert_rejected(args, expected, dir.path());
     }
     // An output directory that does not exist.
-    let o = run(&["--headless", "--steps", "2", "--metrics", "/nonexistent-dir/m.csv"]);
+    let o = run(&[
+        "--headless",
+        "--steps",
+        "2",
+        "--metrics",
+        "/nonexistent-dir/m.csv",
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert_eq!(stderr(&o).trim_end(), "error: /nonexistent-dir/m.csv: the directory /nonexistent-dir does not exist");
+    assert_eq!(
+        stderr(&o).trim_end(),
+        "error: /nonexistent-dir/m.csv: the directory /nonexistent-dir does not exist"
+    );
     // clap's own usage errors also exit with 2.
     assert_eq!(run(&["--no-such-flag"]).status.code(), Some(2));
     assert_eq!(run(&["--steps", "0"]).status.code(), Some(2));
@@ -131,17 +215,39 @@ fn blow_up_is_reported_with_step_particle_and_quantity_and_exit_code_3() {
     let csv = dir.path().join("m.csv");
     // A time step 40x the contact limit lets a magnetically pulled pair overshoot into overlap.
     let o = run(&[
-        "--preset", "tests/presets/two-touching.toml", "--headless", "--set", "time_step_s=2e-7",
-        "--set", "integrator=euler", "--set", "duration_s=1e-4", "--set", "sample_interval_s=2e-7",
-        "--metrics", csv.to_str().unwrap(),
+        "--preset",
+        "tests/presets/two-touching.toml",
+        "--headless",
+        "--set",
+        "time_step_s=2e-7",
+        "--set",
+        "integrator=euler",
+        "--set",
+        "duration_s=1e-4",
+        "--set",
+        "sample_interval_s=2e-7",
+        "--metrics",
+        csv.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let err = stderr(&o);
-    let line = err.lines().find(|l| l.starts_with("error: numerical blow-up")).unwrap_or_else(|| panic!("{err}"));
-    assert!(line.contains("at step ") && line.contains("particle ") && line.contains("(t = "), "{line}");
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("error: numerical blow-up"))
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(
+        line.contains("at step ") && line.contains("particle ") && line.contains("(t = "),
+        "{line}"
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert!(text.lines().count() >= 2, "rows written before the blow-up are kept: {text}");
-    assert!(!text.contains("NaN") && !text.to_lowercase().contains("inf"), "{text}");
+    assert!(
+        text.lines().count() >= 2,
+        "rows written before the blow-up are kept: {text}"
+    );
+    assert!(
+        !text.contains("NaN") && !text.to_lowercase().contains("inf"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -153,28 +259,57 @@ fn stress_oversized_steps_stop_cleanly_or_stay_finite() {
     let dir = tempfile::tempdir().unwrap();
     let mut stopped = 0;
     let mut completed = 0;
-    for name in ["05-C05", "06-C05", "20-C05", "40-C40", "210-C40", "06-C05-sigma15"] {
+    for name in [
+        "05-C05",
+        "06-C05",
+        "20-C05",
+        "40-C40",
+        "210-C40",
+        "06-C05-sigma15",
+    ] {
         for integrator in ["euler", "langevin"] {
             for factor in ["0.25", "0.5"] {
                 let csv = dir.path().join(format!("{name}-{integrator}-{factor}.csv"));
                 let o = run(&[
-                    "--preset", name, "--headless", "-q", "--steps", "4000",
-                    "--set", "n_particles=80", "--set", "volume_fraction=0.05",
-                    "--set", &format!("integrator={integrator}"),
-                    "--set", &format!("dt_fraction_of_contact_period={factor}"),
-                    "--set", "dt_fraction_of_momentum_time=10",
-                    "--metrics", csv.to_str().unwrap(),
+                    "--preset",
+                    name,
+                    "--headless",
+                    "-q",
+                    "--steps",
+                    "4000",
+                    "--set",
+                    "n_particles=80",
+                    "--set",
+                    "volume_fraction=0.05",
+                    "--set",
+                    &format!("integrator={integrator}"),
+                    "--set",
+                    &format!("dt_fraction_of_contact_period={factor}"),
+                    "--set",
+                    "dt_fraction_of_momentum_time=10",
+                    "--metrics",
+                    csv.to_str().unwrap(),
                 ]);
-                let table = std::fs::read_to_string(&csv).unwrap_or_else(|e| panic!("{name}: {e}: {}", stderr(&o)));
-                assert!(!table.contains("NaN") && !table.to_lowercase().contains("inf"), "{name}: {table}");
+                let table = std::fs::read_to_string(&csv)
+                    .unwrap_or_else(|e| panic!("{name}: {e}: {}", stderr(&o)));
+                assert!(
+                    !table.contains("NaN") && !table.to_lowercase().contains("inf"),
+                    "{name}: {table}"
+                );
                 match o.status.code() {
                     Some(0) => completed += 1,
                     Some(3) => {
                         let err = stderr(&o);
-                        assert!(err.contains("numerical blow-up at step") && err.contains("particle "), "{err}");
+                        assert!(
+                            err.contains("numerical blow-up at step") && err.contains("particle "),
+                            "{err}"
+                        );
                         stopped += 1;
                     }
-                    other => panic!("{name} {integrator} x{factor}: exit {other:?}: {}", stderr(&o)),
+                    other => panic!(
+                        "{name} {integrator} x{factor}: exit {other:?}: {}",
+                        stderr(&o)
+                    ),
                 }
             }
         }

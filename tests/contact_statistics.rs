@@ -16,7 +16,9 @@ fn overlap_probability(f: f64, hertz_prefactor: f64, kt: f64) -> f64 {
     let n = 200_000;
     let h = upper / n as f64;
     let u = |d: f64| -f * d + 0.4 * hertz_prefactor * d * d * d.sqrt();
-    let overlap: f64 = (0..n).map(|k| (-(u((k as f64 + 0.5) * h)) / kt).exp() * h).sum();
+    let overlap: f64 = (0..n)
+        .map(|k| (-(u((k as f64 + 0.5) * h)) / kt).exp() * h)
+        .sum();
     let gap = kt / f; // integral of exp(-F h / kT) over h > 0
     overlap / (overlap + gap)
 }
@@ -53,7 +55,10 @@ fn sampled_overlap_fraction(dp_um: f64, dc_um: f64) -> (f64, f64, f64) {
         for k in 0..per_batch {
             sim.step().unwrap();
             if k % 5 == 0 {
-                let r = sim.periodic_box().minimum_image(sim.state().position_m[1] - sim.state().position_m[0]).length();
+                let r = sim
+                    .periodic_box()
+                    .minimum_image(sim.state().position_m[1] - sim.state().position_m[0])
+                    .length();
                 inside += usize::from(r < d);
                 samples += 1;
             }
@@ -71,7 +76,13 @@ fn thermally_open_bonds_follow_the_boltzmann_weight() {
     for (dp, dc) in [(0.6, 0.5), (1.0, 0.5)] {
         let (p, se, expected) = sampled_overlap_fraction(dp, dc);
         eprintln!("{dp}/{dc}: overlapped {p:.4} +- {se:.4}, Boltzmann {expected:.4}");
-        assert!(expected > 0.05 && expected < 0.99, "a regime where the bond really opens: {expected}");
-        assert!((p - expected).abs() < 4.0 * se + 0.005, "{dp}/{dc}: {p} +- {se} vs {expected}");
+        assert!(
+            expected > 0.05 && expected < 0.99,
+            "a regime where the bond really opens: {expected}"
+        );
+        assert!(
+            (p - expected).abs() < 4.0 * se + 0.005,
+            "{dp}/{dc}: {p} +- {se} vs {expected}"
+        );
     }
 }

@@ -8,7 +8,11 @@ use coreshell_view::simulation::Simulation;
 use glam::DVec3;
 
 fn rms_rel(a: &[DVec3], b: &[DVec3]) -> f64 {
-    let num: f64 = a.iter().zip(b).map(|(x, y)| (*x - *y).length_squared()).sum();
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (*x - *y).length_squared())
+        .sum();
     let den: f64 = b.iter().map(|y| y.length_squared()).sum();
     (num / den).sqrt()
 }
@@ -20,7 +24,13 @@ fn fresh_forces(params: &Parameters, sim: &Simulation) -> Vec<DVec3> {
     let mut nlist = NeighbourList::new(field.short_range_m(), 0.1 * params.particle_diameter_m);
     nlist.rebuild(&sim.state().position_m, sim.periodic_box());
     let mut out = vec![DVec3::ZERO; sim.state().len()];
-    field.compute(&sim.state().position_m, sim.periodic_box(), &nlist, &mut FarFieldCache::default(), &mut out);
+    field.compute(
+        &sim.state().position_m,
+        sim.periodic_box(),
+        &nlist,
+        &mut FarFieldCache::default(),
+        &mut out,
+    );
     out
 }
 
@@ -42,8 +52,16 @@ fn chained_sim(params: Parameters) -> Simulation {
 
 #[test]
 fn split_dipole_sum_equals_the_direct_sum_when_fresh() {
-    let direct = Parameters { n_particles: 400, contact_force: false, dipole_far_every_steps: 1, ..Parameters::default() };
-    let split = Parameters { dipole_far_every_steps: 25, ..direct.clone() };
+    let direct = Parameters {
+        n_particles: 400,
+        contact_force: false,
+        dipole_far_every_steps: 1,
+        ..Parameters::default()
+    };
+    let split = Parameters {
+        dipole_far_every_steps: 25,
+        ..direct.clone()
+    };
     let sim = chained_sim(direct.clone());
     let err = rms_rel(&fresh_forces(&split, &sim), &fresh_forces(&direct, &sim));
     assert!(err < 1e-12, "{err:e}");
@@ -53,8 +71,15 @@ fn split_dipole_sum_equals_the_direct_sum_when_fresh() {
 fn held_far_field_stays_within_1e_3_of_the_full_sum() {
     // Faithful 06-C05 dynamics with the far field recomputed every 200 steps: just before an
     // update (199 steps stale) the force error must stay below 1e-3 of the rms force.
-    let params = Parameters { n_particles: 500, dipole_far_every_steps: 200, ..Parameters::default() };
-    let direct = Parameters { dipole_far_every_steps: 1, ..params.clone() };
+    let params = Parameters {
+        n_particles: 500,
+        dipole_far_every_steps: 200,
+        ..Parameters::default()
+    };
+    let direct = Parameters {
+        dipole_far_every_steps: 1,
+        ..params.clone()
+    };
     let mut sim = Simulation::new(params, None).unwrap();
     let mut worst: f64 = 0.0;
     for step in 1..=1200 {
@@ -79,7 +104,14 @@ fn split_and_direct_trajectories_agree_without_noise() {
     };
     let mut a = Simulation::new(base.clone(), None).unwrap();
     let start = a.state().position_m.clone();
-    let mut b = Simulation::new(Parameters { dipole_far_every_steps: 50, ..base }, None).unwrap();
+    let mut b = Simulation::new(
+        Parameters {
+            dipole_far_every_steps: 50,
+            ..base
+        },
+        None,
+    )
+    .unwrap();
     for _ in 0..3000 {
         a.step().unwrap();
         b.step().unwrap();
@@ -100,7 +132,16 @@ fn split_and_direct_trajectories_agree_without_noise() {
         .zip(&start)
         .map(|(x, y)| bx.minimum_image(*x - *y).length())
         .fold(0.0, f64::max);
-    eprintln!("largest displacement {:e} d_p, largest difference {:e} d_p", moved / d, worst / d);
+    eprintln!(
+        "largest displacement {:e} d_p, largest difference {:e} d_p",
+        moved / d,
+        worst / d
+    );
     assert!(moved > 1e-3 * d, "the scene must move: {:e} d_p", moved / d);
-    assert!(worst < 1e-3 * moved, "largest position difference {:e} d_p against a displacement of {:e} d_p", worst / d, moved / d);
+    assert!(
+        worst < 1e-3 * moved,
+        "largest position difference {:e} d_p against a displacement of {:e} d_p",
+        worst / d,
+        moved / d
+    );
 }

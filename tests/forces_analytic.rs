@@ -49,7 +49,11 @@ fn a1_radial_force_vanishes_at_the_magic_angle() {
     let r = 0.5e-6 * DVec3::new(theta.sin(), 0.0, theta.cos());
     let f = magnetic::dipole_force_on_j(m, m, r);
     let f_ht = 1.3538e-9;
-    assert!((f.dot(r.normalize())).abs() < 1e-12 * f_ht, "radial {}", f.dot(r.normalize()));
+    assert!(
+        (f.dot(r.normalize())).abs() < 1e-12 * f_ht,
+        "radial {}",
+        f.dot(r.normalize())
+    );
 }
 
 #[test]
@@ -62,9 +66,15 @@ fn a1_force_is_minus_gradient_and_obeys_newton_three() {
     assert!((f_i + f_j).length() < 1e-12 * f_j.length());
     let h = 1e-6 * r.length();
     for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
-        let du = magnetic::dipole_energy(mi, mj, r + h * axis) - magnetic::dipole_energy(mi, mj, r - h * axis);
+        let du = magnetic::dipole_energy(mi, mj, r + h * axis)
+            - magnetic::dipole_energy(mi, mj, r - h * axis);
         let grad = du / (2.0 * h);
-        assert!((-grad - f_j.dot(axis)).abs() < 1e-6 * f_j.length(), "axis {axis}: {} vs {}", -grad, f_j.dot(axis));
+        assert!(
+            (-grad - f_j.dot(axis)).abs() < 1e-6 * f_j.length(),
+            "axis {axis}: {} vs {}",
+            -grad,
+            f_j.dot(axis)
+        );
     }
 }
 
@@ -114,13 +124,22 @@ fn chain_energy_per_particle_in_lambda_kt(n: usize) -> f64 {
 
 #[test]
 fn a3_finite_chain_energies() {
-    for (n, expected) in [(2, -1.0), (3, -1.41667), (5, -1.78588), (10, -2.08511), (40, -2.32249)] {
+    for (n, expected) in [
+        (2, -1.0),
+        (3, -1.41667),
+        (5, -1.78588),
+        (10, -2.08511),
+        (40, -2.32249),
+    ] {
         let u = chain_energy_per_particle_in_lambda_kt(n);
         assert!((u - expected).abs() < 1e-5, "N = {n}: {u} vs {expected}");
     }
     // Closed form: -2 sum_{n<N} (N - n) / (N n^3), exact to round-off.
     for n in [2usize, 7, 40] {
-        let exact: f64 = -2.0 * (1..n).map(|k| (n - k) as f64 / (n as f64 * (k as f64).powi(3))).sum::<f64>();
+        let exact: f64 = -2.0
+            * (1..n)
+                .map(|k| (n - k) as f64 / (n as f64 * (k as f64).powi(3)))
+                .sum::<f64>();
         assert!(rel(chain_energy_per_particle_in_lambda_kt(n), exact) < 1e-10);
     }
 }
@@ -134,12 +153,19 @@ fn a3_middle_bond_tension_and_end_force() {
     let mut tension = 0.0;
     for i in 0..n / 2 {
         for j in n / 2..n {
-            tension += -magnetic::parallel_dipole_force_on_j(p, DVec3::new(0.0, 0.0, (j - i) as f64)).z;
+            tension +=
+                -magnetic::parallel_dipole_force_on_j(p, DVec3::new(0.0, 0.0, (j - i) as f64)).z;
         }
     }
-    assert!((tension / f_ht - 1.20133).abs() < 1e-5, "{}", tension / f_ht);
+    assert!(
+        (tension / f_ht - 1.20133).abs() < 1e-5,
+        "{}",
+        tension / f_ht
+    );
     // Force on a terminal particle tends to zeta(4) = 1.08232 F_ht.
-    let end: f64 = (1..2000).map(|k| -magnetic::parallel_dipole_force_on_j(p, DVec3::new(0.0, 0.0, k as f64)).z).sum();
+    let end: f64 = (1..2000)
+        .map(|k| -magnetic::parallel_dipole_force_on_j(p, DVec3::new(0.0, 0.0, k as f64)).z)
+        .sum();
     assert!((end / f_ht - 1.082323).abs() < 1e-6, "{}", end / f_ht);
 }
 
@@ -164,8 +190,18 @@ fn a4_edl_force_of_06c05_at_10_mc() {
     assert!(rel(f(0.0), 8.0154e-10) < 1e-4, "F(0) = {}", f(0.0));
     assert!(rel(f(3e-9), 2.9340e-10) < 1e-4, "F(3 nm) = {}", f(3e-9));
     assert!(rel(f(10e-9), 2.8123e-11) < 1e-4, "F(10 nm) = {}", f(10e-9));
-    let derj = edl::derjaguin_force_n(s.radius_m, p.surface_charge_c_per_m2, 78.5, c.kappa_per_m, 0.0);
-    assert!((f(0.0) / derj - 0.985).abs() < 0.002, "ratio {}", f(0.0) / derj);
+    let derj = edl::derjaguin_force_n(
+        s.radius_m,
+        p.surface_charge_c_per_m2,
+        78.5,
+        c.kappa_per_m,
+        0.0,
+    );
+    assert!(
+        (f(0.0) / derj - 0.985).abs() < 0.002,
+        "ratio {}",
+        f(0.0) / derj
+    );
     // Eq. 10: 42.73 mV at eps_r 78.5, 41.93 mV at 80.
     let psi = |eps| edl::surface_potential_v(10e-3, s.radius_m, eps, c.kappa_per_m);
     assert!((psi(78.5) * 1e3 - 42.73).abs() < 0.01);
@@ -179,7 +215,8 @@ fn a4_edl_force_is_minus_gradient_of_its_energy() {
     for h in [0.0, 1e-9, 5e-9, 2e-8] {
         let r = d + h;
         let dr = 1e-13;
-        let du = edl::edl_energy_j(c.edl_prefactor, c.kappa_per_m, d, r + dr) - edl::edl_energy_j(c.edl_prefactor, c.kappa_per_m, d, r - dr);
+        let du = edl::edl_energy_j(c.edl_prefactor, c.kappa_per_m, d, r + dr)
+            - edl::edl_energy_j(c.edl_prefactor, c.kappa_per_m, d, r - dr);
         let f = edl::edl_force_n(c.edl_prefactor, c.kappa_per_m, d, r);
         assert!(rel(-du / (2.0 * dr), f) < 1e-6, "h = {h}");
     }
@@ -189,7 +226,8 @@ fn a4_edl_force_is_minus_gradient_of_its_energy() {
 fn balance_gap_m(c: &PairConstants) -> f64 {
     let d = c.contact_distance_m;
     let net = |h: f64| {
-        edl::edl_force_n(c.edl_prefactor, c.kappa_per_m, d, d + h) - 6.0 * c.dipole_prefactor / (d + h).powi(4)
+        edl::edl_force_n(c.edl_prefactor, c.kappa_per_m, d, d + h)
+            - 6.0 * c.dipole_prefactor / (d + h).powi(4)
     };
     let (mut lo, mut hi) = (0.0, 200e-9);
     assert!(net(lo) > 0.0 && net(hi) < 0.0);
@@ -219,9 +257,16 @@ fn a5_critical_charge_and_equilibrium_gaps() {
     let f0 = edl::edl_force_n(c.edl_prefactor, c.kappa_per_m, d, d);
     let sigma_c = 10.0 * (c.head_to_tail_contact_force_n() / f0).sqrt();
     assert!(rel(sigma_c, 9.025) < 1e-3, "sigma_c = {sigma_c}");
-    for (dp, dc, sigma, h_nm) in [(0.6, 0.5, 15.0, 3.09), (1.5, 0.5, 3.0, 7.21), (12.0, 4.0, 5.0, 4.01)] {
+    for (dp, dc, sigma, h_nm) in [
+        (0.6, 0.5, 15.0, 3.09),
+        (1.5, 0.5, 3.0, 7.21),
+        (12.0, 4.0, 5.0, 4.01),
+    ] {
         let h = balance_gap_m(&case_constants(dp, dc, sigma)) * 1e9;
-        assert!(rel(h, h_nm) < 2e-3, "{dp}/{dc} at {sigma}: h* = {h} nm vs {h_nm}");
+        assert!(
+            rel(h, h_nm) < 2e-3,
+            "{dp}/{dc} at {sigma}: h* = {h} nm vs {h_nm}"
+        );
     }
 }
 
@@ -240,14 +285,23 @@ fn a6_hertz_force_law_and_constants() {
         let expected = 4.0 / 3.0 * e_star * (0.15e-6f64).sqrt() * delta.powf(1.5);
         assert!(rel(f, expected) < 1e-13);
         let h = delta * 1e-6;
-        let du = contact::hertz_energy_j(c.hertz_prefactor, delta + h) - contact::hertz_energy_j(c.hertz_prefactor, delta - h);
+        let du = contact::hertz_energy_j(c.hertz_prefactor, delta + h)
+            - contact::hertz_energy_j(c.hertz_prefactor, delta - h);
         assert!(rel(du / (2.0 * h), f) < 1e-6);
-        assert!(rel(contact::hertz_overlap_for_force_m(c.hertz_prefactor, f), delta) < 1e-12);
+        assert!(
+            rel(
+                contact::hertz_overlap_for_force_m(c.hertz_prefactor, f),
+                delta
+            ) < 1e-12
+        );
     }
 }
 
 /// A head-on elastic collision of two particles: contact time, peak overlap, restitution.
-fn hertz_collision(integrator: IntegratorKind, steps_per_contact: f64) -> (f64, f64, f64, f64, f64) {
+fn hertz_collision(
+    integrator: IntegratorKind,
+    steps_per_contact: f64,
+) -> (f64, f64, f64, f64, f64) {
     let params = Parameters {
         n_particles: 2,
         volume_fraction: 1e-4,
@@ -262,10 +316,17 @@ fn hertz_collision(integrator: IntegratorKind, steps_per_contact: f64) -> (f64, 
     let v = 0.05; // m/s each, relative 0.1 m/s
     let m_star = 0.5 * s.mass_kg;
     let v_rel: f64 = 2.0 * v;
-    let t_c = 2.868 * (m_star * m_star / (c.reduced_radius_m * c.reduced_modulus_pa.powi(2) * v_rel)).powf(0.2);
-    let delta_max = (15.0 * m_star * v_rel * v_rel / (16.0 * c.reduced_modulus_pa * c.reduced_radius_m.sqrt())).powf(0.4);
+    let t_c = 2.868
+        * (m_star * m_star / (c.reduced_radius_m * c.reduced_modulus_pa.powi(2) * v_rel)).powf(0.2);
+    let delta_max = (15.0 * m_star * v_rel * v_rel
+        / (16.0 * c.reduced_modulus_pa * c.reduced_radius_m.sqrt()))
+    .powf(0.4);
     let dt = t_c / steps_per_contact;
-    let params = Parameters { time_step_s: dt, guard_max_overlap_fraction_of_radius: 0.5, ..params };
+    let params = Parameters {
+        time_step_s: dt,
+        guard_max_overlap_fraction_of_radius: 0.5,
+        ..params
+    };
     // Start 1e-3 d_p apart.
     let start = [DVec3::new(5.0, 5.0, 5.0), DVec3::new(5.0, 5.0, 6.001)];
     let mut sim = Simulation::new(params, Some(&start)).unwrap();
@@ -275,7 +336,9 @@ fn hertz_collision(integrator: IntegratorKind, steps_per_contact: f64) -> (f64, 
     let d = c.contact_distance_m;
     let gap = |sim: &Simulation| {
         let bx = sim.periodic_box();
-        bx.minimum_image(sim.state().position_m[1] - sim.state().position_m[0]).length() - d
+        bx.minimum_image(sim.state().position_m[1] - sim.state().position_m[0])
+            .length()
+            - d
     };
     let (mut t_in, mut t_out, mut peak) = (None, None, 0.0f64);
     let mut prev_gap = gap(&sim);
@@ -296,16 +359,31 @@ fn hertz_collision(integrator: IntegratorKind, steps_per_contact: f64) -> (f64, 
         prev_t = t;
     }
     let v_after = (sim.state().velocity_m_per_s[1] - sim.state().velocity_m_per_s[0]).z;
-    (t_out.unwrap() - t_in.unwrap(), t_c, peak, delta_max, v_after / v_rel)
+    (
+        t_out.unwrap() - t_in.unwrap(),
+        t_c,
+        peak,
+        delta_max,
+        v_after / v_rel,
+    )
 }
 
 #[test]
 fn a6_head_on_collision_matches_hertz_theory() {
     for kind in [IntegratorKind::Langevin, IntegratorKind::Euler] {
         let (duration, t_c, peak, delta_max, restitution) = hertz_collision(kind, 200.0);
-        assert!(rel(duration, t_c) < 5e-3, "{kind:?}: contact time {duration} vs {t_c}");
-        assert!(rel(peak, delta_max) < 5e-3, "{kind:?}: peak overlap {peak} vs {delta_max}");
-        assert!((restitution - 1.0).abs() < 1e-3, "{kind:?}: restitution {restitution}");
+        assert!(
+            rel(duration, t_c) < 5e-3,
+            "{kind:?}: contact time {duration} vs {t_c}"
+        );
+        assert!(
+            rel(peak, delta_max) < 5e-3,
+            "{kind:?}: peak overlap {peak} vs {delta_max}"
+        );
+        assert!(
+            (restitution - 1.0).abs() < 1e-3,
+            "{kind:?}: restitution {restitution}"
+        );
     }
 }
 
@@ -321,7 +399,10 @@ fn drag_decay(kind: IntegratorKind, dt_over_tau: f64, steps: usize) -> Result<(f
         ..Parameters::default()
     };
     let tau = Species::from_parameters(&params).momentum_time_s();
-    let params = Parameters { time_step_s: dt_over_tau * tau, ..params };
+    let params = Parameters {
+        time_step_s: dt_over_tau * tau,
+        ..params
+    };
     let mut sim = Simulation::new(params, Some(&[DVec3::splat(1.0)])).unwrap();
     let v0 = 1e-4;
     sim.state_mut().velocity_m_per_s[0] = DVec3::new(v0, 0.0, 0.0);
@@ -352,7 +433,10 @@ fn a7_explicit_euler_drag_error_and_divergence() {
     assert!(rel(v, exact) < 0.0021, "{v} vs {exact}");
     // dt > 2 tau: |1 - dt/tau| > 1, the velocity grows until the guard stops the run.
     let blown = drag_decay(IntegratorKind::Euler, 2.5, 100_000);
-    assert!(blown.is_err(), "explicit Euler must diverge for dt > 2 tau_p: {blown:?}");
+    assert!(
+        blown.is_err(),
+        "explicit Euler must diverge for dt > 2 tau_p: {blown:?}"
+    );
     let msg = blown.unwrap_err();
     assert!(msg.contains("particle 0"), "{msg}");
 }
@@ -375,10 +459,20 @@ fn approach_time(dp_um: f64, dc_um: f64, r0_dp: f64, dt_fraction: f64) -> (f64, 
     let k = MU0 * s.moment_a_m2.powi(2) / (PI * PI * params.viscosity_pa_s * d);
     let r0 = r0_dp * d;
     let t_exact = (r0.powi(5) - d.powi(5)) / (5.0 * k);
-    let params = Parameters { time_step_s: t_exact * dt_fraction, ..params };
-    let start = [DVec3::new(10.0, 10.0, 10.0), DVec3::new(10.0, 10.0, 10.0 + r0_dp)];
+    let params = Parameters {
+        time_step_s: t_exact * dt_fraction,
+        ..params
+    };
+    let start = [
+        DVec3::new(10.0, 10.0, 10.0),
+        DVec3::new(10.0, 10.0, 10.0 + r0_dp),
+    ];
     let mut sim = Simulation::new(params, Some(&start)).unwrap();
-    let sep = |sim: &Simulation| sim.periodic_box().minimum_image(sim.state().position_m[1] - sim.state().position_m[0]).length();
+    let sep = |sim: &Simulation| {
+        sim.periodic_box()
+            .minimum_image(sim.state().position_m[1] - sim.state().position_m[0])
+            .length()
+    };
     let (mut prev_r, mut prev_t) = (sep(&sim), 0.0);
     loop {
         sim.step().unwrap();

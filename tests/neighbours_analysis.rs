@@ -18,7 +18,13 @@ use std::sync::atomic::AtomicUsize;
 fn random_box(n: usize, l: f64, seed: u64) -> Vec<DVec3> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     (0..n)
-        .map(|_| DVec3::new(rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()) * l)
+        .map(|_| {
+            DVec3::new(
+                rng.random::<f64>(),
+                rng.random::<f64>(),
+                rng.random::<f64>(),
+            ) * l
+        })
         .collect()
 }
 
@@ -37,7 +43,7 @@ fn pairs_across_the_periodic_boundary_are_found() {
     let bx = PeriodicBox { length_m: 10.0 };
     let pos = vec![
         DVec3::new(0.1, 5.0, 5.0),
-        DVec3::new(9.9, 5.0, 5.0),  // across x
+        DVec3::new(9.9, 5.0, 5.0),   // across x
         DVec3::new(5.0, 0.05, 9.95), // across y and z from the next
         DVec3::new(5.0, 9.95, 0.05),
         DVec3::new(0.02, 0.02, 0.02), // across the corner from the next
@@ -64,18 +70,32 @@ fn verlet_list_stays_complete_over_many_rebuilds() {
         // Every pair within the cut-off must be in the list.
         let listed: std::collections::HashSet<[u32; 2]> = list.pairs().iter().copied().collect();
         for p in brute_force_pairs(&pos, &bx, cutoff) {
-            assert!(listed.contains(&p), "pair {p:?} missing after {rebuilds} rebuilds");
+            assert!(
+                listed.contains(&p),
+                "pair {p:?} missing after {rebuilds} rebuilds"
+            );
         }
         for x in pos.iter_mut() {
-            let step = DVec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5) * 0.04;
+            let step = DVec3::new(
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            ) * 0.04;
             *x = bx.wrap(*x + step).0;
         }
     }
-    assert!(rebuilds > 5, "only {rebuilds} rebuilds: the test did not exercise the skin");
+    assert!(
+        rebuilds > 5,
+        "only {rebuilds} rebuilds: the test did not exercise the skin"
+    );
 }
 
 fn criteria(radius: f64) -> AnalysisCriteria {
-    AnalysisCriteria { radius_m: radius, aligned_gap_max_m: 0.05 * 2.0 * radius, aligned_cos_min: 30f64.to_radians().cos() }
+    AnalysisCriteria {
+        radius_m: radius,
+        aligned_gap_max_m: 0.05 * 2.0 * radius,
+        aligned_cos_min: 30f64.to_radians().cos(),
+    }
 }
 
 #[test]
@@ -85,9 +105,14 @@ fn a10_chain_of_40_in_the_paper_box_is_one_fragment() {
     let bx = PeriodicBox { length_m: l };
     let c = criteria(0.5);
     // 40 particles 0.999999 d_p apart along z, shifted so the chain straddles the boundary.
-    let pos: Vec<DVec3> = (0..40).map(|k| bx.wrap(DVec3::new(3.0, 4.0, 25.0 + k as f64 * 0.999_999)).0).collect();
+    let pos: Vec<DVec3> = (0..40)
+        .map(|k| bx.wrap(DVec3::new(3.0, 4.0, 25.0 + k as f64 * 0.999_999)).0)
+        .collect();
     let a = analyse_brute_force(&pos, &bx, &c);
-    assert_eq!(a.metrics.n_contacts, 39, "no contact across the 1.64 d_p gap (L = 40.64 d_p)");
+    assert_eq!(
+        a.metrics.n_contacts, 39,
+        "no contact across the 1.64 d_p gap (L = 40.64 d_p)"
+    );
     assert_eq!(a.metrics.n_chains, 1);
     assert!((a.metrics.largest_fragment_ratio - 1.0).abs() < 1e-15);
     assert_eq!(a.metrics.singlet_ratio, 0.0);
@@ -103,7 +128,11 @@ fn a10_coordination_identity_for_acyclic_contact_graphs() {
     // Chains of lengths 1..=8 along z, well apart.
     for (k, len) in (1..=8).enumerate() {
         for i in 0..len {
-            pos.push(DVec3::new(5.0 + 6.0 * k as f64, 7.0, 3.0 + 0.9999 * i as f64));
+            pos.push(DVec3::new(
+                5.0 + 6.0 * k as f64,
+                7.0,
+                3.0 + 0.9999 * i as f64,
+            ));
         }
     }
     let a = analyse_brute_force(&pos, &bx, &c);
@@ -121,7 +150,9 @@ fn aligned_chains_count_separated_but_aligned_particles() {
     let bx = PeriodicBox { length_m: 30.0 };
     let c = criteria(0.5);
     // A column with 3 nm-like gaps (0.01 d_p) and a tilted neighbour at 60 degrees.
-    let mut pos: Vec<DVec3> = (0..5).map(|i| DVec3::new(10.0, 10.0, 10.0 + 1.01 * i as f64)).collect();
+    let mut pos: Vec<DVec3> = (0..5)
+        .map(|i| DVec3::new(10.0, 10.0, 10.0 + 1.01 * i as f64))
+        .collect();
     let tilt = 60f64.to_radians();
     pos.push(pos[4] + 1.01 * DVec3::new(tilt.sin(), 0.0, tilt.cos()));
     let a = analyse_brute_force(&pos, &bx, &c);
@@ -134,7 +165,10 @@ fn aligned_chains_count_separated_but_aligned_particles() {
 
 #[test]
 fn list_based_analysis_equals_brute_force_analysis() {
-    let params = Parameters { n_particles: 300, ..Parameters::default() };
+    let params = Parameters {
+        n_particles: 300,
+        ..Parameters::default()
+    };
     let mut sim = Simulation::new(params, None).unwrap();
     // Push particles into contact groups: move every third particle next to its predecessor.
     let d = sim.params().particle_diameter_m;
@@ -148,7 +182,12 @@ fn list_based_analysis_equals_brute_force_analysis() {
     let slow = analyse_brute_force(&sim.state().position_m, &bx, sim.criteria());
     assert_eq!(fast, slow);
     assert!(fast.metrics.n_contacts >= 90, "{}", fast.metrics.n_contacts);
-    let again = analyse(&sim.state().position_m, &bx, sim.neighbours(), sim.criteria());
+    let again = analyse(
+        &sim.state().position_m,
+        &bx,
+        sim.neighbours(),
+        sim.criteria(),
+    );
     assert_eq!(again, slow);
 }
 
@@ -173,7 +212,10 @@ fn a9_minimum_image_dipole_sum_against_replica_sum() {
     let err = rms_error(&mi, &r3, &all);
     // notes A9: about 5e-4 for a random state; pass at twice that.
     assert!(err < 1.04e-3, "minimum image vs replica: {err:e}");
-    assert!(err > 1e-5, "the comparison must see the periodic images: {err:e}");
+    assert!(
+        err > 1e-5,
+        "the comparison must see the periodic images: {err:e}"
+    );
     // The replica sum converges: |F2 - F3| << |F1 - F3|.
     let d23 = rms_error(&r2, &r3, &all);
     let d13 = rms_error(&r1, &r3, &all);
@@ -191,7 +233,11 @@ fn metrics_csv(seed: u64, steps: f64) -> String {
     presets::apply_set(&mut preset, &format!("seed={seed}")).unwrap();
     let mut sim = Simulation::new(preset.params.clone(), None).unwrap();
     let dt = sim.dt_s();
-    presets::apply_set(&mut preset, &format!("sample_interval_s={}", steps * dt / 10.0)).unwrap();
+    presets::apply_set(
+        &mut preset,
+        &format!("sample_interval_s={}", steps * dt / 10.0),
+    )
+    .unwrap();
     presets::apply_set(&mut preset, &format!("duration_s={}", steps * dt)).unwrap();
     sim.change_parameters(|p| *p = preset.params.clone());
     let dir = tempfile::tempdir().unwrap();

@@ -12,7 +12,15 @@ fn interrupted_run(signal: &str, expected_code: i32) {
     let rrd = dir.path().join("run.rrd");
     let csv = dir.path().join("run.csv");
     let child = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
-        .args(["--preset", "chain-formation", "--set", "n_particles=200", "--set", "sample_interval_s=1e-7", "--quiet"])
+        .args([
+            "--preset",
+            "chain-formation",
+            "--set",
+            "n_particles=200",
+            "--set",
+            "sample_interval_s=1e-7",
+            "--quiet",
+        ])
         .arg("--save")
         .arg(&rrd)
         .arg("--metrics")
@@ -23,11 +31,17 @@ fn interrupted_run(signal: &str, expected_code: i32) {
     // Wait until the run is under way (rows are being written), then signal it.
     let start = Instant::now();
     while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 5 {
-        assert!(start.elapsed() < Duration::from_secs(60), "the run did not start");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     std::thread::sleep(Duration::from_millis(500));
-    let status = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+    let status = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(status.success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
@@ -44,8 +58,19 @@ fn interrupted_run(signal: &str, expected_code: i32) {
     }
     let rows = table.lines().count() - 1;
     assert!(rows >= 5, "{rows} rows");
-    let last_time: f64 = table.lines().last().unwrap().split(',').next().unwrap().parse().unwrap();
-    assert!(last_time < 4e-4, "the run was stopped early: t = {last_time}");
+    let last_time: f64 = table
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        last_time < 4e-4,
+        "the run was stopped early: t = {last_time}"
+    );
 }
 
 #[test]

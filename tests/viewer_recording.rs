@@ -23,7 +23,6 @@ const BOX_M: f64 = 16e-6;
 const RADIUS_M: f64 = 0.5e-6;
 const FRAMES: u64 = 48;
 
-
 fn assert_verifies(file: &Path) {
     let (ok, text) = rerun(&["rrd", "verify"], file);
     assert!(ok, "rerun rrd verify failed:\n{text}");

@@ -97,6 +97,9 @@ mod tests {
                 largest: 3
             }
         );
-        assert_eq!(c.labels(), vec![Some(0), Some(0), Some(0), None, Some(4), Some(4), None]);
+        assert_eq!(
+            c.labels(),
+            vec![Some(0), Some(0), Some(0), None, Some(4), Some(4), None]
+        );
     }
 }

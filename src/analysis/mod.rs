@@ -88,7 +88,11 @@ pub fn analyse(
 }
 
 /// Analyses a configuration by testing every pair: the oracle for [`analyse`].
-pub fn analyse_brute_force(position_m: &[DVec3], bx: &PeriodicBox, criteria: &AnalysisCriteria) -> Analysis {
+pub fn analyse_brute_force(
+    position_m: &[DVec3],
+    bx: &PeriodicBox,
+    criteria: &AnalysisCriteria,
+) -> Analysis {
     let cutoff = criteria.required_cutoff_m();
     let pairs = brute_force_pairs(position_m, bx, cutoff);
     analyse_pairs(position_m, bx, &pairs, cutoff, criteria)
@@ -108,7 +112,11 @@ fn analyse_pairs(
     let mut aligned = Clusters::new(n);
     let mut min_gap = f64::INFINITY;
     for &[i, j] in pairs {
-        let r_vec = wrapped_minimum_image(position_m[j as usize] - position_m[i as usize], half, bx.length_m);
+        let r_vec = wrapped_minimum_image(
+            position_m[j as usize] - position_m[i as usize],
+            half,
+            bx.length_m,
+        );
         let r = r_vec.length();
         let gap = r - d;
         min_gap = min_gap.min(gap);
@@ -154,7 +162,8 @@ fn all_pairs_min_gap(position_m: &[DVec3], bx: &PeriodicBox, d: f64) -> f64 {
     let half = 0.5 * bx.length_m;
     for i in 0..position_m.len() {
         for j in (i + 1)..position_m.len() {
-            let r2 = wrapped_minimum_image(position_m[j] - position_m[i], half, bx.length_m).length_squared();
+            let r2 = wrapped_minimum_image(position_m[j] - position_m[i], half, bx.length_m)
+                .length_squared();
             min_r2 = min_r2.min(r2);
         }
     }

@@ -19,35 +19,87 @@ pub const REFERENCE: &str = "reference";
 
 /// The shipped configurations: (name, assignments, what it is).
 pub const NAMED: &[(&str, &[&str], &str)] = &[
-    (REFERENCE, &["dipole_far_every_steps=1"], "BAOAB, automatic step, full dipole sum every step"),
+    (
+        REFERENCE,
+        &["dipole_far_every_steps=1"],
+        "BAOAB, automatic step, full dipole sum every step",
+    ),
     (
         "reference-half-dt",
-        &["dipole_far_every_steps=1", "dt_fraction_of_contact_period=0.025", "dt_fraction_of_momentum_time=0.05"],
+        &[
+            "dipole_far_every_steps=1",
+            "dt_fraction_of_contact_period=0.025",
+            "dt_fraction_of_momentum_time=0.05",
+        ],
         "the reference at half its step (shows the reference is converged)",
     ),
-    ("default", &[], "the program's defaults (far field every 100 steps)"),
-    ("mts-20", &["dipole_far_every_steps=20"], "far field every 20 steps"),
-    ("mts-1000", &["dipole_far_every_steps=1000"], "far field every 1000 steps"),
-    ("coarse-dt", &["dt_fraction_of_contact_period=0.1"], "defaults at twice the step (1/10 of the contact period)"),
-    ("euler", &["integrator=euler"], "the paper's explicit Euler scheme, far field every 100 steps"),
+    (
+        "default",
+        &[],
+        "the program's defaults (far field every 100 steps)",
+    ),
+    (
+        "mts-20",
+        &["dipole_far_every_steps=20"],
+        "far field every 20 steps",
+    ),
+    (
+        "mts-1000",
+        &["dipole_far_every_steps=1000"],
+        "far field every 1000 steps",
+    ),
+    (
+        "coarse-dt",
+        &["dt_fraction_of_contact_period=0.1"],
+        "defaults at twice the step (1/10 of the contact period)",
+    ),
+    (
+        "euler",
+        &["integrator=euler"],
+        "the paper's explicit Euler scheme, far field every 100 steps",
+    ),
 ];
 
 /// The configurations run when none are named.
-pub const DEFAULT_SET: &[&str] = &[REFERENCE, "reference-half-dt", "default", "mts-1000", "coarse-dt", "euler"];
+pub const DEFAULT_SET: &[&str] = &[
+    REFERENCE,
+    "reference-half-dt",
+    "default",
+    "mts-1000",
+    "coarse-dt",
+    "euler",
+];
 
 /// Parses a configuration name or a `name:key=value;...` definition.
 pub fn parse(spec: &str) -> Result<Config, InputError> {
     if let Some((name, body)) = spec.split_once(':') {
-        let assignments: Vec<String> = body.split(';').map(str::trim).filter(|a| !a.is_empty()).map(String::from).collect();
-        return Ok(Config { name: name.to_string(), assignments });
+        let assignments: Vec<String> = body
+            .split(';')
+            .map(str::trim)
+            .filter(|a| !a.is_empty())
+            .map(String::from)
+            .collect();
+        return Ok(Config {
+            name: name.to_string(),
+            assignments,
+        });
     }
     NAMED
         .iter()
         .find(|(n, _, _)| *n == spec)
-        .map(|(n, a, _)| Config { name: n.to_string(), assignments: a.iter().map(|s| s.to_string()).collect() })
+        .map(|(n, a, _)| Config {
+            name: n.to_string(),
+            assignments: a.iter().map(|s| s.to_string()).collect(),
+        })
         .ok_or_else(|| {
             let names: Vec<_> = NAMED.iter().map(|(n, _, _)| *n).collect();
-            InputError::new("--configs", format!("'{spec}' is not a configuration; use one of {} or name:key=value;key=value", names.join(", ")))
+            InputError::new(
+                "--configs",
+                format!(
+                    "'{spec}' is not a configuration; use one of {} or name:key=value;key=value",
+                    names.join(", ")
+                ),
+            )
         })
 }
 

@@ -27,9 +27,18 @@ pub struct Trajectory {
 
 /// Runs `params` with the given seed, sampling at `checkpoints_s` (ascending, the last one is
 /// the end of the run).
-pub fn run_one(params: &Parameters, initial_dp: Option<&[DVec3]>, seed: u64, checkpoints_s: &[f64]) -> Result<Trajectory, BlowUp> {
-    let params = Parameters { seed, ..params.clone() };
-    let mut sim = Simulation::new(params, initial_dp).expect("placement was checked when the preset loaded");
+pub fn run_one(
+    params: &Parameters,
+    initial_dp: Option<&[DVec3]>,
+    seed: u64,
+    checkpoints_s: &[f64],
+) -> Result<Trajectory, BlowUp> {
+    let params = Parameters {
+        seed,
+        ..params.clone()
+    };
+    let mut sim =
+        Simulation::new(params, initial_dp).expect("placement was checked when the preset loaded");
     let start = Instant::now();
     let mut metrics = Vec::with_capacity(checkpoints_s.len());
     for &t in checkpoints_s {
@@ -50,6 +59,14 @@ pub fn run_one(params: &Parameters, initial_dp: Option<&[DVec3]>, seed: u64, che
 
 /// Runs every seed, in parallel over seeds (each run is itself sequential and seeded, so the
 /// result does not depend on the thread count).
-pub fn run_seeds(params: &Parameters, initial_dp: Option<&[DVec3]>, seeds: &[u64], checkpoints_s: &[f64]) -> Result<Vec<Trajectory>, BlowUp> {
-    seeds.par_iter().map(|&s| run_one(params, initial_dp, s, checkpoints_s)).collect()
+pub fn run_seeds(
+    params: &Parameters,
+    initial_dp: Option<&[DVec3]>,
+    seeds: &[u64],
+    checkpoints_s: &[f64],
+) -> Result<Vec<Trajectory>, BlowUp> {
+    seeds
+        .par_iter()
+        .map(|&s| run_one(params, initial_dp, s, checkpoints_s))
+        .collect()
 }

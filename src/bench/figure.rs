@@ -11,32 +11,64 @@ static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// Draws `work_precision.png` and `work_precision.svg` into `dir`.
 /// The reference itself (zero error by definition) is left out of the figure.
 pub fn draw(dir: &Path, preset: &str, rows: &[Row]) -> Result<(), String> {
-    let rows: Vec<Row> = rows.iter().filter(|r| r.name != super::configs::REFERENCE).cloned().collect();
+    let rows: Vec<Row> = rows
+        .iter()
+        .filter(|r| r.name != super::configs::REFERENCE)
+        .cloned()
+        .collect();
     let rows = rows.as_slice();
     // Registering twice is harmless: the same bytes are kept.
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let png = dir.join("work_precision.png");
     let svg = dir.join("work_precision.svg");
-    plot(BitMapBackend::new(&png, (1000, 650)).into_drawing_area(), preset, rows).map_err(|e| format!("{}: {e}", png.display()))?;
-    plot(SVGBackend::new(&svg, (1000, 650)).into_drawing_area(), preset, rows).map_err(|e| format!("{}: {e}", svg.display()))?;
+    plot(
+        BitMapBackend::new(&png, (1000, 650)).into_drawing_area(),
+        preset,
+        rows,
+    )
+    .map_err(|e| format!("{}: {e}", png.display()))?;
+    plot(
+        SVGBackend::new(&svg, (1000, 650)).into_drawing_area(),
+        preset,
+        rows,
+    )
+    .map_err(|e| format!("{}: {e}", svg.display()))?;
     Ok(())
 }
 
-fn plot<DB: DrawingBackend>(area: DrawingArea<DB, plotters::coord::Shift>, preset: &str, rows: &[Row]) -> Result<(), Box<dyn std::error::Error + 'static>>
+fn plot<DB: DrawingBackend>(
+    area: DrawingArea<DB, plotters::coord::Shift>,
+    preset: &str,
+    rows: &[Row],
+) -> Result<(), Box<dyn std::error::Error + 'static>>
 where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE)?;
     let floor = 1e-2;
-    let wall_min = rows.iter().map(|r| r.wall_s).fold(f64::INFINITY, f64::min).max(1e-3);
-    let wall_max = rows.iter().map(|r| r.wall_s).fold(0.0, f64::max).max(wall_min * 2.0);
+    let wall_min = rows
+        .iter()
+        .map(|r| r.wall_s)
+        .fold(f64::INFINITY, f64::min)
+        .max(1e-3);
+    let wall_max = rows
+        .iter()
+        .map(|r| r.wall_s)
+        .fold(0.0, f64::max)
+        .max(wall_min * 2.0);
     let z_max = rows.iter().flat_map(|r| r.max_z).fold(2.0, f64::max) * 2.0;
     let mut chart = ChartBuilder::on(&area)
-        .caption(format!("work-precision, {preset}: largest error against the reference vs wall time"), ("sans-serif", 22))
+        .caption(
+            format!("work-precision, {preset}: largest error against the reference vs wall time"),
+            ("sans-serif", 22),
+        )
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d((wall_min / 1.5..wall_max * 4.0).log_scale(), (floor..z_max).log_scale())?;
+        .build_cartesian_2d(
+            (wall_min / 1.5..wall_max * 4.0).log_scale(),
+            (floor..z_max).log_scale(),
+        )?;
     chart
         .configure_mesh()
         .x_desc("wall time over all seeds (s)")
@@ -44,21 +76,40 @@ where
         .label_style(("sans-serif", 15))
         .draw()?;
     chart
-        .draw_series(LineSeries::new([(wall_min / 1.5, 2.0), (wall_max * 4.0, 2.0)], BLACK.mix(0.4)))?
+        .draw_series(LineSeries::new(
+            [(wall_min / 1.5, 2.0), (wall_max * 4.0, 2.0)],
+            BLACK.mix(0.4),
+        ))?
         .label("2 standard errors")
         .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.4)));
     for (m, name) in METRICS.iter().enumerate() {
         let color = Palette99::pick(m).to_rgba();
         chart
-            .draw_series(rows.iter().map(|r| Circle::new((r.wall_s.max(wall_min), r.max_z[m].max(floor)), 5, color.filled())))?
+            .draw_series(rows.iter().map(|r| {
+                Circle::new(
+                    (r.wall_s.max(wall_min), r.max_z[m].max(floor)),
+                    5,
+                    color.filled(),
+                )
+            }))?
             .label(*name)
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
     }
     for r in rows {
         let top = r.max_z.iter().copied().fold(floor, f64::max);
-        chart.draw_series(std::iter::once(Text::new(r.name.clone(), (r.wall_s.max(wall_min), top * 1.25), ("sans-serif", 13))))?;
+        chart.draw_series(std::iter::once(Text::new(
+            r.name.clone(),
+            (r.wall_s.max(wall_min), top * 1.25),
+            ("sans-serif", 13),
+        )))?;
     }
-    chart.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
     area.present()?;
     Ok(())
 }

@@ -27,8 +27,16 @@ pub struct SaveCostArgs {
 /// Runs the comparison; returns the printed report.
 pub fn run(args: &SaveCostArgs) -> Result<String, InputError> {
     let mut preset = presets::load(&args.preset)?;
-    presets::apply_assignment(&mut preset, &format!("duration_s={}", args.duration), "--duration")?;
-    presets::apply_assignment(&mut preset, &format!("sample_interval_s={}", args.duration / 100.0), "--duration")?;
+    presets::apply_assignment(
+        &mut preset,
+        &format!("duration_s={}", args.duration),
+        "--duration",
+    )?;
+    presets::apply_assignment(
+        &mut preset,
+        &format!("sample_interval_s={}", args.duration / 100.0),
+        "--duration",
+    )?;
     let dir = tempfile_dir()?;
     let path = dir.join("save-cost.rrd");
     let mut headless = Vec::new();
@@ -36,16 +44,41 @@ pub fn run(args: &SaveCostArgs) -> Result<String, InputError> {
     let mut report = String::new();
     for k in 0..args.repeats.max(1) {
         for save in [false, true] {
-            let plan = if save { SinkPlan { save: Some(path.clone()), live: None, notice: None } } else { SinkPlan::headless() };
-            let sim = Simulation::new(preset.params.clone(), preset.initial_positions_dp.as_deref())
-                .map_err(|e| InputError::new(&preset.source, e.to_string()))?;
-            let opts = SessionOptions { metrics_path: None, frame_every_s: None, progress: false, stop_signal: Arc::new(AtomicUsize::new(0)) };
+            let plan = if save {
+                SinkPlan {
+                    save: Some(path.clone()),
+                    live: None,
+                    notice: None,
+                }
+            } else {
+                SinkPlan::headless()
+            };
+            let sim = Simulation::new(
+                preset.params.clone(),
+                preset.initial_positions_dp.as_deref(),
+            )
+            .map_err(|e| InputError::new(&preset.source, e.to_string()))?;
+            let opts = SessionOptions {
+                metrics_path: None,
+                frame_every_s: None,
+                progress: false,
+                stop_signal: Arc::new(AtomicUsize::new(0)),
+            };
             let start = Instant::now();
-            let outcome = run_session(&preset, sim, &plan, opts).map_err(|e| InputError::new(path.display().to_string(), e.to_string()))?;
+            let outcome = run_session(&preset, sim, &plan, opts)
+                .map_err(|e| InputError::new(path.display().to_string(), e.to_string()))?;
             let wall = start.elapsed().as_secs_f64();
             let frames = outcome.summary.as_ref().map_or(0, |s| s.frames_sent);
-            let _ = writeln!(report, "run {k}: {:<8} {wall:8.3} s  ({frames} frames)", if save { "--save" } else { "headless" });
-            if save { saving.push(wall) } else { headless.push(wall) }
+            let _ = writeln!(
+                report,
+                "run {k}: {:<8} {wall:8.3} s  ({frames} frames)",
+                if save { "--save" } else { "headless" }
+            );
+            if save {
+                saving.push(wall)
+            } else {
+                headless.push(wall)
+            }
         }
     }
     let size = std::fs::metadata(&path).map_or(0, |m| m.len());
@@ -69,6 +102,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 fn tempfile_dir() -> Result<std::path::PathBuf, InputError> {
     let dir = std::env::temp_dir().join(format!("coreshell-save-cost-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| InputError::new(dir.display().to_string(), e.to_string()))?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| InputError::new(dir.display().to_string(), e.to_string()))?;
     Ok(dir)
 }

@@ -76,16 +76,30 @@ pub struct Row {
 }
 
 /// Names of the compared metrics, in [`Row::max_z`] order.
-pub const METRICS: [&str; 4] = ["singlet_ratio", "coordination_number", "largest_fragment_ratio", "min_surface_gap_m"];
+pub const METRICS: [&str; 4] = [
+    "singlet_ratio",
+    "coordination_number",
+    "largest_fragment_ratio",
+    "min_surface_gap_m",
+];
 
 fn metric_values(m: &Metrics) -> [f64; 4] {
-    [m.singlet_ratio, m.coordination_number, m.largest_fragment_ratio, m.min_surface_gap_m]
+    [
+        m.singlet_ratio,
+        m.coordination_number,
+        m.largest_fragment_ratio,
+        m.min_surface_gap_m,
+    ]
 }
 
 fn mean_sd(xs: &[f64]) -> (f64, f64) {
     let n = xs.len() as f64;
     let mean = xs.iter().sum::<f64>() / n;
-    let var = if xs.len() > 1 { xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    let var = if xs.len() > 1 {
+        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
     (mean, var.sqrt())
 }
 
@@ -95,7 +109,10 @@ fn ensemble_stats(runs: &[Trajectory]) -> Vec<[(f64, f64); 4]> {
     (0..runs[0].metrics.len())
         .map(|c| {
             std::array::from_fn(|m| {
-                let xs: Vec<f64> = runs.iter().map(|r| metric_values(&r.metrics[c])[m]).collect();
+                let xs: Vec<f64> = runs
+                    .iter()
+                    .map(|r| metric_values(&r.metrics[c])[m])
+                    .collect();
                 let (mean, sd) = mean_sd(&xs);
                 (mean, sd / k.sqrt())
             })
@@ -104,11 +121,21 @@ fn ensemble_stats(runs: &[Trajectory]) -> Vec<[(f64, f64); 4]> {
 }
 
 /// Compares a configuration's runs with the reference statistics (see the module docs for z).
-pub fn compare(name: &str, runs: &[Trajectory], reference: &[[(f64, f64); 4]], n_particles: usize) -> Row {
+pub fn compare(
+    name: &str,
+    runs: &[Trajectory],
+    reference: &[[(f64, f64); 4]],
+    n_particles: usize,
+) -> Row {
     let stats = ensemble_stats(runs);
     let n = n_particles as f64;
     let root_k = (runs.len() as f64).sqrt();
-    let floor = [1.0 / (n * root_k), 2.0 / (n * root_k), 1.0 / (n * root_k), 1e-12];
+    let floor = [
+        1.0 / (n * root_k),
+        2.0 / (n * root_k),
+        1.0 / (n * root_k),
+        1e-12,
+    ];
     let mut max_z = [0.0f64; 4];
     let mut max_gap_diff_m = 0.0f64;
     for (s, r) in stats.iter().zip(reference) {
@@ -142,7 +169,11 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     if args.replot {
         let rows = read_csv(&args.out.join("work_precision.csv"))?;
         figure::draw(&args.out, &preset.name, &rows).map_err(WorkPrecisionError::Output)?;
-        return Ok(format!("redrew {}/work_precision.{{png,svg}} from {} rows\n", args.out.display(), rows.len()));
+        return Ok(format!(
+            "redrew {}/work_precision.{{png,svg}} from {} rows\n",
+            args.out.display(),
+            rows.len()
+        ));
     }
     for a in &args.set {
         presets::apply_set(&mut preset, a)?;
@@ -158,7 +189,10 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     } else {
         args.configs.clone()
     };
-    let mut list: Vec<Config> = specs.iter().map(|s| configs::parse(s)).collect::<Result<_, _>>()?;
+    let mut list: Vec<Config> = specs
+        .iter()
+        .map(|s| configs::parse(s))
+        .collect::<Result<_, _>>()?;
     if !list.iter().any(|c| c.name == configs::REFERENCE) {
         list.insert(0, configs::parse(configs::REFERENCE)?);
     }
@@ -166,23 +200,54 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         .into_iter()
         .map(|c| configs::apply(&preset, &c).map(|p| (c, p)))
         .collect::<Result<_, _>>()?;
-    std::fs::create_dir_all(&args.out).map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", args.out.display())))?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", args.out.display())))?;
 
     let duration = preset.params.duration_s;
-    let checkpoints: Vec<f64> = (1..=args.checkpoints.max(1)).map(|k| duration * k as f64 / args.checkpoints.max(1) as f64).collect();
-    let seeds: Vec<u64> = if args.deterministic { vec![preset.params.seed] } else { (1..=args.seeds.max(2)).collect() };
+    let checkpoints: Vec<f64> = (1..=args.checkpoints.max(1))
+        .map(|k| duration * k as f64 / args.checkpoints.max(1) as f64)
+        .collect();
+    let seeds: Vec<u64> = if args.deterministic {
+        vec![preset.params.seed]
+    } else {
+        (1..=args.seeds.max(2)).collect()
+    };
     let mut results: Vec<(String, Vec<Trajectory>)> = Vec::new();
     for (c, p) in &prepared {
-        eprintln!("running {} on {} seed(s) for {duration:e} s ...", c.name, seeds.len());
-        let runs = run_seeds(&p.params, p.initial_positions_dp.as_deref(), &seeds, &checkpoints)
-            .map_err(|b| WorkPrecisionError::BlowUp(format!("configuration {}: {b}", c.name)))?;
+        eprintln!(
+            "running {} on {} seed(s) for {duration:e} s ...",
+            c.name,
+            seeds.len()
+        );
+        let runs = run_seeds(
+            &p.params,
+            p.initial_positions_dp.as_deref(),
+            &seeds,
+            &checkpoints,
+        )
+        .map_err(|b| WorkPrecisionError::BlowUp(format!("configuration {}: {b}", c.name)))?;
         results.push((c.name.clone(), runs));
     }
     let n = preset.params.n_particles;
-    let reference_runs = &results.iter().find(|(n, _)| n == configs::REFERENCE).expect("reference present").1;
+    let reference_runs = &results
+        .iter()
+        .find(|(n, _)| n == configs::REFERENCE)
+        .expect("reference present")
+        .1;
     let mut report = String::new();
-    let _ = writeln!(report, "work-precision: preset {}, {} seed(s), {duration:e} s per run, {} checkpoints", preset.name, seeds.len(), checkpoints.len());
-    let _ = writeln!(report, "reference: {} ({})", configs::REFERENCE, configs::NAMED[0].2);
+    let _ = writeln!(
+        report,
+        "work-precision: preset {}, {} seed(s), {duration:e} s per run, {} checkpoints",
+        preset.name,
+        seeds.len(),
+        checkpoints.len()
+    );
+    let _ = writeln!(
+        report,
+        "reference: {} ({})",
+        configs::REFERENCE,
+        configs::NAMED[0].2
+    );
     let mut rows = Vec::new();
     if args.deterministic {
         report.push_str(&deterministic_report(&results, &preset.params));
@@ -197,12 +262,20 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
             let _ = writeln!(
                 report,
                 "reference converged: halving its step moves no metric by more than {worst:.2} standard errors ({})",
-                if worst <= 2.0 { "yes, within 2" } else { "NO: beyond 2; use a smaller reference step" }
+                if worst <= 2.0 {
+                    "yes, within 2"
+                } else {
+                    "NO: beyond 2; use a smaller reference step"
+                }
             );
         }
         write_csv(&args.out.join("work_precision.csv"), &rows)?;
         figure::draw(&args.out, &preset.name, &rows).map_err(WorkPrecisionError::Output)?;
-        let _ = writeln!(report, "wrote {}/work_precision.{{csv,png,svg}}", args.out.display());
+        let _ = writeln!(
+            report,
+            "wrote {}/work_precision.{{csv,png,svg}}",
+            args.out.display()
+        );
     }
     Ok(report)
 }
@@ -210,13 +283,29 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
 fn table(rows: &[Row]) -> String {
     let mut out = format!(
         "{:<20} {:>10} {:>12} {:>11} {:>8} {:>8} {:>8} {:>8} {:>12}\n",
-        "config", "wall_s", "steps", "mean_dt_s", "z_single", "z_cn", "z_frag", "z_gap", "gap_diff_nm"
+        "config",
+        "wall_s",
+        "steps",
+        "mean_dt_s",
+        "z_single",
+        "z_cn",
+        "z_frag",
+        "z_gap",
+        "gap_diff_nm"
     );
     for r in rows {
         let _ = writeln!(
             out,
             "{:<20} {:>10.2} {:>12} {:>11.3e} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>12.4}",
-            r.name, r.wall_s, r.steps, r.mean_dt_s, r.max_z[0], r.max_z[1], r.max_z[2], r.max_z[3], r.max_gap_diff_m * 1e9
+            r.name,
+            r.wall_s,
+            r.steps,
+            r.mean_dt_s,
+            r.max_z[0],
+            r.max_z[1],
+            r.max_z[2],
+            r.max_z[3],
+            r.max_gap_diff_m * 1e9
         );
     }
     out
@@ -224,13 +313,24 @@ fn table(rows: &[Row]) -> String {
 
 fn write_csv(path: &std::path::Path, rows: &[Row]) -> Result<(), WorkPrecisionError> {
     let io = |e: std::io::Error| WorkPrecisionError::Output(format!("{}: {e}", path.display()));
-    let mut w = csv::Writer::from_path(path).map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", path.display())))?;
-    let mut header = vec!["config".to_string(), "wall_s".into(), "steps".into(), "mean_dt_s".into()];
+    let mut w = csv::Writer::from_path(path)
+        .map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", path.display())))?;
+    let mut header = vec![
+        "config".to_string(),
+        "wall_s".into(),
+        "steps".into(),
+        "mean_dt_s".into(),
+    ];
     header.extend(METRICS.iter().map(|m| format!("max_z_{m}")));
     header.push("max_gap_diff_m".into());
     w.write_record(&header).map_err(|e| io(e.into()))?;
     for r in rows {
-        let mut rec = vec![r.name.clone(), format!("{}", r.wall_s), r.steps.to_string(), format!("{:e}", r.mean_dt_s)];
+        let mut rec = vec![
+            r.name.clone(),
+            format!("{}", r.wall_s),
+            r.steps.to_string(),
+            format!("{:e}", r.mean_dt_s),
+        ];
         rec.extend(r.max_z.iter().map(|z| format!("{z}")));
         rec.push(format!("{:e}", r.max_gap_diff_m));
         w.write_record(&rec).map_err(|e| io(e.into()))?;
@@ -244,7 +344,11 @@ fn read_csv(path: &std::path::Path) -> Result<Vec<Row>, WorkPrecisionError> {
     let mut rows = Vec::new();
     for record in reader.records() {
         let r = record.map_err(|e| bad(e.to_string()))?;
-        let num = |k: usize| r.get(k).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| bad(format!("column {k} is not a number")));
+        let num = |k: usize| {
+            r.get(k)
+                .and_then(|v| v.parse::<f64>().ok())
+                .ok_or_else(|| bad(format!("column {k} is not a number")))
+        };
         rows.push(Row {
             name: r.get(0).unwrap_or_default().to_string(),
             wall_s: num(1)?,
@@ -259,14 +363,21 @@ fn read_csv(path: &std::path::Path) -> Result<Vec<Row>, WorkPrecisionError> {
 
 /// Deterministic mode: rms position error of each configuration against the one with the
 /// smallest mean step, and the order fitted over the configurations.
-fn deterministic_report(results: &[(String, Vec<Trajectory>)], p: &crate::model::Parameters) -> String {
+fn deterministic_report(
+    results: &[(String, Vec<Trajectory>)],
+    p: &crate::model::Parameters,
+) -> String {
     let finest = results
         .iter()
         .min_by(|a, b| a.1[0].mean_dt_s.total_cmp(&b.1[0].mean_dt_s))
         .expect("at least one configuration");
-    let l = (std::f64::consts::PI * p.n_particles as f64 / (6.0 * p.volume_fraction)).cbrt() * p.particle_diameter_m;
+    let l = (std::f64::consts::PI * p.n_particles as f64 / (6.0 * p.volume_fraction)).cbrt()
+        * p.particle_diameter_m;
     let bx = crate::model::PeriodicBox { length_m: l };
-    let mut out = format!("deterministic: noise off, same start; error = rms position difference to {} (finest step)\n", finest.0);
+    let mut out = format!(
+        "deterministic: noise off, same start; error = rms position difference to {} (finest step)\n",
+        finest.0
+    );
     let mut points = Vec::new();
     for (name, runs) in results {
         if name == &finest.0 {
@@ -274,14 +385,30 @@ fn deterministic_report(results: &[(String, Vec<Trajectory>)], p: &crate::model:
         }
         let a = &runs[0].final_positions_m;
         let b = &finest.1[0].final_positions_m;
-        let rms = (a.iter().zip(b).map(|(x, y)| bx.minimum_image(*x - *y).length_squared()).sum::<f64>() / a.len() as f64).sqrt();
-        let _ = writeln!(out, "{name:<20} dt = {:.3e} s  rms error = {:.3e} m = {:.3e} d_p", runs[0].mean_dt_s, rms, rms / p.particle_diameter_m);
+        let rms = (a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| bx.minimum_image(*x - *y).length_squared())
+            .sum::<f64>()
+            / a.len() as f64)
+            .sqrt();
+        let _ = writeln!(
+            out,
+            "{name:<20} dt = {:.3e} s  rms error = {:.3e} m = {:.3e} d_p",
+            runs[0].mean_dt_s,
+            rms,
+            rms / p.particle_diameter_m
+        );
         if rms > 0.0 {
             points.push((runs[0].mean_dt_s.ln(), rms.ln()));
         }
     }
     if points.len() >= 2 {
-        let _ = writeln!(out, "fitted order (log-log slope of error against dt): {:.2}", slope(&points));
+        let _ = writeln!(
+            out,
+            "fitted order (log-log slope of error against dt): {:.2}",
+            slope(&points)
+        );
     }
     out
 }
@@ -318,7 +445,14 @@ mod tests {
     fn traj(seed: u64, singlet: &[f64]) -> Trajectory {
         Trajectory {
             seed,
-            metrics: singlet.iter().map(|&s| Metrics { singlet_ratio: s, min_surface_gap_m: 1e-9, ..Metrics::default() }).collect(),
+            metrics: singlet
+                .iter()
+                .map(|&s| Metrics {
+                    singlet_ratio: s,
+                    min_surface_gap_m: 1e-9,
+                    ..Metrics::default()
+                })
+                .collect(),
             final_positions_m: vec![],
             wall: Duration::from_secs(1),
             steps: 10,
@@ -328,21 +462,35 @@ mod tests {
 
     #[test]
     fn identical_ensembles_have_zero_error_and_shifted_ones_the_shift() {
-        let reference: Vec<Trajectory> = [0.4, 0.5, 0.6, 0.5].iter().enumerate().map(|(k, &s)| traj(k as u64, &[1.0, s])).collect();
+        let reference: Vec<Trajectory> = [0.4, 0.5, 0.6, 0.5]
+            .iter()
+            .enumerate()
+            .map(|(k, &s)| traj(k as u64, &[1.0, s]))
+            .collect();
         let stats = ensemble_stats(&reference);
         let same = compare("same", &reference, &stats, 1_000_000);
         assert_eq!(same.max_z, [0.0; 4]);
         // Shift every run by 0.1: sd = 0.0816, SE = 0.0408 for both, z = 0.1 / (0.0408 sqrt 2) = 1.73.
-        let shifted: Vec<Trajectory> = reference.iter().map(|t| traj(t.seed, &[1.0, t.metrics[1].singlet_ratio + 0.1])).collect();
+        let shifted: Vec<Trajectory> = reference
+            .iter()
+            .map(|t| traj(t.seed, &[1.0, t.metrics[1].singlet_ratio + 0.1]))
+            .collect();
         let row = compare("shifted", &shifted, &stats, 1_000_000);
         let se = (0.02f64 / 3.0).sqrt() / 2.0;
-        assert!((row.max_z[0] - 0.1 / (se * 2f64.sqrt())).abs() < 1e-9, "{:?}", row.max_z);
+        assert!(
+            (row.max_z[0] - 0.1 / (se * 2f64.sqrt())).abs() < 1e-9,
+            "{:?}",
+            row.max_z
+        );
         assert_eq!(row.steps, 40);
     }
 
     #[test]
     fn slope_of_a_power_law() {
-        let pts: Vec<(f64, f64)> = [1e-9f64, 2e-9, 4e-9].iter().map(|&dt| (dt.ln(), (3.0 * dt * dt).ln())).collect();
+        let pts: Vec<(f64, f64)> = [1e-9f64, 2e-9, 4e-9]
+            .iter()
+            .map(|&dt| (dt.ln(), (3.0 * dt * dt).ln()))
+            .collect();
         assert!((slope(&pts) - 2.0).abs() < 1e-12);
     }
 }

@@ -25,7 +25,9 @@ impl NoiseSource {
     /// The noise stream of a run seed. `stream` separates independent uses of one seed.
     pub fn new(seed: u64, stream: u64) -> Self {
         Self {
-            rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+            rng: Xoshiro256PlusPlus::seed_from_u64(
+                seed ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            ),
         }
     }
 

@@ -18,7 +18,11 @@ pub fn hertz_energy_j(prefactor: f64, overlap_m: f64) -> f64 {
 }
 
 /// Normal contact stiffness dF/d(delta) = 2 E* sqrt(R* delta), N/m.
-pub fn hertz_stiffness_n_per_m(reduced_modulus_pa: f64, reduced_radius_m: f64, overlap_m: f64) -> f64 {
+pub fn hertz_stiffness_n_per_m(
+    reduced_modulus_pa: f64,
+    reduced_radius_m: f64,
+    overlap_m: f64,
+) -> f64 {
     2.0 * reduced_modulus_pa * (reduced_radius_m * overlap_m).sqrt()
 }
 

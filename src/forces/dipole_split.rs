@@ -40,12 +40,23 @@ impl Switch {
 
 /// Adds the far part `(1 - S) F` of every pair to `force_n` (positions wrapped into the box),
 /// split over `parts` deterministic parts ([`super::pair_sum`]).
-pub fn add_far_forces(prefactor: f64, position_m: &[DVec3], bx: &PeriodicBox, switch: &Switch, parts: usize, force_n: &mut [DVec3]) {
+pub fn add_far_forces(
+    prefactor: f64,
+    position_m: &[DVec3],
+    bx: &PeriodicBox,
+    switch: &Switch,
+    parts: usize,
+    force_n: &mut [DVec3],
+) {
     let outer2 = switch.outer_m * switch.outer_m;
     let kernel = |r: DVec3| {
         let r2 = r.length_squared();
         let f = parallel_dipole_force_on_j(prefactor, r);
-        if r2 < outer2 { f * (1.0 - switch.near_weight(r2.sqrt())) } else { f }
+        if r2 < outer2 {
+            f * (1.0 - switch.near_weight(r2.sqrt()))
+        } else {
+            f
+        }
     };
     super::pair_sum::add_pair_forces(position_m, bx, parts, kernel, force_n);
 }

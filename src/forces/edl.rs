@@ -47,5 +47,7 @@ pub fn surface_potential_v(
     kappa_per_m: f64,
 ) -> f64 {
     sigma_c_per_m2 * radius_m
-        / (crate::model::parameters::EPSILON0 * relative_permittivity * (1.0 + kappa_per_m * radius_m))
+        / (crate::model::parameters::EPSILON0
+            * relative_permittivity
+            * (1.0 + kappa_per_m * radius_m))
 }

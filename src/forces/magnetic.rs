@@ -47,7 +47,11 @@ pub fn parallel_dipole_force_on_j(prefactor: f64, r: DVec3) -> DVec3 {
     let z = r.z;
     let radial = 1.0 - 5.0 * z * z * inv_r2;
     let s = 3.0 * prefactor * inv_r5;
-    DVec3::new(s * radial * r.x, s * radial * r.y, s * (radial * z + 2.0 * z))
+    DVec3::new(
+        s * radial * r.x,
+        s * radial * r.y,
+        s * (radial * z + 2.0 * z),
+    )
 }
 
 /// Energy of two identical moments along +z, J.
@@ -69,11 +73,21 @@ pub fn add_all_pair_forces(
     force_n: &mut [DVec3],
 ) {
     match cutoff_m {
-        None => super::pair_sum::add_pair_forces(position_m, bx, parts, |r| parallel_dipole_force_on_j(prefactor, r), force_n),
+        None => super::pair_sum::add_pair_forces(
+            position_m,
+            bx,
+            parts,
+            |r| parallel_dipole_force_on_j(prefactor, r),
+            force_n,
+        ),
         Some(c) => {
             let cut2 = c * c;
             let kernel = |r: DVec3| {
-                if r.length_squared() < cut2 { parallel_dipole_force_on_j(prefactor, r) } else { DVec3::ZERO }
+                if r.length_squared() < cut2 {
+                    parallel_dipole_force_on_j(prefactor, r)
+                } else {
+                    DVec3::ZERO
+                }
             };
             super::pair_sum::add_pair_forces(position_m, bx, parts, kernel, force_n)
         }

@@ -97,7 +97,8 @@ impl ForceField {
                 }
             } else {
                 DipoleSum::Direct {
-                    cutoff_m: (p.dipole_cutoff_dp > 0.0).then_some(p.dipole_cutoff_dp * p.particle_diameter_m),
+                    cutoff_m: (p.dipole_cutoff_dp > 0.0)
+                        .then_some(p.dipole_cutoff_dp * p.particle_diameter_m),
                 }
             },
         }
@@ -136,13 +137,27 @@ impl ForceField {
         force_n.fill(DVec3::ZERO);
         let near = self.near_switch().is_some();
         let report = match (self.contact, self.edl, near) {
-            (true, true, true) => self.short_range::<true, true, true>(position_m, bx, nlist, force_n),
-            (true, true, false) => self.short_range::<true, true, false>(position_m, bx, nlist, force_n),
-            (true, false, true) => self.short_range::<true, false, true>(position_m, bx, nlist, force_n),
-            (true, false, false) => self.short_range::<true, false, false>(position_m, bx, nlist, force_n),
-            (false, true, true) => self.short_range::<false, true, true>(position_m, bx, nlist, force_n),
-            (false, true, false) => self.short_range::<false, true, false>(position_m, bx, nlist, force_n),
-            (false, false, true) => self.short_range::<false, false, true>(position_m, bx, nlist, force_n),
+            (true, true, true) => {
+                self.short_range::<true, true, true>(position_m, bx, nlist, force_n)
+            }
+            (true, true, false) => {
+                self.short_range::<true, true, false>(position_m, bx, nlist, force_n)
+            }
+            (true, false, true) => {
+                self.short_range::<true, false, true>(position_m, bx, nlist, force_n)
+            }
+            (true, false, false) => {
+                self.short_range::<true, false, false>(position_m, bx, nlist, force_n)
+            }
+            (false, true, true) => {
+                self.short_range::<false, true, true>(position_m, bx, nlist, force_n)
+            }
+            (false, true, false) => {
+                self.short_range::<false, true, false>(position_m, bx, nlist, force_n)
+            }
+            (false, false, true) => {
+                self.short_range::<false, false, true>(position_m, bx, nlist, force_n)
+            }
             (false, false, false) => ForceReport::default(),
         };
         if !self.magnetic {
@@ -150,13 +165,33 @@ impl ForceField {
         }
         match self.dipole {
             DipoleSum::Direct { cutoff_m } => {
-                magnetic::add_all_pair_forces(self.pair.dipole_prefactor, position_m, bx, cutoff_m, self.threads, force_n);
+                magnetic::add_all_pair_forces(
+                    self.pair.dipole_prefactor,
+                    position_m,
+                    bx,
+                    cutoff_m,
+                    self.threads,
+                    force_n,
+                );
             }
-            DipoleSum::Split { switch, far_every_steps } => {
-                if !far.valid || far.age_steps >= far_every_steps || far.force_n.len() != position_m.len() {
+            DipoleSum::Split {
+                switch,
+                far_every_steps,
+            } => {
+                if !far.valid
+                    || far.age_steps >= far_every_steps
+                    || far.force_n.len() != position_m.len()
+                {
                     far.force_n.clear();
                     far.force_n.resize(position_m.len(), DVec3::ZERO);
-                    dipole_split::add_far_forces(self.pair.dipole_prefactor, position_m, bx, &switch, self.threads, &mut far.force_n);
+                    dipole_split::add_far_forces(
+                        self.pair.dipole_prefactor,
+                        position_m,
+                        bx,
+                        &switch,
+                        self.threads,
+                        &mut far.force_n,
+                    );
                     far.age_steps = 0;
                     far.valid = true;
                 }
@@ -179,7 +214,10 @@ impl ForceField {
         let c = &self.pair;
         let d = c.contact_distance_m;
         let edl_cut2 = c.edl_cutoff_distance_m * c.edl_cutoff_distance_m;
-        let switch = self.near_switch().unwrap_or(Switch { inner_m: 0.0, outer_m: 0.0 });
+        let switch = self.near_switch().unwrap_or(Switch {
+            inner_m: 0.0,
+            outer_m: 0.0,
+        });
         let mut reach2 = d * d;
         if EDL {
             reach2 = reach2.max(edl_cut2);
@@ -215,7 +253,8 @@ impl ForceField {
             // Repulsive: pushes j along +r_vec, i along -r_vec.
             let mut fv = r_vec * (f / r);
             if NEAR_DIPOLE && r < switch.outer_m {
-                fv += switch.near_weight(r) * magnetic::parallel_dipole_force_on_j(c.dipole_prefactor, r_vec);
+                fv += switch.near_weight(r)
+                    * magnetic::parallel_dipole_force_on_j(c.dipole_prefactor, r_vec);
             }
             force_n[j] += fv;
             force_n[i] -= fv;

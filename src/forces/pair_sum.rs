@@ -13,8 +13,13 @@ use rayon::prelude::*;
 
 /// Adds `force_on_j(r)` for every pair (`r = x_j - x_i`, minimum image; `-force` on i) to
 /// `force_n`. Positions must be wrapped into the box.
-pub fn add_pair_forces<F>(position_m: &[DVec3], bx: &PeriodicBox, parts: usize, force_on_j: F, force_n: &mut [DVec3])
-where
+pub fn add_pair_forces<F>(
+    position_m: &[DVec3],
+    bx: &PeriodicBox,
+    parts: usize,
+    force_on_j: F,
+    force_n: &mut [DVec3],
+) where
     F: Fn(DVec3) -> DVec3 + Sync,
 {
     let n = position_m.len();
@@ -28,7 +33,13 @@ where
         .into_par_iter()
         .map(|k| {
             let mut buffer = vec![DVec3::ZERO; n];
-            accumulate_rows(position_m, bx, bounds[k]..bounds[k + 1], &force_on_j, &mut buffer);
+            accumulate_rows(
+                position_m,
+                bx,
+                bounds[k]..bounds[k + 1],
+                &force_on_j,
+                &mut buffer,
+            );
             buffer
         })
         .collect();
@@ -39,8 +50,13 @@ where
     }
 }
 
-fn accumulate_rows<F>(position_m: &[DVec3], bx: &PeriodicBox, rows: std::ops::Range<usize>, force_on_j: &F, force_n: &mut [DVec3])
-where
+fn accumulate_rows<F>(
+    position_m: &[DVec3],
+    bx: &PeriodicBox,
+    rows: std::ops::Range<usize>,
+    force_on_j: &F,
+    force_n: &mut [DVec3],
+) where
     F: Fn(DVec3) -> DVec3,
 {
     let half = 0.5 * bx.length_m;
@@ -93,7 +109,9 @@ mod tests {
     fn partitioned_sums_agree_with_the_serial_sum() {
         let bx = PeriodicBox { length_m: 10.0 };
         let mut noise = crate::forces::brownian::NoiseSource::new(3, 0);
-        let pos: Vec<DVec3> = (0..300).map(|_| bx.wrap(noise.standard_normal() * 3.0).0).collect();
+        let pos: Vec<DVec3> = (0..300)
+            .map(|_| bx.wrap(noise.standard_normal() * 3.0).0)
+            .collect();
         let kernel = |r: DVec3| r / r.length_squared().powi(2);
         let mut serial = vec![DVec3::ZERO; 300];
         add_pair_forces(&pos, &bx, 1, kernel, &mut serial);
@@ -104,7 +122,10 @@ mod tests {
             add_pair_forces(&pos, &bx, parts, kernel, &mut again);
             assert_eq!(split, again, "deterministic for a given part count");
             for (a, b) in split.iter().zip(&serial) {
-                assert!((*a - *b).length() <= 1e-12 * b.length().max(1e-30), "{a} vs {b}");
+                assert!(
+                    (*a - *b).length() <= 1e-12 * b.length().max(1e-30),
+                    "{a} vs {b}"
+                );
             }
         }
     }

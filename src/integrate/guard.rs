@@ -65,16 +65,31 @@ pub struct AfterStep<'a> {
 impl Guard {
     /// Checks the state after a step.
     pub fn check(&self, after: &AfterStep<'_>, bx: &PeriodicBox) -> Result<(), BlowUp> {
-        let AfterStep { step, time_s, state, previous_m, force_n, report } = *after;
+        let AfterStep {
+            step,
+            time_s,
+            state,
+            previous_m,
+            force_n,
+            report,
+        } = *after;
         let fail = |particle: usize, what: String| BlowUp {
             step,
             time_s,
             particle,
             what,
         };
-        let per_particle = state.position_m.iter().zip(&state.velocity_m_per_s).zip(force_n);
+        let per_particle = state
+            .position_m
+            .iter()
+            .zip(&state.velocity_m_per_s)
+            .zip(force_n);
         for (i, ((x, v), f)) in per_particle.enumerate() {
-            let checks = [("position", *x, "m"), ("velocity", *v, "m/s"), ("force", *f, "N")];
+            let checks = [
+                ("position", *x, "m"),
+                ("velocity", *v, "m/s"),
+                ("force", *f, "N"),
+            ];
             for (name, value, unit) in checks {
                 if !value.is_finite() {
                     return Err(fail(i, format!("{name} is not finite ({value} {unit})")));

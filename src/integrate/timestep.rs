@@ -47,8 +47,9 @@ impl TimeScales {
         let collision_overlap = (15.0 * 0.5 * s.mass_kg * v_rel2
             / (16.0 * c.reduced_modulus_pa * c.reduced_radius_m.sqrt()))
         .powf(0.4);
-        let reference_overlap_m = contact::hertz_overlap_for_force_m(c.hertz_prefactor, magnetic_bond_n)
-            .max(collision_overlap);
+        let reference_overlap_m =
+            contact::hertz_overlap_for_force_m(c.hertz_prefactor, magnetic_bond_n)
+                .max(collision_overlap);
         let mut k = 0.0f64;
         if field.contact {
             k = k.max(contact::hertz_stiffness_n_per_m(
@@ -58,7 +59,12 @@ impl TimeScales {
             ));
         }
         if field.edl {
-            let f0 = edl::edl_force_n(c.edl_prefactor, c.kappa_per_m, c.contact_distance_m, c.contact_distance_m);
+            let f0 = edl::edl_force_n(
+                c.edl_prefactor,
+                c.kappa_per_m,
+                c.contact_distance_m,
+                c.contact_distance_m,
+            );
             k = k.max(c.kappa_per_m * f0);
         }
         let gamma = s.friction_kg_per_s;
@@ -97,8 +103,13 @@ impl TimeScales {
             // guard's per-step limit, so the guard never trips on a Gaussian tail (a 10-sigma
             // event has probability 1e-23).
             let d = p.thermal_energy_j() / s.friction_kg_per_s;
-            let max_step_m = p.guard_max_step_fraction_of_skin * p.neighbour_skin_dp * p.particle_diameter_m;
-            let by_noise = if p.brownian_on() { (0.1 * max_step_m).powi(2) / (2.0 * d) } else { f64::INFINITY };
+            let max_step_m =
+                p.guard_max_step_fraction_of_skin * p.neighbour_skin_dp * p.particle_diameter_m;
+            let by_noise = if p.brownian_on() {
+                (0.1 * max_step_m).powi(2) / (2.0 * d)
+            } else {
+                f64::INFINITY
+            };
             let by_drift = by_drift.min(by_noise);
             by_stiffness.min(by_drift)
         }

@@ -95,8 +95,7 @@ impl PairConstants {
             kappa_per_m,
             edl_prefactor: s.charge_c * s.charge_c
                 / (4.0 * PI * EPSILON0 * p.relative_permittivity * one_plus_ka * one_plus_ka),
-            edl_cutoff_distance_m: 2.0 * s.radius_m
-                + p.edl_cutoff_debye_lengths * p.debye_length_m,
+            edl_cutoff_distance_m: 2.0 * s.radius_m + p.edl_cutoff_debye_lengths * p.debye_length_m,
         }
     }
 
@@ -115,7 +114,11 @@ mod tests {
         // The paper quotes 9.5e-14 A m^2 (1 um core) and 1.2e-14 (0.5 um core).
         let mut p = Parameters::default();
         let s = Species::from_parameters(&p);
-        assert!((s.moment_a_m2 - 1.1875e-14).abs() < 1e-17, "{}", s.moment_a_m2);
+        assert!(
+            (s.moment_a_m2 - 1.1875e-14).abs() < 1e-17,
+            "{}",
+            s.moment_a_m2
+        );
         p.core_diameter_m = 1e-6;
         p.particle_diameter_m = 1e-6;
         let s = Species::from_parameters(&p);

@@ -8,7 +8,12 @@ use glam::DVec3;
 
 /// Writes into `out` every pair `[i, j]`, `i < j`, closer than `distance_m` (minimum image),
 /// sorted by `i` then `j`.
-pub fn pairs_within(position_m: &[DVec3], bx: &PeriodicBox, distance_m: f64, out: &mut Vec<[u32; 2]>) {
+pub fn pairs_within(
+    position_m: &[DVec3],
+    bx: &PeriodicBox,
+    distance_m: f64,
+    out: &mut Vec<[u32; 2]>,
+) {
     out.clear();
     let cells_per_side = (bx.length_m / distance_m).floor() as usize;
     if cells_per_side < 3 {

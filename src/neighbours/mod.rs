@@ -57,7 +57,8 @@ impl NeighbourList {
     /// Rebuilds when needed (first call, particle count changed, or some particle moved more than
     /// half the skin since the last build). Returns true when it rebuilt.
     pub fn update(&mut self, position_m: &[DVec3], bx: &PeriodicBox) -> bool {
-        if self.reference_position_m.len() == position_m.len() && !self.moved_half_skin(position_m, bx)
+        if self.reference_position_m.len() == position_m.len()
+            && !self.moved_half_skin(position_m, bx)
         {
             return false;
         }
@@ -80,7 +81,9 @@ impl NeighbourList {
         position_m
             .iter()
             .zip(&self.reference_position_m)
-            .any(|(x, x0)| wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2)
+            .any(|(x, x0)| {
+                wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2
+            })
     }
 }
 
@@ -91,7 +94,11 @@ pub fn brute_force_pairs(position_m: &[DVec3], bx: &PeriodicBox, distance_m: f64
     let mut out = Vec::new();
     for i in 0..position_m.len() {
         for j in (i + 1)..position_m.len() {
-            if bx.minimum_image(position_m[j] - position_m[i]).length_squared() < d2 {
+            if bx
+                .minimum_image(position_m[j] - position_m[i])
+                .length_squared()
+                < d2
+            {
                 out.push([i as u32, j as u32]);
             }
         }

@@ -55,7 +55,13 @@ impl MetricsCsv {
         p: &Parameters,
         wall_s: f64,
     ) -> std::io::Result<()> {
-        let real = |x: f64| if x.is_finite() { format!("{x:e}") } else { String::new() };
+        let real = |x: f64| {
+            if x.is_finite() {
+                format!("{x:e}")
+            } else {
+                String::new()
+            }
+        };
         let record = [
             real(time_s),
             step.to_string(),

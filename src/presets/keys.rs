@@ -57,9 +57,17 @@ pub enum Kind {
 impl Kind {
     /// The allowed range, as shown in error messages.
     pub fn allowed(&self, unit: &str) -> String {
-        let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
         match self {
-            Kind::Real { min, max, min_exclusive } => {
+            Kind::Real {
+                min,
+                max,
+                min_exclusive,
+            } => {
                 let op = if *min_exclusive { "<" } else { "<=" };
                 format!("a number with {min} {op} value <= {max}{unit}")
             }
@@ -72,7 +80,14 @@ impl Kind {
     /// Checks a value, converting integers to reals where a real is expected.
     pub fn check(&self, v: &Value) -> Option<Value> {
         match (self, v) {
-            (Kind::Real { min, max, min_exclusive }, Value::Real(_) | Value::Int(_)) => {
+            (
+                Kind::Real {
+                    min,
+                    max,
+                    min_exclusive,
+                },
+                Value::Real(_) | Value::Int(_),
+            ) => {
                 let x = match v {
                     Value::Real(x) => *x,
                     Value::Int(i) => *i as f64,
@@ -83,7 +98,9 @@ impl Kind {
             }
             (Kind::Int { min, max }, Value::Int(i)) => (i >= min && i <= max).then_some(v.clone()),
             (Kind::Bool, Value::Bool(_)) => Some(v.clone()),
-            (Kind::Choice(words), Value::Text(t)) => words.contains(&t.as_str()).then_some(v.clone()),
+            (Kind::Choice(words), Value::Text(t)) => {
+                words.contains(&t.as_str()).then_some(v.clone())
+            }
             _ => None,
         }
     }
@@ -128,10 +145,18 @@ fn boolean(v: &Value) -> bool {
 }
 
 const fn positive(max: f64) -> Kind {
-    Kind::Real { min: 0.0, max, min_exclusive: true }
+    Kind::Real {
+        min: 0.0,
+        max,
+        min_exclusive: true,
+    }
 }
 const fn non_negative(max: f64) -> Kind {
-    Kind::Real { min: 0.0, max, min_exclusive: false }
+    Kind::Real {
+        min: 0.0,
+        max,
+        min_exclusive: false,
+    }
 }
 
 macro_rules! real_key {
@@ -153,7 +178,10 @@ macro_rules! int_key {
             name: $name,
             unit: $unit,
             help: $help,
-            kind: Kind::Int { min: $min, max: $max },
+            kind: Kind::Int {
+                min: $min,
+                max: $max,
+            },
             schedulable: false,
             get: |p| Value::Int(p.$field as i64),
             set: |p, v| p.$field = int(v) as $ty,
@@ -176,30 +204,218 @@ macro_rules! bool_key {
 
 /// Every key, in the order listings show them.
 pub static KEYS: &[Key] = &[
-    real_key!("particle_diameter_um", "um", "particle (core + shell) diameter d_p", positive(1000.0), false, particle_diameter_m, 1e-6),
-    real_key!("core_diameter_um", "um", "magnetic core diameter d_c (at most d_p)", non_negative(1000.0), false, core_diameter_m, 1e-6),
-    real_key!("core_density_kg_per_m3", "kg/m^3", "core (iron) density", positive(1e5), false, core_density_kg_per_m3, 1.0),
-    real_key!("shell_density_kg_per_m3", "kg/m^3", "shell (silica) density", positive(1e5), false, shell_density_kg_per_m3, 1.0),
-    real_key!("magnetisation_A_per_m", "A/m", "core magnetisation M (moment M V_core along +z)", non_negative(1e7), false, core_magnetisation_a_per_m, 1.0),
-    real_key!("shell_youngs_modulus_GPa", "GPa", "Young's modulus of the shell, used for every contact", positive(1e4), false, shell_youngs_modulus_pa, 1e9),
-    real_key!("shell_poisson_ratio", "", "Poisson's ratio of the shell", non_negative(0.49), false, shell_poisson_ratio, 1.0),
-    real_key!("viscosity_Pa_s", "Pa s", "fluid viscosity eta", positive(1e3), false, viscosity_pa_s, 1.0),
-    real_key!("temperature_K", "K", "temperature T (0: no Brownian force)", non_negative(1e4), false, temperature_k, 1.0),
-    real_key!("relative_permittivity", "", "relative permittivity of the fluid", Kind::Real { min: 1.0, max: 1e3, min_exclusive: false }, false, relative_permittivity, 1.0),
-    real_key!("debye_length_nm", "nm", "Debye length 1/kappa", positive(1e4), true, debye_length_m, 1e-9),
-    real_key!("surface_charge_mC_per_m2", "mC/m^2", "surface charge density sigma (0: EDL off)", non_negative(1000.0), true, surface_charge_c_per_m2, 1e-3),
-    int_key!("n_particles", "", "number of particles N", 1, 10_000_000, n_particles, usize),
-    real_key!("volume_fraction", "", "solid volume fraction phi (sets the box, eq. 9)", positive(0.5), false, volume_fraction, 1.0),
-    bool_key!("field_on", "applied field on (moments along +z) or off (moments zero)", true, field_on),
-    bool_key!("magnetic_force", "dipole-dipole force (eq. 6)", false, magnetic_force),
-    bool_key!("contact_force", "Hertz contact force (eq. 2)", false, contact_force),
+    real_key!(
+        "particle_diameter_um",
+        "um",
+        "particle (core + shell) diameter d_p",
+        positive(1000.0),
+        false,
+        particle_diameter_m,
+        1e-6
+    ),
+    real_key!(
+        "core_diameter_um",
+        "um",
+        "magnetic core diameter d_c (at most d_p)",
+        non_negative(1000.0),
+        false,
+        core_diameter_m,
+        1e-6
+    ),
+    real_key!(
+        "core_density_kg_per_m3",
+        "kg/m^3",
+        "core (iron) density",
+        positive(1e5),
+        false,
+        core_density_kg_per_m3,
+        1.0
+    ),
+    real_key!(
+        "shell_density_kg_per_m3",
+        "kg/m^3",
+        "shell (silica) density",
+        positive(1e5),
+        false,
+        shell_density_kg_per_m3,
+        1.0
+    ),
+    real_key!(
+        "magnetisation_A_per_m",
+        "A/m",
+        "core magnetisation M (moment M V_core along +z)",
+        non_negative(1e7),
+        false,
+        core_magnetisation_a_per_m,
+        1.0
+    ),
+    real_key!(
+        "shell_youngs_modulus_GPa",
+        "GPa",
+        "Young's modulus of the shell, used for every contact",
+        positive(1e4),
+        false,
+        shell_youngs_modulus_pa,
+        1e9
+    ),
+    real_key!(
+        "shell_poisson_ratio",
+        "",
+        "Poisson's ratio of the shell",
+        non_negative(0.49),
+        false,
+        shell_poisson_ratio,
+        1.0
+    ),
+    real_key!(
+        "viscosity_Pa_s",
+        "Pa s",
+        "fluid viscosity eta",
+        positive(1e3),
+        false,
+        viscosity_pa_s,
+        1.0
+    ),
+    real_key!(
+        "temperature_K",
+        "K",
+        "temperature T (0: no Brownian force)",
+        non_negative(1e4),
+        false,
+        temperature_k,
+        1.0
+    ),
+    real_key!(
+        "relative_permittivity",
+        "",
+        "relative permittivity of the fluid",
+        Kind::Real {
+            min: 1.0,
+            max: 1e3,
+            min_exclusive: false
+        },
+        false,
+        relative_permittivity,
+        1.0
+    ),
+    real_key!(
+        "debye_length_nm",
+        "nm",
+        "Debye length 1/kappa",
+        positive(1e4),
+        true,
+        debye_length_m,
+        1e-9
+    ),
+    real_key!(
+        "surface_charge_mC_per_m2",
+        "mC/m^2",
+        "surface charge density sigma (0: EDL off)",
+        non_negative(1000.0),
+        true,
+        surface_charge_c_per_m2,
+        1e-3
+    ),
+    int_key!(
+        "n_particles",
+        "",
+        "number of particles N",
+        1,
+        10_000_000,
+        n_particles,
+        usize
+    ),
+    real_key!(
+        "volume_fraction",
+        "",
+        "solid volume fraction phi (sets the box, eq. 9)",
+        positive(0.5),
+        false,
+        volume_fraction,
+        1.0
+    ),
+    bool_key!(
+        "field_on",
+        "applied field on (moments along +z) or off (moments zero)",
+        true,
+        field_on
+    ),
+    bool_key!(
+        "magnetic_force",
+        "dipole-dipole force (eq. 6)",
+        false,
+        magnetic_force
+    ),
+    bool_key!(
+        "contact_force",
+        "Hertz contact force (eq. 2)",
+        false,
+        contact_force
+    ),
     bool_key!("drag_force", "Stokes drag (eq. 3)", false, drag_force),
-    bool_key!("brownian_force", "Brownian force (eq. 4)", false, brownian_force),
-    real_key!("edl_cutoff_debye_lengths", "Debye lengths", "surface gap beyond which the EDL force is dropped", Kind::Real { min: 1.0, max: 100.0, min_exclusive: false }, false, edl_cutoff_debye_lengths, 1.0),
-    real_key!("dipole_cutoff_dp", "d_p", "dipole cut-off (0: all pairs, minimum image)", non_negative(1e6), false, dipole_cutoff_dp, 1.0),
-    int_key!("dipole_far_every_steps", "steps", "multiple time stepping: recompute the dipole far field every n steps (1: every step)", 1, 1_000_000, dipole_far_every_steps, u32),
-    real_key!("dipole_near_inner_dp", "d_p", "near/far dipole switch: inner radius", Kind::Real { min: 1.0, max: 1e3, min_exclusive: false }, false, dipole_near_inner_dp, 1.0),
-    real_key!("dipole_near_outer_dp", "d_p", "near/far dipole switch: outer radius (above the inner one)", Kind::Real { min: 1.0, max: 1e3, min_exclusive: true }, false, dipole_near_outer_dp, 1.0),
+    bool_key!(
+        "brownian_force",
+        "Brownian force (eq. 4)",
+        false,
+        brownian_force
+    ),
+    real_key!(
+        "edl_cutoff_debye_lengths",
+        "Debye lengths",
+        "surface gap beyond which the EDL force is dropped",
+        Kind::Real {
+            min: 1.0,
+            max: 100.0,
+            min_exclusive: false
+        },
+        false,
+        edl_cutoff_debye_lengths,
+        1.0
+    ),
+    real_key!(
+        "dipole_cutoff_dp",
+        "d_p",
+        "dipole cut-off (0: all pairs, minimum image)",
+        non_negative(1e6),
+        false,
+        dipole_cutoff_dp,
+        1.0
+    ),
+    int_key!(
+        "dipole_far_every_steps",
+        "steps",
+        "multiple time stepping: recompute the dipole far field every n steps (1: every step)",
+        1,
+        1_000_000,
+        dipole_far_every_steps,
+        u32
+    ),
+    real_key!(
+        "dipole_near_inner_dp",
+        "d_p",
+        "near/far dipole switch: inner radius",
+        Kind::Real {
+            min: 1.0,
+            max: 1e3,
+            min_exclusive: false
+        },
+        false,
+        dipole_near_inner_dp,
+        1.0
+    ),
+    real_key!(
+        "dipole_near_outer_dp",
+        "d_p",
+        "near/far dipole switch: outer radius (above the inner one)",
+        Kind::Real {
+            min: 1.0,
+            max: 1e3,
+            min_exclusive: true
+        },
+        false,
+        dipole_near_outer_dp,
+        1.0
+    ),
     Key {
         name: "integrator",
         unit: "",
@@ -213,20 +429,136 @@ pub static KEYS: &[Key] = &[
             }
         },
     },
-    real_key!("time_step_s", "s", "time step (0: derived from the case)", non_negative(1.0), false, time_step_s, 1.0),
-    real_key!("dt_fraction_of_contact_period", "", "automatic inertial step as a fraction of the contact period", Kind::Real { min: 0.0, max: 0.5, min_exclusive: true }, false, dt_fraction_of_contact_period, 1.0),
-    real_key!("dt_fraction_of_momentum_time", "", "automatic inertial step as a fraction of m/gamma", positive(10.0), false, dt_fraction_of_momentum_time, 1.0),
-    real_key!("dt_fraction_of_overdamped_limit", "", "automatic overdamped step as a fraction of gamma/k", positive(1.0), false, dt_fraction_of_overdamped_limit, 1.0),
-    real_key!("duration_s", "s", "simulated time", positive(1e6), false, duration_s, 1.0),
-    real_key!("sample_interval_s", "s", "interval between metric samples (CSV rows)", positive(1e6), false, sample_interval_s, 1.0),
-    real_key!("frame_interval_s", "s", "interval between viewer frames (0: about 200 per run)", non_negative(1e6), false, frame_interval_s, 1.0),
-    int_key!("seed", "", "seed of the arrangement and the noise", 0, i64::MAX, seed, u64),
-    int_key!("threads", "", "threads for the dipole pair sums (0: every core); results depend on it, reproducibly", 0, 1024, threads, usize),
-    real_key!("neighbour_skin_dp", "d_p", "Verlet-list skin", positive(10.0), false, neighbour_skin_dp, 1.0),
-    real_key!("guard_max_overlap_fraction_of_radius", "R", "stability guard: largest Hertz overlap", positive(1.0), false, guard_max_overlap_fraction_of_radius, 1.0),
-    real_key!("guard_max_step_fraction_of_skin", "skin", "stability guard: largest displacement per step", positive(0.5), false, guard_max_step_fraction_of_skin, 1.0),
-    real_key!("aligned_gap_max_dp", "d_p", "aligned chains: largest surface gap of a bond", non_negative(10.0), false, aligned_gap_max_dp, 1.0),
-    real_key!("aligned_angle_max_deg", "deg", "aligned chains: largest bond angle to the field", non_negative(90.0), false, aligned_angle_max_deg, 1.0),
+    real_key!(
+        "time_step_s",
+        "s",
+        "time step (0: derived from the case)",
+        non_negative(1.0),
+        false,
+        time_step_s,
+        1.0
+    ),
+    real_key!(
+        "dt_fraction_of_contact_period",
+        "",
+        "automatic inertial step as a fraction of the contact period",
+        Kind::Real {
+            min: 0.0,
+            max: 0.5,
+            min_exclusive: true
+        },
+        false,
+        dt_fraction_of_contact_period,
+        1.0
+    ),
+    real_key!(
+        "dt_fraction_of_momentum_time",
+        "",
+        "automatic inertial step as a fraction of m/gamma",
+        positive(10.0),
+        false,
+        dt_fraction_of_momentum_time,
+        1.0
+    ),
+    real_key!(
+        "dt_fraction_of_overdamped_limit",
+        "",
+        "automatic overdamped step as a fraction of gamma/k",
+        positive(1.0),
+        false,
+        dt_fraction_of_overdamped_limit,
+        1.0
+    ),
+    real_key!(
+        "duration_s",
+        "s",
+        "simulated time",
+        positive(1e6),
+        false,
+        duration_s,
+        1.0
+    ),
+    real_key!(
+        "sample_interval_s",
+        "s",
+        "interval between metric samples (CSV rows)",
+        positive(1e6),
+        false,
+        sample_interval_s,
+        1.0
+    ),
+    real_key!(
+        "frame_interval_s",
+        "s",
+        "interval between viewer frames (0: about 200 per run)",
+        non_negative(1e6),
+        false,
+        frame_interval_s,
+        1.0
+    ),
+    int_key!(
+        "seed",
+        "",
+        "seed of the arrangement and the noise",
+        0,
+        i64::MAX,
+        seed,
+        u64
+    ),
+    int_key!(
+        "threads",
+        "",
+        "threads for the dipole pair sums (0: every core); results depend on it, reproducibly",
+        0,
+        1024,
+        threads,
+        usize
+    ),
+    real_key!(
+        "neighbour_skin_dp",
+        "d_p",
+        "Verlet-list skin",
+        positive(10.0),
+        false,
+        neighbour_skin_dp,
+        1.0
+    ),
+    real_key!(
+        "guard_max_overlap_fraction_of_radius",
+        "R",
+        "stability guard: largest Hertz overlap",
+        positive(1.0),
+        false,
+        guard_max_overlap_fraction_of_radius,
+        1.0
+    ),
+    real_key!(
+        "guard_max_step_fraction_of_skin",
+        "skin",
+        "stability guard: largest displacement per step",
+        positive(0.5),
+        false,
+        guard_max_step_fraction_of_skin,
+        1.0
+    ),
+    real_key!(
+        "aligned_gap_max_dp",
+        "d_p",
+        "aligned chains: largest surface gap of a bond",
+        non_negative(10.0),
+        false,
+        aligned_gap_max_dp,
+        1.0
+    ),
+    real_key!(
+        "aligned_angle_max_deg",
+        "deg",
+        "aligned chains: largest bond angle to the field",
+        non_negative(90.0),
+        false,
+        aligned_angle_max_deg,
+        1.0
+    ),
 ];
 
 impl fmt::Debug for Key {
@@ -253,8 +585,18 @@ pub fn closest(name: &str) -> Option<&'static str> {
 pub fn describe(p: &Parameters) -> String {
     let mut out = String::new();
     for k in KEYS {
-        let unit = if k.unit.is_empty() { String::new() } else { format!(" [{}]", k.unit) };
-        out.push_str(&format!("{} = {}  #{} {}\n", k.name, (k.get)(p), unit, k.help));
+        let unit = if k.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" [{}]", k.unit)
+        };
+        out.push_str(&format!(
+            "{} = {}  #{} {}\n",
+            k.name,
+            (k.get)(p),
+            unit,
+            k.help
+        ));
     }
     out
 }

@@ -21,8 +21,8 @@
 pub mod error;
 pub mod keys;
 
-pub use error::InputError;
 use crate::model::{IntegratorKind, Parameters};
+pub use error::InputError;
 use glam::DVec3;
 use keys::{Key, Value};
 use std::path::Path;
@@ -86,7 +86,10 @@ pub fn load(name_or_path: &str) -> Result<Preset, InputError> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             InputError::new(name_or_path, format!("cannot read the preset file: {e}"))
         })?;
-        let name = path.file_stem().map_or_else(|| name_or_path.to_string(), |s| s.to_string_lossy().into_owned());
+        let name = path.file_stem().map_or_else(
+            || name_or_path.to_string(),
+            |s| s.to_string_lossy().into_owned(),
+        );
         parse(&text, name_or_path, &name)
     } else {
         let (_, _, text) = EMBEDDED.iter().find(|(n, _, _)| *n == name_or_path).ok_or_else(|| {
@@ -103,7 +106,9 @@ pub fn load(name_or_path: &str) -> Result<Preset, InputError> {
 pub fn shipped() -> Vec<Preset> {
     EMBEDDED
         .iter()
-        .map(|(name, _, text)| parse(text, &format!("preset {name}"), name).expect("shipped presets are valid"))
+        .map(|(name, _, text)| {
+            parse(text, &format!("preset {name}"), name).expect("shipped presets are valid")
+        })
         .collect()
 }
 
@@ -111,11 +116,20 @@ pub fn shipped() -> Vec<Preset> {
 pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError> {
     let err = |m: String| InputError::new(source, m);
     let table: toml::Table = toml::from_str(text).map_err(|e| {
-        let line = e.span().map_or(0, |s| text[..s.start.min(text.len())].lines().count().max(1));
-        err(format!("line {line}: invalid TOML: {}", e.message().lines().next().unwrap_or("")))
+        let line = e.span().map_or(0, |s| {
+            text[..s.start.min(text.len())].lines().count().max(1)
+        });
+        err(format!(
+            "line {line}: invalid TOML: {}",
+            e.message().lines().next().unwrap_or("")
+        ))
     })?;
     match table.get("format_version") {
-        None => return Err(err(format!("missing 'format_version' (this program reads format_version = {FORMAT_VERSION})"))),
+        None => {
+            return Err(err(format!(
+                "missing 'format_version' (this program reads format_version = {FORMAT_VERSION})"
+            )));
+        }
         Some(toml::Value::Integer(FORMAT_VERSION)) => {}
         Some(v) => {
             return Err(err(format!(
@@ -139,7 +153,9 @@ pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError>
                     .to_string();
             }
             "case" => {
-                let label = value.as_str().ok_or_else(|| err("key 'case': expected a string such as \"06-C05\"".into()))?;
+                let label = value.as_str().ok_or_else(|| {
+                    err("key 'case': expected a string such as \"06-C05\"".into())
+                })?;
                 let (dp, dc) = parse_case(label).ok_or_else(|| {
                     err(format!(
                         "key 'case' = \"{label}\": expected PP-CCC, particle and core diameters in units of 100 nm (e.g. \"06-C05\", \"210-C40\")"
@@ -150,7 +166,9 @@ pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError>
                 case = Some(label.to_string());
             }
             "parameters" => {
-                let t = value.as_table().ok_or_else(|| err("'parameters' must be a table ([parameters])".into()))?;
+                let t = value
+                    .as_table()
+                    .ok_or_else(|| err("'parameters' must be a table ([parameters])".into()))?;
                 for (k, v) in t {
                     if k == "particle_diameter_um" || k == "core_diameter_um" {
                         explicit_diameter = true;
@@ -160,7 +178,9 @@ pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError>
                 }
             }
             "schedule" => {
-                let entries = value.as_array().ok_or_else(|| err("'schedule' must be an array of tables ([[schedule]])".into()))?;
+                let entries = value.as_array().ok_or_else(|| {
+                    err("'schedule' must be an array of tables ([[schedule]])".into())
+                })?;
                 for (n, e) in entries.iter().enumerate() {
                     schedule.push(parse_schedule_entry(e, n, source)?);
                 }
@@ -196,9 +216,16 @@ pub fn apply_set(preset: &mut Preset, assignment: &str) -> Result<(), InputError
 }
 
 /// Applies one `key=value` from the command-line option `source` and re-checks the preset.
-pub fn apply_assignment(preset: &mut Preset, assignment: &str, source: &str) -> Result<(), InputError> {
+pub fn apply_assignment(
+    preset: &mut Preset,
+    assignment: &str,
+    source: &str,
+) -> Result<(), InputError> {
     let (k, v) = assignment.split_once('=').ok_or_else(|| {
-        InputError::new(source, format!("'{assignment}': expected key=value, e.g. surface_charge_mC_per_m2=15"))
+        InputError::new(
+            source,
+            format!("'{assignment}': expected key=value, e.g. surface_charge_mC_per_m2=15"),
+        )
     })?;
     let (k, v) = (k.trim(), v.trim());
     let key = lookup(k, source, "")?;
@@ -216,13 +243,29 @@ pub fn apply_assignment(preset: &mut Preset, assignment: &str, source: &str) -> 
 fn lookup(k: &str, source: &str, prefix: &str) -> Result<&'static Key, InputError> {
     keys::find(k).ok_or_else(|| {
         let hint = keys::closest(k).map_or(String::new(), |c| format!("; did you mean '{c}'?"));
-        InputError::new(source, format!("key '{prefix}{k}' is not a parameter{hint} (--list-params shows them all)"))
+        InputError::new(
+            source,
+            format!("key '{prefix}{k}' is not a parameter{hint} (--list-params shows them all)"),
+        )
     })
 }
 
-fn set_checked(p: &mut Parameters, key: &'static Key, v: Value, source: &str, prefix: &str) -> Result<(), InputError> {
+fn set_checked(
+    p: &mut Parameters,
+    key: &'static Key,
+    v: Value,
+    source: &str,
+    prefix: &str,
+) -> Result<(), InputError> {
     let checked = key.kind.check(&v).ok_or_else(|| {
-        InputError::new(source, format!("key '{prefix}{}' = {v}: expected {}", key.name, key.kind.allowed(key.unit)))
+        InputError::new(
+            source,
+            format!(
+                "key '{prefix}{}' = {v}: expected {}",
+                key.name,
+                key.kind.allowed(key.unit)
+            ),
+        )
     })?;
     (key.set)(p, &checked);
     Ok(())
@@ -241,50 +284,89 @@ fn toml_value(v: &toml::Value) -> Value {
 /// Parses a case label `PP-CCC` (units of 100 nm) into (d_p, d_c) in metres.
 pub fn parse_case(label: &str) -> Option<(f64, f64)> {
     let (p, c) = label.split_once("-C")?;
-    let digits = |s: &str| (!s.is_empty() && s.bytes().all(|b| b.is_ascii_digit())).then(|| s.parse::<u32>().ok()).flatten();
+    let digits = |s: &str| {
+        (!s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| s.parse::<u32>().ok())
+            .flatten()
+    };
     let (p, c) = (digits(p)?, digits(c)?);
     (p > 0 && c <= p).then_some((p as f64 * 1e-7, c as f64 * 1e-7))
 }
 
-fn parse_schedule_entry(e: &toml::Value, n: usize, source: &str) -> Result<ScheduleEntry, InputError> {
+fn parse_schedule_entry(
+    e: &toml::Value,
+    n: usize,
+    source: &str,
+) -> Result<ScheduleEntry, InputError> {
     let err = |m: String| InputError::new(source, m);
     let here = format!("schedule[{n}]");
-    let t = e.as_table().ok_or_else(|| err(format!("{here}: expected a table")))?;
+    let t = e
+        .as_table()
+        .ok_or_else(|| err(format!("{here}: expected a table")))?;
     let time_s = match t.get("time_s") {
         Some(toml::Value::Float(x)) if *x >= 0.0 && x.is_finite() => *x,
         Some(toml::Value::Integer(i)) if *i >= 0 => *i as f64,
-        Some(v) => return Err(err(format!("key '{here}.time_s' = {v}: expected a number of seconds >= 0"))),
-        None => return Err(err(format!("{here}: missing 'time_s' (when the change applies, s)"))),
+        Some(v) => {
+            return Err(err(format!(
+                "key '{here}.time_s' = {v}: expected a number of seconds >= 0"
+            )));
+        }
+        None => {
+            return Err(err(format!(
+                "{here}: missing 'time_s' (when the change applies, s)"
+            )));
+        }
     };
     let mut changes = Vec::new();
     for (k, v) in t.iter().filter(|(k, _)| *k != "time_s") {
         let key = lookup(k, source, &format!("{here}."))?;
         if !key.schedulable {
-            let allowed: Vec<_> = keys::KEYS.iter().filter(|k| k.schedulable).map(|k| k.name).collect();
-            return Err(err(format!("key '{here}.{k}' cannot change during a run; a schedule may set {}", allowed.join(", "))));
+            let allowed: Vec<_> = keys::KEYS
+                .iter()
+                .filter(|k| k.schedulable)
+                .map(|k| k.name)
+                .collect();
+            return Err(err(format!(
+                "key '{here}.{k}' cannot change during a run; a schedule may set {}",
+                allowed.join(", ")
+            )));
         }
         let value = toml_value(v);
         let checked = key.kind.check(&value).ok_or_else(|| {
-            err(format!("key '{here}.{k}' = {value}: expected {}", key.kind.allowed(key.unit)))
+            err(format!(
+                "key '{here}.{k}' = {value}: expected {}",
+                key.kind.allowed(key.unit)
+            ))
         })?;
         changes.push((key, checked));
     }
     if changes.is_empty() {
-        return Err(err(format!("{here}: no change given (set one of surface_charge_mC_per_m2, debye_length_nm, field_on)")));
+        return Err(err(format!(
+            "{here}: no change given (set one of surface_charge_mC_per_m2, debye_length_nm, field_on)"
+        )));
     }
     Ok(ScheduleEntry { time_s, changes })
 }
 
 fn parse_initial(v: &toml::Value, source: &str) -> Result<Vec<DVec3>, InputError> {
     let err = |m: String| InputError::new(source, m);
-    let t = v.as_table().ok_or_else(|| err("'initial' must be a table ([initial])".into()))?;
+    let t = v
+        .as_table()
+        .ok_or_else(|| err("'initial' must be a table ([initial])".into()))?;
     if let Some(other) = t.keys().find(|k| *k != "positions_dp") {
-        return Err(err(format!("unknown key 'initial.{other}'; allowed: positions_dp")));
+        return Err(err(format!(
+            "unknown key 'initial.{other}'; allowed: positions_dp"
+        )));
     }
     let rows = t
         .get("positions_dp")
         .and_then(|p| p.as_array())
-        .ok_or_else(|| err("key 'initial.positions_dp': expected an array of [x, y, z] in particle diameters".into()))?;
+        .ok_or_else(|| {
+            err(
+                "key 'initial.positions_dp': expected an array of [x, y, z] in particle diameters"
+                    .into(),
+            )
+        })?;
     rows.iter()
         .enumerate()
         .map(|(n, row)| {
@@ -319,7 +401,10 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
         ));
     }
     if q.integrator == IntegratorKind::Overdamped && !q.drag_force {
-        return err("key 'integrator' = \"overdamped\": needs drag_force = true (the mobility is 1/gamma)".into());
+        return err(
+            "key 'integrator' = \"overdamped\": needs drag_force = true (the mobility is 1/gamma)"
+                .into(),
+        );
     }
     if q.sample_interval_s > q.duration_s {
         return err(format!(
@@ -335,7 +420,8 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
                 q.n_particles
             ));
         }
-        let box_dp = (std::f64::consts::PI * q.n_particles as f64 / (6.0 * q.volume_fraction)).cbrt();
+        let box_dp =
+            (std::f64::consts::PI * q.n_particles as f64 / (6.0 * q.volume_fraction)).cbrt();
         for i in 0..pos.len() {
             for j in (i + 1)..pos.len() {
                 let mut d = pos[j] - pos[i];

@@ -329,15 +329,7 @@ pub fn run_with_controls(
 
 fn metrics_sample(m: &Metrics, dt_s: f64, steps_per_s: f64) -> MetricsSample {
     MetricsSample {
-        singlet_ratio: m.singlet_ratio,
-        coordination_number: m.coordination_number,
-        largest_fragment_ratio: m.largest_fragment_ratio,
-        min_surface_gap_m: m.min_surface_gap_m,
-        n_chains: m.n_chains,
-        mean_chain_size: m.mean_chain_size,
-        aligned_singlet_ratio: m.aligned_singlet_ratio,
-        aligned_largest_fragment_ratio: m.aligned_largest_fragment_ratio,
-        aligned_n_chains: m.aligned_n_chains,
+        metrics: *m,
         dt_s,
         steps_per_s,
     }

@@ -13,6 +13,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
+use coreshell_view::analysis::Metrics;
 use coreshell_view::viewer::{
     ChainId, Event, EventLevel, Frame, LoggerReport, MetricsSample, RunInfo, SendOutcome,
     ViewerArgs, chain_color, frame_channel, spawn_logger_with_drops,
@@ -52,15 +53,18 @@ fn frame(k: u64) -> Frame {
     // A "chain" of one particle (frames 3 to 5) is a singlet to the tracker.
     let in_chains = joined_a + joined_b;
     let metrics = k.is_multiple_of(2).then(|| MetricsSample {
-        singlet_ratio: (N - in_chains) as f64 / N as f64,
-        coordination_number: 2.0 * in_chains as f64 / N as f64,
-        largest_fragment_ratio: joined_a.max(1) as f64 / N as f64,
-        min_surface_gap_m: if in_chains > 0 { -1e-9 } else { 50e-9 },
-        n_chains: usize::from(joined_a >= 2) + usize::from(joined_b >= 2),
-        mean_chain_size: 0.0,
-        aligned_singlet_ratio: (N - in_chains) as f64 / N as f64,
-        aligned_largest_fragment_ratio: joined_a.max(1) as f64 / N as f64,
-        aligned_n_chains: usize::from(joined_a >= 2) + usize::from(joined_b >= 2),
+        metrics: Metrics {
+            singlet_ratio: (N - in_chains) as f64 / N as f64,
+            coordination_number: 2.0 * in_chains as f64 / N as f64,
+            largest_fragment_ratio: joined_a.max(1) as f64 / N as f64,
+            min_surface_gap_m: if in_chains > 0 { -1e-9 } else { 50e-9 },
+            n_chains: usize::from(joined_a >= 2) + usize::from(joined_b >= 2),
+            mean_chain_size: 0.0,
+            aligned_singlet_ratio: (N - in_chains) as f64 / N as f64,
+            aligned_largest_fragment_ratio: joined_a.max(1) as f64 / N as f64,
+            aligned_n_chains: usize::from(joined_a >= 2) + usize::from(joined_b >= 2),
+            ..Metrics::default()
+        },
         dt_s: 1e-6,
         steps_per_s: 5_000.0,
     });

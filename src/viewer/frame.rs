@@ -26,27 +26,11 @@ pub struct RunInfo {
     pub dt_s: f64,
 }
 
-/// Scalar observables sampled on the metrics cadence (the paper's outputs and a few more).
+/// A metric sample as the viewer gets it: the analysis metrics plus the step and the speed.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MetricsSample {
-    /// Fraction of particles with no contact.
-    pub singlet_ratio: f64,
-    /// 2 x contacts / N.
-    pub coordination_number: f64,
-    /// Particles in the largest contact cluster / N.
-    pub largest_fragment_ratio: f64,
-    /// Smallest surface-to-surface distance over all pairs, m (negative: overlap).
-    pub min_surface_gap_m: f64,
-    /// Number of contact clusters with two or more particles.
-    pub n_chains: usize,
-    /// Mean size of those clusters (0 when there are none).
-    pub mean_chain_size: f64,
-    /// Singlet ratio counting aligned near-contacts (gap below threshold, bond near the field) as bonds.
-    pub aligned_singlet_ratio: f64,
-    /// Largest fragment ratio of the aligned-bond graph.
-    pub aligned_largest_fragment_ratio: f64,
-    /// Number of aligned chains (two or more particles).
-    pub aligned_n_chains: usize,
+    /// The paper's metrics and the chain counts ([`crate::analysis::Metrics`]).
+    pub metrics: crate::analysis::Metrics,
     /// Current time step, s.
     pub dt_s: f64,
     /// Simulation steps per wall-clock second since the previous sample.

@@ -161,37 +161,42 @@ pub const METRICS: &[MetricSeries] = &[
         path: "metrics/singlet_ratio",
         plot: "Singlet and largest-fragment ratios",
         names: &["singlet ratio", "singlet ratio (aligned)"],
-        values: |m| vec![m.singlet_ratio, m.aligned_singlet_ratio],
+        values: |m| vec![m.metrics.singlet_ratio, m.metrics.aligned_singlet_ratio],
     },
     MetricSeries {
         path: "metrics/largest_fragment_ratio",
         plot: "Singlet and largest-fragment ratios",
         names: &["largest fragment ratio", "largest fragment ratio (aligned)"],
-        values: |m| vec![m.largest_fragment_ratio, m.aligned_largest_fragment_ratio],
+        values: |m| {
+            vec![
+                m.metrics.largest_fragment_ratio,
+                m.metrics.aligned_largest_fragment_ratio,
+            ]
+        },
     },
     MetricSeries {
         path: "metrics/coordination_number",
         plot: "Coordination number",
         names: &["coordination number"],
-        values: |m| vec![m.coordination_number],
+        values: |m| vec![m.metrics.coordination_number],
     },
     MetricSeries {
         path: "metrics/n_chains",
         plot: "Chains",
         names: &["chains", "aligned chains"],
-        values: |m| vec![m.n_chains as f64, m.aligned_n_chains as f64],
+        values: |m| vec![m.metrics.n_chains as f64, m.metrics.aligned_n_chains as f64],
     },
     MetricSeries {
         path: "metrics/mean_chain_size",
         plot: "Mean chain size",
         names: &["particles per chain"],
-        values: |m| vec![m.mean_chain_size],
+        values: |m| vec![m.metrics.mean_chain_size],
     },
     MetricSeries {
         path: "metrics/min_surface_gap_nm",
         plot: "Minimum surface gap (nm)",
         names: &["min surface gap (nm)"],
-        values: |m| vec![m.min_surface_gap_m * 1e9],
+        values: |m| vec![m.metrics.min_surface_gap_m * 1e9],
     },
     MetricSeries {
         path: "metrics/dt_s",
@@ -313,9 +318,12 @@ mod tests {
     #[test]
     fn metric_values_convert_units() {
         let sample = MetricsSample {
-            min_surface_gap_m: -2.5e-9,
-            n_chains: 3,
-            aligned_n_chains: 4,
+            metrics: crate::analysis::Metrics {
+                min_surface_gap_m: -2.5e-9,
+                n_chains: 3,
+                aligned_n_chains: 4,
+                ..Default::default()
+            },
             ..MetricsSample::default()
         };
         let by_path = |path: &str| {

@@ -146,15 +146,7 @@ impl Simulation {
             .short_range_m()
             .max(self.criteria.required_cutoff_m());
         self.nlist = NeighbourList::new(cutoff, skin_m);
-        self.nlist.rebuild(&self.state.position_m, &self.bx);
-        self.far_field.invalidate();
-        self.report = self.field.compute(
-            &self.state.position_m,
-            &self.bx,
-            &self.nlist,
-            &mut self.far_field,
-            &mut self.force_n,
-        );
+        self.refresh();
     }
 
     /// Changes parameters between steps (schedules, live controls) and re-derives the constants,

@@ -11,6 +11,8 @@
 //! field pulls into contact, no EDL and no Brownian force, with a duration far beyond the test,
 //! which ends each run with a key.
 
+mod common;
+
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
@@ -186,44 +188,11 @@ fn step_after(text: &str, prefix: &str) -> u64 {
         .unwrap()
 }
 
-fn rerun_bin() -> PathBuf {
-    if let Some(bin) = std::env::var_os("RERUN_BIN") {
-        return PathBuf::from(bin);
-    }
-    if let Some(home) = std::env::var_os("HOME") {
-        let venv = Path::new(&home).join(".cache/rerun-venv/bin/rerun");
-        if venv.is_file() {
-            return venv;
-        }
-    }
-    let on_path = std::env::var_os("PATH").and_then(|path| {
-        std::env::split_paths(&path)
-            .map(|dir| dir.join("rerun"))
-            .find(|c| c.is_file())
-    });
-    on_path.unwrap_or_else(|| {
-        panic!(
-            "these tests need the Rerun 0.36.3 CLI: set RERUN_BIN, or `python3 -m venv ~/.cache/rerun-venv && \
-             ~/.cache/rerun-venv/bin/pip install rerun-sdk==0.36.3`"
-        )
-    })
-}
-
 /// `rerun rrd <args> FILE`: (success, stdout + stderr).
 fn rrd(args: &[&str], file: &Path) -> (bool, String) {
-    let output = Command::new(rerun_bin())
-        .arg("rrd")
-        .args(args)
-        .arg(file)
-        .env("RERUN_ANALYTICS", "false")
-        .output()
-        .expect("the rerun CLI runs");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
-    (output.status.success(), text)
+    let mut all = vec!["rrd"];
+    all.extend_from_slice(args);
+    common::rerun(&all, file)
 }
 
 fn assert_verifies(file: &Path) {

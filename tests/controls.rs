@@ -543,18 +543,14 @@ mod terminal {
     //! The binary on a pseudo-terminal, as a presenter runs it.
 
     use super::*;
-    use std::ffi::{CStr, c_char, c_int};
+    use libc::c_char;
+    use std::ffi::CStr;
     use std::fs::{File, OpenOptions};
     use std::os::fd::AsRawFd;
     use std::os::unix::fs::OpenOptionsExt;
 
-    /// `O_NOCTTY`: opening the pty must not make it the test's controlling terminal.
-    const O_NOCTTY: i32 = 0o400;
-
-    unsafe extern "C" {
-        fn unlockpt(fd: c_int) -> c_int;
-        fn ptsname_r(fd: c_int, buf: *mut c_char, buflen: usize) -> c_int;
-    }
+    /// Opening the pty must not make it the test's controlling terminal.
+    const O_NOCTTY: i32 = libc::O_NOCTTY;
 
     /// A pseudo-terminal: the master side the test types into and reads from, and the slave
     /// side that becomes the binary's standard input and error.
@@ -577,8 +573,12 @@ mod terminal {
             // SAFETY: `fd` is an open pty master; `buf` outlives the call and its length is passed.
             let mut buf = [0 as c_char; 128];
             let name = unsafe {
-                assert_eq!(unlockpt(fd), 0, "unlockpt");
-                assert_eq!(ptsname_r(fd, buf.as_mut_ptr(), buf.len()), 0, "ptsname_r");
+                assert_eq!(libc::unlockpt(fd), 0, "unlockpt");
+                assert_eq!(
+                    libc::ptsname_r(fd, buf.as_mut_ptr(), buf.len()),
+                    0,
+                    "ptsname_r"
+                );
                 CStr::from_ptr(buf.as_ptr()).to_str().unwrap().to_owned()
             };
             let slave_path = PathBuf::from(name);

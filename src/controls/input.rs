@@ -58,13 +58,9 @@ pub fn terminal_usable() -> bool {
 /// foreground.
 #[cfg(unix)]
 fn in_background() -> bool {
-    unsafe extern "C" {
-        fn tcgetpgrp(fd: std::ffi::c_int) -> std::ffi::c_int;
-        fn getpgrp() -> std::ffi::c_int;
-    }
     // SAFETY: both calls only read the process and terminal state; an invalid descriptor or a
     // terminal that is not the controlling one makes tcgetpgrp return -1.
-    let (foreground, own) = unsafe { (tcgetpgrp(0), getpgrp()) };
+    let (foreground, own) = unsafe { (libc::tcgetpgrp(0), libc::getpgrp()) };
     foreground >= 0 && foreground != own
 }
 

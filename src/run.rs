@@ -16,7 +16,7 @@ use crate::integrate::guard::BlowUp;
 use crate::output::metrics_csv::MetricsCsv;
 use crate::presets::ScheduleEntry;
 use crate::simulation::{Simulation, StageTimers};
-use crate::viewer::channel::FrameSender;
+use crate::viewer::channel::{FrameSender, SendOutcome};
 use crate::viewer::frame::{Event, EventLevel, Frame, MetricsSample};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -250,7 +250,19 @@ pub fn run_with_controls(
                     metrics: pending_metrics.take(),
                     events: std::mem::take(&mut events),
                 };
-                tx.try_send(frame);
+                // A dropped frame loses its positions only: its events and metrics ride on the
+                // next frame, so the event log and the plots stay complete.
+                // The last frame waits for room instead.
+                if finished {
+                    tx.send_final(frame);
+                } else {
+                    let (carried_events, carried_metrics) =
+                        (frame.events.clone(), frame.metrics.clone());
+                    if tx.try_send(frame) == SendOutcome::Dropped {
+                        events = carried_events;
+                        pending_metrics = carried_metrics;
+                    }
+                }
                 frames_sent += 1;
                 while next_frame <= t + half_dt {
                     next_frame += frame_interval_s;
@@ -293,16 +305,18 @@ pub fn run_with_controls(
         }
         if let Err(b) = sim.step() {
             if let Some(tx) = cfg.frames.as_ref() {
-                tx.try_send(Frame {
+                // An events-only frame: the state may hold non-finite values by now.
+                events.push(Event {
+                    level: EventLevel::Warn,
+                    text: b.to_string(),
+                });
+                tx.send_final(Frame {
                     step: b.step,
                     time_s: b.time_s,
                     positions_m: Vec::new(),
                     cluster_of: Vec::new(),
-                    metrics: None,
-                    events: vec![Event {
-                        level: EventLevel::Warn,
-                        text: b.to_string(),
-                    }],
+                    metrics: pending_metrics.take(),
+                    events: std::mem::take(&mut events),
                 });
             }
             end = RunEnd::BlowUp(b);

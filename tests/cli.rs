@@ -1,6 +1,8 @@
 //! End-to-end runs of the binary: every shipped preset runs, bad input gives its exact message,
 //! exit code 2 and writes nothing, and the metrics CSV has the promised columns.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -213,6 +215,7 @@ fn bad_flags_and_paths_are_rejected_cleanly() {
 fn blow_up_is_reported_with_step_particle_and_quantity_and_exit_code_3() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("m.csv");
+    let rrd = dir.path().join("blow-up.rrd");
     // A time step 40x the contact limit lets a magnetically pulled pair overshoot into overlap.
     let o = run(&[
         "--preset",

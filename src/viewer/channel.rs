@@ -72,6 +72,13 @@ impl FrameSender {
         }
     }
 
+    /// Queues the last frame of a run, waiting for room if the logger is behind: at the end the
+    /// simulation has nothing left to do, and the final state and events must not be dropped.
+    /// Returns false when the logger is gone.
+    pub fn send_final(&self, frame: Frame) -> bool {
+        self.tx.send(frame).is_ok()
+    }
+
     /// Frames dropped so far because the channel was full.
     pub fn dropped(&self) -> u64 {
         self.dropped.get()

@@ -62,7 +62,8 @@ pub struct Frame {
     pub step: u64,
     /// Simulation time, s.
     pub time_s: f64,
-    /// Particle centres, m, wrapped into the box.
+    /// Particle centres, m, wrapped into the box. Empty for a frame that carries only events
+    /// and metrics (the guard's stop, whose state may not be finite).
     pub positions_m: Vec<[f32; 3]>,
     /// Contact-cluster label per particle: `None` for a singlet, otherwise an arbitrary cluster
     /// index that is only meaningful within this frame (the logger gives chains stable colours).

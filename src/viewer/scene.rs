@@ -12,7 +12,7 @@ use rerun::{
     components::{MediaType, Radius, TextLogLevel},
 };
 
-use super::chain_identity::{ChainId, ChainTracker, chain_color};
+use super::chain_identity::{ChainEvent, ChainId, ChainTracker, chain_color};
 use super::frame::{
     ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, RunInfo,
 };
@@ -133,12 +133,12 @@ impl Default for SceneLogger {
 }
 
 impl SceneLogger {
-    /// Logs one frame at the time the caller has set.
-    pub(crate) fn log_frame(
+    /// Logs positions and chain colours; returns the chain events of this frame.
+    fn log_particles(
         &mut self,
         rec: &RecordingStream,
         frame: &Frame,
-    ) -> RecordingStreamResult<()> {
+    ) -> RecordingStreamResult<Vec<ChainEvent>> {
         let positions: Vec<[f32; 3]> = frame
             .positions_m
             .iter()
@@ -161,6 +161,21 @@ impl SceneLogger {
         }
         rec.log(layout::CORES, &cores)?;
         rec.log(layout::SHELLS, &shells)?;
+        Ok(chain_events)
+    }
+
+    /// Logs one frame at the time the caller has set.
+    pub(crate) fn log_frame(
+        &mut self,
+        rec: &RecordingStream,
+        frame: &Frame,
+    ) -> RecordingStreamResult<()> {
+        // A frame without positions carries only events and metrics (e.g. the guard's stop).
+        let chain_events = if frame.positions_m.is_empty() {
+            Vec::new()
+        } else {
+            self.log_particles(rec, frame)?
+        };
 
         if let Some(sample) = &frame.metrics {
             for metric in METRICS {

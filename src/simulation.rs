@@ -172,13 +172,7 @@ impl Simulation {
         let t1 = Instant::now();
         self.nlist.update(&self.state.position_m, &self.bx);
         let t2 = Instant::now();
-        self.report = self.field.compute(
-            &self.state.position_m,
-            &self.bx,
-            &self.nlist,
-            &mut self.far_field,
-            &mut self.force_n,
-        );
+        self.compute_forces();
         let t3 = Instant::now();
         self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;
@@ -248,6 +242,10 @@ impl Simulation {
     pub fn refresh(&mut self) {
         self.nlist.rebuild(&self.state.position_m, &self.bx);
         self.far_field.invalidate();
+        self.compute_forces();
+    }
+    /// The force pass at the current positions (the far field is reused while it is fresh).
+    fn compute_forces(&mut self) {
         self.report = self.field.compute(
             &self.state.position_m,
             &self.bx,

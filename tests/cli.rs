@@ -220,7 +220,8 @@ fn blow_up_is_reported_with_step_particle_and_quantity_and_exit_code_3() {
     let o = run(&[
         "--preset",
         "tests/presets/two-touching.toml",
-        "--headless",
+        "--save",
+        rrd.to_str().unwrap(),
         "--set",
         "time_step_s=2e-7",
         "--set",
@@ -251,6 +252,11 @@ fn blow_up_is_reported_with_step_particle_and_quantity_and_exit_code_3() {
         !text.contains("NaN") && !text.to_lowercase().contains("inf"),
         "{text}"
     );
+    // The recording is finalised and its event log says where the run stopped.
+    let (ok, report) = common::rerun(&["rrd", "verify"], &rrd);
+    assert!(ok, "{report}");
+    let (_, printed) = common::rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &rrd);
+    assert!(printed.contains("numerical blow-up at step"), "{printed}");
 }
 
 #[test]

@@ -79,11 +79,21 @@ impl Guard {
             particle,
             what,
         };
+        // One sum tells whether anything is non-finite (NaN and infinities propagate; the
+        // magnitudes here cannot overflow); only then is the culprit looked for.
+        let sum: f64 = state
+            .position_m
+            .iter()
+            .chain(&state.velocity_m_per_s)
+            .chain(force_n)
+            .map(|v| v.element_sum())
+            .sum();
         let per_particle = state
             .position_m
             .iter()
             .zip(&state.velocity_m_per_s)
-            .zip(force_n);
+            .zip(force_n)
+            .take(if sum.is_finite() { 0 } else { usize::MAX });
         for (i, ((x, v), f)) in per_particle.enumerate() {
             let checks = [
                 ("position", *x, "m"),

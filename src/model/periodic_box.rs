@@ -33,15 +33,28 @@ impl PeriodicBox {
     #[inline(always)]
     pub fn wrap(&self, x: DVec3) -> (DVec3, [i32; 3]) {
         let l = self.length_m;
-        let shift = (x / l).floor();
-        let mut wrapped = x - l * shift;
-        // Round-off can leave a coordinate at exactly L; fold it back to 0.
+        let mut wrapped = x;
+        let mut shift = [0i32; 3];
         for k in 0..3 {
-            if wrapped[k] >= l {
-                wrapped[k] -= l;
-            }
+            let c = x[k];
+            // After a step a coordinate is at most one box length outside: two compares do;
+            // anything farther (set-up, tests) takes the general floor.
+            let (w, s) = if (0.0..l).contains(&c) {
+                (c, 0)
+            } else if (-l..0.0).contains(&c) {
+                (c + l, -1)
+            } else if (l..2.0 * l).contains(&c) {
+                (c - l, 1)
+            } else {
+                let n = (c / l).floor();
+                (c - l * n, n as i32)
+            };
+            // Round-off can leave a coordinate at exactly L; fold it back to 0.
+            let (w, s) = if w >= l { (w - l, s + 1) } else { (w, s) };
+            wrapped[k] = w;
+            shift[k] = s;
         }
-        (wrapped, [shift.x as i32, shift.y as i32, shift.z as i32])
+        (wrapped, shift)
     }
 
     /// Volume of the box, m^3.
@@ -65,6 +78,27 @@ mod tests {
         let b = PeriodicBox { length_m: 10.0 };
         let d = b.minimum_image(DVec3::new(9.0, -6.0, 4.0));
         assert_eq!(d, DVec3::new(-1.0, 4.0, 4.0));
+    }
+
+    #[test]
+    fn wrap_folds_every_range_into_the_box() {
+        let b = PeriodicBox { length_m: 10.0 };
+        for (x, w, img) in [
+            (3.0, 3.0, 0),
+            (-0.5, 9.5, -1),
+            (10.0, 0.0, 1),
+            (19.5, 9.5, 1),
+            (-23.0, 7.0, -3),
+            (35.0, 5.0, 3),
+        ] {
+            let (p, i) = b.wrap(DVec3::new(x, 0.0, 0.0));
+            assert!((p.x - w).abs() < 1e-12 && i[0] == img, "{x}: {p} {i:?}");
+            assert!((0.0..10.0).contains(&p.x));
+        }
+        // -1e-17 + 10 rounds to 10: it must fold to 0 with the image count kept consistent.
+        let (p, i) = b.wrap(DVec3::new(-1e-17, 0.0, 0.0));
+        assert!((0.0..10.0).contains(&p.x), "{p}");
+        assert!((p.x + i[0] as f64 * 10.0 - -1e-17).abs() < 1e-12);
     }
 
     #[test]

@@ -69,28 +69,37 @@ fn split_dipole_sum_equals_the_direct_sum_when_fresh() {
 
 #[test]
 fn held_far_field_stays_within_1e_3_of_the_full_sum() {
-    // Faithful 06-C05 dynamics with the far field recomputed every 200 steps: just before an
-    // update (199 steps stale) the force error must stay below 1e-3 of the rms force.
-    let params = Parameters {
-        n_particles: 500,
-        dipole_far_every_steps: 200,
-        ..Parameters::default()
-    };
-    let direct = Parameters {
-        dipole_far_every_steps: 1,
-        ..params.clone()
-    };
-    let mut sim = Simulation::new(params, None).unwrap();
-    let mut worst: f64 = 0.0;
-    for step in 1..=1200 {
-        sim.step().unwrap();
-        if step % 200 == 199 {
-            worst = worst.max(rms_rel(sim.forces_n(), &fresh_forces(&direct, &sim)));
+    // Faithful 06-C05 dynamics with the far field recomputed every n steps (the default 100, and
+    // 200): just before an update (n - 1 steps stale) the force error must stay below 1e-3 of the
+    // rms force (the faithful-mode bar of issue 4), and holding longer must not be better.
+    let mut worst_by_n = Vec::new();
+    for every in [100u32, 200] {
+        let params = Parameters {
+            n_particles: 500,
+            dipole_far_every_steps: every,
+            ..Parameters::default()
+        };
+        let direct = Parameters {
+            dipole_far_every_steps: 1,
+            ..params.clone()
+        };
+        let mut sim = Simulation::new(params, None).unwrap();
+        let mut worst: f64 = 0.0;
+        for step in 1..=1200 {
+            sim.step().unwrap();
+            if step % every as usize == every as usize - 1 {
+                worst = worst.max(rms_rel(sim.forces_n(), &fresh_forces(&direct, &sim)));
+            }
         }
+        eprintln!("far field held {every} steps: stale error {worst:e} of the rms force");
+        assert!(
+            worst < 1e-3,
+            "held {every} steps: stale far-field error {worst:e}"
+        );
+        assert!(worst > 0.0, "the comparison must see a stale far field");
+        worst_by_n.push(worst);
     }
-    eprintln!("stale far-field error {worst:e}");
-    assert!(worst < 1e-3, "stale far-field error {worst:e}");
-    assert!(worst > 0.0, "the comparison must see a stale far field");
+    assert!(worst_by_n[0] < worst_by_n[1], "{worst_by_n:?}");
 }
 
 #[test]

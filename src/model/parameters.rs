@@ -112,7 +112,7 @@ pub struct Parameters {
     /// Multiple time stepping of the dipole far field: the far part is recomputed every this many
     /// steps and held in between; the near part (smoothly switched off between
     /// `dipole_near_inner_dp` and `dipole_near_outer_dp`) every step. 1 = no splitting. Default
-    /// 100: the held far field then differs from the full minimum-image sum by about 1e-4 of the
+    /// 100: the held far field then differs from the full minimum-image sum by about 4e-5 of the
     /// rms force (tests/fast_paths.rs).
     pub dipole_far_every_steps: u32,
     /// Inner radius of the near/far switch, d_p. Default 3.

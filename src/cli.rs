@@ -80,13 +80,10 @@ pub enum Command {
 }
 
 impl Cli {
-    /// All `(option, key=value)` assignments, in the order they apply (--duration and --seed
-    /// first).
+    /// All `(option, key=value)` assignments, in the order they apply (--seed first; --duration
+    /// goes through [`crate::presets::apply_duration`]).
     pub fn assignments(&self) -> Vec<(&'static str, String)> {
         let mut out = Vec::new();
-        if let Some(d) = &self.duration {
-            out.push(("--duration", format!("duration_s={d}")));
-        }
         if let Some(s) = &self.seed {
             out.push(("--seed", format!("seed={s}")));
         }

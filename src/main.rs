@@ -181,6 +181,9 @@ fn main() -> ExitCode {
 
 fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
     let mut preset = presets::load(&cli.preset)?;
+    if let Some(d) = &cli.duration {
+        presets::apply_duration(&mut preset, d, "--duration")?;
+    }
     for (option, a) in cli.assignments() {
         presets::apply_assignment(&mut preset, &a, option)?;
     }

@@ -193,6 +193,19 @@ fn bad_flags_and_paths_are_rejected_cleanly() {
     for (args, expected) in cases {
         assert_rejected(args, expected, dir.path());
     }
+    // A short --duration shortens a longer sample interval instead of being refused.
+    let csv = dir.path().join("short.csv");
+    let o = run(&[
+        "--headless",
+        "-q",
+        "--duration",
+        "2e-9",
+        "--metrics",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&csv).unwrap().lines().count() >= 2);
+    std::fs::remove_file(&csv).unwrap();
     // An output directory that does not exist.
     let o = run(&[
         "--headless",

@@ -27,11 +27,7 @@ pub struct SaveCostArgs {
 /// Runs the comparison; returns the printed report.
 pub fn run(args: &SaveCostArgs) -> Result<String, InputError> {
     let mut preset = presets::load(&args.preset)?;
-    presets::apply_assignment(
-        &mut preset,
-        &format!("duration_s={}", args.duration),
-        "--duration",
-    )?;
+    presets::apply_duration(&mut preset, &args.duration.to_string(), "--duration")?;
     presets::apply_assignment(
         &mut preset,
         &format!("sample_interval_s={}", args.duration / 100.0),

@@ -179,7 +179,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         presets::apply_set(&mut preset, a)?;
     }
     if let Some(d) = args.duration {
-        presets::apply_assignment(&mut preset, &format!("duration_s={d}"), "--duration")?;
+        presets::apply_duration(&mut preset, &d.to_string(), "--duration")?;
     }
     if args.deterministic {
         presets::apply_set(&mut preset, "brownian_force=false")?;

@@ -240,6 +240,21 @@ pub fn apply_assignment(
     validate(preset, source)
 }
 
+/// Sets the run's duration from the option `source` (`--duration`, a benchmark's duration):
+/// like `duration_s=...`, but a sample interval longer than the new duration is shortened to it,
+/// so a short run still samples its end instead of being refused.
+pub fn apply_duration(preset: &mut Preset, duration: &str, source: &str) -> Result<(), InputError> {
+    let key = lookup("duration_s", source, "")?;
+    let value = match toml::from_str::<toml::Table>(&format!("v = {duration}")) {
+        Ok(t) => toml_value(&t["v"]),
+        Err(_) => Value::Text(duration.to_string()),
+    };
+    set_checked(&mut preset.params, key, value, source, "")?;
+    let p = &mut preset.params;
+    p.sample_interval_s = p.sample_interval_s.min(p.duration_s);
+    validate(preset, source)
+}
+
 fn lookup(k: &str, source: &str, prefix: &str) -> Result<&'static Key, InputError> {
     keys::find(k).ok_or_else(|| {
         let hint = keys::closest(k).map_or(String::new(), |c| format!("; did you mean '{c}'?"));

@@ -193,7 +193,9 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         .iter()
         .map(|s| configs::parse(s))
         .collect::<Result<_, _>>()?;
-    if !list.iter().any(|c| c.name == configs::REFERENCE) {
+    // The stochastic comparison needs the reference ensemble; the deterministic mode compares
+    // against its own finest step.
+    if !args.deterministic && !list.iter().any(|c| c.name == configs::REFERENCE) {
         list.insert(0, configs::parse(configs::REFERENCE)?);
     }
     let prepared: Vec<(Config, presets::Preset)> = list
@@ -229,11 +231,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         results.push((c.name.clone(), runs));
     }
     let n = preset.params.n_particles;
-    let reference_runs = &results
-        .iter()
-        .find(|(n, _)| n == configs::REFERENCE)
-        .expect("reference present")
-        .1;
+
     let mut report = String::new();
     let _ = writeln!(
         report,
@@ -242,16 +240,23 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         seeds.len(),
         checkpoints.len()
     );
-    let _ = writeln!(
-        report,
-        "reference: {} ({})",
-        configs::REFERENCE,
-        configs::NAMED[0].2
-    );
+    if !args.deterministic {
+        let _ = writeln!(
+            report,
+            "reference: {} ({})",
+            configs::REFERENCE,
+            configs::NAMED[0].2
+        );
+    }
     let mut rows = Vec::new();
     if args.deterministic {
         report.push_str(&deterministic_report(&results, &preset.params));
     } else {
+        let reference_runs = &results
+            .iter()
+            .find(|(n, _)| n == configs::REFERENCE)
+            .expect("reference present")
+            .1;
         let ref_stats = ensemble_stats(reference_runs);
         for (name, runs) in &results {
             rows.push(compare(name, runs, &ref_stats, n));

@@ -8,6 +8,23 @@ use crate::analysis::{Analysis, AnalysisCriteria, analyse};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::{FarFieldCache, ForceField, ForceReport};
 use crate::initial::{PlacementError, random_positions_dp};
+
+/// Why a simulation could not be set up (bad input: the binary exits with code 2).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    /// No non-overlapping arrangement was found.
+    #[error(transparent)]
+    Placement(#[from] PlacementError),
+    /// Nothing in the scene sets a time scale, so no step can be derived.
+    #[error(
+        "no automatic time step (it came out as {dt_s:e} s): with drag, contacts, the double layer, \
+         magnetism and the Brownian force all off or zero nothing sets a time scale; set time_step_s"
+    )]
+    NoTimeScale {
+        /// The step that came out.
+        dt_s: f64,
+    },
+}
 use crate::integrate::guard::{AfterStep, BlowUp, Guard};
 use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
@@ -55,7 +72,7 @@ pub struct Simulation {
 
 impl Simulation {
     /// Sets up a run: random arrangement from the seed, or `initial_dp` (centres in units of d_p).
-    pub fn new(params: Parameters, initial_dp: Option<&[DVec3]>) -> Result<Self, PlacementError> {
+    pub fn new(params: Parameters, initial_dp: Option<&[DVec3]>) -> Result<Self, SetupError> {
         let species = Species::from_parameters(&params);
         let bx = PeriodicBox::for_volume_fraction(
             params.n_particles,
@@ -105,6 +122,10 @@ impl Simulation {
             timers: StageTimers::default(),
         };
         sim.derive_from_parameters();
+        let dt = sim.dt_s();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SetupError::NoTimeScale { dt_s: dt });
+        }
         Ok(sim)
     }
 
@@ -115,10 +136,14 @@ impl Simulation {
         self.field = ForceField::new(p, &self.species);
         self.criteria = criteria_of(p, &self.species);
         self.scales = TimeScales::of(p, &self.species, &self.field);
+        let automatic = self.scales.default_dt_s(p, &self.field, &self.species);
         let dt_s = if p.time_step_s > 0.0 {
             p.time_step_s
+        } else if automatic.is_finite() || self.step == 0 {
+            automatic
         } else {
-            self.scales.default_dt_s(p, &self.field, &self.species)
+            // A change during the run that removes every time scale keeps the step in force.
+            self.integrator.dt_s()
         };
         self.integrator = Integrator::new(IntegratorInputs {
             kind: p.integrator,

@@ -154,3 +154,33 @@ fn split_and_direct_trajectories_agree_without_noise() {
         moved / d
     );
 }
+
+#[test]
+fn every_force_pass_obeys_newton_three() {
+    // The pair forces are accumulated with Newton's third law in every path (direct and split
+    // dipole sums, threaded parts, contact and EDL): the total force on the system is zero to
+    // round-off, on a state with contacts and double-layer neighbours.
+    for (far_every, threads, sigma) in [
+        (1u32, 1usize, 0.0),
+        (1, 2, 15e-3),
+        (100, 1, 15e-3),
+        (100, 3, 0.0),
+    ] {
+        let params = Parameters {
+            n_particles: 300,
+            dipole_far_every_steps: far_every,
+            threads,
+            surface_charge_c_per_m2: sigma,
+            ..Parameters::default()
+        };
+        let sim = chained_sim(params.clone());
+        let forces = fresh_forces(&params, &sim);
+        let total: DVec3 = forces.iter().copied().sum();
+        let scale: f64 = forces.iter().map(|f| f.length()).sum();
+        assert!(scale > 0.0);
+        assert!(
+            total.length() < 1e-12 * scale,
+            "far every {far_every}, {threads} threads, sigma {sigma}: {total}"
+        );
+    }
+}

@@ -168,6 +168,8 @@ pub fn run_with_controls(
     let mut last_sample_wall = start;
     let mut last_sample_step = 0u64;
     let mut contacts_at_change: Option<usize> = None;
+    // The guard's near-limit warning is logged once per run.
+    let mut guard_warned = false;
     let end;
     loop {
         let t = sim.time_s();
@@ -228,6 +230,13 @@ pub fn run_with_controls(
                         ),
                     });
                     contacts_at_change = (m.n_contacts > 0).then_some(m.n_contacts);
+                }
+                if !guard_warned && let Some(text) = sim.guard_warning() {
+                    events.push(Event {
+                        level: EventLevel::Warn,
+                        text: format!("t = {t:.4e} s: {text}"),
+                    });
+                    guard_warned = true;
                 }
                 pending_metrics = Some(metrics_sample(&m, sim.dt_s(), steps_per_s));
                 last_metrics = Some(m);

@@ -218,6 +218,11 @@ impl Simulation {
         checked
     }
 
+    /// A warning when the last force pass came within half of the guard's overlap limit.
+    pub fn guard_warning(&self) -> Option<String> {
+        self.guard.overlap_warning(&self.report)
+    }
+
     /// The paper's metrics and the chain labels of the current configuration (timed).
     pub fn analyse(&mut self) -> Analysis {
         let t0 = Instant::now();

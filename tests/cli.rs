@@ -270,6 +270,28 @@ fn blow_up_is_reported_with_step_particle_and_quantity_and_exit_code_3() {
     assert!(ok, "{report}");
     let (_, printed) = common::rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &rrd);
     assert!(printed.contains("numerical blow-up at step"), "{printed}");
+
+    // Half the step: the overlap first crosses half the guard's limit, which is a warning in the
+    // event log, before the run stops.
+    let rrd = dir.path().join("warned.rrd");
+    let o = run(&[
+        "--preset",
+        "tests/presets/two-touching.toml",
+        "--save",
+        rrd.to_str().unwrap(),
+        "--set",
+        "time_step_s=1e-7",
+        "--set",
+        "integrator=euler",
+        "--set",
+        "duration_s=2e-5",
+        "--set",
+        "sample_interval_s=1e-7",
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let (_, printed) = common::rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &rrd);
+    assert!(printed.contains("guard: Hertz overlap"), "{printed}");
 }
 
 #[test]

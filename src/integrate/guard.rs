@@ -63,6 +63,20 @@ pub struct AfterStep<'a> {
 }
 
 impl Guard {
+    /// A warning when the largest Hertz overlap seen is above half the guard's limit: the run
+    /// goes on, but the step is closer to the stability limit than the automatic one intends.
+    pub fn overlap_warning(&self, report: &ForceReport) -> Option<String> {
+        (report.max_overlap_m > 0.5 * self.max_overlap_m).then(|| {
+            format!(
+                "guard: Hertz overlap {:.4} R at particle {} is above half the limit {:.4} R \
+                 (a smaller time_step_s keeps contacts resolved)",
+                report.max_overlap_m / self.radius_m,
+                report.max_overlap_particle,
+                self.max_overlap_m / self.radius_m
+            )
+        })
+    }
+
     /// Checks the state after a step.
     pub fn check(&self, after: &AfterStep<'_>, bx: &PeriodicBox) -> Result<(), BlowUp> {
         let AfterStep {
@@ -135,5 +149,32 @@ impl Guard {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn guard() -> Guard {
+        Guard {
+            max_overlap_m: 0.05,
+            max_step_m: 0.01,
+            radius_m: 1.0,
+        }
+    }
+
+    #[test]
+    fn overlap_warning_starts_at_half_the_limit() {
+        let at = |overlap| ForceReport {
+            max_overlap_m: overlap,
+            max_overlap_particle: 7,
+        };
+        assert_eq!(guard().overlap_warning(&at(0.024)), None);
+        let w = guard().overlap_warning(&at(0.03)).unwrap();
+        assert!(
+            w.contains("0.0300 R") && w.contains("particle 7") && w.contains("0.0500 R"),
+            "{w}"
+        );
     }
 }

@@ -229,23 +229,14 @@ fn blow_up_is_reported_with_step_particle_and_quantity_and_exit_code_3() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("m.csv");
     let rrd = dir.path().join("blow-up.rrd");
-    // A time step 40x the contact limit lets a magnetically pulled pair overshoot into overlap.
-    let o = run(&[
-        "--preset",
-        "tests/presets/two-touching.toml",
+    let mut args = common::BLOW_UP_SCENE.to_vec();
+    args.extend([
         "--save",
         rrd.to_str().unwrap(),
-        "--set",
-        "time_step_s=2e-7",
-        "--set",
-        "integrator=euler",
-        "--set",
-        "duration_s=1e-4",
-        "--set",
-        "sample_interval_s=2e-7",
         "--metrics",
         csv.to_str().unwrap(),
     ]);
+    let o = run(&args);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     let err = stderr(&o);
     let line = err

@@ -214,6 +214,26 @@ fn in_contact(h: &[String], r: &[String]) -> bool {
     cell(h, r, "n_contacts") == "1" && number(h, r, "min_surface_gap_m") < 0.0
 }
 
+/// A temporary directory with the metrics CSV and recording paths of a run.
+fn recording_paths() -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let metrics = dir.path().join("m.csv");
+    let rec = dir.path().join("run.rrd");
+    (dir, metrics, rec)
+}
+
+/// The two-particle scene, recorded to `rec` with its metrics in `metrics`.
+fn start_recorded_pair(metrics: &Path, rec: &Path) -> Run {
+    Run::start(&[
+        "--preset",
+        PAIR,
+        "--save",
+        rec.to_str().unwrap(),
+        "--metrics",
+        metrics.to_str().unwrap(),
+    ])
+}
+
 #[test]
 fn pause_stops_the_steps_and_resume_goes_on() {
     let dir = tempfile::tempdir().unwrap();
@@ -278,17 +298,8 @@ fn pause_stops_the_steps_and_resume_goes_on() {
 
 #[test]
 fn edl_on_opens_the_contact_and_the_recording_shows_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let metrics = dir.path().join("m.csv");
-    let rec = dir.path().join("run.rrd");
-    let mut run = Run::start(&[
-        "--preset",
-        PAIR,
-        "--save",
-        rec.to_str().unwrap(),
-        "--metrics",
-        metrics.to_str().unwrap(),
-    ]);
+    let (_dir, metrics, rec) = recording_paths();
+    let mut run = start_recorded_pair(&metrics, &rec);
     wait_for_row(&mut run, &metrics, "the pair in contact", in_contact);
 
     run.keys(b"e");
@@ -335,17 +346,8 @@ fn edl_on_opens_the_contact_and_the_recording_shows_it() {
 
 #[test]
 fn refused_values_leave_the_run_going_and_the_csv_follows_every_change() {
-    let dir = tempfile::tempdir().unwrap();
-    let metrics = dir.path().join("m.csv");
-    let rec = dir.path().join("run.rrd");
-    let mut run = Run::start(&[
-        "--preset",
-        PAIR,
-        "--save",
-        rec.to_str().unwrap(),
-        "--metrics",
-        metrics.to_str().unwrap(),
-    ]);
+    let (_dir, metrics, rec) = recording_paths();
+    let mut run = start_recorded_pair(&metrics, &rec);
     run.wait_for("controls: keys:");
 
     run.keys(b"s2000\n");
@@ -419,17 +421,8 @@ fn refused_values_leave_the_run_going_and_the_csv_follows_every_change() {
 
 #[test]
 fn a_snapshot_writes_a_loadable_checkpoint_and_a_static_entity() {
-    let dir = tempfile::tempdir().unwrap();
-    let metrics = dir.path().join("m.csv");
-    let rec = dir.path().join("run.rrd");
-    let mut run = Run::start(&[
-        "--preset",
-        PAIR,
-        "--save",
-        rec.to_str().unwrap(),
-        "--metrics",
-        metrics.to_str().unwrap(),
-    ]);
+    let (dir, metrics, rec) = recording_paths();
+    let mut run = start_recorded_pair(&metrics, &rec);
     wait_for_row(&mut run, &metrics, "the pair in contact", in_contact);
 
     run.keys(b"c");
@@ -727,19 +720,9 @@ mod terminal {
 
         // A numerical blow-up (the case of tests/cli.rs): exit code 3, terminal restored.
         let pty = Pty::open();
-        let mut child = pty.spawn(&[
-            "--preset",
-            "tests/presets/two-touching.toml",
-            "--headless",
-            "--set",
-            "time_step_s=2e-7",
-            "--set",
-            "integrator=euler",
-            "--set",
-            "duration_s=1e-4",
-            "--set",
-            "sample_interval_s=2e-7",
-        ]);
+        let mut args = common::BLOW_UP_SCENE.to_vec();
+        args.push("--headless");
+        let mut child = pty.spawn(&args);
         assert_eq!(wait(&mut child), Some(3), "{}", pty.output());
         assert!(pty.is_cooked(), "restored after a blow-up");
         pty.wait_for("error: numerical blow-up");

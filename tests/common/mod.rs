@@ -45,3 +45,18 @@ pub fn rerun(args: &[&str], file: &Path) -> (bool, String) {
     );
     (output.status.success(), text)
 }
+
+/// A head-to-tail pair run at 40x its contact step with explicit Euler: the magnetic pull
+/// overshoots into a deep overlap and the stability guard stops the run (exit code 3).
+pub const BLOW_UP_SCENE: &[&str] = &[
+    "--preset",
+    "tests/presets/two-touching.toml",
+    "--set",
+    "time_step_s=2e-7",
+    "--set",
+    "integrator=euler",
+    "--set",
+    "duration_s=1e-4",
+    "--set",
+    "sample_interval_s=2e-7",
+];

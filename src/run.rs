@@ -106,14 +106,22 @@ impl RunSummary {
         } else {
             "accurate: full dipole sum every step".to_string()
         };
+        let step = if let Some(hs) = sim.hard_sphere_step() {
+            format!(
+                "adaptive dt, mean {:.3e} s, {:.1} load sweeps per step",
+                self.sim_time_s / self.steps.max(1) as f64,
+                hs.total_sweeps as f64 / hs.total_steps.max(1) as f64
+            )
+        } else {
+            format!("dt = {:.3e} s", sim.dt_s())
+        };
         format!(
-            "{end}: {} steps, t = {:.4e} s, dt = {:.3e} s ({}), {} neighbour builds\n\
+            "{end}: {} steps, t = {:.4e} s, {step} ({}), {} neighbour builds\n\
              configuration: {configuration}\n\
              wall {:.2} s, {:.0} steps/s; stages: {}, {}, {}, {}\n\
              metrics rows: {}; frames: {} sent, {} dropped",
             self.steps,
             self.sim_time_s,
-            sim.dt_s(),
             sim.params().integrator.name(),
             sim.neighbours().builds(),
             total,
@@ -173,7 +181,12 @@ pub fn run_with_controls(
     let end;
     loop {
         let t = sim.time_s();
-        let half_dt = 0.5 * sim.dt_s();
+        // Fixed steps reach a due time within half a step; adaptive steps land on it.
+        let half_dt = if sim.hard_sphere_step().is_some() {
+            1e-9 * sim.dt_s()
+        } else {
+            0.5 * sim.dt_s()
+        };
         while let Some(entry) = schedule.next_if(|e| e.time_s <= t + half_dt) {
             let sigma_before = sim.params().surface_charge_c_per_m2;
             let dt_before = sim.dt_s();
@@ -312,6 +325,15 @@ pub fn run_with_controls(
             end = RunEnd::Signal(signal);
             break;
         }
+        // An adaptive step ends on the next sample, frame, schedule entry or the end.
+        let mut horizon = next_sample.min(duration);
+        if cfg.frames.is_some() {
+            horizon = horizon.min(next_frame);
+        }
+        if let Some(entry) = schedule.peek() {
+            horizon = horizon.min(entry.time_s);
+        }
+        sim.set_horizon_s(horizon);
         if let Err(b) = sim.step() {
             if let Some(tx) = cfg.frames.as_ref() {
                 // An events-only frame: the state may hold non-finite values by now.

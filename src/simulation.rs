@@ -4,7 +4,10 @@
 //! integrator second half -> stability guard. The analysis runs only when asked for (on its
 //! cadence). Stage times are accumulated in [`StageTimers`].
 
-use crate::analysis::{Analysis, AnalysisCriteria, analyse};
+use crate::analysis::thermal_bond::ThermalBond;
+use crate::analysis::{
+    Analysis, AnalysisCriteria, BondSeparations, analyse, analyse_with_bonds, bond_key,
+};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::{FarFieldCache, ForceField, ForceReport};
 use crate::initial::{PlacementError, random_positions_dp};
@@ -26,11 +29,14 @@ pub enum SetupError {
     },
 }
 use crate::integrate::guard::{AfterStep, BlowUp, Guard};
+use crate::integrate::hard_sphere::{Bond, HardSphere, HardSphereSettings, HardSphereStats};
 use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
-use crate::model::{Parameters, Particles, PeriodicBox, Species};
+use crate::model::{IntegratorKind, Parameters, Particles, PeriodicBox, Species};
 use crate::neighbours::NeighbourList;
 use glam::DVec3;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use std::time::{Duration, Instant};
 
 /// Wall time spent in each stage of the step.
@@ -64,6 +70,12 @@ pub struct Simulation {
     previous_m: Vec<DVec3>,
     noise: NoiseSource,
     report: ForceReport,
+    /// The hard-sphere stepper and its bond statistics (hard-sphere integrator only).
+    hard_sphere: Option<(HardSphere, ThermalBond)>,
+    /// Draws of the bonds' Hertz states (a stream of its own, so sampling never alters the run).
+    bond_rng: Xoshiro256PlusPlus,
+    /// Steps of an adaptive integrator end no later than this time, s.
+    horizon_s: f64,
     step: u64,
     time_s: f64,
     /// Stage timers since the start.
@@ -91,6 +103,7 @@ impl Simulation {
         let state = Particles::at_rest(position_m);
         let n = state.len();
         let field = ForceField::new(&params, &species);
+        let bond_seed = params.seed ^ 0xB04D_5EED;
         let mut sim = Self {
             scales: TimeScales::of(&params, &species, &field),
             criteria: criteria_of(&params, &species),
@@ -117,6 +130,9 @@ impl Simulation {
             far_field: FarFieldCache::default(),
             previous_m: vec![DVec3::ZERO; n],
             report: ForceReport::default(),
+            hard_sphere: None,
+            bond_rng: Xoshiro256PlusPlus::seed_from_u64(bond_seed),
+            horizon_s: f64::INFINITY,
             step: 0,
             time_s: 0.0,
             timers: StageTimers::default(),
@@ -171,6 +187,29 @@ impl Simulation {
             .short_range_m()
             .max(self.criteria.required_cutoff_m());
         self.nlist = NeighbourList::new(cutoff, skin_m);
+        self.hard_sphere = (p.integrator == IntegratorKind::HardSphere).then(|| {
+            let d = 2.0 * self.species.radius_m;
+            let max_drift_m = p.hard_sphere_max_drift_dp * p.particle_diameter_m;
+            let kt = if p.brownian_on() {
+                p.thermal_energy_j()
+            } else {
+                0.0
+            };
+            let noise_std = (2.0 * kt * dt_s / self.species.friction_kg_per_s).sqrt();
+            let settings = HardSphereSettings {
+                contact_distance_m: d,
+                friction_kg_per_s: self.species.friction_kg_per_s,
+                thermal_energy_j: kt,
+                max_drift_m,
+                max_step_s: dt_s,
+                // Every pair the drift and a 4-sigma Brownian step could close, within the list.
+                reach_m: (3.0 * max_drift_m + 8.0 * noise_std).min(cutoff - d),
+                load_tolerance_n: 1e-6 * self.field.pair.head_to_tail_contact_force_n().max(1e-30),
+                max_sweeps: 5000,
+            };
+            let bond = ThermalBond::new(self.field.pair.hertz_prefactor, kt);
+            (HardSphere::new(settings), bond)
+        });
         self.refresh();
     }
 
@@ -181,12 +220,47 @@ impl Simulation {
         self.derive_from_parameters();
     }
 
+    /// Steps of the adaptive (hard-sphere) integrator end no later than `time_s` (a sample, a
+    /// frame, a schedule entry or the end of the run); other integrators ignore it.
+    pub fn set_horizon_s(&mut self, time_s: f64) {
+        self.horizon_s = time_s;
+    }
+
+    /// What the last hard-sphere step did (None for other integrators).
+    pub fn hard_sphere_step(&self) -> Option<HardSphereStats> {
+        self.hard_sphere.as_ref().map(|(h, _)| h.last_step())
+    }
+
+    /// The hard-sphere bonds at the current positions with their static loads (empty for other
+    /// integrators).
+    pub fn hard_sphere_bonds(&mut self) -> Vec<Bond> {
+        match &mut self.hard_sphere {
+            Some((hs, _)) => hs.bonds(&self.state.position_m, &self.force_n, &self.bx),
+            None => Vec::new(),
+        }
+    }
+
     /// Advances one step.
     pub fn step(&mut self) -> Result<(), BlowUp> {
         let t0 = Instant::now();
         self.previous_m.copy_from_slice(&self.state.position_m);
-        self.integrator
-            .before_forces(&mut self.state, &self.force_n, &mut self.noise);
+        let mut dt_s = self.integrator.dt_s();
+        if let Some((hs, _)) = &mut self.hard_sphere {
+            let left = self.horizon_s - self.time_s;
+            let horizon = if left > 0.0 { left } else { f64::INFINITY };
+            let stats = hs.advance(
+                &mut self.state.position_m,
+                &self.force_n,
+                &self.bx,
+                self.nlist.pairs(),
+                &mut self.noise,
+                horizon,
+            );
+            dt_s = stats.dt_s;
+        } else {
+            self.integrator
+                .before_forces(&mut self.state, &self.force_n, &mut self.noise);
+        }
         for (x, img) in self.state.position_m.iter_mut().zip(&mut self.state.image) {
             let (w, shift) = self.bx.wrap(*x);
             *x = w;
@@ -201,7 +275,12 @@ impl Simulation {
         let t3 = Instant::now();
         self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;
-        self.time_s += self.integrator.dt_s();
+        // Landing exactly on the horizon keeps samples on their times.
+        self.time_s = if (self.horizon_s - self.time_s - dt_s).abs() <= 1e-9 * dt_s {
+            self.horizon_s
+        } else {
+            self.time_s + dt_s
+        };
         let after = AfterStep {
             step: self.step,
             time_s: self.time_s,
@@ -226,12 +305,31 @@ impl Simulation {
     /// The paper's metrics and the chain labels of the current configuration (timed).
     pub fn analyse(&mut self) -> Analysis {
         let t0 = Instant::now();
-        let a = analyse(
-            &self.state.position_m,
-            &self.bx,
-            &self.nlist,
-            &self.criteria,
-        );
+        let a = match &mut self.hard_sphere {
+            None => analyse(
+                &self.state.position_m,
+                &self.bx,
+                &self.nlist,
+                &self.criteria,
+            ),
+            Some((hs, bond)) => {
+                let bl = hs.bonds(&self.state.position_m, &self.force_n, &self.bx);
+                let separations: BondSeparations = bl
+                    .into_iter()
+                    .map(|b| {
+                        let s = bond.sample_separation_m(b.load_n, &mut self.bond_rng);
+                        (bond_key(b.i, b.j), s)
+                    })
+                    .collect();
+                analyse_with_bonds(
+                    &self.state.position_m,
+                    &self.bx,
+                    &self.nlist,
+                    &self.criteria,
+                    &separations,
+                )
+            }
+        };
         self.timers.analysis += t0.elapsed();
         a
     }
@@ -298,7 +396,10 @@ impl Simulation {
     }
     /// Current time step, s.
     pub fn dt_s(&self) -> f64 {
-        self.integrator.dt_s()
+        match &self.hard_sphere {
+            Some((hs, _)) if self.step > 0 => hs.last_step().dt_s,
+            _ => self.integrator.dt_s(),
+        }
     }
     /// Analysis criteria.
     pub fn criteria(&self) -> &AnalysisCriteria {

@@ -4,24 +4,12 @@
 //! Boltzmann weight of U(delta) = -F delta + (8/15) E* sqrt(R*) delta^(5/2) for an overlap
 //! delta > 0 and U(h) = F h for a gap h > 0, with F the head-to-tail pull at contact.
 
+mod common;
+
+use common::boltzmann::overlap_probability;
 use coreshell_view::model::{IntegratorKind, PairConstants, Parameters, Species};
 use coreshell_view::simulation::Simulation;
 use glam::DVec3;
-
-/// Boltzmann probability that the pair is overlapped.
-fn overlap_probability(f: f64, hertz_prefactor: f64, kt: f64) -> f64 {
-    // Overlap side: integrate exp(-U/kT) on a fine grid out to where it is negligible.
-    let delta_eq = (f / hertz_prefactor).powf(2.0 / 3.0);
-    let upper = 20.0 * (delta_eq + kt / f);
-    let n = 200_000;
-    let h = upper / n as f64;
-    let u = |d: f64| -f * d + 0.4 * hertz_prefactor * d * d * d.sqrt();
-    let overlap: f64 = (0..n)
-        .map(|k| (-(u((k as f64 + 0.5) * h)) / kt).exp() * h)
-        .sum();
-    let gap = kt / f; // integral of exp(-F h / kT) over h > 0
-    overlap / (overlap + gap)
-}
 
 fn sampled_overlap_fraction(dp_um: f64, dc_um: f64) -> (f64, f64, f64) {
     let params = Parameters {

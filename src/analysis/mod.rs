@@ -10,9 +10,15 @@
 //! * aligned chains (the paper's future work): the same graph with a bond wherever the surface
 //!   gap is below a threshold and the bond is within an angle of the field, touching or not.
 //!
+//! Dynamics with hard-sphere contacts pass their bonds with sampled Hertz separations
+//! ([`analyse_with_bonds`], [`thermal_bond`]): a bond is a contact when its sampled separation is
+//! an overlap, the minimum surface distance includes the sampled separations, and other pairs
+//! are never closer than touching.
+//!
 //! Nothing here mutates the state; the analysis runs only on its sampling cadence.
 
 pub mod clusters;
+pub mod thermal_bond;
 
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
@@ -84,7 +90,43 @@ pub fn analyse(
     criteria: &AnalysisCriteria,
 ) -> Analysis {
     debug_assert!(nlist.cutoff_m() >= criteria.required_cutoff_m() * (1.0 - 1e-12));
-    analyse_pairs(position_m, bx, nlist.pairs(), nlist.cutoff_m(), criteria)
+    analyse_pairs(
+        position_m,
+        bx,
+        nlist.pairs(),
+        nlist.cutoff_m(),
+        criteria,
+        None,
+    )
+}
+
+/// Signed surface separations of hard-sphere bonds (gap > 0, minus the overlap < 0), m, keyed by
+/// [`bond_key`].
+pub type BondSeparations = std::collections::HashMap<u64, f64>;
+
+/// The key of pair `i < j` in [`BondSeparations`].
+pub fn bond_key(i: u32, j: u32) -> u64 {
+    (u64::from(i) << 32) | u64::from(j)
+}
+
+/// [`analyse`] for hard-sphere dynamics: the listed bonds take their separation from
+/// `bonds` instead of the geometry (which holds them exactly at contact).
+pub fn analyse_with_bonds(
+    position_m: &[DVec3],
+    bx: &PeriodicBox,
+    nlist: &NeighbourList,
+    criteria: &AnalysisCriteria,
+    bonds: &BondSeparations,
+) -> Analysis {
+    debug_assert!(nlist.cutoff_m() >= criteria.required_cutoff_m() * (1.0 - 1e-12));
+    analyse_pairs(
+        position_m,
+        bx,
+        nlist.pairs(),
+        nlist.cutoff_m(),
+        criteria,
+        Some(bonds),
+    )
 }
 
 /// Analyses a configuration by testing every pair: the oracle for [`analyse`].
@@ -95,7 +137,7 @@ pub fn analyse_brute_force(
 ) -> Analysis {
     let cutoff = criteria.required_cutoff_m();
     let pairs = brute_force_pairs(position_m, bx, cutoff);
-    analyse_pairs(position_m, bx, &pairs, cutoff, criteria)
+    analyse_pairs(position_m, bx, &pairs, cutoff, criteria, None)
 }
 
 fn analyse_pairs(
@@ -104,6 +146,7 @@ fn analyse_pairs(
     pairs: &[[u32; 2]],
     complete_within_m: f64,
     criteria: &AnalysisCriteria,
+    bonds: Option<&BondSeparations>,
 ) -> Analysis {
     let n = position_m.len();
     let d = 2.0 * criteria.radius_m;
@@ -118,7 +161,16 @@ fn analyse_pairs(
             bx.length_m,
         );
         let r = r_vec.length();
-        let gap = r - d;
+        let geometric_gap = r - d;
+        let gap = match bonds {
+            None => geometric_gap,
+            // Hard spheres touch at most: what overlap the projection leaves is round-off of
+            // the solver, not a contact.
+            Some(b) => b
+                .get(&bond_key(i, j))
+                .copied()
+                .unwrap_or(geometric_gap.max(0.0)),
+        };
         min_gap = min_gap.min(gap);
         if gap < 0.0 {
             contacts.bond(i as usize, j as usize);

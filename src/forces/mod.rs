@@ -14,7 +14,7 @@ pub mod edl;
 pub mod magnetic;
 pub mod pair_sum;
 
-use crate::model::{PairConstants, Parameters, PeriodicBox, Species};
+use crate::model::{IntegratorKind, PairConstants, Parameters, PeriodicBox, Species};
 use crate::neighbours::NeighbourList;
 use dipole_split::Switch;
 use glam::DVec3;
@@ -83,7 +83,8 @@ impl ForceField {
     pub fn new(p: &Parameters, s: &Species) -> Self {
         Self {
             pair: PairConstants::new(p, s),
-            contact: p.contact_force,
+            // The hard-sphere integrator replaces the Hertz force by its contact loads.
+            contact: p.contact_force && p.integrator != IntegratorKind::HardSphere,
             edl: p.edl_on(),
             magnetic: p.magnetic_on() && s.moment_a_m2 > 0.0,
             threads: p.resolved_threads(),

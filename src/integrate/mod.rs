@@ -12,8 +12,12 @@
 //!   Ornstein-Uhlenbeck step `v = c1 v + sqrt((1 - c1^2) kT/m) xi` with `c1 = exp(-gamma dt/m)`,
 //!   half drift, forces, half kick. Drag is integrated exactly (no `2 tau_p` limit).
 //! * `overdamped`: Euler-Maruyama Brownian dynamics, `x += dt F/gamma + sqrt(2 kT dt/gamma) xi`.
+//! * `hard-sphere`: Euler-Maruyama with hard-sphere contact loads and an adaptive step, in
+//!   [`hard_sphere`] (the simulation calls it directly).
 
+pub mod contact_loads;
 pub mod guard;
+pub mod hard_sphere;
 pub mod timestep;
 
 use crate::forces::brownian::{NoiseSource, force_std_n};
@@ -127,6 +131,8 @@ impl Integrator {
                     v[i] = dx / dt;
                 }
             }
+            // Its step needs the contact pairs and picks its own length: `hard_sphere`.
+            IntegratorKind::HardSphere => {}
         }
     }
 

@@ -12,9 +12,11 @@
 //!   `gamma / k`; default f_od = 0.1), never more than the step that drifts a particle 1 % of
 //!   its diameter under the head-to-tail contact force, and never more than the step whose
 //!   Brownian displacement per component is a tenth of the stability guard's per-step limit.
+//! * Hard-sphere: the Brownian limit above (or `hard_sphere_max_step_s`, or the sample interval)
+//!   is the largest step; the stepper shortens each step to its drift limit.
 
 use crate::forces::{ForceField, contact, edl};
-use crate::model::{Parameters, Species, parameters::ZETA3};
+use crate::model::{IntegratorKind, Parameters, Species, parameters::ZETA3};
 
 /// The time scales of a case, s (and the stiffness behind them).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -110,6 +112,17 @@ impl TimeScales {
             } else {
                 f64::INFINITY
             };
+            if p.integrator == IntegratorKind::HardSphere {
+                // The largest adaptive step: no contact stiffness, no drift bound (the stepper
+                // limits the drift itself).
+                let cap = if p.hard_sphere_max_step_s > 0.0 {
+                    p.hard_sphere_max_step_s
+                } else {
+                    f64::INFINITY
+                };
+                let by_sample = p.sample_interval_s;
+                return by_noise.min(cap).min(by_sample);
+            }
             let by_drift = by_drift.min(by_noise);
             by_stiffness.min(by_drift)
         }

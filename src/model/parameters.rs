@@ -28,11 +28,20 @@ pub enum IntegratorKind {
     Langevin,
     /// Overdamped Brownian dynamics, Euler-Maruyama: dx = F/gamma dt + sqrt(2 kT dt / gamma) xi.
     Overdamped,
+    /// Overdamped Brownian dynamics with hard-sphere contacts (a load solve instead of the Hertz
+    /// force) and an adaptive step; bonds get their Hertz state from the Boltzmann weight of
+    /// their load. The fast path for scenes without a double layer (`integrate::hard_sphere`).
+    HardSphere,
 }
 
 impl IntegratorKind {
     /// All integrators, in the order shown to users.
-    pub const ALL: [IntegratorKind; 3] = [Self::Euler, Self::Langevin, Self::Overdamped];
+    pub const ALL: [IntegratorKind; 4] = [
+        Self::Euler,
+        Self::Langevin,
+        Self::Overdamped,
+        Self::HardSphere,
+    ];
 
     /// The name used in presets and on the command line.
     pub fn name(self) -> &'static str {
@@ -40,6 +49,7 @@ impl IntegratorKind {
             Self::Euler => "euler",
             Self::Langevin => "langevin",
             Self::Overdamped => "overdamped",
+            Self::HardSphere => "hard-sphere",
         }
     }
 
@@ -50,7 +60,7 @@ impl IntegratorKind {
 
     /// True for the schemes that carry velocities (inertia).
     pub fn is_inertial(self) -> bool {
-        !matches!(self, Self::Overdamped)
+        !matches!(self, Self::Overdamped | Self::HardSphere)
     }
 }
 
@@ -133,6 +143,12 @@ pub struct Parameters {
     /// Fraction of the overdamped stability limit gamma/k used by the automatic overdamped step.
     /// Default 0.1.
     pub dt_fraction_of_overdamped_limit: f64,
+    /// Hard-sphere integrator: largest drift of a particle in one adaptive step, in particle
+    /// diameters. Default 0.01.
+    pub hard_sphere_max_drift_dp: f64,
+    /// Hard-sphere integrator: largest step, s; 0 uses the Brownian limit (the step whose
+    /// Brownian displacement per component is a tenth of the guard's per-step limit). Default 0.
+    pub hard_sphere_max_step_s: f64,
 
     // --- run ---
     /// Simulated time, s. Default 1e-5.
@@ -197,6 +213,8 @@ impl Default for Parameters {
             dt_fraction_of_contact_period: 0.05,
             dt_fraction_of_momentum_time: 0.1,
             dt_fraction_of_overdamped_limit: 0.1,
+            hard_sphere_max_drift_dp: 0.01,
+            hard_sphere_max_step_s: 0.0,
             duration_s: 1e-5,
             sample_interval_s: 1e-6,
             seed: 1,

@@ -420,7 +420,7 @@ pub static KEYS: &[Key] = &[
         name: "integrator",
         unit: "",
         help: "time integrator",
-        kind: Kind::Choice(&["euler", "langevin", "overdamped"]),
+        kind: Kind::Choice(&["euler", "langevin", "overdamped", "hard-sphere"]),
         schedulable: false,
         get: |p| Value::Text(p.integrator.name().to_string()),
         set: |p, v| {
@@ -467,6 +467,24 @@ pub static KEYS: &[Key] = &[
         positive(1.0),
         false,
         dt_fraction_of_overdamped_limit,
+        1.0
+    ),
+    real_key!(
+        "hard_sphere_max_drift_dp",
+        "",
+        "hard-sphere integrator: largest drift in one step, particle diameters",
+        positive(0.1),
+        false,
+        hard_sphere_max_drift_dp,
+        1.0
+    ),
+    real_key!(
+        "hard_sphere_max_step_s",
+        "s",
+        "hard-sphere integrator: largest step (0: the Brownian limit)",
+        non_negative(1.0),
+        false,
+        hard_sphere_max_step_s,
         1.0
     ),
     real_key!(

@@ -421,6 +421,22 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
                 .into(),
         );
     }
+    if q.integrator == IntegratorKind::HardSphere {
+        if !q.drag_force {
+            return err(
+                "key 'integrator' = \"hard-sphere\": needs drag_force = true (the mobility is 1/gamma)"
+                    .into(),
+            );
+        }
+        if q.edl_on() {
+            return err(format!(
+                "key 'integrator' = \"hard-sphere\": the double layer is on (surface_charge_mC_per_m2 = {}); \
+                 hard spheres cannot resolve its {} nm range: set the charge to 0 or use langevin",
+                q.surface_charge_c_per_m2 * 1e3,
+                q.debye_length_m * 1e9
+            ));
+        }
+    }
     if q.sample_interval_s > q.duration_s {
         return err(format!(
             "key 'sample_interval_s' = {}: must not exceed duration_s = {}",

@@ -1,5 +1,8 @@
-//! Helpers shared by the integration tests that check recordings with the real Rerun CLI.
+//! Helpers shared by the integration tests: the real Rerun CLI for recordings, and the
+//! Boltzmann oracle of a loaded bond ([`boltzmann`]).
 #![allow(dead_code)]
+
+pub mod boltzmann;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

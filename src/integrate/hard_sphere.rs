@@ -1,0 +1,375 @@
+//! Overdamped Brownian dynamics with hard-sphere contacts and an adaptive step: the fast path
+//! for scenes without a double layer (notes/physics.md §2.2 (iii) and §2.3.2-3).
+//!
+//! A particle moves with its Stokes mobility `1/gamma` under the position-dependent forces (the
+//! dipoles; the Hertz force is replaced by the contact constraint) plus the contact forces
+//! `lambda_b >= 0` of the pairs `b` that touch or could touch within the step:
+//!
+//! ```text
+//! v_i = (F_i + sum_b lambda_b s_ib n_b) / gamma,     x_i += v_i dt + sqrt(2 kT dt / gamma) xi_i
+//! ```
+//!
+//! The contact forces solve the complementarity problem of speculative contacts: for each pair
+//! with surface gap `g_b` (centre distance minus `2R`) below the reach, the normal relative speed
+//! `u_b = n_b . (v_j - v_i)` obeys `u_b >= -g_b / dt`, `lambda_b >= 0` and
+//! `lambda_b (u_b + g_b/dt) = 0`: a pair never overlaps through the drift, and a pair pulled
+//! together is held at contact by exactly the load that balances the pull. The problem is solved
+//! exactly on chains and trees and by Gauss-Seidel on loops ([`super::contact_loads`]),
+//! warm-started from the previous step's loads.
+//! The Brownian displacement `sqrt(2 kT dt/gamma) xi` enters a second solve as the force
+//! `gamma sqrt(2 kT dt/gamma) xi / dt`, so the step that is taken never overlaps two particles
+//! and opens a bond only where the noise beats its load (a bond of 06-C05 is held by about 300 kT
+//! per Brownian displacement). What overlap round-off leaves is removed by moving the pair
+//! apart (Heyes & Melrose 1993).
+//!
+//! The step is adaptive: the largest constrained drift `|v_i| dt` stays below a fraction of the
+//! diameter, the Brownian displacement below a tenth of the stability guard's per-step limit,
+//! and the step never passes the next sample, frame or schedule time (the horizon).
+//!
+//! A pair is a *bond* when the deterministic solve gives it a load (`lambda_b > 0`): its real
+//! Hertz state is picometres from contact and is sampled from the Boltzmann weight of that load
+//! ([`crate::analysis::thermal_bond`]) when the paper's contact metrics are computed. Units: SI.
+
+use super::contact_loads::{ContactPair, TreeScratch, gauss_seidel, solve_exact};
+use crate::forces::brownian::NoiseSource;
+use crate::forces::magnetic::wrapped_minimum_image;
+use crate::model::PeriodicBox;
+use glam::DVec3;
+
+/// Settings of the hard-sphere stepper.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HardSphereSettings {
+    /// Contact distance 2R, m.
+    pub contact_distance_m: f64,
+    /// Stokes friction gamma, kg/s.
+    pub friction_kg_per_s: f64,
+    /// kT, J (0: no Brownian displacement).
+    pub thermal_energy_j: f64,
+    /// Largest constrained drift in one step, m.
+    pub max_drift_m: f64,
+    /// Largest step, s (the Brownian limit and any user cap).
+    pub max_step_s: f64,
+    /// Pairs with a surface gap below this are contact candidates, m.
+    pub reach_m: f64,
+    /// The load solve stops when no load changes by more than this, N.
+    pub load_tolerance_n: f64,
+    /// Most Gauss-Seidel sweeps of one solve.
+    pub max_sweeps: u32,
+}
+
+/// A contact bond after a step: the pair and its load.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bond {
+    /// Smaller particle index.
+    pub i: u32,
+    /// Larger particle index.
+    pub j: u32,
+    /// The deterministic contact load holding the pair together, N.
+    pub load_n: f64,
+}
+
+/// What the last step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HardSphereStats {
+    /// The step taken, s.
+    pub dt_s: f64,
+    /// Gauss-Seidel sweeps of the load solve.
+    pub sweeps: u32,
+    /// Largest load change of the last sweep, N (below the tolerance when converged).
+    pub residual_n: f64,
+    /// Largest overlap left after the projection, m.
+    pub overlap_left_m: f64,
+    /// Steps taken so far.
+    pub total_steps: u64,
+    /// Gauss-Seidel sweeps so far.
+    pub total_sweeps: u64,
+}
+
+/// The hard-sphere Brownian stepper, with the loads it keeps between steps.
+#[derive(Clone, Debug)]
+pub struct HardSphere {
+    settings: HardSphereSettings,
+    candidates: Vec<ContactPair>,
+    /// Loads of the last step by pair key, in pair order.
+    warm_loads: Vec<(u64, f64)>,
+    velocity: Vec<DVec3>,
+    scratch: Vec<DVec3>,
+    noisy_force: Vec<DVec3>,
+    tree: TreeScratch,
+    last: HardSphereStats,
+}
+
+/// Most sweeps of the overlap projection (what is left is closed by the next step's drift).
+const PROJECTION_SWEEPS: u32 = 8;
+/// Overlaps below this (particle diameters) are left alone.
+const PROJECTION_TOLERANCE_DP: f64 = 1e-7;
+
+fn pair_key(i: u32, j: u32) -> u64 {
+    (u64::from(i) << 32) | u64::from(j)
+}
+
+impl HardSphere {
+    /// A stepper with no loads yet.
+    pub fn new(settings: HardSphereSettings) -> Self {
+        Self {
+            settings,
+            candidates: Vec::new(),
+            warm_loads: Vec::new(),
+            velocity: Vec::new(),
+            scratch: Vec::new(),
+            noisy_force: Vec::new(),
+            tree: TreeScratch::default(),
+            last: HardSphereStats {
+                dt_s: settings.max_step_s,
+                ..Default::default()
+            },
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &HardSphereSettings {
+        &self.settings
+    }
+
+    /// What the last step did.
+    pub fn last_step(&self) -> HardSphereStats {
+        self.last
+    }
+
+    /// The bonds at the current positions: the candidate pairs within the drift limit of contact
+    /// (closer than that, the discrete dynamics cannot tell them from touching) that the forces
+    /// `force_n` press together, with the static load that holds them (the load solve with every
+    /// such pair at contact, `u_b >= 0`; it does not depend on the step). Call after a step,
+    /// with the forces at the new positions.
+    pub fn bonds(
+        &mut self,
+        position_m: &[DVec3],
+        force_n: &[DVec3],
+        bx: &PeriodicBox,
+    ) -> Vec<Bond> {
+        let s = self.settings;
+        let half = 0.5 * bx.length_m;
+        let mut closed: Vec<ContactPair> = self
+            .candidates
+            .iter()
+            .filter_map(|c| {
+                let r_vec = wrapped_minimum_image(
+                    position_m[c.j as usize] - position_m[c.i as usize],
+                    half,
+                    bx.length_m,
+                );
+                let r = r_vec.length();
+                (r - s.contact_distance_m < s.max_drift_m).then_some(ContactPair {
+                    normal: r_vec / r,
+                    gap_m: 0.0,
+                    ..*c
+                })
+            })
+            .collect();
+        let mobility = 1.0 / s.friction_kg_per_s;
+        solve(
+            &mut closed,
+            force_n,
+            mobility,
+            1.0,
+            &s,
+            &mut self.tree,
+            &mut self.scratch,
+        );
+        closed
+            .iter()
+            .filter(|c| c.load_n > 0.0)
+            .map(|c| Bond {
+                i: c.i,
+                j: c.j,
+                load_n: c.load_n,
+            })
+            .collect()
+    }
+
+    /// Advances the positions by one adaptive step no longer than `horizon_s` (> 0) and returns
+    /// the step. `force_n` holds the position-dependent forces (no Hertz), `pairs` the neighbour
+    /// list (it must hold every pair within `2R + reach`). Positions may leave the box.
+    pub fn advance(
+        &mut self,
+        position_m: &mut [DVec3],
+        force_n: &[DVec3],
+        bx: &PeriodicBox,
+        pairs: &[[u32; 2]],
+        noise: &mut NoiseSource,
+        horizon_s: f64,
+    ) -> HardSphereStats {
+        let s = self.settings;
+        self.collect_candidates(position_m, bx, pairs);
+        let mobility = 1.0 / s.friction_kg_per_s;
+        let dt0 = s.max_step_s.min(horizon_s);
+        // A deterministic solve at the longest step gives the speeds that set the step; the
+        // step is then taken with a solve at that step that includes the Brownian displacement.
+        let mut solve = self.solve_loads(force_n, mobility, dt0);
+        let v_max = self.largest_unheld_speed(mobility);
+        let dt = if v_max > 0.0 {
+            dt0.min(s.max_drift_m / v_max)
+        } else {
+            dt0
+        };
+        // The deterministic loads warm-start the next step (candidates are in pair order).
+        self.warm_loads.clear();
+        self.warm_loads.extend(
+            self.candidates
+                .iter()
+                .filter(|c| c.load_n > 0.0)
+                .map(|c| (pair_key(c.i, c.j), c.load_n)),
+        );
+        if s.thermal_energy_j > 0.0 {
+            // The Brownian displacement enters the load solve as the force gamma xi_disp / dt,
+            // so a bond opens only where the noise beats its load, and nothing overlaps.
+            let noise_std = (2.0 * s.thermal_energy_j * dt * mobility).sqrt();
+            let force_scale = noise_std / (dt * mobility);
+            self.noisy_force.clear();
+            self.noisy_force.extend(
+                force_n
+                    .iter()
+                    .map(|f| *f + force_scale * noise.standard_normal()),
+            );
+            let forces = std::mem::take(&mut self.noisy_force);
+            let round = self.solve_loads(&forces, mobility, dt);
+            solve = (solve.0 + round.0, round.1);
+            self.noisy_force = forces;
+        } else if dt < dt0 {
+            let round = self.solve_loads(force_n, mobility, dt);
+            solve = (solve.0 + round.0, round.1);
+        }
+        for (x, v) in position_m.iter_mut().zip(&self.velocity) {
+            *x += *v * dt;
+        }
+        let overlap_left_m = self.project(position_m, bx);
+        self.last = HardSphereStats {
+            dt_s: dt,
+            sweeps: solve.0,
+            residual_n: solve.1,
+            overlap_left_m,
+            total_steps: self.last.total_steps + 1,
+            total_sweeps: self.last.total_sweeps + u64::from(solve.0),
+        };
+        self.last
+    }
+
+    fn collect_candidates(&mut self, position_m: &[DVec3], bx: &PeriodicBox, pairs: &[[u32; 2]]) {
+        let d = self.settings.contact_distance_m;
+        let reach = d + self.settings.reach_m;
+        let reach2 = reach * reach;
+        let half = 0.5 * bx.length_m;
+        // Both the list and the warm loads are sorted by pair: a merge finds each warm load.
+        let mut warm = self.warm_loads.iter().peekable();
+        self.candidates.clear();
+        for &[i, j] in pairs {
+            let r_vec = wrapped_minimum_image(
+                position_m[j as usize] - position_m[i as usize],
+                half,
+                bx.length_m,
+            );
+            let r2 = r_vec.length_squared();
+            if r2 >= reach2 {
+                continue;
+            }
+            let r = r2.sqrt();
+            let key = pair_key(i, j);
+            while warm.next_if(|(k, _)| *k < key).is_some() {}
+            let load_n = warm.next_if(|(k, _)| *k == key).map_or(0.0, |(_, l)| *l);
+            self.candidates.push(ContactPair {
+                i,
+                j,
+                normal: r_vec / r,
+                gap_m: r - d,
+                load_n,
+            });
+        }
+    }
+
+    /// The largest speed with only the loads of closed pairs (gap within the drift limit)
+    /// applied: a pair that the solve lands at contact from further away is still limited by its
+    /// free approach, so arrivals are resolved to the drift limit.
+    fn largest_unheld_speed(&mut self, mobility: f64) -> f64 {
+        let closed_gap = self.settings.max_drift_m;
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.velocity);
+        for c in &self.candidates {
+            if c.load_n > 0.0 && c.gap_m > closed_gap {
+                let dv = c.normal * (c.load_n * mobility);
+                self.scratch[c.j as usize] -= dv;
+                self.scratch[c.i as usize] += dv;
+            }
+        }
+        self.scratch
+            .iter()
+            .map(|v| v.length_squared())
+            .fold(0.0f64, f64::max)
+            .sqrt()
+    }
+
+    /// Projected Gauss-Seidel (over-relaxed) on the loads at step `dt`; fills the constrained
+    /// velocities. Returns the sweeps and the last sweep's largest load change.
+    fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, f64) {
+        solve(
+            &mut self.candidates,
+            force_n,
+            mobility,
+            dt,
+            &self.settings,
+            &mut self.tree,
+            &mut self.velocity,
+        )
+    }
+
+    /// Removes what overlap the solve left (round-off; loads that ran out of rounds) by moving
+    /// each overlapping pair apart along its line of centres (equal mobilities: half each), a
+    /// few Gauss-Seidel sweeps (Heyes & Melrose 1993). Returns the largest overlap left, m.
+    fn project(&self, position_m: &mut [DVec3], bx: &PeriodicBox) -> f64 {
+        let d = self.settings.contact_distance_m;
+        let half = 0.5 * bx.length_m;
+        let tolerance = PROJECTION_TOLERANCE_DP * d;
+        let mut worst = 0.0;
+        for _ in 0..PROJECTION_SWEEPS {
+            worst = 0.0f64;
+            for c in &self.candidates {
+                let (i, j) = (c.i as usize, c.j as usize);
+                let r_vec = wrapped_minimum_image(position_m[j] - position_m[i], half, bx.length_m);
+                let r = r_vec.length();
+                let overlap = d - r;
+                if overlap > tolerance {
+                    let push = r_vec * (0.5 * overlap / r);
+                    position_m[j] += push;
+                    position_m[i] -= push;
+                    worst = worst.max(overlap);
+                }
+            }
+            if worst <= tolerance {
+                return 0.0;
+            }
+        }
+        worst
+    }
+}
+
+/// Exact loads on the tree components, then Gauss-Seidel for the rest (and to confirm).
+fn solve(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    s: &HardSphereSettings,
+    tree: &mut TreeScratch,
+    velocity: &mut Vec<DVec3>,
+) -> (u32, f64) {
+    let speed_tolerance = s.load_tolerance_n * mobility;
+    solve_exact(pairs, force_n, mobility, dt, speed_tolerance, tree);
+    gauss_seidel(
+        pairs,
+        force_n,
+        mobility,
+        dt,
+        s.load_tolerance_n,
+        s.max_sweeps,
+        velocity,
+    )
+}

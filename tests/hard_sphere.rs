@@ -1,0 +1,306 @@
+//! The hard-sphere fast path (`integrator = "hard-sphere"`): the bond statistics against the
+//! Boltzmann weight, the dynamics against the overdamped two-body law and the chain tensions, and
+//! the paper's metrics against the faithful inertial path on a small scene (notes §6: a fast path
+//! is judged on the contact metrics, not only on the chains).
+
+mod common;
+
+use common::boltzmann::{overlap_mean_and_quantile, overlap_probability};
+use coreshell_view::analysis::Metrics;
+use coreshell_view::analysis::thermal_bond::ThermalBond;
+use coreshell_view::model::{IntegratorKind, PairConstants, Parameters, Species};
+use coreshell_view::simulation::Simulation;
+use glam::DVec3;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+fn pair_constants(dp_um: f64, dc_um: f64) -> (Parameters, PairConstants) {
+    let p = Parameters {
+        particle_diameter_m: dp_um * 1e-6,
+        core_diameter_m: dc_um * 1e-6,
+        ..Parameters::default()
+    };
+    let c = PairConstants::new(&p, &Species::from_parameters(&p));
+    (p, c)
+}
+
+#[test]
+fn bond_overlap_probability_matches_the_boltzmann_weight() {
+    // 06-C05, 10-C05 and 20-C05 (notes §6: 0.88, 0.29 and 0.06 for interior bonds), at loads from
+    // a tenth of the pair force to three times it.
+    for (dp, dc) in [(0.6, 0.5), (1.0, 0.5), (2.0, 0.5), (4.8, 4.0)] {
+        let (p, c) = pair_constants(dp, dc);
+        let kt = p.thermal_energy_j();
+        let bond = ThermalBond::new(c.hertz_prefactor, kt);
+        for factor in [0.1, 0.5, 1.0, 1.202, 3.0] {
+            let f = factor * c.head_to_tail_contact_force_n();
+            let expected = overlap_probability(f, c.hertz_prefactor, kt);
+            let got = bond.overlap_probability(f);
+            assert!(
+                (got - expected).abs() < 2e-4,
+                "d_p {dp} um, load {factor} F_ht: {got} vs quadrature {expected}"
+            );
+        }
+    }
+}
+
+#[test]
+fn sampled_bond_separations_follow_the_boltzmann_weight() {
+    let (p, c) = pair_constants(0.6, 0.5);
+    let kt = p.thermal_energy_j();
+    let bond = ThermalBond::new(c.hertz_prefactor, kt);
+    let f = 1.202 * c.head_to_tail_contact_force_n();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let n = 400_000;
+    let samples: Vec<f64> = (0..n)
+        .map(|_| bond.sample_separation_m(f, &mut rng))
+        .collect();
+    let mut overlaps: Vec<f64> = samples.iter().filter(|s| **s < 0.0).map(|s| -s).collect();
+    let gaps: Vec<f64> = samples.iter().copied().filter(|s| *s >= 0.0).collect();
+    let p_expected = overlap_probability(f, c.hertz_prefactor, kt);
+    let p_got = overlaps.len() as f64 / n as f64;
+    let se = (p_expected * (1.0 - p_expected) / n as f64).sqrt();
+    assert!(
+        (p_got - p_expected).abs() < 4.0 * se,
+        "overlapped fraction {p_got} vs {p_expected} (4 SE = {})",
+        4.0 * se
+    );
+    // The gap is exponential with mean kT/F.
+    let mean_gap = gaps.iter().sum::<f64>() / gaps.len() as f64;
+    let se_gap = (kt / f) / (gaps.len() as f64).sqrt();
+    assert!(
+        (mean_gap - kt / f).abs() < 4.0 * se_gap,
+        "mean gap {mean_gap:e} vs kT/F {:e}",
+        kt / f
+    );
+    // The overlap: mean and quantiles up to the upper tail (the minimum surface distance is an
+    // upper-tail statistic; below the 1 % level the overlaps are sub-femtometre).
+    overlaps.sort_by(f64::total_cmp);
+    let mean = overlaps.iter().sum::<f64>() / overlaps.len() as f64;
+    let (mean_expected, _) = overlap_mean_and_quantile(f, c.hertz_prefactor, kt, 0.5);
+    assert!(
+        (mean / mean_expected - 1.0).abs() < 3e-3,
+        "mean overlap {mean:e} vs {mean_expected:e}"
+    );
+    for level in [0.01, 0.1, 0.5, 0.9, 0.99, 0.999] {
+        let (_, q_expected) = overlap_mean_and_quantile(f, c.hertz_prefactor, kt, level);
+        let q = overlaps[((level * overlaps.len() as f64) as usize).min(overlaps.len() - 1)];
+        let tolerance = if level > 0.99 { 0.02 } else { 0.01 };
+        eprintln!("overlap quantile {level}: {q:e} vs {q_expected:e}");
+        assert!(
+            (q / q_expected - 1.0).abs() < tolerance,
+            "overlap quantile {level}: {q:e} vs {q_expected:e}"
+        );
+    }
+}
+
+#[test]
+fn athermal_bonds_sit_at_the_hertz_overlap() {
+    let (_, c) = pair_constants(0.6, 0.5);
+    let bond = ThermalBond::new(c.hertz_prefactor, 0.0);
+    let f = c.head_to_tail_contact_force_n();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+    assert_eq!(bond.overlap_probability(f), 1.0);
+    let expected = -(f / c.hertz_prefactor).powf(2.0 / 3.0);
+    let got = bond.sample_separation_m(f, &mut rng);
+    assert!(
+        (got / expected - 1.0).abs() < 1e-12,
+        "{got:e} vs {expected:e}"
+    );
+}
+
+/// Noise-free hard spheres in a box so large that the periodic images do not matter.
+fn isolated(n: usize, drift_dp: f64) -> Parameters {
+    Parameters {
+        n_particles: n,
+        volume_fraction: 1e-6,
+        integrator: IntegratorKind::HardSphere,
+        brownian_force: false,
+        dipole_far_every_steps: 1,
+        hard_sphere_max_drift_dp: drift_dp,
+        sample_interval_s: 1e-3,
+        duration_s: 1e-3,
+        threads: 1,
+        ..Parameters::default()
+    }
+}
+
+/// Time for a head-to-tail pair released at `r0_dp` to touch.
+fn approach_time_s(drift_dp: f64, r0_dp: f64) -> f64 {
+    let params = isolated(2, drift_dp);
+    let d = params.particle_diameter_m;
+    let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, r0_dp)];
+    let mut sim = Simulation::new(params, Some(&start)).expect("set up");
+    for _ in 0..1_000_000 {
+        sim.step().expect("stable");
+        let p = &sim.state().position_m;
+        let gap = sim.periodic_box().minimum_image(p[1] - p[0]).length() - d;
+        assert!(gap > -1e-9 * d, "overlap {gap:e} m");
+        if gap < 1e-9 * d {
+            return sim.time_s();
+        }
+    }
+    panic!("no contact");
+}
+
+#[test]
+fn two_body_approach_follows_the_overdamped_law_at_first_order() {
+    // dr/dt = -K / r^4 with K = mu0 m^2 / (pi^2 eta d_p): t = (r0^5 - d^5) / (5 K) (notes A8).
+    let params = isolated(2, 0.01);
+    let s = Species::from_parameters(&params);
+    let d = params.particle_diameter_m;
+    let k = coreshell_view::model::parameters::MU0 * s.moment_a_m2 * s.moment_a_m2
+        / (std::f64::consts::PI.powi(2) * params.viscosity_pa_s * d);
+    let r0 = 2.0;
+    let exact = ((r0 * d).powi(5) - d.powi(5)) / (5.0 * k);
+    let errors: Vec<f64> = [0.02, 0.01, 0.005]
+        .iter()
+        .map(|drift| (approach_time_s(*drift, r0) / exact - 1.0).abs())
+        .collect();
+    eprintln!("relative errors at drift 0.02, 0.01, 0.005 d_p: {errors:?}");
+    // Forward Euler in r^-4: about 2.5 x the drift fraction.
+    assert!(
+        errors[1] < 0.03,
+        "relative error {} at the default drift",
+        errors[1]
+    );
+    // First order: halving the drift limit halves the error (ratios 1.6-2.6 allowed).
+    for w in errors.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(
+            (1.6..2.6).contains(&ratio),
+            "error ratio {ratio} ({errors:?})"
+        );
+    }
+}
+
+#[test]
+fn a_touching_chain_is_held_by_the_analytic_bond_tensions() {
+    // Ten particles head to tail: bond k carries sum over pairs across it of F_ht (d/r)^4, i.e.
+    // sum_n c(n)/n^4 with c(n) pairs of separation n across the cut (1.19064 in the middle).
+    let n = 10;
+    let params = isolated(n, 0.01);
+    let start: Vec<DVec3> = (0..n).map(|k| DVec3::new(0.0, 0.0, k as f64)).collect();
+    let mut sim = Simulation::new(params, Some(&start)).expect("set up");
+    let before = sim.state().position_m.clone();
+    for _ in 0..20 {
+        sim.step().expect("stable");
+    }
+    let d = sim.params().particle_diameter_m;
+    let moved = sim
+        .state()
+        .position_m
+        .iter()
+        .zip(&before)
+        .map(|(a, b)| sim.periodic_box().minimum_image(*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(moved < 1e-9 * d, "the chain moved {moved:e} m");
+    let f_ht = sim.field().pair.head_to_tail_contact_force_n();
+    let mut bonds = sim.hard_sphere_bonds();
+    bonds.sort_by_key(|b| b.i);
+    assert_eq!(bonds.len(), n - 1);
+    for (k, b) in bonds.iter().enumerate() {
+        let cut = k + 1; // particles 0..cut on one side
+        let expected: f64 = (0..cut)
+            .flat_map(|i| (cut..n).map(move |j| 1.0 / ((j - i) as f64).powi(4)))
+            .sum();
+        assert_eq!((b.i as usize, b.j as usize), (k, k + 1));
+        assert!(
+            (b.load_n / f_ht / expected - 1.0).abs() < 1e-6,
+            "bond {k}: {} F_ht vs {expected}",
+            b.load_n / f_ht
+        );
+    }
+    let middle = bonds[4].load_n / f_ht;
+    assert!((middle - 1.19064).abs() < 1e-5, "middle bond {middle}");
+    // Without noise every bond is a contact at its Hertz overlap.
+    let m = sim.analyse().metrics;
+    assert_eq!(m.n_contacts, n - 1);
+    assert_eq!(m.largest_fragment_ratio, 1.0);
+}
+
+/// 06-C05 at N = 250 (same volume fraction), one seed.
+fn scene(seed: u64, integrator: IntegratorKind) -> Parameters {
+    Parameters {
+        n_particles: 250,
+        seed,
+        integrator,
+        threads: 1,
+        duration_s: 1e-4,
+        sample_interval_s: 1e-5,
+        ..Parameters::default()
+    }
+}
+
+/// The metrics at each checkpoint, and the smallest geometric surface gap seen at them.
+fn metrics_at(params: Parameters, checkpoints: &[f64]) -> (Vec<Metrics>, f64) {
+    let mut sim = Simulation::new(params, None).expect("set up");
+    let d = sim.params().particle_diameter_m;
+    let mut out = Vec::new();
+    let mut min_geometric_gap = f64::INFINITY;
+    for &t in checkpoints {
+        sim.set_horizon_s(t);
+        while sim.time_s() + 0.5 * sim.dt_s() < t && sim.time_s() < t {
+            sim.step().expect("stable");
+        }
+        let p = &sim.state().position_m;
+        for i in 0..p.len() {
+            for j in (i + 1)..p.len() {
+                let gap = sim.periodic_box().minimum_image(p[j] - p[i]).length() - d;
+                min_geometric_gap = min_geometric_gap.min(gap);
+            }
+        }
+        out.push(sim.analyse().metrics);
+    }
+    (out, min_geometric_gap / d)
+}
+
+#[test]
+fn hard_sphere_metrics_match_the_faithful_inertial_path() {
+    // Paired by seed (same start), K seeds, both paths on the two cores.
+    let checkpoints = [2.5e-5, 5e-5, 1e-4];
+    let seeds: Vec<u64> = (1..=6).collect();
+    let run = |kind: IntegratorKind| -> Vec<(Vec<Metrics>, f64)> {
+        std::thread::scope(|s| {
+            let handles: Vec<_> = seeds
+                .iter()
+                .map(|&seed| s.spawn(move || metrics_at(scene(seed, kind), &checkpoints)))
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        })
+    };
+    let reference = run(IntegratorKind::Langevin);
+    let fast = run(IntegratorKind::HardSphere);
+    for (_, gap_dp) in &fast {
+        // What the projection leaves (the analysis counts no residual overlap as a contact).
+        assert!(*gap_dp > -1e-5, "hard spheres overlapped by {gap_dp:e} d_p");
+    }
+    type Metric = (&'static str, fn(&Metrics) -> f64, f64);
+    let metrics: [Metric; 4] = [
+        ("singlet ratio", |m| m.singlet_ratio, 0.01),
+        ("coordination number", |m| m.coordination_number, 0.02),
+        ("largest fragment ratio", |m| m.largest_fragment_ratio, 0.01),
+        ("min surface gap (pm)", |m| m.min_surface_gap_m * 1e12, 3.0),
+    ];
+    let k = seeds.len() as f64;
+    for (c, t) in checkpoints.iter().enumerate() {
+        for (name, get, floor) in metrics {
+            let diffs: Vec<f64> = fast
+                .iter()
+                .zip(&reference)
+                .map(|(f, r)| get(&f.0[c]) - get(&r.0[c]))
+                .collect();
+            let mean = diffs.iter().sum::<f64>() / k;
+            let var = diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (k - 1.0);
+            let se = (var / k).sqrt();
+            let reference_mean = reference.iter().map(|r| get(&r.0[c])).sum::<f64>() / k;
+            eprintln!(
+                "t {t:.1e} {name}: reference {reference_mean:.4}, hard-sphere - reference {mean:+.4} (SE {se:.4})"
+            );
+            assert!(
+                mean.abs() <= 3.0 * se + floor,
+                "t = {t:e} s, {name}: mean paired difference {mean} exceeds 3 SE ({se}) + {floor}"
+            );
+        }
+    }
+}

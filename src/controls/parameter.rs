@@ -10,7 +10,7 @@
 //!
 //! [`Kind::check`]: crate::presets::keys::Kind::check
 
-use crate::model::Parameters;
+use crate::model::{IntegratorKind, Parameters};
 use crate::presets::keys::{self, Key, Value};
 
 use super::command::{Command, STEP_FACTOR, Step};
@@ -109,18 +109,31 @@ pub fn plan(
         "{name} must be a key a schedule may change"
     );
     let before = (key.get)(p);
-    Some(
-        key.kind
-            .check(&proposed)
-            .map(|after| ParameterChange { key, before, after })
-            .ok_or_else(|| {
-                format!(
-                    "key '{}' = {proposed}: expected {}",
-                    key.name,
-                    key.kind.allowed(key.unit)
-                )
-            }),
-    )
+    let checked = key
+        .kind
+        .check(&proposed)
+        .map(|after| ParameterChange { key, before, after })
+        .ok_or_else(|| {
+            format!(
+                "key '{}' = {proposed}: expected {}",
+                key.name,
+                key.kind.allowed(key.unit)
+            )
+        })
+        .and_then(|change| {
+            let mut after = p.clone();
+            change.apply(&mut after);
+            if after.integrator == IntegratorKind::HardSphere && after.edl_on() {
+                Err(format!(
+                    "key '{}' = {proposed}: integrator = \"hard-sphere\" cannot resolve the \
+                     double layer (run with integrator = langevin to switch it on)",
+                    key.name
+                ))
+            } else {
+                Ok(change)
+            }
+        });
+    Some(checked)
 }
 
 /// A typed value as the preset loader would see it: an integer, a real, or else text (which the
@@ -266,6 +279,27 @@ mod tests {
             refused.starts_with("key 'surface_charge_mC_per_m2' = 1131.37: expected"),
             "{refused}"
         );
+    }
+
+    #[test]
+    fn hard_sphere_runs_refuse_to_switch_the_double_layer_on() {
+        let mut p = params(0.0);
+        p.integrator = IntegratorKind::HardSphere;
+        let refused = plan(&Command::SetSurfaceCharge("15".into()), &p, 25.0)
+            .unwrap()
+            .unwrap_err();
+        assert_eq!(
+            refused,
+            "key 'surface_charge_mC_per_m2' = 15: integrator = \"hard-sphere\" cannot resolve the \
+             double layer (run with integrator = langevin to switch it on)"
+        );
+        // Zero stays allowed, and so do the other keys.
+        assert!(
+            plan(&Command::SetSurfaceCharge("0".into()), &p, 25.0)
+                .unwrap()
+                .is_ok()
+        );
+        assert!(plan(&Command::ToggleField, &p, 25.0).unwrap().is_ok());
     }
 
     #[test]

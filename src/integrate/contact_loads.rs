@@ -11,8 +11,9 @@
 //!   structures of this model). A tree is eliminated from its leaves: a subtree answers a force
 //!   `f` on its root with the root velocity `a + B f` (`B` a 3x3 mobility), so each bond's load
 //!   is a linear function of its parent's velocity; the root then fixes all of them top-down.
-//!   Components with loops (a chain closed through the periodic boundary, zipped chains) are
-//!   solved by a dense Cholesky factorisation of their (small) system.
+//!   A component with loops (a chain closed on itself through the periodic boundary, chains
+//!   zipped side by side) is solved on a spanning tree, its few loop-closing pairs through their
+//!   Schur complement (one more tree solve per loop).
 //! * [`gauss_seidel`]: projected Gauss-Seidel, over-relaxed, warm-started from the loads given. It
 //!   confirms the exact solution (one sweep) and finishes whatever the active-set rounds left.
 //!
@@ -109,7 +110,9 @@ pub struct TreeScratch {
     /// CSR adjacency of the active graph: offsets per particle, then (pair index) entries.
     offsets: Vec<u32>,
     entries: Vec<u32>,
-    cyclic_root: Vec<bool>,
+    is_loop: Vec<bool>,
+    fill: Vec<u32>,
+    extra: Vec<DVec3>,
     visited: Vec<bool>,
     order: Vec<u32>,
     parent_pair: Vec<u32>,
@@ -176,6 +179,13 @@ pub fn solve_exact(
 }
 
 /// One linear solve: every active component gets its exact loads (which may be negative).
+///
+/// The active pairs that close a loop (found by union-find in pair order) are left out of a
+/// spanning forest; their loads `lambda_L` act on the forest as external forces. The forest is
+/// solved exactly for the given forces, once more per loop pair with a unit load and no other
+/// drive (the columns of the Schur complement `S`, the loop pairs' speed response), and the loop
+/// loads follow from the small dense system `S lambda_L = t_L - u_L(0)`. A component with `k`
+/// loops costs `k + 2` forest solves: chains and trees one.
 fn solve_trees(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
@@ -184,25 +194,20 @@ fn solve_trees(
     s: &mut TreeScratch,
     n: usize,
 ) {
-    // Components and their loops.
     let mut sets = UnionFind::<u32>::new(n);
-    s.cyclic_root.clear();
-    s.cyclic_root.resize(n, false);
-    let mut closes_loop = Vec::new();
+    s.is_loop.clear();
+    s.is_loop.resize(pairs.len(), false);
     for (k, c) in pairs.iter().enumerate() {
         if s.active[k] && !sets.union(c.i, c.j) {
-            closes_loop.push(c.i);
+            s.is_loop[k] = true;
         }
     }
-    for p in closes_loop {
-        let root = sets.find(p) as usize;
-        s.cyclic_root[root] = true;
-    }
-    // CSR adjacency of the active pairs.
+    // CSR adjacency of the forest.
     s.offsets.clear();
     s.offsets.resize(n + 1, 0);
+    let in_forest = |s: &TreeScratch, k: usize| s.active[k] && !s.is_loop[k];
     for (k, c) in pairs.iter().enumerate() {
-        if s.active[k] {
+        if in_forest(s, k) {
             s.offsets[c.i as usize + 1] += 1;
             s.offsets[c.j as usize + 1] += 1;
         }
@@ -212,12 +217,13 @@ fn solve_trees(
     }
     s.entries.clear();
     s.entries.resize(s.offsets[n] as usize, 0);
-    let mut fill: Vec<u32> = s.offsets[..n].to_vec();
+    s.fill.clear();
+    s.fill.extend_from_slice(&s.offsets[..n]);
     for (k, c) in pairs.iter().enumerate() {
-        if s.active[k] {
+        if in_forest(s, k) {
             for p in [c.i as usize, c.j as usize] {
-                s.entries[fill[p] as usize] = k as u32;
-                fill[p] += 1;
+                s.entries[s.fill[p] as usize] = k as u32;
+                s.fill[p] += 1;
             }
         }
     }
@@ -225,80 +231,188 @@ fn solve_trees(
     s.visited.resize(n, false);
     s.parent_pair.clear();
     s.parent_pair.resize(n, NO_PARENT);
-    s.response_a.resize(n, DVec3::ZERO);
     s.response_b.resize(n, DMat3::ZERO);
+    s.response_a.resize(n, DVec3::ZERO);
+    s.velocity.resize(n, DVec3::ZERO);
+    s.extra.clear();
+    s.extra.resize(n, DVec3::ZERO);
     s.alpha.clear();
     s.alpha.resize(pairs.len(), 0.0);
     s.beta.clear();
     s.beta.resize(pairs.len(), 0.0);
-    solve_components_with_loops(pairs, force_n, mobility, dt, s, &sets);
+    // Loop pairs by component (the root of the component's first particle).
+    let mut loops: Vec<(u32, u32)> = pairs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| s.is_loop[*k])
+        .map(|(k, c)| (sets.find(c.i), k as u32))
+        .collect();
+    loops.sort_unstable();
     for root in 0..n {
-        if s.visited[root]
-            || s.offsets[root] == s.offsets[root + 1]
-            || s.cyclic_root[sets.find(root as u32) as usize]
-        {
+        if s.visited[root] || s.offsets[root] == s.offsets[root + 1] {
             continue;
         }
-        // Depth-first order from the root (the smallest index of the component).
-        s.order.clear();
-        s.stack.clear();
-        s.stack.push(root as u32);
-        s.visited[root] = true;
-        while let Some(p) = s.stack.pop() {
-            s.order.push(p);
-            let p = p as usize;
-            for e in s.offsets[p]..s.offsets[p + 1] {
-                let k = s.entries[e as usize];
-                if k == s.parent_pair[p] {
-                    continue;
-                }
-                let c = &pairs[k as usize];
-                let q = if c.i as usize == p { c.j } else { c.i } as usize;
-                s.visited[q] = true;
-                s.parent_pair[q] = k;
-                s.stack.push(q as u32);
-            }
+        depth_first_order(pairs, s, root);
+        factor(pairs, mobility, s);
+        let component = sets.find(root as u32);
+        let first = loops.partition_point(|(c, _)| *c < component);
+        let last = loops.partition_point(|(c, _)| *c <= component);
+        let own: Vec<usize> = loops[first..last]
+            .iter()
+            .map(|(_, k)| *k as usize)
+            .collect();
+        if own.is_empty() {
+            substitute(pairs, force_n, dt, false, s);
+            continue;
         }
-        // Leaves up: each particle's response to a force on it.
-        for idx in (0..s.order.len()).rev() {
-            let p = s.order[idx] as usize;
-            let mut k_matrix = DMat3::IDENTITY;
-            let mut drive = force_n[p];
-            for e in s.offsets[p]..s.offsets[p + 1] {
-                let k = s.entries[e as usize] as usize;
-                if k as u32 == s.parent_pair[p] {
-                    continue;
-                }
-                let (child, n_pc) = child_and_normal(&pairs[k], p);
-                let w = n_pc.dot(s.response_b[child] * n_pc);
-                let target = -pairs[k].gap_m / dt;
-                let alpha = (target - n_pc.dot(s.response_a[child])) / w;
-                let beta = 1.0 / w;
-                s.alpha[k] = alpha;
-                s.beta[k] = beta;
-                k_matrix += mobility * beta * outer(n_pc);
-                drive -= alpha * n_pc;
-            }
-            let inverse = k_matrix.inverse();
-            s.response_a[p] = inverse * (mobility * drive);
-            s.response_b[p] = inverse * mobility;
+        // Loop loads from the Schur complement.
+        let k = own.len();
+        let relative_speed = |s: &TreeScratch, c: &ContactPair| {
+            c.normal
+                .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
+        };
+        substitute(pairs, force_n, dt, false, s);
+        let mut rhs = DVector::<f64>::zeros(k);
+        for (r, &l) in own.iter().enumerate() {
+            // The loop pair's own unit load moves its particles directly too.
+            rhs[r] = -pairs[l].gap_m / dt - relative_speed(s, &pairs[l]);
         }
-        // Root down: velocities and loads.
-        s.velocity.resize(n, DVec3::ZERO);
-        s.velocity[root] = s.response_a[root];
-        for idx in 0..s.order.len() {
-            let p = s.order[idx] as usize;
-            let vp = s.velocity[p];
-            for e in s.offsets[p]..s.offsets[p + 1] {
-                let k = s.entries[e as usize] as usize;
-                if k as u32 == s.parent_pair[p] {
-                    continue;
-                }
-                let (child, n_pc) = child_and_normal(&pairs[k], p);
-                let load = s.alpha[k] + s.beta[k] * n_pc.dot(vp);
-                pairs[k].load_n = load;
-                s.velocity[child] = s.response_a[child] + s.response_b[child] * (load * n_pc);
+        let mut schur = DMatrix::<f64>::zeros(k, k);
+        for (q, &lq) in own.iter().enumerate() {
+            apply_load(&pairs[lq], 1.0, &mut s.extra);
+            substitute(pairs, force_n, dt, true, s);
+            for (r, &lr) in own.iter().enumerate() {
+                schur[(r, q)] = relative_speed(s, &pairs[lr]);
             }
+            apply_load(&pairs[lq], -1.0, &mut s.extra);
+        }
+        let loads = solve_dense(schur, &rhs);
+        for (r, &l) in own.iter().enumerate() {
+            pairs[l].load_n = loads[r];
+            apply_load(&pairs[l], loads[r], &mut s.extra);
+        }
+        substitute(pairs, force_n, dt, false, s);
+        for &l in &own {
+            apply_load(&pairs[l], -pairs[l].load_n, &mut s.extra);
+        }
+    }
+}
+
+/// Adds the forces of `load` (N) on pair `c` to `extra`.
+fn apply_load(c: &ContactPair, load: f64, extra: &mut [DVec3]) {
+    extra[c.j as usize] += load * c.normal;
+    extra[c.i as usize] -= load * c.normal;
+}
+
+/// The symmetric positive (semi-)definite system of the loop loads; a singular one (a
+/// self-stress, e.g. a straight ring) is regularised by 1e-12 of its diagonal, which picks the
+/// smallest loads.
+fn solve_dense(mut a: DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
+    if let Some(ch) = a.clone().cholesky() {
+        return ch.solve(b);
+    }
+    let scale = 1e-12 * (0..a.nrows()).map(|r| a[(r, r)].abs()).fold(0.0, f64::max);
+    for r in 0..a.nrows() {
+        a[(r, r)] += scale.max(f64::MIN_POSITIVE);
+    }
+    a.clone()
+        .cholesky()
+        .map(|ch| ch.solve(b))
+        .or_else(|| a.lu().solve(b))
+        .unwrap_or_else(|| DVector::zeros(b.len()))
+}
+
+/// The depth-first order of the forest component of `root` (its smallest particle), with each
+/// particle's parent pair.
+fn depth_first_order(pairs: &[ContactPair], s: &mut TreeScratch, root: usize) {
+    s.order.clear();
+    s.stack.clear();
+    s.stack.push(root as u32);
+    s.visited[root] = true;
+    while let Some(p) = s.stack.pop() {
+        s.order.push(p);
+        let p = p as usize;
+        for e in s.offsets[p]..s.offsets[p + 1] {
+            let k = s.entries[e as usize];
+            if k == s.parent_pair[p] {
+                continue;
+            }
+            let c = &pairs[k as usize];
+            let q = if c.i as usize == p { c.j } else { c.i } as usize;
+            s.visited[q] = true;
+            s.parent_pair[q] = k;
+            s.stack.push(q as u32);
+        }
+    }
+}
+
+/// Leaves up, the geometry only: each particle's mobility `B_p` against a force on it with its
+/// subtree held by its bonds, and each bond's `beta = 1 / (n^T B_child n)`.
+fn factor(pairs: &[ContactPair], mobility: f64, s: &mut TreeScratch) {
+    for idx in (0..s.order.len()).rev() {
+        let p = s.order[idx] as usize;
+        let mut k_matrix = DMat3::IDENTITY;
+        for e in s.offsets[p]..s.offsets[p + 1] {
+            let k = s.entries[e as usize] as usize;
+            if k as u32 == s.parent_pair[p] {
+                continue;
+            }
+            let (child, n_pc) = child_and_normal(&pairs[k], p);
+            let beta = 1.0 / n_pc.dot(s.response_b[child] * n_pc);
+            s.beta[k] = beta;
+            k_matrix += mobility * beta * outer(n_pc);
+        }
+        s.response_b[p] = k_matrix.inverse() * mobility;
+    }
+}
+
+/// Leaves up the drive, root down the velocities and loads of the component in `s.order`.
+/// `homogeneous`: no forces and no targets, only `s.extra` (a loop pair's unit load).
+fn substitute(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    dt: f64,
+    homogeneous: bool,
+    s: &mut TreeScratch,
+) {
+    for idx in (0..s.order.len()).rev() {
+        let p = s.order[idx] as usize;
+        let mut drive = s.extra[p];
+        if !homogeneous {
+            drive += force_n[p];
+        }
+        for e in s.offsets[p]..s.offsets[p + 1] {
+            let k = s.entries[e as usize] as usize;
+            if k as u32 == s.parent_pair[p] {
+                continue;
+            }
+            let (child, n_pc) = child_and_normal(&pairs[k], p);
+            let target = if homogeneous {
+                0.0
+            } else {
+                -pairs[k].gap_m / dt
+            };
+            let alpha = (target - n_pc.dot(s.response_a[child])) * s.beta[k];
+            s.alpha[k] = alpha;
+            drive -= alpha * n_pc;
+        }
+        // a_p = K^-1 mu drive = B_p drive.
+        s.response_a[p] = s.response_b[p] * drive;
+    }
+    let root = s.order[0] as usize;
+    s.velocity[root] = s.response_a[root];
+    for idx in 0..s.order.len() {
+        let p = s.order[idx] as usize;
+        let vp = s.velocity[p];
+        for e in s.offsets[p]..s.offsets[p + 1] {
+            let k = s.entries[e as usize] as usize;
+            if k as u32 == s.parent_pair[p] {
+                continue;
+            }
+            let (child, n_pc) = child_and_normal(&pairs[k], p);
+            let load = s.alpha[k] + s.beta[k] * n_pc.dot(vp);
+            pairs[k].load_n = load;
+            s.velocity[child] = s.response_a[child] + s.response_b[child] * (load * n_pc);
         }
     }
 }
@@ -316,70 +430,111 @@ fn outer(n: DVec3) -> DMat3 {
     DMat3::from_cols(n * n.x, n * n.y, n * n.z)
 }
 
-/// The active components with loops (rare: a chain closed on itself through the periodic
-/// boundary, or chains zipped side by side), each by a dense Cholesky solve of
-/// `A lambda = t - J mu F` with `A = J mu J^T`. A component whose `A` is singular (a self-stress,
-/// e.g. a straight ring) is regularised by 1e-12 of its diagonal, which picks the smallest loads.
-fn solve_components_with_loops(
-    pairs: &mut [ContactPair],
-    force_n: &[DVec3],
-    mobility: f64,
-    dt: f64,
-    s: &TreeScratch,
-    sets: &UnionFind<u32>,
-) {
-    let mut members: Vec<(u32, u32)> = pairs
-        .iter()
-        .enumerate()
-        .filter(|(k, c)| s.active[*k] && s.cyclic_root[sets.find(c.i) as usize])
-        .map(|(k, c)| (sets.find(c.i), k as u32))
-        .collect();
-    if members.is_empty() {
-        return;
-    }
-    members.sort_unstable();
-    for component in members.chunk_by(|a, b| a.0 == b.0) {
-        let index: Vec<usize> = component.iter().map(|(_, k)| *k as usize).collect();
-        let m = index.len();
-        let mut a = DMatrix::<f64>::zeros(m, m);
-        let mut b = DVector::<f64>::zeros(m);
-        for (r, &kr) in index.iter().enumerate() {
-            let cr = &pairs[kr];
-            b[r] = -cr.gap_m / dt
-                - mobility
-                    * cr.normal
-                        .dot(force_n[cr.j as usize] - force_n[cr.i as usize]);
-            for (q, &kq) in index.iter().enumerate() {
-                let cq = &pairs[kq];
-                // Sum over the particles the two pairs share of mu s_pr s_pq n_r . n_q.
-                let mut entry = 0.0;
-                for (p, sign_r) in [(cr.i, -1.0), (cr.j, 1.0)] {
-                    for (pq, sign_q) in [(cq.i, -1.0), (cq.j, 1.0)] {
-                        if p == pq {
-                            entry += sign_r * sign_q;
-                        }
-                    }
-                }
-                if entry != 0.0 {
-                    a[(r, q)] = mobility * entry * cr.normal.dot(cq.normal);
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// Pairs between every two of `centres` closer than 1.0001 (unit diameter), at contact.
+    fn touching_pairs(centres: &[DVec3]) -> Vec<ContactPair> {
+        let mut out = Vec::new();
+        for i in 0..centres.len() {
+            for j in (i + 1)..centres.len() {
+                let r = centres[j] - centres[i];
+                if r.length() < 1.0001 {
+                    out.push(ContactPair {
+                        i: i as u32,
+                        j: j as u32,
+                        normal: r.normalize(),
+                        gap_m: 0.0,
+                        load_n: 0.0,
+                    });
                 }
             }
         }
-        let solution = match a.clone().cholesky() {
-            Some(ch) => ch.solve(&b),
-            None => {
-                let scale = 1e-12 * 2.0 * mobility;
-                for r in 0..m {
-                    a[(r, r)] += scale;
-                }
-                match a.cholesky() {
-                    Some(ch) => ch.solve(&b),
-                    None => continue,
-                }
+        out
+    }
+
+    /// Largest violation of the complementarity conditions, in units of the force scale.
+    fn kkt_violation(pairs: &[ContactPair], force: &[DVec3], mobility: f64) -> f64 {
+        let mut v = Vec::new();
+        constrained_velocities(pairs, force, mobility, &mut v);
+        pairs
+            .iter()
+            .map(|c| {
+                let u = c.normal.dot(v[c.j as usize] - v[c.i as usize]) / mobility;
+                let slack = u.min(0.0).abs(); // u >= 0 (targets are 0 at contact)
+                let sign = c.load_n.min(0.0).abs();
+                let complementary = (c.load_n * u).abs().sqrt();
+                slack.max(sign).max(complementary)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn exact_loads_satisfy_complementarity_on_chains_rings_and_ladders() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        // A chain, a closed hexagon (one loop), a ladder of two touching chains (many loops),
+        // and a triangle pulled apart on one side.
+        let hexagon: Vec<DVec3> = (0..6)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 6.0;
+                DVec3::new(a.cos(), a.sin(), 0.0)
+            })
+            .collect();
+        let chain: Vec<DVec3> = (0..8).map(|k| DVec3::new(0.0, 0.0, k as f64)).collect();
+        let ladder: Vec<DVec3> = (0..10)
+            .map(|k| {
+                DVec3::new(
+                    (k % 2) as f64 * 0.866_025_403_784_438_6,
+                    0.0,
+                    k as f64 * 0.5,
+                )
+            })
+            .collect();
+        let triangle = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::new(0.5, 0.866_025_403_784_438_6, 0.0),
+        ];
+        for centres in [chain, hexagon, ladder, triangle] {
+            let base = touching_pairs(&centres);
+            for trial in 0..50 {
+                let force: Vec<DVec3> = centres
+                    .iter()
+                    .map(|_| {
+                        DVec3::new(
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                        )
+                    })
+                    .collect();
+                // Pull everything together on odd trials, so most pairs carry loads.
+                let centre = centres.iter().sum::<DVec3>() / centres.len() as f64;
+                let force: Vec<DVec3> = force
+                    .iter()
+                    .zip(&centres)
+                    .map(|(f, x)| *f + (trial % 2) as f64 * 3.0 * (centre - *x))
+                    .collect();
+                let mut pairs = base.clone();
+                let mut scratch = TreeScratch::default();
+                solve_exact(&mut pairs, &force, 0.5, 1.0, 1e-12, &mut scratch);
+                let mut velocity = Vec::new();
+                let (sweeps, _) =
+                    gauss_seidel(&mut pairs, &force, 0.5, 1.0, 1e-9, 10_000, &mut velocity);
+                let violation = kkt_violation(&pairs, &force, 0.5);
+                assert!(
+                    violation < 1e-6,
+                    "{} particles, trial {trial}: KKT violation {violation:e}",
+                    centres.len()
+                );
+                assert!(
+                    sweeps <= 3,
+                    "the exact loads needed {sweeps} Gauss-Seidel sweeps"
+                );
             }
-        };
-        for (r, &k) in index.iter().enumerate() {
-            pairs[k].load_n = solution[r];
         }
     }
 }

@@ -437,6 +437,19 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
             ));
         }
     }
+    if q.integrator == IntegratorKind::HardSphere {
+        for (n, entry) in p.schedule.iter().enumerate() {
+            let mut after = q.clone();
+            entry.apply(&mut after);
+            if after.edl_on() {
+                return err(format!(
+                    "schedule[{n}] switches the double layer on (surface_charge_mC_per_m2 = {}) but \
+                     integrator = \"hard-sphere\" cannot resolve it: use langevin for this preset",
+                    after.surface_charge_c_per_m2 * 1e3
+                ));
+            }
+        }
+    }
     if q.sample_interval_s > q.duration_s {
         return err(format!(
             "key 'sample_interval_s' = {}: must not exceed duration_s = {}",

@@ -36,8 +36,14 @@ pub struct Cli {
 
     /// Use the reference configuration (the full dipole sum every step) instead of the fast
     /// default (far field every 100 steps); see `bench work-precision`.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "fast")]
     pub accurate: bool,
+
+    /// Use the hard-sphere fast path (overdamped hard spheres, adaptive step, bond states drawn
+    /// from their Boltzmann weight; same as --set integrator=hard-sphere). Scenes without the
+    /// double layer only; see README "Speed and accuracy".
+    #[arg(long)]
+    pub fast: bool,
 
     /// Run exactly this many steps of the case's time step (overrides the duration).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
@@ -89,6 +95,9 @@ impl Cli {
         }
         if self.accurate {
             out.push(("--accurate", "dipole_far_every_steps=1".to_string()));
+        }
+        if self.fast {
+            out.push(("--fast", "integrator=hard-sphere".to_string()));
         }
         out.extend(self.set.iter().map(|a| ("--set", a.clone())));
         out

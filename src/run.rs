@@ -99,7 +99,13 @@ impl RunSummary {
             RunEnd::BlowUp(b) => format!("stopped: {b}"),
         };
         let far = sim.params().dipole_far_every_steps;
-        let configuration = if far > 1 {
+        let configuration = if sim.hard_sphere_step().is_some() {
+            format!(
+                "fast path: hard spheres, adaptive step (drift <= {} d_p), bond states sampled; \
+                 dipole far field every {far} steps",
+                sim.params().hard_sphere_max_drift_dp
+            )
+        } else if far > 1 {
             format!(
                 "fast default: dipole far field every {far} steps; --accurate for the full sum every step"
             )

@@ -58,6 +58,16 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
         &["integrator=euler"],
         "the paper's explicit Euler scheme, far field every 100 steps",
     ),
+    (
+        "hard-sphere",
+        &["integrator=hard-sphere"],
+        "overdamped hard spheres, adaptive step (drift <= 0.01 d_p), Boltzmann-sampled bonds (no EDL)",
+    ),
+    (
+        "hard-sphere-tight",
+        &["integrator=hard-sphere", "hard_sphere_max_drift_dp=0.0025"],
+        "the hard-sphere path at a quarter of its drift limit",
+    ),
 ];
 
 /// The configurations run when none are named.

@@ -42,6 +42,8 @@ pub fn run_one(
     let start = Instant::now();
     let mut metrics = Vec::with_capacity(checkpoints_s.len());
     for &t in checkpoints_s {
+        // Adaptive steps end on the checkpoint.
+        sim.set_horizon_s(t);
         while sim.time_s() + 0.5 * sim.dt_s() < t {
             sim.step()?;
         }

@@ -41,6 +41,11 @@ pub struct WorkPrecisionArgs {
     /// Configurations, comma separated: names (see --list-configs) or name:key=value;key=value.
     #[arg(long, value_delimiter = ',')]
     pub configs: Vec<String>,
+    /// The configuration the others are compared with (one of --configs, or a shipped name). For
+    /// long windows, `default` (the faithful path with the far field every 100 steps, shown
+    /// within 1 SE of `reference`) is 15x cheaper than the full-sum `reference`.
+    #[arg(long, default_value = configs::REFERENCE)]
+    pub reference: String,
     /// List the shipped configurations and exit.
     #[arg(long)]
     pub list_configs: bool,
@@ -195,8 +200,8 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         .collect::<Result<_, _>>()?;
     // The stochastic comparison needs the reference ensemble; the deterministic mode compares
     // against its own finest step.
-    if !args.deterministic && !list.iter().any(|c| c.name == configs::REFERENCE) {
-        list.insert(0, configs::parse(configs::REFERENCE)?);
+    if !args.deterministic && !list.iter().any(|c| c.name == args.reference) {
+        list.insert(0, configs::parse(&args.reference)?);
     }
     let prepared: Vec<(Config, presets::Preset)> = list
         .into_iter()
@@ -241,12 +246,11 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         checkpoints.len()
     );
     if !args.deterministic {
-        let _ = writeln!(
-            report,
-            "reference: {} ({})",
-            configs::REFERENCE,
-            configs::NAMED[0].2
-        );
+        let what = configs::NAMED
+            .iter()
+            .find(|(n, _, _)| *n == args.reference)
+            .map_or("a custom configuration", |(_, _, w)| *w);
+        let _ = writeln!(report, "reference: {} ({what})", args.reference);
     }
     let mut rows = Vec::new();
     if args.deterministic {
@@ -254,7 +258,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     } else {
         let reference_runs = &results
             .iter()
-            .find(|(n, _)| n == configs::REFERENCE)
+            .find(|(n, _)| *n == args.reference)
             .expect("reference present")
             .1;
         let ref_stats = ensemble_stats(reference_runs);

@@ -34,6 +34,8 @@ pub enum DipoleSum {
         switch: Switch,
         /// Steps between far-field updates.
         far_every_steps: u32,
+        /// Displacement of any particle since the last update that forces one, m.
+        far_max_drift_m: f64,
     },
 }
 
@@ -41,8 +43,24 @@ pub enum DipoleSum {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FarFieldCache {
     force_n: Vec<DVec3>,
+    position_m: Vec<DVec3>,
     age_steps: u32,
     valid: bool,
+}
+
+impl FarFieldCache {
+    /// True when some particle has moved more than `limit_m` since the last update.
+    fn moved_beyond(&self, position_m: &[DVec3], bx: &PeriodicBox, limit_m: f64) -> bool {
+        let half = 0.5 * bx.length_m;
+        let limit2 = limit_m * limit_m;
+        position_m
+            .iter()
+            .zip(&self.position_m)
+            .any(|(x, x0)| {
+                magnetic::wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared()
+                    > limit2
+            })
+    }
 }
 
 impl FarFieldCache {
@@ -95,6 +113,7 @@ impl ForceField {
                         outer_m: p.dipole_near_outer_dp * p.particle_diameter_m,
                     },
                     far_every_steps: p.dipole_far_every_steps,
+                    far_max_drift_m: p.dipole_far_max_drift_dp * p.particle_diameter_m,
                 }
             } else {
                 DipoleSum::Direct {
@@ -178,10 +197,12 @@ impl ForceField {
             DipoleSum::Split {
                 switch,
                 far_every_steps,
+                far_max_drift_m,
             } => {
                 if !far.valid
                     || far.age_steps >= far_every_steps
                     || far.force_n.len() != position_m.len()
+                    || far.moved_beyond(position_m, bx, far_max_drift_m)
                 {
                     far.force_n.clear();
                     far.force_n.resize(position_m.len(), DVec3::ZERO);
@@ -193,6 +214,8 @@ impl ForceField {
                         self.threads,
                         &mut far.force_n,
                     );
+                    far.position_m.clear();
+                    far.position_m.extend_from_slice(position_m);
                     far.age_steps = 0;
                     far.valid = true;
                 }

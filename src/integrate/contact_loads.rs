@@ -20,7 +20,7 @@
 //! Units: N for loads, m/s for velocities, kg/s for friction.
 
 use glam::{DMat3, DVec3};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use petgraph::unionfind::UnionFind;
 
 /// A pair that touches or may touch within the step.
@@ -111,6 +111,8 @@ pub struct TreeScratch {
     offsets: Vec<u32>,
     entries: Vec<u32>,
     is_loop: Vec<bool>,
+    schur_cache: Vec<SchurEntry>,
+    calls: u64,
     fill: Vec<u32>,
     extra: Vec<DVec3>,
     visited: Vec<bool>,
@@ -144,7 +146,7 @@ pub fn solve_exact(
     let mut rounds = 0;
     while rounds < ACTIVE_SET_ROUNDS {
         rounds += 1;
-        solve_trees(pairs, force_n, mobility, dt, scratch, n);
+        solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch, n);
         constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
         let mut changed = false;
         for (k, c) in pairs.iter().enumerate() {
@@ -191,9 +193,11 @@ fn solve_trees(
     force_n: &[DVec3],
     mobility: f64,
     dt: f64,
+    tolerance_m_per_s: f64,
     s: &mut TreeScratch,
     n: usize,
 ) {
+    s.calls += 1;
     let mut sets = UnionFind::<u32>::new(n);
     s.is_loop.clear();
     s.is_loop.resize(pairs.len(), false);
@@ -266,37 +270,107 @@ fn solve_trees(
             continue;
         }
         // Loop loads from the Schur complement.
-        let k = own.len();
         let relative_speed = |s: &TreeScratch, c: &ContactPair| {
-            c.normal
-                .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
+            c.normal.dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
         };
-        substitute(pairs, force_n, dt, false, s);
-        let mut rhs = DVector::<f64>::zeros(k);
-        for (r, &l) in own.iter().enumerate() {
-            // The loop pair's own unit load moves its particles directly too.
-            rhs[r] = -pairs[l].gap_m / dt - relative_speed(s, &pairs[l]);
-        }
-        let mut schur = DMatrix::<f64>::zeros(k, k);
-        for (q, &lq) in own.iter().enumerate() {
-            apply_load(&pairs[lq], 1.0, &mut s.extra);
-            substitute(pairs, force_n, dt, true, s);
-            for (r, &lr) in own.iter().enumerate() {
-                schur[(r, q)] = relative_speed(s, &pairs[lr]);
+        let keys: Vec<u64> = own.iter().map(|&l| pair_key(&pairs[l])).collect();
+        // The loop residual t_L - u_L at the loop loads `loads`.
+        let residual = |pairs: &mut [ContactPair], s: &mut TreeScratch, loads: &DVector<f64>| {
+            for (r, &l) in own.iter().enumerate() {
+                apply_load(&pairs[l], loads[r], &mut s.extra);
             }
-            apply_load(&pairs[lq], -1.0, &mut s.extra);
+            substitute(pairs, force_n, dt, false, s);
+            for (r, &l) in own.iter().enumerate() {
+                apply_load(&pairs[l], -loads[r], &mut s.extra);
+            }
+            DVector::<f64>::from_iterator(
+                own.len(),
+                own.iter()
+                    .map(|&l| -pairs[l].gap_m / dt - relative_speed(s, &pairs[l])),
+            )
+        };
+        // A factorisation kept from earlier steps (the geometry moves little per step) is
+        // refined against the exact residual; it is rebuilt when it stops converging or ages.
+        let mut loads = DVector::<f64>::from_iterator(
+            own.len(),
+            own.iter().map(|&l| pairs[l].load_n.max(0.0)),
+        );
+        let mut converged = false;
+        if let Some(at) = s.schur_cache.iter().position(|e| e.keys == keys) {
+            let mut entry = s.schur_cache.swap_remove(at);
+            if entry.uses < SCHUR_MAX_USES {
+                entry.uses += 1;
+                entry.last_call = s.calls;
+                for _ in 0..SCHUR_REFINEMENTS {
+                    let r = residual(pairs, s, &loads);
+                    if r.amax() <= tolerance_m_per_s {
+                        converged = true;
+                        break;
+                    }
+                    loads += entry.cholesky.solve(&r);
+                }
+            }
+            if converged {
+                s.schur_cache.push(entry);
+            }
         }
-        let loads = solve_dense(schur, &rhs);
+        if !converged {
+            let k = own.len();
+            let mut schur = DMatrix::<f64>::zeros(k, k);
+            for (q, &lq) in own.iter().enumerate() {
+                apply_load(&pairs[lq], 1.0, &mut s.extra);
+                substitute(pairs, force_n, dt, true, s);
+                for (r, &lr) in own.iter().enumerate() {
+                    schur[(r, q)] = relative_speed(s, &pairs[lr]);
+                }
+                apply_load(&pairs[lq], -1.0, &mut s.extra);
+            }
+            let chol = factorise(schur);
+            loads.fill(0.0);
+            let r = residual(pairs, s, &loads);
+            loads = chol.solve(&r);
+            s.schur_cache.push(SchurEntry {
+                keys,
+                cholesky: chol,
+                uses: 0,
+                last_call: s.calls,
+            });
+        }
         for (r, &l) in own.iter().enumerate() {
-            pairs[l].load_n = loads[r];
             apply_load(&pairs[l], loads[r], &mut s.extra);
         }
         substitute(pairs, force_n, dt, false, s);
-        for &l in &own {
-            apply_load(&pairs[l], -pairs[l].load_n, &mut s.extra);
+        for (r, &l) in own.iter().enumerate() {
+            pairs[l].load_n = loads[r];
+            apply_load(&pairs[l], -loads[r], &mut s.extra);
         }
     }
+    // Forget factorisations no recent call used.
+    let calls = s.calls;
+    s.schur_cache
+        .retain(|e| calls - e.last_call < SCHUR_CACHE_CALLS);
 }
+
+fn pair_key(c: &ContactPair) -> u64 {
+    (u64::from(c.i) << 32) | u64::from(c.j)
+}
+
+/// A kept factorisation of one component's Schur complement.
+#[derive(Clone, Debug)]
+struct SchurEntry {
+    /// The component's loop pairs.
+    keys: Vec<u64>,
+    cholesky: Cholesky<f64, Dyn>,
+    uses: u32,
+    last_call: u64,
+}
+
+/// Refinements of a kept factorisation before it is rebuilt.
+const SCHUR_REFINEMENTS: usize = 6;
+/// Uses of a kept factorisation before it is rebuilt anyway.
+const SCHUR_MAX_USES: u32 = 200;
+/// Solves a factorisation may go unused before it is forgotten.
+const SCHUR_CACHE_CALLS: u64 = 16;
 
 /// Adds the forces of `load` (N) on pair `c` to `extra`.
 fn apply_load(c: &ContactPair, load: f64, extra: &mut [DVec3]) {
@@ -304,22 +378,25 @@ fn apply_load(c: &ContactPair, load: f64, extra: &mut [DVec3]) {
     extra[c.i as usize] -= load * c.normal;
 }
 
-/// The symmetric positive (semi-)definite system of the loop loads; a singular one (a
-/// self-stress, e.g. a straight ring) is regularised by 1e-12 of its diagonal, which picks the
-/// smallest loads.
-fn solve_dense(mut a: DMatrix<f64>, b: &DVector<f64>) -> DVector<f64> {
-    if let Some(ch) = a.clone().cholesky() {
-        return ch.solve(b);
+/// The Cholesky factor of the symmetric positive (semi-)definite Schur complement; a singular
+/// one (a self-stress, e.g. a straight ring) is regularised by 1e-12 of its diagonal, which picks
+/// the smallest loads.
+fn factorise(mut a: DMatrix<f64>) -> Cholesky<f64, Dyn> {
+    let scale = (0..a.nrows())
+        .map(|r| a[(r, r)].abs())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let mut shift = 0.0;
+    loop {
+        if let Some(ch) = a.clone().cholesky() {
+            return ch;
+        }
+        let add = if shift == 0.0 { 1e-12 * scale } else { shift * 9.0 };
+        for r in 0..a.nrows() {
+            a[(r, r)] += add;
+        }
+        shift += add;
     }
-    let scale = 1e-12 * (0..a.nrows()).map(|r| a[(r, r)].abs()).fold(0.0, f64::max);
-    for r in 0..a.nrows() {
-        a[(r, r)] += scale.max(f64::MIN_POSITIVE);
-    }
-    a.clone()
-        .cholesky()
-        .map(|ch| ch.solve(b))
-        .or_else(|| a.lu().solve(b))
-        .unwrap_or_else(|| DVector::zeros(b.len()))
 }
 
 /// The depth-first order of the forest component of `root` (its smallest particle), with each

@@ -125,6 +125,10 @@ pub struct Parameters {
     /// 100: the held far field then differs from the full minimum-image sum by about 4e-5 of the
     /// rms force (tests/fast_paths.rs).
     pub dipole_far_every_steps: u32,
+    /// Multiple time stepping: the far field is also recomputed once some particle has moved this
+    /// far since the last update, in particle diameters (the adaptive hard-sphere step moves up
+    /// to 0.01 d_p per step; the inertial step about 1e-4 d_p). Default 0.05.
+    pub dipole_far_max_drift_dp: f64,
     /// Inner radius of the near/far switch, d_p. Default 3.
     pub dipole_near_inner_dp: f64,
     /// Outer radius of the near/far switch, d_p. Default 4.
@@ -206,6 +210,7 @@ impl Default for Parameters {
             edl_cutoff_debye_lengths: 12.0,
             dipole_cutoff_dp: 0.0,
             dipole_far_every_steps: 100,
+            dipole_far_max_drift_dp: 0.05,
             dipole_near_inner_dp: 3.0,
             dipole_near_outer_dp: 4.0,
             integrator: IntegratorKind::Langevin,

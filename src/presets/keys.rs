@@ -391,6 +391,15 @@ pub static KEYS: &[Key] = &[
         u32
     ),
     real_key!(
+        "dipole_far_max_drift_dp",
+        "d_p",
+        "multiple time stepping: also recompute the far field once a particle has moved this far",
+        positive(10.0),
+        false,
+        dipole_far_max_drift_dp,
+        1.0
+    ),
+    real_key!(
         "dipole_near_inner_dp",
         "d_p",
         "near/far dipole switch: inner radius",

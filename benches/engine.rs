@@ -79,7 +79,12 @@ fn full_step(c: &mut Criterion) {
         for (label, set) in [
             ("default", "dipole_far_every_steps=100"),
             ("accurate", "dipole_far_every_steps=1"),
+            ("fast", "integrator=hard-sphere"),
         ] {
+            if set == "integrator=hard-sphere" && name == "06-C05-sigma15" {
+                // The fast path refuses the double layer.
+                continue;
+            }
             let mut sim = warmed(name, &[set], 1000);
             g.throughput(Throughput::Elements(100));
             g.bench_function(BenchmarkId::new(name, label), |b| {

@@ -102,8 +102,9 @@ impl RunSummary {
         let configuration = if sim.hard_sphere_step().is_some() {
             format!(
                 "fast path: hard spheres, adaptive step (drift <= {} d_p), bond states sampled; \
-                 dipole far field every {far} steps",
-                sim.params().hard_sphere_max_drift_dp
+                 dipole far field every {far} steps or {} d_p of drift",
+                sim.params().hard_sphere_max_drift_dp,
+                sim.params().dipole_far_max_drift_dp
             )
         } else if far > 1 {
             format!(

@@ -53,13 +53,9 @@ impl FarFieldCache {
     fn moved_beyond(&self, position_m: &[DVec3], bx: &PeriodicBox, limit_m: f64) -> bool {
         let half = 0.5 * bx.length_m;
         let limit2 = limit_m * limit_m;
-        position_m
-            .iter()
-            .zip(&self.position_m)
-            .any(|(x, x0)| {
-                magnetic::wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared()
-                    > limit2
-            })
+        position_m.iter().zip(&self.position_m).any(|(x, x0)| {
+            magnetic::wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2
+        })
     }
 }
 

@@ -271,7 +271,8 @@ fn solve_trees(
         }
         // Loop loads from the Schur complement.
         let relative_speed = |s: &TreeScratch, c: &ContactPair| {
-            c.normal.dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
+            c.normal
+                .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
         };
         let keys: Vec<u64> = own.iter().map(|&l| pair_key(&pairs[l])).collect();
         // The loop residual t_L - u_L at the loop loads `loads`.
@@ -291,10 +292,8 @@ fn solve_trees(
         };
         // A factorisation kept from earlier steps (the geometry moves little per step) is
         // refined against the exact residual; it is rebuilt when it stops converging or ages.
-        let mut loads = DVector::<f64>::from_iterator(
-            own.len(),
-            own.iter().map(|&l| pairs[l].load_n.max(0.0)),
-        );
+        let mut loads =
+            DVector::<f64>::from_iterator(own.len(), own.iter().map(|&l| pairs[l].load_n.max(0.0)));
         let mut converged = false;
         if let Some(at) = s.schur_cache.iter().position(|e| e.keys == keys) {
             let mut entry = s.schur_cache.swap_remove(at);
@@ -391,7 +390,11 @@ fn factorise(mut a: DMatrix<f64>) -> Cholesky<f64, Dyn> {
         if let Some(ch) = a.clone().cholesky() {
             return ch;
         }
-        let add = if shift == 0.0 { 1e-12 * scale } else { shift * 9.0 };
+        let add = if shift == 0.0 {
+            1e-12 * scale
+        } else {
+            shift * 9.0
+        };
         for r in 0..a.nrows() {
             a[(r, r)] += add;
         }

@@ -177,9 +177,22 @@ impl Simulation {
             },
         });
         let skin_m = p.neighbour_skin_dp * p.particle_diameter_m;
+        let mut max_step_m = p.guard_max_step_fraction_of_skin * skin_m;
+        if p.integrator == IntegratorKind::HardSphere {
+            // The largest legitimate step: the drift limit plus a 12-sigma Brownian displacement
+            // (a move beyond half the skin only makes the neighbour list rebuild).
+            let noise_m = if p.brownian_on() {
+                (2.0 * p.thermal_energy_j() * dt_s / self.species.friction_kg_per_s).sqrt()
+            } else {
+                0.0
+            };
+            let legitimate = p.hard_sphere_max_drift_dp * p.particle_diameter_m
+                + 12.0 * 3f64.sqrt() * noise_m;
+            max_step_m = max_step_m.max(legitimate);
+        }
         self.guard = Guard {
             max_overlap_m: p.guard_max_overlap_fraction_of_radius * self.species.radius_m,
-            max_step_m: p.guard_max_step_fraction_of_skin * skin_m,
+            max_step_m,
             radius_m: self.species.radius_m,
         };
         let cutoff = self

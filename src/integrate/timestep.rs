@@ -12,8 +12,10 @@
 //!   `gamma / k`; default f_od = 0.1), never more than the step that drifts a particle 1 % of
 //!   its diameter under the head-to-tail contact force, and never more than the step whose
 //!   Brownian displacement per component is a tenth of the stability guard's per-step limit.
-//! * Hard-sphere: the Brownian limit above (or `hard_sphere_max_step_s`, or the sample interval)
-//!   is the largest step; the stepper shortens each step to its drift limit.
+//! * Hard-sphere: the largest step is the one whose rms Brownian displacement per component is
+//!   `hard_sphere_max_noise_dp` (or `hard_sphere_max_step_s`, or the sample interval); the stepper
+//!   shortens each step to its drift limit. The guard's per-step limit is widened to 12 such
+//!   displacements plus the drift limit, so it never trips on a Gaussian tail.
 
 use crate::forces::{ForceField, contact, edl};
 use crate::model::{IntegratorKind, Parameters, Species, parameters::ZETA3};
@@ -121,7 +123,12 @@ impl TimeScales {
                     f64::INFINITY
                 };
                 let by_sample = p.sample_interval_s;
-                return by_noise.min(cap).min(by_sample);
+                let by_hard_sphere_noise = if p.brownian_on() {
+                    (p.hard_sphere_max_noise_dp * p.particle_diameter_m).powi(2) / (2.0 * d)
+                } else {
+                    f64::INFINITY
+                };
+                return by_hard_sphere_noise.min(cap).min(by_sample);
             }
             let by_drift = by_drift.min(by_noise);
             by_stiffness.min(by_drift)

@@ -150,8 +150,10 @@ pub struct Parameters {
     /// Hard-sphere integrator: largest drift of a particle in one adaptive step, in particle
     /// diameters. Default 0.01.
     pub hard_sphere_max_drift_dp: f64,
-    /// Hard-sphere integrator: largest step, s; 0 uses the Brownian limit (the step whose
-    /// Brownian displacement per component is a tenth of the guard's per-step limit). Default 0.
+    /// Hard-sphere integrator: rms Brownian displacement per component in the longest step, in
+    /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 6.2e-6 s for 06-C05). Default 0.005.
+    pub hard_sphere_max_noise_dp: f64,
+    /// Hard-sphere integrator: largest step, s; 0 uses the Brownian limit above. Default 0.
     pub hard_sphere_max_step_s: f64,
 
     // --- run ---
@@ -219,6 +221,7 @@ impl Default for Parameters {
             dt_fraction_of_momentum_time: 0.1,
             dt_fraction_of_overdamped_limit: 0.1,
             hard_sphere_max_drift_dp: 0.01,
+            hard_sphere_max_noise_dp: 0.005,
             hard_sphere_max_step_s: 0.0,
             duration_s: 1e-5,
             sample_interval_s: 1e-6,

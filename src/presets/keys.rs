@@ -488,6 +488,15 @@ pub static KEYS: &[Key] = &[
         1.0
     ),
     real_key!(
+        "hard_sphere_max_noise_dp",
+        "",
+        "hard-sphere integrator: rms Brownian displacement per component in the longest step, particle diameters",
+        positive(0.1),
+        false,
+        hard_sphere_max_noise_dp,
+        1.0
+    ),
+    real_key!(
         "hard_sphere_max_step_s",
         "s",
         "hard-sphere integrator: largest step (0: the Brownian limit)",

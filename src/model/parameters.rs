@@ -151,7 +151,9 @@ pub struct Parameters {
     /// diameters. Default 0.01.
     pub hard_sphere_max_drift_dp: f64,
     /// Hard-sphere integrator: rms Brownian displacement per component in the longest step, in
-    /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 6.2e-6 s for 06-C05). Default 0.005.
+    /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.5e-6 s for 06-C05). Default 0.0025:
+    /// twice that made the run slower (more bonds opening and closing per step, 1.46x the wall
+    /// time over 5e-2 s) for 11 % fewer steps.
     pub hard_sphere_max_noise_dp: f64,
     /// Hard-sphere integrator: largest step, s; 0 uses the Brownian limit above. Default 0.
     pub hard_sphere_max_step_s: f64,
@@ -221,7 +223,7 @@ impl Default for Parameters {
             dt_fraction_of_momentum_time: 0.1,
             dt_fraction_of_overdamped_limit: 0.1,
             hard_sphere_max_drift_dp: 0.01,
-            hard_sphere_max_noise_dp: 0.005,
+            hard_sphere_max_noise_dp: 0.0025,
             hard_sphere_max_step_s: 0.0,
             duration_s: 1e-5,
             sample_interval_s: 1e-6,

@@ -186,8 +186,8 @@ impl Simulation {
             } else {
                 0.0
             };
-            let legitimate = p.hard_sphere_max_drift_dp * p.particle_diameter_m
-                + 12.0 * 3f64.sqrt() * noise_m;
+            let legitimate =
+                p.hard_sphere_max_drift_dp * p.particle_diameter_m + 12.0 * 3f64.sqrt() * noise_m;
             max_step_m = max_step_m.max(legitimate);
         }
         self.guard = Guard {

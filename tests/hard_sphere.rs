@@ -304,3 +304,14 @@ fn hard_sphere_metrics_match_the_faithful_inertial_path() {
         }
     }
 }
+
+#[test]
+fn the_same_seed_gives_the_same_fast_run() {
+    let run = |seed: u64| {
+        let (m, _) = metrics_at(scene(seed, IntegratorKind::HardSphere), &[2e-5, 4e-5]);
+        m
+    };
+    let a = run(3);
+    assert_eq!(a, run(3), "a seed must reproduce its run exactly");
+    assert_ne!(a, run(4), "another seed gives another run");
+}

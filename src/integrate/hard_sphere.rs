@@ -14,20 +14,23 @@
 //! `u_b = n_b . (v_j - v_i)` obeys `u_b >= -g_b / dt`, `lambda_b >= 0` and
 //! `lambda_b (u_b + g_b/dt) = 0`: a pair never overlaps through the drift, and a pair pulled
 //! together is held at contact by exactly the load that balances the pull. The problem is solved
-//! exactly on chains and trees and by Gauss-Seidel on loops ([`super::contact_loads`]),
-//! warm-started from the previous step's loads.
-//! The Brownian displacement `sqrt(2 kT dt/gamma) xi` enters a second solve as the force
-//! `gamma sqrt(2 kT dt/gamma) xi / dt`, so the step that is taken never overlaps two particles
-//! and opens a bond only where the noise beats its load (a bond of 06-C05 is held by about 300 kT
-//! per Brownian displacement). What overlap round-off leaves is removed by moving the pair
-//! apart (Heyes & Melrose 1993).
+//! exactly ([`super::contact_loads`]: chains and trees by elimination, loops through the Schur
+//! complement of their loop-closing pairs), warm-started from the previous step's loads.
 //!
-//! The step is adaptive: the largest constrained drift `|v_i| dt` stays below a fraction of the
-//! diameter, the Brownian displacement below a tenth of the stability guard's per-step limit,
-//! and the step never passes the next sample, frame or schedule time (the horizon).
+//! Each step takes two solves. A deterministic one at the longest allowed step gives the speeds
+//! that set the step; the largest speed counts only the loads of pairs already within the drift
+//! limit of contact, so a pair that lands from further away is still limited by its free approach.
+//! The step is then `min(longest, max_drift / v_max)`, never past the next sample, frame or
+//! schedule time (the horizon). The second solve at that step includes the Brownian displacement
+//! `sqrt(2 kT dt/gamma) xi` as the force `gamma sqrt(2 kT dt/gamma) xi / dt`, so the step taken
+//! never overlaps two particles and opens a bond only where the noise beats its load (a bond of
+//! 06-C05 is held by about 300 kT per Brownian displacement). What overlap round-off leaves is
+//! removed by moving the pair apart (Heyes & Melrose 1993). The longest step is set by the
+//! Brownian displacement (`hard_sphere_max_noise_dp`, `integrate::timestep`).
 //!
-//! A pair is a *bond* when the deterministic solve gives it a load (`lambda_b > 0`): its real
-//! Hertz state is picometres from contact and is sampled from the Boltzmann weight of that load
+//! A *bond*, for the analysis, is a pair within the drift limit of contact that the forces press
+//! together: [`HardSphere::bonds`] solves for its static load (every such pair at contact), and
+//! its real Hertz state, picometres from contact, is drawn from the Boltzmann weight of that load
 //! ([`crate::analysis::thermal_bond`]) when the paper's contact metrics are computed. Units: SI.
 
 use super::contact_loads::{ContactPair, TreeScratch, gauss_seidel, solve_exact};
@@ -96,6 +99,9 @@ pub struct HardSphere {
     scratch: Vec<DVec3>,
     noisy_force: Vec<DVec3>,
     tree: TreeScratch,
+    /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
+    /// factorisations decide how a solve converges, to round-off).
+    static_tree: TreeScratch,
     last: HardSphereStats,
 }
 
@@ -119,6 +125,7 @@ impl HardSphere {
             scratch: Vec::new(),
             noisy_force: Vec::new(),
             tree: TreeScratch::default(),
+            static_tree: TreeScratch::default(),
             last: HardSphereStats {
                 dt_s: settings.max_step_s,
                 ..Default::default()
@@ -173,7 +180,7 @@ impl HardSphere {
             mobility,
             1.0,
             &s,
-            &mut self.tree,
+            &mut self.static_tree,
             &mut self.scratch,
         );
         closed

@@ -218,7 +218,10 @@ impl Simulation {
                 // Every pair the drift and a 4-sigma Brownian step could close, within the list.
                 reach_m: (3.0 * max_drift_m + 8.0 * noise_std).min(cutoff - d),
                 load_tolerance_n: 1e-6 * self.field.pair.head_to_tail_contact_force_n().max(1e-30),
-                max_sweeps: 5000,
+                // Gauss-Seidel only confirms the exact loads (one sweep) or finishes what the
+                // active-set rounds left in a degenerate rigid loop; the bound keeps such steps
+                // cheap (what it leaves, the next step and the projection absorb).
+                max_sweeps: 500,
             };
             let bond = ThermalBond::new(self.field.pair.hertz_prefactor, kt);
             (HardSphere::new(settings), bond)

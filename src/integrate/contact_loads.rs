@@ -13,7 +13,10 @@
 //!   is a linear function of its parent's velocity; the root then fixes all of them top-down.
 //!   A component with loops (a chain closed on itself through the periodic boundary, chains
 //!   zipped side by side) is solved on a spanning tree, its few loop-closing pairs through their
-//!   Schur complement (one more tree solve per loop).
+//!   Schur complement (one more tree solve per loop to build it). The Cholesky factor of that
+//!   complement is kept between calls and refined against the exact residual while it converges
+//!   (the geometry moves little per step), and rebuilt when it does not, when the loop pairs
+//!   change, or after 200 uses.
 //! * [`gauss_seidel`]: projected Gauss-Seidel, over-relaxed, warm-started from the loads given. It
 //!   confirms the exact solution (one sweep) and finishes whatever the active-set rounds left.
 //!
@@ -129,9 +132,10 @@ pub struct TreeScratch {
 const NO_PARENT: u32 = u32::MAX;
 
 /// The active-set method with exact solves of every active component. On exit the loads are
-/// exact unless the rounds ran out (then [`gauss_seidel`] finishes). `tolerance` is the
-/// speed (m/s) by which a constraint may be violated before its pair is activated. Returns the
-/// active-set rounds used.
+/// exact unless the rounds ran out (then [`gauss_seidel`] finishes). `tolerance_m_per_s` is the
+/// speed by which a constraint may be violated before its pair is activated, and the residual
+/// speed at which a kept loop factorisation counts as converged. Returns the active-set rounds
+/// used.
 pub fn solve_exact(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],

@@ -89,15 +89,7 @@ pub fn analyse(
     nlist: &NeighbourList,
     criteria: &AnalysisCriteria,
 ) -> Analysis {
-    debug_assert!(nlist.cutoff_m() >= criteria.required_cutoff_m() * (1.0 - 1e-12));
-    analyse_pairs(
-        position_m,
-        bx,
-        nlist.pairs(),
-        nlist.cutoff_m(),
-        criteria,
-        None,
-    )
+    analyse_listed(position_m, bx, nlist, criteria, None)
 }
 
 /// Signed surface separations of hard-sphere bonds (gap > 0, minus the overlap < 0), m, keyed by
@@ -118,6 +110,16 @@ pub fn analyse_with_bonds(
     criteria: &AnalysisCriteria,
     bonds: &BondSeparations,
 ) -> Analysis {
+    analyse_listed(position_m, bx, nlist, criteria, Some(bonds))
+}
+
+fn analyse_listed(
+    position_m: &[DVec3],
+    bx: &PeriodicBox,
+    nlist: &NeighbourList,
+    criteria: &AnalysisCriteria,
+    bonds: Option<&BondSeparations>,
+) -> Analysis {
     debug_assert!(nlist.cutoff_m() >= criteria.required_cutoff_m() * (1.0 - 1e-12));
     analyse_pairs(
         position_m,
@@ -125,7 +127,7 @@ pub fn analyse_with_bonds(
         nlist.pairs(),
         nlist.cutoff_m(),
         criteria,
-        Some(bonds),
+        bonds,
     )
 }
 

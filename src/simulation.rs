@@ -1,8 +1,10 @@
 //! One simulation: the state, the derived constants and the scratch buffers of a step.
 //!
 //! A step is: integrator first half -> wrap into the box -> neighbour update -> force pass ->
-//! integrator second half -> stability guard. The analysis runs only when asked for (on its
-//! cadence). Stage times are accumulated in [`StageTimers`].
+//! integrator second half -> stability guard. The hard-sphere integrator replaces the two halves
+//! by one adaptive step that ends no later than the horizon set by the run loop, and its analysis
+//! draws the bonds' Hertz states. The analysis runs only when asked for (on its cadence). Stage
+//! times are accumulated in [`StageTimers`].
 
 use crate::analysis::thermal_bond::ThermalBond;
 use crate::analysis::{
@@ -215,7 +217,8 @@ impl Simulation {
                 thermal_energy_j: kt,
                 max_drift_m,
                 max_step_s: dt_s,
-                // Every pair the drift and a 4-sigma Brownian step could close, within the list.
+                // Every pair the drift (both particles, with margin) and an 8-sigma Brownian step
+                // (5.7 sigma of a pair's relative displacement) could close, within the list.
                 reach_m: (3.0 * max_drift_m + 8.0 * noise_std).min(cutoff - d),
                 load_tolerance_n: 1e-6 * self.field.pair.head_to_tail_contact_force_n().max(1e-30),
                 // Gauss-Seidel only confirms the exact loads (one sweep) or finishes what the
@@ -329,8 +332,8 @@ impl Simulation {
                 &self.criteria,
             ),
             Some((hs, bond)) => {
-                let bl = hs.bonds(&self.state.position_m, &self.force_n, &self.bx);
-                let separations: BondSeparations = bl
+                let separations: BondSeparations = hs
+                    .bonds(&self.state.position_m, &self.force_n, &self.bx)
                     .into_iter()
                     .map(|b| {
                         let s = bond.sample_separation_m(b.load_n, &mut self.bond_rng);

@@ -28,7 +28,8 @@ pub enum DipoleSum {
         cutoff_m: Option<f64>,
     },
     /// Multiple time stepping: near part every step over the Verlet list, far part every
-    /// `far_every_steps` steps over all pairs ([`dipole_split`]).
+    /// `far_every_steps` steps, or sooner once a particle has moved `far_max_drift_m`, over all
+    /// pairs ([`dipole_split`]).
     Split {
         /// The near/far switch.
         switch: Switch,
@@ -57,9 +58,7 @@ impl FarFieldCache {
             magnetic::wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2
         })
     }
-}
 
-impl FarFieldCache {
     /// Forgets the cached far field (after a change of parameters or of positions by hand).
     pub fn invalidate(&mut self) {
         self.valid = false;

@@ -436,10 +436,9 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
                 q.debye_length_m * 1e9
             ));
         }
-    }
-    if q.integrator == IntegratorKind::HardSphere {
+        // The schedule applies in order; no entry may switch the double layer on.
+        let mut after = q.clone();
         for (n, entry) in p.schedule.iter().enumerate() {
-            let mut after = q.clone();
             entry.apply(&mut after);
             if after.edl_on() {
                 return err(format!(

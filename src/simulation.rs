@@ -225,6 +225,7 @@ impl Simulation {
                 // active-set rounds left in a degenerate rigid loop; the bound keeps such steps
                 // cheap (what it leaves, the next step and the projection absorb).
                 max_sweeps: 500,
+                predict_step: p.hard_sphere_predict_step,
             };
             let bond = ThermalBond::new(self.field.pair.hertz_prefactor, kt);
             (HardSphere::new(settings), bond)

@@ -127,7 +127,10 @@ fn isolated(n: usize, drift_dp: f64) -> Parameters {
 
 /// Time for a head-to-tail pair released at `r0_dp` to touch.
 fn approach_time_s(drift_dp: f64, r0_dp: f64) -> f64 {
-    let params = isolated(2, drift_dp);
+    approach_time_with(isolated(2, drift_dp), r0_dp)
+}
+
+fn approach_time_with(params: Parameters, r0_dp: f64) -> f64 {
     let d = params.particle_diameter_m;
     let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, r0_dp)];
     let mut sim = Simulation::new(params, Some(&start)).expect("set up");
@@ -172,6 +175,30 @@ fn two_body_approach_follows_the_overdamped_law_at_first_order() {
             "error ratio {ratio} ({errors:?})"
         );
     }
+}
+
+#[test]
+fn predicted_steps_keep_the_two_body_law() {
+    // The predicted step (the default, one solve per step) and the two-solve step against the
+    // same analytic time.
+    let params = isolated(2, 0.01);
+    let s = Species::from_parameters(&params);
+    let d = params.particle_diameter_m;
+    let k = coreshell_view::model::parameters::MU0 * s.moment_a_m2 * s.moment_a_m2
+        / (std::f64::consts::PI.powi(2) * params.viscosity_pa_s * d);
+    let exact = ((2.0 * d).powi(5) - d.powi(5)) / (5.0 * k);
+    let two_solves = Parameters {
+        hard_sphere_predict_step: false,
+        ..params.clone()
+    };
+    let error = (approach_time_with(params, 2.0) / exact - 1.0).abs();
+    let reference = (approach_time_with(two_solves, 2.0) / exact - 1.0).abs();
+    eprintln!("relative error: predicted {error}, two solves {reference}");
+    assert!(error < 0.03, "relative error {error} with predicted steps");
+    assert!(
+        reference < 0.03,
+        "relative error {reference} with two solves per step"
+    );
 }
 
 #[test]

@@ -64,6 +64,11 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
         "overdamped hard spheres, adaptive step (drift <= 0.01 d_p), Boltzmann-sampled bonds (no EDL)",
     ),
     (
+        "hard-sphere-two-solves",
+        &["integrator=hard-sphere", "hard_sphere_predict_step=false"],
+        "the hard-sphere path with a deterministic solve for each step and a second with the noise",
+    ),
+    (
         "hard-sphere-tight",
         &["integrator=hard-sphere", "hard_sphere_max_drift_dp=0.0025"],
         "the hard-sphere path at a quarter of its drift limit",

@@ -58,6 +58,8 @@ pub struct HardSphereSettings {
     pub load_tolerance_n: f64,
     /// Most Gauss-Seidel sweeps of one solve.
     pub max_sweeps: u32,
+    /// Predict the step from the last step's drift and take it with one solve.
+    pub predict_step: bool,
 }
 
 /// A contact bond after a step: the pair and its load.
@@ -98,6 +100,10 @@ pub struct HardSphere {
     velocity: Vec<DVec3>,
     scratch: Vec<DVec3>,
     noisy_force: Vec<DVec3>,
+    /// This step's standard normal draws of the Brownian displacement (predicted steps).
+    normals: Vec<DVec3>,
+    /// The step the last drift speed allows, s (predicted steps).
+    predicted_step_s: f64,
     tree: TreeScratch,
     /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
     /// factorisations decide how a solve converges, to round-off).
@@ -124,6 +130,8 @@ impl HardSphere {
             velocity: Vec::new(),
             scratch: Vec::new(),
             noisy_force: Vec::new(),
+            normals: Vec::new(),
+            predicted_step_s: f64::INFINITY,
             tree: TreeScratch::default(),
             static_tree: TreeScratch::default(),
             last: HardSphereStats {
@@ -210,10 +218,13 @@ impl HardSphere {
         self.collect_candidates(position_m, bx, pairs);
         let mobility = 1.0 / s.friction_kg_per_s;
         let dt0 = s.max_step_s.min(horizon_s);
+        if s.predict_step {
+            return self.advance_predicted(position_m, force_n, bx, noise, dt0);
+        }
         // A deterministic solve at the longest step gives the speeds that set the step; the
         // step is then taken with a solve at that step that includes the Brownian displacement.
         let mut solve = self.solve_loads(force_n, mobility, dt0);
-        let v_max = self.largest_unheld_speed(mobility);
+        let v_max = self.largest_unheld_speed(force_n, mobility, false);
         let dt = if v_max > 0.0 {
             dt0.min(s.max_drift_m / v_max)
         } else {
@@ -250,15 +261,7 @@ impl HardSphere {
             *x += *v * dt;
         }
         let overlap_left_m = self.project(position_m, bx);
-        self.last = HardSphereStats {
-            dt_s: dt,
-            sweeps: solve.0,
-            residual_n: solve.1,
-            overlap_left_m,
-            total_steps: self.last.total_steps + 1,
-            total_sweeps: self.last.total_sweeps + u64::from(solve.0),
-        };
-        self.last
+        self.finish_step(dt, solve, overlap_left_m)
     }
 
     fn collect_candidates(&mut self, position_m: &[DVec3], bx: &PeriodicBox, pairs: &[[u32; 2]]) {
@@ -293,13 +296,95 @@ impl HardSphere {
         }
     }
 
-    /// The largest speed with only the loads of closed pairs (gap within the drift limit)
-    /// applied: a pair that the solve lands at contact from further away is still limited by its
-    /// free approach, so arrivals are resolved to the drift limit.
-    fn largest_unheld_speed(&mut self, mobility: f64) -> f64 {
+    /// The step predicted from the last step's drift, taken with one solve that includes the
+    /// Brownian displacement; when the drift that solve finds passes the limit by half (a bond
+    /// let go, a new arrival), the step is shortened to the limit and solved once more with the
+    /// same normal draws, rescaled.
+    fn advance_predicted(
+        &mut self,
+        position_m: &mut [DVec3],
+        force_n: &[DVec3],
+        bx: &PeriodicBox,
+        noise: &mut NoiseSource,
+        dt0: f64,
+    ) -> HardSphereStats {
+        let s = self.settings;
+        let mobility = 1.0 / s.friction_kg_per_s;
+        if s.thermal_energy_j > 0.0 {
+            self.normals.clear();
+            self.normals
+                .extend((0..force_n.len()).map(|_| noise.standard_normal()));
+        }
+        let mut dt = dt0.min(self.predicted_step_s);
+        let mut solve = (0, 0.0);
+        for attempt in 0..2 {
+            let round = self.solve_with_noise(force_n, mobility, dt);
+            solve = (solve.0 + round.0, round.1);
+            let v_max = self.largest_unheld_speed(force_n, mobility, s.thermal_energy_j > 0.0);
+            let by_drift = if v_max > 0.0 {
+                s.max_drift_m / v_max
+            } else {
+                f64::INFINITY
+            };
+            self.predicted_step_s = by_drift;
+            if attempt == 1 || dt <= 1.5 * by_drift {
+                break;
+            }
+            dt = dt0.min(by_drift);
+        }
+        self.warm_loads.clear();
+        self.warm_loads.extend(
+            self.candidates
+                .iter()
+                .filter(|c| c.load_n > 0.0)
+                .map(|c| (pair_key(c.i, c.j), c.load_n)),
+        );
+        for (x, v) in position_m.iter_mut().zip(&self.velocity) {
+            *x += *v * dt;
+        }
+        let overlap_left_m = self.project(position_m, bx);
+        self.finish_step(dt, solve, overlap_left_m)
+    }
+
+    /// Solves the loads at step `dt` with the Brownian displacement `sqrt(2 kT dt/gamma) xi` (the
+    /// stored normal draws) entering as the force `gamma sqrt(2 kT dt/gamma) xi / dt`.
+    fn solve_with_noise(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, f64) {
+        if self.settings.thermal_energy_j <= 0.0 {
+            return self.solve_loads(force_n, mobility, dt);
+        }
+        let noise_std = (2.0 * self.settings.thermal_energy_j * dt * mobility).sqrt();
+        let force_scale = noise_std / (dt * mobility);
+        self.noisy_force.clear();
+        self.noisy_force.extend(
+            force_n
+                .iter()
+                .zip(&self.normals)
+                .map(|(f, xi)| *f + force_scale * *xi),
+        );
+        let forces = std::mem::take(&mut self.noisy_force);
+        let round = self.solve_loads(&forces, mobility, dt);
+        self.noisy_force = forces;
+        round
+    }
+
+    /// The largest drift speed: the constrained velocities (without their Brownian part
+    /// `mu (F_noisy - F)` when `without_noise`) with only the loads of closed pairs (gap within
+    /// the drift limit) applied, so a pair that the solve lands at contact from further away is
+    /// still limited by its free approach and arrivals are resolved to the drift limit.
+    fn largest_unheld_speed(
+        &mut self,
+        force_n: &[DVec3],
+        mobility: f64,
+        without_noise: bool,
+    ) -> f64 {
         let closed_gap = self.settings.max_drift_m;
         self.scratch.clear();
         self.scratch.extend_from_slice(&self.velocity);
+        if without_noise {
+            for ((v, noisy), f) in self.scratch.iter_mut().zip(&self.noisy_force).zip(force_n) {
+                *v -= (*noisy - *f) * mobility;
+            }
+        }
         for c in &self.candidates {
             if c.load_n > 0.0 && c.gap_m > closed_gap {
                 let dv = c.normal * (c.load_n * mobility);
@@ -314,8 +399,18 @@ impl HardSphere {
             .sqrt()
     }
 
-    /// Projected Gauss-Seidel (over-relaxed) on the loads at step `dt`; fills the constrained
-    /// velocities. Returns the sweeps and the last sweep's largest load change.
+    fn finish_step(&mut self, dt: f64, solve: (u32, f64), overlap_left_m: f64) -> HardSphereStats {
+        self.last = HardSphereStats {
+            dt_s: dt,
+            sweeps: solve.0,
+            residual_n: solve.1,
+            overlap_left_m,
+            total_steps: self.last.total_steps + 1,
+            total_sweeps: self.last.total_sweeps + u64::from(solve.0),
+        };
+        self.last
+    }
+
     fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, f64) {
         solve(
             &mut self.candidates,

@@ -155,6 +155,11 @@ pub struct Parameters {
     /// twice that made the run slower (more bonds opening and closing per step, 1.46x the wall
     /// time over 5e-2 s) for 11 % fewer steps.
     pub hard_sphere_max_noise_dp: f64,
+    /// Hard-sphere integrator: predict each step from the last step's drift speed and take it with
+    /// one load solve (two when the prediction is off by half), instead of a deterministic solve
+    /// for the step and a second with the noise. Default true: 1.38x faster over 0.3 s of 06-C05
+    /// (4 seeds), metrics within 1.3 SE of the two-solve path.
+    pub hard_sphere_predict_step: bool,
     /// Hard-sphere integrator: largest step, s; 0 uses the Brownian limit above. Default 0.
     pub hard_sphere_max_step_s: f64,
 
@@ -224,6 +229,7 @@ impl Default for Parameters {
             dt_fraction_of_overdamped_limit: 0.1,
             hard_sphere_max_drift_dp: 0.01,
             hard_sphere_max_noise_dp: 0.0025,
+            hard_sphere_predict_step: true,
             hard_sphere_max_step_s: 0.0,
             duration_s: 1e-5,
             sample_interval_s: 1e-6,

@@ -496,6 +496,12 @@ pub static KEYS: &[Key] = &[
         hard_sphere_max_noise_dp,
         1.0
     ),
+    bool_key!(
+        "hard_sphere_predict_step",
+        "hard-sphere integrator: predict the step from the last drift (one load solve per step)",
+        false,
+        hard_sphere_predict_step
+    ),
     real_key!(
         "hard_sphere_max_step_s",
         "s",

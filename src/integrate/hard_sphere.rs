@@ -230,38 +230,14 @@ impl HardSphere {
         } else {
             dt0
         };
-        // The deterministic loads warm-start the next step (candidates are in pair order).
-        self.warm_loads.clear();
-        self.warm_loads.extend(
-            self.candidates
-                .iter()
-                .filter(|c| c.load_n > 0.0)
-                .map(|c| (pair_key(c.i, c.j), c.load_n)),
-        );
-        if s.thermal_energy_j > 0.0 {
-            // The Brownian displacement enters the load solve as the force gamma xi_disp / dt,
-            // so a bond opens only where the noise beats its load, and nothing overlaps.
-            let noise_std = (2.0 * s.thermal_energy_j * dt * mobility).sqrt();
-            let force_scale = noise_std / (dt * mobility);
-            self.noisy_force.clear();
-            self.noisy_force.extend(
-                force_n
-                    .iter()
-                    .map(|f| *f + force_scale * noise.standard_normal()),
-            );
-            let forces = std::mem::take(&mut self.noisy_force);
-            let round = self.solve_loads(&forces, mobility, dt);
-            solve = (solve.0 + round.0, round.1);
-            self.noisy_force = forces;
-        } else if dt < dt0 {
-            let round = self.solve_loads(force_n, mobility, dt);
+        // The deterministic loads warm-start the next step.
+        self.keep_warm_loads();
+        if s.thermal_energy_j > 0.0 || dt < dt0 {
+            self.draw_normals(force_n.len(), noise);
+            let round = self.solve_with_noise(force_n, mobility, dt);
             solve = (solve.0 + round.0, round.1);
         }
-        for (x, v) in position_m.iter_mut().zip(&self.velocity) {
-            *x += *v * dt;
-        }
-        let overlap_left_m = self.project(position_m, bx);
-        self.finish_step(dt, solve, overlap_left_m)
+        self.take_step(position_m, bx, dt, solve)
     }
 
     fn collect_candidates(&mut self, position_m: &[DVec3], bx: &PeriodicBox, pairs: &[[u32; 2]]) {
@@ -310,11 +286,7 @@ impl HardSphere {
     ) -> HardSphereStats {
         let s = self.settings;
         let mobility = 1.0 / s.friction_kg_per_s;
-        if s.thermal_energy_j > 0.0 {
-            self.normals.clear();
-            self.normals
-                .extend((0..force_n.len()).map(|_| noise.standard_normal()));
-        }
+        self.draw_normals(force_n.len(), noise);
         let mut dt = dt0.min(self.predicted_step_s);
         let mut solve = (0, 0.0);
         for attempt in 0..2 {
@@ -332,6 +304,12 @@ impl HardSphere {
             }
             dt = dt0.min(by_drift);
         }
+        self.keep_warm_loads();
+        self.take_step(position_m, bx, dt, solve)
+    }
+
+    /// Keeps this step's loads to warm-start the next (candidates are in pair order).
+    fn keep_warm_loads(&mut self) {
         self.warm_loads.clear();
         self.warm_loads.extend(
             self.candidates
@@ -339,6 +317,25 @@ impl HardSphere {
                 .filter(|c| c.load_n > 0.0)
                 .map(|c| (pair_key(c.i, c.j), c.load_n)),
         );
+    }
+
+    /// Draws this step's standard normal numbers of the Brownian displacement, in particle order.
+    fn draw_normals(&mut self, n: usize, noise: &mut NoiseSource) {
+        self.normals.clear();
+        if self.settings.thermal_energy_j > 0.0 {
+            self.normals.extend((0..n).map(|_| noise.standard_normal()));
+        }
+    }
+
+    /// Moves the particles with the constrained velocities of the last solve and removes what
+    /// overlap round-off left.
+    fn take_step(
+        &mut self,
+        position_m: &mut [DVec3],
+        bx: &PeriodicBox,
+        dt: f64,
+        solve: (u32, f64),
+    ) -> HardSphereStats {
         for (x, v) in position_m.iter_mut().zip(&self.velocity) {
             *x += *v * dt;
         }

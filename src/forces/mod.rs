@@ -35,7 +35,8 @@ pub enum DipoleSum {
         switch: Switch,
         /// Steps between far-field updates.
         far_every_steps: u32,
-        /// Displacement of any particle since the last update that forces one, m.
+        /// Displacement of any particle since the last update that forces one, m (infinite:
+        /// no check, for fixed steps).
         far_max_drift_m: f64,
     },
 }
@@ -108,7 +109,13 @@ impl ForceField {
                         outer_m: p.dipole_near_outer_dp * p.particle_diameter_m,
                     },
                     far_every_steps: p.dipole_far_every_steps,
-                    far_max_drift_m: p.dipole_far_max_drift_dp * p.particle_diameter_m,
+                    // Fixed steps move a particle about 1e-4 d_p per step, so only the adaptive
+                    // hard-sphere step (up to 0.01 d_p) needs the displacement check.
+                    far_max_drift_m: if p.integrator == IntegratorKind::HardSphere {
+                        p.dipole_far_max_drift_dp * p.particle_diameter_m
+                    } else {
+                        f64::INFINITY
+                    },
                 }
             } else {
                 DipoleSum::Direct {
@@ -197,7 +204,8 @@ impl ForceField {
                 if !far.valid
                     || far.age_steps >= far_every_steps
                     || far.force_n.len() != position_m.len()
-                    || far.moved_beyond(position_m, bx, far_max_drift_m)
+                    || (far_max_drift_m.is_finite()
+                        && far.moved_beyond(position_m, bx, far_max_drift_m))
                 {
                     far.force_n.clear();
                     far.force_n.resize(position_m.len(), DVec3::ZERO);

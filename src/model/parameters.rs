@@ -125,9 +125,10 @@ pub struct Parameters {
     /// 100: the held far field then differs from the full minimum-image sum by about 4e-5 of the
     /// rms force (tests/fast_paths.rs).
     pub dipole_far_every_steps: u32,
-    /// Multiple time stepping: the far field is also recomputed once some particle has moved this
-    /// far since the last update, in particle diameters (the adaptive hard-sphere step moves up
-    /// to 0.01 d_p per step; the inertial step about 1e-4 d_p). Default 0.05.
+    /// Multiple time stepping with the adaptive hard-sphere step: the far field is also
+    /// recomputed once some particle has moved this far since the last update, in particle
+    /// diameters (that step moves up to 0.01 d_p; fixed steps, about 1e-4 d_p, are not checked).
+    /// Default 0.05.
     pub dipole_far_max_drift_dp: f64,
     /// Inner radius of the near/far switch, d_p. Default 3.
     pub dipole_near_inner_dp: f64,

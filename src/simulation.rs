@@ -7,9 +7,7 @@
 //! times are accumulated in [`StageTimers`].
 
 use crate::analysis::thermal_bond::ThermalBond;
-use crate::analysis::{
-    Analysis, AnalysisCriteria, BondSeparations, analyse, analyse_with_bonds, bond_key,
-};
+use crate::analysis::{Analysis, AnalysisCriteria, BondSeparations, analyse, analyse_with_bonds};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::{FarFieldCache, ForceField, ForceReport};
 use crate::initial::{PlacementError, random_positions_dp};
@@ -35,7 +33,7 @@ use crate::integrate::hard_sphere::{Bond, HardSphere, HardSphereSettings, HardSp
 use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
 use crate::model::{IntegratorKind, Parameters, Particles, PeriodicBox, Species};
-use crate::neighbours::NeighbourList;
+use crate::neighbours::{NeighbourList, pair_key};
 use glam::DVec3;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -338,7 +336,7 @@ impl Simulation {
                     .into_iter()
                     .map(|b| {
                         let s = bond.sample_separation_m(b.load_n, &mut self.bond_rng);
-                        (bond_key(b.i, b.j), s)
+                        (pair_key(b.i, b.j), s)
                     })
                     .collect();
                 analyse_with_bonds(

@@ -22,7 +22,7 @@ pub mod thermal_bond;
 
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
-use crate::neighbours::{NeighbourList, brute_force_pairs};
+use crate::neighbours::{NeighbourList, brute_force_pairs, pair_key};
 use clusters::Clusters;
 use glam::DVec3;
 
@@ -93,13 +93,8 @@ pub fn analyse(
 }
 
 /// Signed surface separations of hard-sphere bonds (gap > 0, minus the overlap < 0), m, keyed by
-/// [`bond_key`].
+/// [`pair_key`].
 pub type BondSeparations = std::collections::HashMap<u64, f64>;
-
-/// The key of pair `i < j` in [`BondSeparations`].
-pub fn bond_key(i: u32, j: u32) -> u64 {
-    (u64::from(i) << 32) | u64::from(j)
-}
 
 /// [`analyse`] for hard-sphere dynamics: the listed bonds take their separation from
 /// `bonds` instead of the geometry (which holds them exactly at contact).
@@ -169,7 +164,7 @@ fn analyse_pairs(
             // Hard spheres touch at most: what overlap the projection leaves is round-off of
             // the solver, not a contact.
             Some(b) => b
-                .get(&bond_key(i, j))
+                .get(&pair_key(i, j))
                 .copied()
                 .unwrap_or(geometric_gap.max(0.0)),
         };

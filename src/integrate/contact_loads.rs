@@ -22,6 +22,7 @@
 //!
 //! Units: N for loads, m/s for velocities, kg/s for friction.
 
+use crate::neighbours::pair_key;
 use glam::{DMat3, DVec3};
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use petgraph::unionfind::UnionFind;
@@ -278,7 +279,10 @@ fn solve_trees(
             c.normal
                 .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
         };
-        let keys: Vec<u64> = own.iter().map(|&l| pair_key(&pairs[l])).collect();
+        let keys: Vec<u64> = own
+            .iter()
+            .map(|&l| pair_key(pairs[l].i, pairs[l].j))
+            .collect();
         // The loop residual t_L - u_L at the loop loads `loads`.
         let residual = |pairs: &mut [ContactPair], s: &mut TreeScratch, loads: &DVector<f64>| {
             for (r, &l) in own.iter().enumerate() {
@@ -352,10 +356,6 @@ fn solve_trees(
     let calls = s.calls;
     s.schur_cache
         .retain(|e| calls - e.last_call < SCHUR_CACHE_CALLS);
-}
-
-fn pair_key(c: &ContactPair) -> u64 {
-    (u64::from(c.i) << 32) | u64::from(c.j)
 }
 
 /// A kept factorisation of one component's Schur complement.

@@ -37,6 +37,7 @@ use super::contact_loads::{ContactPair, TreeScratch, gauss_seidel, solve_exact};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::neighbours::pair_key;
 use glam::DVec3;
 
 /// Settings of the hard-sphere stepper.
@@ -115,10 +116,6 @@ pub struct HardSphere {
 const PROJECTION_SWEEPS: u32 = 8;
 /// Overlaps below this (particle diameters) are left alone.
 const PROJECTION_TOLERANCE_DP: f64 = 1e-7;
-
-fn pair_key(i: u32, j: u32) -> u64 {
-    (u64::from(i) << 32) | u64::from(j)
-}
 
 impl HardSphere {
     /// A stepper with no loads yet.

@@ -87,6 +87,11 @@ impl NeighbourList {
     }
 }
 
+/// One number for the pair `[i, j]`, `i < j`, ordered as the lists are (by `i`, then `j`).
+pub fn pair_key(i: u32, j: u32) -> u64 {
+    (u64::from(i) << 32) | u64::from(j)
+}
+
 /// All pairs `[i, j]`, `i < j`, with minimum-image distance below `distance_m`, by testing every
 /// pair: the oracle for the cell grid.
 pub fn brute_force_pairs(position_m: &[DVec3], bx: &PeriodicBox, distance_m: f64) -> Vec<[u32; 2]> {

@@ -79,12 +79,6 @@ pub struct Bond {
 pub struct HardSphereStats {
     /// The step taken, s.
     pub dt_s: f64,
-    /// Gauss-Seidel sweeps of the load solve.
-    pub sweeps: u32,
-    /// Largest load change of the last sweep, N (below the tolerance when converged).
-    pub residual_n: f64,
-    /// Largest overlap left after the projection, m.
-    pub overlap_left_m: f64,
     /// Steps taken so far.
     pub total_steps: u64,
     /// Gauss-Seidel sweeps so far.
@@ -136,11 +130,6 @@ impl HardSphere {
                 ..Default::default()
             },
         }
-    }
-
-    /// The settings.
-    pub fn settings(&self) -> &HardSphereSettings {
-        &self.settings
     }
 
     /// What the last step did.
@@ -220,7 +209,7 @@ impl HardSphere {
         }
         // A deterministic solve at the longest step gives the speeds that set the step; the
         // step is then taken with a solve at that step that includes the Brownian displacement.
-        let mut solve = self.solve_loads(force_n, mobility, dt0);
+        let mut sweeps = self.solve_loads(force_n, mobility, dt0);
         let v_max = self.largest_unheld_speed(force_n, mobility, false);
         let dt = if v_max > 0.0 {
             dt0.min(s.max_drift_m / v_max)
@@ -231,10 +220,9 @@ impl HardSphere {
         self.keep_warm_loads();
         if s.thermal_energy_j > 0.0 || dt < dt0 {
             self.draw_normals(force_n.len(), noise);
-            let round = self.solve_with_noise(force_n, mobility, dt);
-            solve = (solve.0 + round.0, round.1);
+            sweeps += self.solve_with_noise(force_n, mobility, dt);
         }
-        self.take_step(position_m, bx, dt, solve)
+        self.take_step(position_m, bx, dt, sweeps)
     }
 
     fn collect_candidates(&mut self, position_m: &[DVec3], bx: &PeriodicBox, pairs: &[[u32; 2]]) {
@@ -285,10 +273,9 @@ impl HardSphere {
         let mobility = 1.0 / s.friction_kg_per_s;
         self.draw_normals(force_n.len(), noise);
         let mut dt = dt0.min(self.predicted_step_s);
-        let mut solve = (0, 0.0);
+        let mut sweeps = 0;
         for attempt in 0..2 {
-            let round = self.solve_with_noise(force_n, mobility, dt);
-            solve = (solve.0 + round.0, round.1);
+            sweeps += self.solve_with_noise(force_n, mobility, dt);
             let v_max = self.largest_unheld_speed(force_n, mobility, s.thermal_energy_j > 0.0);
             let by_drift = if v_max > 0.0 {
                 s.max_drift_m / v_max
@@ -302,7 +289,7 @@ impl HardSphere {
             dt = dt0.min(by_drift);
         }
         self.keep_warm_loads();
-        self.take_step(position_m, bx, dt, solve)
+        self.take_step(position_m, bx, dt, sweeps)
     }
 
     /// Keeps this step's loads to warm-start the next (candidates are in pair order).
@@ -331,18 +318,23 @@ impl HardSphere {
         position_m: &mut [DVec3],
         bx: &PeriodicBox,
         dt: f64,
-        solve: (u32, f64),
+        sweeps: u32,
     ) -> HardSphereStats {
         for (x, v) in position_m.iter_mut().zip(&self.velocity) {
             *x += *v * dt;
         }
-        let overlap_left_m = self.project(position_m, bx);
-        self.finish_step(dt, solve, overlap_left_m)
+        self.project(position_m, bx);
+        self.last = HardSphereStats {
+            dt_s: dt,
+            total_steps: self.last.total_steps + 1,
+            total_sweeps: self.last.total_sweeps + u64::from(sweeps),
+        };
+        self.last
     }
 
     /// Solves the loads at step `dt` with the Brownian displacement `sqrt(2 kT dt/gamma) xi` (the
     /// stored normal draws) entering as the force `gamma sqrt(2 kT dt/gamma) xi / dt`.
-    fn solve_with_noise(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, f64) {
+    fn solve_with_noise(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> u32 {
         if self.settings.thermal_energy_j <= 0.0 {
             return self.solve_loads(force_n, mobility, dt);
         }
@@ -393,19 +385,7 @@ impl HardSphere {
             .sqrt()
     }
 
-    fn finish_step(&mut self, dt: f64, solve: (u32, f64), overlap_left_m: f64) -> HardSphereStats {
-        self.last = HardSphereStats {
-            dt_s: dt,
-            sweeps: solve.0,
-            residual_n: solve.1,
-            overlap_left_m,
-            total_steps: self.last.total_steps + 1,
-            total_sweeps: self.last.total_sweeps + u64::from(solve.0),
-        };
-        self.last
-    }
-
-    fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, f64) {
+    fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> u32 {
         solve(
             &mut self.candidates,
             force_n,
@@ -419,14 +399,13 @@ impl HardSphere {
 
     /// Removes what overlap the solve left (round-off; loads that ran out of rounds) by moving
     /// each overlapping pair apart along its line of centres (equal mobilities: half each), a
-    /// few Gauss-Seidel sweeps (Heyes & Melrose 1993). Returns the largest overlap left, m.
-    fn project(&self, position_m: &mut [DVec3], bx: &PeriodicBox) -> f64 {
+    /// few Gauss-Seidel sweeps (Heyes & Melrose 1993).
+    fn project(&self, position_m: &mut [DVec3], bx: &PeriodicBox) {
         let d = self.settings.contact_distance_m;
         let half = 0.5 * bx.length_m;
         let tolerance = PROJECTION_TOLERANCE_DP * d;
-        let mut worst = 0.0;
         for _ in 0..PROJECTION_SWEEPS {
-            worst = 0.0f64;
+            let mut moved = false;
             for c in &self.candidates {
                 let (i, j) = (c.i as usize, c.j as usize);
                 let r_vec = wrapped_minimum_image(position_m[j] - position_m[i], half, bx.length_m);
@@ -436,18 +415,18 @@ impl HardSphere {
                     let push = r_vec * (0.5 * overlap / r);
                     position_m[j] += push;
                     position_m[i] -= push;
-                    worst = worst.max(overlap);
+                    moved = true;
                 }
             }
-            if worst <= tolerance {
-                return 0.0;
+            if !moved {
+                return;
             }
         }
-        worst
     }
 }
 
 /// Exact loads on the tree components, then Gauss-Seidel for the rest (and to confirm).
+/// Returns the Gauss-Seidel sweeps.
 fn solve(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
@@ -456,7 +435,7 @@ fn solve(
     s: &HardSphereSettings,
     tree: &mut TreeScratch,
     velocity: &mut Vec<DVec3>,
-) -> (u32, f64) {
+) -> u32 {
     let speed_tolerance = s.load_tolerance_n * mobility;
     solve_exact(pairs, force_n, mobility, dt, speed_tolerance, tree);
     gauss_seidel(
@@ -468,4 +447,5 @@ fn solve(
         s.max_sweeps,
         velocity,
     )
+    .0
 }

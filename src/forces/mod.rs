@@ -218,7 +218,10 @@ impl ForceField {
                         &mut far.force_n,
                     );
                     far.position_m.clear();
-                    far.position_m.extend_from_slice(position_m);
+                    if far_max_drift_m.is_finite() {
+                        // The reference of the displacement check (fixed steps have none).
+                        far.position_m.extend_from_slice(position_m);
+                    }
                     far.age_steps = 0;
                     far.valid = true;
                 }

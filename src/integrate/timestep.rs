@@ -87,6 +87,9 @@ impl TimeScales {
 
     /// The automatic step for the parameters' integrator, s.
     pub fn default_dt_s(&self, p: &Parameters, field: &ForceField, s: &Species) -> f64 {
+        if p.integrator == IntegratorKind::HardSphere {
+            return hard_sphere_longest_step_s(p, s);
+        }
         if p.integrator.is_inertial() {
             let by_contact = p.dt_fraction_of_contact_period * self.contact_period_s;
             let by_drag = if p.drag_force {
@@ -114,24 +117,26 @@ impl TimeScales {
             } else {
                 f64::INFINITY
             };
-            if p.integrator == IntegratorKind::HardSphere {
-                // The largest adaptive step: no contact stiffness, no drift bound (the stepper
-                // limits the drift itself).
-                let cap = if p.hard_sphere_max_step_s > 0.0 {
-                    p.hard_sphere_max_step_s
-                } else {
-                    f64::INFINITY
-                };
-                let by_sample = p.sample_interval_s;
-                let by_hard_sphere_noise = if p.brownian_on() {
-                    (p.hard_sphere_max_noise_dp * p.particle_diameter_m).powi(2) / (2.0 * d)
-                } else {
-                    f64::INFINITY
-                };
-                return by_hard_sphere_noise.min(cap).min(by_sample);
-            }
             let by_drift = by_drift.min(by_noise);
             by_stiffness.min(by_drift)
         }
     }
+}
+
+/// The longest adaptive hard-sphere step: no contact stiffness and no drift bound (the stepper
+/// limits the drift itself), only the Brownian displacement, the user's cap and the sample
+/// interval.
+fn hard_sphere_longest_step_s(p: &Parameters, s: &Species) -> f64 {
+    let cap = if p.hard_sphere_max_step_s > 0.0 {
+        p.hard_sphere_max_step_s
+    } else {
+        f64::INFINITY
+    };
+    let by_noise = if p.brownian_on() {
+        let d = p.thermal_energy_j() / s.friction_kg_per_s;
+        (p.hard_sphere_max_noise_dp * p.particle_diameter_m).powi(2) / (2.0 * d)
+    } else {
+        f64::INFINITY
+    };
+    by_noise.min(cap).min(p.sample_interval_s)
 }

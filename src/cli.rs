@@ -39,9 +39,10 @@ pub struct Cli {
     #[arg(long, conflicts_with = "fast")]
     pub accurate: bool,
 
-    /// Use the hard-sphere fast path (overdamped hard spheres, adaptive step, bond states drawn
-    /// from their Boltzmann weight; same as --set integrator=hard-sphere). Scenes without the
-    /// double layer only; see README "Speed and accuracy".
+    /// Use the scene's fast path (overdamped, adaptive step): integrator=hard-sphere (hard-sphere
+    /// contacts, bond states drawn from their Boltzmann weight) when the double layer is off for
+    /// the whole run, otherwise integrator=overdamped-implicit (Hertz and double layer implicit
+    /// per pair, well states drawn). Applies after --set; see README "Speed and accuracy".
     #[arg(long)]
     pub fast: bool,
 
@@ -87,7 +88,8 @@ pub enum Command {
 
 impl Cli {
     /// All `(option, key=value)` assignments, in the order they apply (--seed first; --duration
-    /// goes through [`crate::presets::apply_duration`]).
+    /// goes through [`crate::presets::apply_duration`], --fast through
+    /// [`crate::presets::apply_fast`] after them).
     pub fn assignments(&self) -> Vec<(&'static str, String)> {
         let mut out = Vec::new();
         if let Some(s) = &self.seed {
@@ -95,9 +97,6 @@ impl Cli {
         }
         if self.accurate {
             out.push(("--accurate", "dipole_far_every_steps=1".to_string()));
-        }
-        if self.fast {
-            out.push(("--fast", "integrator=hard-sphere".to_string()));
         }
         out.extend(self.set.iter().map(|a| ("--set", a.clone())));
         out

@@ -187,6 +187,9 @@ fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
     for (option, a) in cli.assignments() {
         presets::apply_assignment(&mut preset, &a, option)?;
     }
+    if cli.fast {
+        presets::apply_fast(&mut preset, "--fast")?;
+    }
     Ok(preset)
 }
 

@@ -13,6 +13,7 @@
 use crate::analysis::{Analysis, Metrics};
 use crate::controls::LiveControls;
 use crate::integrate::guard::BlowUp;
+use crate::model::IntegratorKind;
 use crate::output::metrics_csv::MetricsCsv;
 use crate::presets::ScheduleEntry;
 use crate::simulation::{Simulation, StageTimers};
@@ -100,8 +101,13 @@ impl RunSummary {
         };
         let far = sim.params().dipole_far_every_steps;
         let configuration = if sim.hard_sphere_step().is_some() {
+            let pairs = if sim.params().integrator == IntegratorKind::OverdampedImplicit {
+                "Hertz and double layer implicit per pair, well states sampled"
+            } else {
+                "hard spheres, bond states sampled"
+            };
             format!(
-                "fast path: hard spheres, adaptive step (drift <= {} d_p), bond states sampled; \
+                "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p); \
                  dipole far field every {far} steps or {} d_p of drift",
                 sim.params().hard_sphere_max_drift_dp,
                 sim.params().dipole_far_max_drift_dp
@@ -114,10 +120,15 @@ impl RunSummary {
             "accurate: full dipole sum every step".to_string()
         };
         let step = if let Some(hs) = sim.hard_sphere_step() {
+            let per_step = hs.total_sweeps as f64 / hs.total_steps.max(1) as f64;
+            let what = if sim.params().integrator == IntegratorKind::OverdampedImplicit {
+                "Newton iterations"
+            } else {
+                "load sweeps"
+            };
             format!(
-                "adaptive dt, mean {:.3e} s, {:.1} load sweeps per step",
+                "adaptive dt, mean {:.3e} s, {per_step:.1} {what} per step",
                 self.sim_time_s / self.steps.max(1) as f64,
-                hs.total_sweeps as f64 / hs.total_steps.max(1) as f64
             )
         } else {
             format!("dt = {:.3e} s", sim.dt_s())

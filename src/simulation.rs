@@ -1,14 +1,19 @@
 //! One simulation: the state, the derived constants and the scratch buffers of a step.
 //!
 //! A step is: integrator first half -> wrap into the box -> neighbour update -> force pass ->
-//! integrator second half -> stability guard. The hard-sphere integrator replaces the two halves
-//! by one adaptive step that ends no later than the horizon set by the run loop, and its analysis
-//! draws the bonds' Hertz states. The analysis runs only when asked for (on its cadence). Stage
+//! integrator second half -> stability guard. The adaptive integrators (hard-sphere,
+//! overdamped-implicit) replace the two halves by one adaptive step that ends no later than the
+//! horizon set by the run loop, and their analysis draws the thermal states the step damps: the
+//! Hertz states of hard-sphere bonds, the gaps of implicit pairs in their wells. The analysis runs only when asked for (on its cadence). Stage
 //! times are accumulated in [`StageTimers`].
 
 use crate::analysis::thermal_bond::ThermalBond;
-use crate::analysis::{Analysis, AnalysisCriteria, BondSeparations, analyse, analyse_with_bonds};
+use crate::analysis::thermal_well::ThermalWell;
+use crate::analysis::{
+    Analysis, AnalysisCriteria, BondSeparations, Unlisted, analyse, analyse_with_bonds,
+};
 use crate::forces::brownian::NoiseSource;
+use crate::forces::pair_law::PairLaw;
 use crate::forces::{FarFieldCache, ForceField, ForceReport};
 use crate::initial::{PlacementError, random_positions_dp};
 
@@ -29,7 +34,9 @@ pub enum SetupError {
     },
 }
 use crate::integrate::guard::{AfterStep, BlowUp, Guard};
-use crate::integrate::hard_sphere::{Bond, HardSphere, HardSphereSettings, HardSphereStats};
+use crate::integrate::hard_sphere::{
+    Bond, HardSphere, HardSphereSettings, HardSphereStats, WellPair,
+};
 use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
 use crate::model::{IntegratorKind, Parameters, Particles, PeriodicBox, Species};
@@ -38,6 +45,15 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::time::{Duration, Instant};
+
+/// The thermal states an adaptive step damps, drawn at each analysis.
+#[derive(Clone, Debug, PartialEq)]
+enum DampedStates {
+    /// Hard-sphere bonds: their Hertz state under their static load.
+    Hertz(ThermalBond),
+    /// Implicit pairs in a well: their gap.
+    Well(ThermalWell),
+}
 
 /// Wall time spent in each stage of the step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -70,8 +86,8 @@ pub struct Simulation {
     previous_m: Vec<DVec3>,
     noise: NoiseSource,
     report: ForceReport,
-    /// The hard-sphere stepper and its bond statistics (hard-sphere integrator only).
-    hard_sphere: Option<(HardSphere, ThermalBond)>,
+    /// The adaptive stepper and the statistics of what it damps (adaptive integrators only).
+    hard_sphere: Option<(HardSphere, DampedStates)>,
     /// Draws of the bonds' Hertz states (a stream of its own, so sampling never alters the run).
     bond_rng: Xoshiro256PlusPlus,
     /// Steps of an adaptive integrator end no later than this time, s.
@@ -178,7 +194,7 @@ impl Simulation {
         });
         let skin_m = p.neighbour_skin_dp * p.particle_diameter_m;
         let mut max_step_m = p.guard_max_step_fraction_of_skin * skin_m;
-        if p.integrator == IntegratorKind::HardSphere {
+        if p.integrator.is_adaptive() {
             // The largest legitimate step: the drift limit plus a 12-sigma Brownian displacement
             // (a move beyond half the skin only makes the neighbour list rebuild).
             let noise_m = if p.brownian_on() {
@@ -195,38 +211,50 @@ impl Simulation {
             max_step_m,
             radius_m: self.species.radius_m,
         };
-        let cutoff = self
+        let d = 2.0 * self.species.radius_m;
+        let max_drift_m = p.hard_sphere_max_drift_dp * p.particle_diameter_m;
+        let kt = if p.brownian_on() {
+            p.thermal_energy_j()
+        } else {
+            0.0
+        };
+        let noise_std = (2.0 * kt * dt_s / self.species.friction_kg_per_s).sqrt();
+        // What one step can close: the drift of both particles, with margin, and an 8-sigma
+        // Brownian step (5.7 sigma of a pair's relative displacement).
+        let closable_m = 3.0 * max_drift_m + 8.0 * noise_std;
+        let law = (p.integrator == IntegratorKind::OverdampedImplicit)
+            .then(|| PairLaw::new(&self.field.pair, p.contact_force, self.field.edl));
+        let mut cutoff = self
             .field
             .short_range_m()
             .max(self.criteria.required_cutoff_m());
+        if let Some(law) = &law {
+            // Every pair that can enter the law's range within a step is a candidate.
+            cutoff = cutoff.max(d + law.range_m() + closable_m);
+        }
         self.nlist = NeighbourList::new(cutoff, skin_m);
-        self.hard_sphere = (p.integrator == IntegratorKind::HardSphere).then(|| {
-            let d = 2.0 * self.species.radius_m;
-            let max_drift_m = p.hard_sphere_max_drift_dp * p.particle_diameter_m;
-            let kt = if p.brownian_on() {
-                p.thermal_energy_j()
-            } else {
-                0.0
-            };
-            let noise_std = (2.0 * kt * dt_s / self.species.friction_kg_per_s).sqrt();
+        self.hard_sphere = p.integrator.is_adaptive().then(|| {
             let settings = HardSphereSettings {
                 contact_distance_m: d,
                 friction_kg_per_s: self.species.friction_kg_per_s,
                 thermal_energy_j: kt,
                 max_drift_m,
                 max_step_s: dt_s,
-                // Every pair the drift (both particles, with margin) and an 8-sigma Brownian step
-                // (5.7 sigma of a pair's relative displacement) could close, within the list.
-                reach_m: (3.0 * max_drift_m + 8.0 * noise_std).min(cutoff - d),
+                // Every pair the step could close (into the law's range), within the list.
+                reach_m: (law.map_or(0.0, |l| l.range_m()) + closable_m).min(cutoff - d),
                 load_tolerance_n: 1e-6 * self.field.pair.head_to_tail_contact_force_n().max(1e-30),
                 // Gauss-Seidel only confirms the exact loads (one sweep) or finishes what the
                 // active-set rounds left in a degenerate rigid loop; the bound keeps such steps
                 // cheap (what it leaves, the next step and the projection absorb).
                 max_sweeps: 500,
                 predict_step: p.hard_sphere_predict_step,
+                law,
             };
-            let bond = ThermalBond::new(self.field.pair.hertz_prefactor, kt);
-            (HardSphere::new(settings), bond)
+            let states = match law {
+                Some(law) => DampedStates::Well(ThermalWell::new(law, kt)),
+                None => DampedStates::Hertz(ThermalBond::new(self.field.pair.hertz_prefactor, kt)),
+            };
+            (HardSphere::new(settings), states)
         });
         self.refresh();
     }
@@ -253,8 +281,18 @@ impl Simulation {
     /// integrators).
     pub fn hard_sphere_bonds(&mut self) -> Vec<Bond> {
         match &mut self.hard_sphere {
-            Some((hs, _)) => hs.bonds(&self.state.position_m, &self.force_n, &self.bx),
-            None => Vec::new(),
+            Some((hs, DampedStates::Hertz(_))) => {
+                hs.bonds(&self.state.position_m, &self.force_n, &self.bx)
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// The implicit pairs in a well at the current positions (empty for other integrators).
+    pub fn well_pairs(&self) -> Vec<WellPair> {
+        match &self.hard_sphere {
+            Some((hs, DampedStates::Well(_))) => hs.well_pairs(&self.state.position_m, &self.bx),
+            _ => Vec::new(),
         }
     }
 
@@ -330,7 +368,7 @@ impl Simulation {
                 &self.nlist,
                 &self.criteria,
             ),
-            Some((hs, bond)) => {
+            Some((hs, DampedStates::Hertz(bond))) => {
                 let separations: BondSeparations = hs
                     .bonds(&self.state.position_m, &self.force_n, &self.bx)
                     .into_iter()
@@ -345,6 +383,25 @@ impl Simulation {
                     &self.nlist,
                     &self.criteria,
                     &separations,
+                    Unlisted::TouchingAtMost,
+                )
+            }
+            Some((hs, DampedStates::Well(well))) => {
+                let separations: BondSeparations = hs
+                    .well_pairs(&self.state.position_m, &self.bx)
+                    .into_iter()
+                    .map(|w| {
+                        let s = well.sample_gap_m(w.gap_m, &mut self.bond_rng);
+                        (pair_key(w.i, w.j), s)
+                    })
+                    .collect();
+                analyse_with_bonds(
+                    &self.state.position_m,
+                    &self.bx,
+                    &self.nlist,
+                    &self.criteria,
+                    &separations,
+                    Unlisted::Geometric,
                 )
             }
         };

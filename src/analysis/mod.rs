@@ -13,12 +13,14 @@
 //! Dynamics with hard-sphere contacts pass their bonds with sampled Hertz separations
 //! ([`analyse_with_bonds`], [`thermal_bond`]): a bond is a contact when its sampled separation is
 //! an overlap, the minimum surface distance includes the sampled separations, and other pairs
-//! are never closer than touching.
+//! are never closer than touching. The implicit pair law passes its well pairs with gaps drawn
+//! from their Boltzmann weight ([`thermal_well`]); its other pairs keep their geometric gap.
 //!
 //! Nothing here mutates the state; the analysis runs only on its sampling cadence.
 
 pub mod clusters;
 pub mod thermal_bond;
+pub mod thermal_well;
 
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
@@ -96,16 +98,27 @@ pub fn analyse(
 /// [`pair_key`].
 pub type BondSeparations = std::collections::HashMap<u64, f64>;
 
-/// [`analyse`] for hard-sphere dynamics: the listed bonds take their separation from
-/// `bonds` instead of the geometry (which holds them exactly at contact).
+/// How [`analyse_with_bonds`] reads the pairs it has no sampled separation for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unlisted {
+    /// Hard spheres: touching at most (what overlap the projection leaves is solver round-off).
+    TouchingAtMost,
+    /// Their geometric gap (the implicit pair law, whose Hertz overlaps are real).
+    Geometric,
+}
+
+/// [`analyse`] for dynamics that damp the pairs' thermal motion: the listed bonds take their
+/// separation from `bonds` instead of the geometry (hard spheres hold them exactly at contact,
+/// the implicit step at their force balance); `unlisted` says how to read the other pairs.
 pub fn analyse_with_bonds(
     position_m: &[DVec3],
     bx: &PeriodicBox,
     nlist: &NeighbourList,
     criteria: &AnalysisCriteria,
     bonds: &BondSeparations,
+    unlisted: Unlisted,
 ) -> Analysis {
-    analyse_listed(position_m, bx, nlist, criteria, Some(bonds))
+    analyse_listed(position_m, bx, nlist, criteria, Some((bonds, unlisted)))
 }
 
 fn analyse_listed(
@@ -113,7 +126,7 @@ fn analyse_listed(
     bx: &PeriodicBox,
     nlist: &NeighbourList,
     criteria: &AnalysisCriteria,
-    bonds: Option<&BondSeparations>,
+    bonds: Option<(&BondSeparations, Unlisted)>,
 ) -> Analysis {
     debug_assert!(nlist.cutoff_m() >= criteria.required_cutoff_m() * (1.0 - 1e-12));
     analyse_pairs(
@@ -143,7 +156,7 @@ fn analyse_pairs(
     pairs: &[[u32; 2]],
     complete_within_m: f64,
     criteria: &AnalysisCriteria,
-    bonds: Option<&BondSeparations>,
+    bonds: Option<(&BondSeparations, Unlisted)>,
 ) -> Analysis {
     let n = position_m.len();
     let d = 2.0 * criteria.radius_m;
@@ -163,10 +176,10 @@ fn analyse_pairs(
             None => geometric_gap,
             // Hard spheres touch at most: what overlap the projection leaves is round-off of
             // the solver, not a contact.
-            Some(b) => b
-                .get(&pair_key(i, j))
-                .copied()
-                .unwrap_or(geometric_gap.max(0.0)),
+            Some((b, unlisted)) => b.get(&pair_key(i, j)).copied().unwrap_or(match unlisted {
+                Unlisted::TouchingAtMost => geometric_gap.max(0.0),
+                Unlisted::Geometric => geometric_gap,
+            }),
         };
         min_gap = min_gap.min(gap);
         if gap < 0.0 {

@@ -215,6 +215,6 @@ pub fn overlap_statistics(a: f64) -> (f64, [f64; Q_LEVELS]) {
 }
 
 /// The standard normal distribution function Phi(z).
-fn standard_normal_cdf(z: f64) -> f64 {
+pub(crate) fn standard_normal_cdf(z: f64) -> f64 {
     0.5 * libm::erfc(-z / std::f64::consts::SQRT_2)
 }

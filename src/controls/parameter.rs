@@ -126,7 +126,7 @@ pub fn plan(
             if after.integrator == IntegratorKind::HardSphere && after.edl_on() {
                 Err(format!(
                     "key '{}' = {proposed}: integrator = \"hard-sphere\" cannot resolve the \
-                     double layer (run with integrator = langevin to switch it on)",
+                     double layer (run with integrator = overdamped-implicit to switch it on)",
                     key.name
                 ))
             } else {
@@ -291,7 +291,7 @@ mod tests {
         assert_eq!(
             refused,
             "key 'surface_charge_mC_per_m2' = 15: integrator = \"hard-sphere\" cannot resolve the \
-             double layer (run with integrator = langevin to switch it on)"
+             double layer (run with integrator = overdamped-implicit to switch it on)"
         );
         // Zero stays allowed, and so do the other keys.
         assert!(

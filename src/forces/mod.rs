@@ -12,6 +12,7 @@ pub mod dipole_split;
 pub mod drag;
 pub mod edl;
 pub mod magnetic;
+pub mod pair_law;
 pub mod pair_sum;
 
 use crate::model::{IntegratorKind, PairConstants, Parameters, PeriodicBox, Species};
@@ -75,6 +76,9 @@ pub struct ForceField {
     pub contact: bool,
     /// EDL on (sigma > 0).
     pub edl: bool,
+    /// The contact and EDL forces are the integrator's (implicit per pair): the force pass
+    /// leaves them out.
+    pub stiff_pairs_implicit: bool,
     /// Dipole-dipole on (field on, non-zero moment).
     pub magnetic: bool,
     /// How the dipole sum is evaluated.
@@ -97,9 +101,11 @@ impl ForceField {
     pub fn new(p: &Parameters, s: &Species) -> Self {
         Self {
             pair: PairConstants::new(p, s),
-            // The hard-sphere integrator replaces the Hertz force by its contact loads.
-            contact: p.contact_force && p.integrator != IntegratorKind::HardSphere,
+            // The adaptive integrators take the Hertz force out of the pass: hard spheres replace
+            // it by their contact loads, the implicit stepper solves it with the EDL.
+            contact: p.contact_force && !p.integrator.is_adaptive(),
             edl: p.edl_on(),
+            stiff_pairs_implicit: p.integrator == IntegratorKind::OverdampedImplicit,
             magnetic: p.magnetic_on() && s.moment_a_m2 > 0.0,
             threads: p.resolved_threads(),
             dipole: if p.dipole_far_every_steps > 1 {
@@ -111,7 +117,7 @@ impl ForceField {
                     far_every_steps: p.dipole_far_every_steps,
                     // Fixed steps move a particle about 1e-4 d_p per step, so only the adaptive
                     // hard-sphere step (up to 0.01 d_p) needs the displacement check.
-                    far_max_drift_m: if p.integrator == IntegratorKind::HardSphere {
+                    far_max_drift_m: if p.integrator.is_adaptive() {
                         p.dipole_far_max_drift_dp * p.particle_diameter_m
                     } else {
                         f64::INFINITY
@@ -158,7 +164,8 @@ impl ForceField {
     ) -> ForceReport {
         force_n.fill(DVec3::ZERO);
         let near = self.near_switch().is_some();
-        let report = match (self.contact, self.edl, near) {
+        let edl = self.edl && !self.stiff_pairs_implicit;
+        let report = match (self.contact, edl, near) {
             (true, true, true) => {
                 self.short_range::<true, true, true>(position_m, bx, nlist, force_n)
             }

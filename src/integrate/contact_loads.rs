@@ -40,6 +40,9 @@ pub struct ContactPair {
     pub gap_m: f64,
     /// Contact load, N (the warm start on entry, the solution on exit).
     pub load_n: f64,
+    /// Compliance `c_b`, (m/s)/N: the pair asks `u_b = t_b - c_b lambda_b` instead of
+    /// `u_b >= t_b` (a linearised stiff pair force, [`solve_linear`]); 0 for a hard contact.
+    pub compliance: f64,
 }
 
 /// Over-relaxation factor of the Gauss-Seidel sweeps.
@@ -80,7 +83,6 @@ pub fn gauss_seidel(
     if pairs.is_empty() {
         return (0, 0.0);
     }
-    let diagonal = 2.0 * mobility;
     let mut sweeps = 0;
     let mut largest_change = 0.0;
     while sweeps < max_sweeps {
@@ -89,7 +91,8 @@ pub fn gauss_seidel(
         for c in pairs.iter_mut() {
             let (i, j) = (c.i as usize, c.j as usize);
             let u = c.normal.dot(velocity[j] - velocity[i]);
-            let violation = -c.gap_m / dt - u;
+            let violation = -c.gap_m / dt - c.compliance * c.load_n - u;
+            let diagonal = 2.0 * mobility + c.compliance;
             let new_load = (c.load_n + OVER_RELAXATION * violation / diagonal).max(0.0);
             let change = new_load - c.load_n;
             if change != 0.0 {
@@ -183,6 +186,39 @@ pub fn solve_exact(
         c.load_n = c.load_n.max(0.0);
     }
     rounds
+}
+
+/// The exact loads of compliant pairs, no complementarity: every pair with a finite compliance
+/// gets the load with `u_b = t_b - c_b lambda_b` (which may be negative), a pair with an infinite
+/// compliance none. Used by the Newton iterations of stiff pair forces
+/// ([`super::stiff_pairs`]); the components are solved as in [`solve_exact`] (trees by
+/// elimination, loops through their Schur complement). `velocity` holds the velocities on exit.
+pub fn solve_linear(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    scratch: &mut TreeScratch,
+    velocity: &mut Vec<DVec3>,
+) {
+    scratch.active.clear();
+    scratch
+        .active
+        .extend(pairs.iter().map(|c| c.compliance.is_finite()));
+    for c in pairs.iter_mut().filter(|c| !c.compliance.is_finite()) {
+        c.load_n = 0.0;
+    }
+    solve_trees(
+        pairs,
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+        scratch,
+        force_n.len(),
+    );
+    constrained_velocities(pairs, force_n, mobility, velocity);
 }
 
 /// One linear solve: every active component gets its exact loads (which may be negative).
@@ -294,8 +330,9 @@ fn solve_trees(
             }
             DVector::<f64>::from_iterator(
                 own.len(),
-                own.iter()
-                    .map(|&l| -pairs[l].gap_m / dt - relative_speed(s, &pairs[l])),
+                own.iter().zip(loads.iter()).map(|(&l, &load)| {
+                    -pairs[l].gap_m / dt - pairs[l].compliance * load - relative_speed(s, &pairs[l])
+                }),
             )
         };
         // A factorisation kept from earlier steps (the geometry moves little per step) is
@@ -330,6 +367,7 @@ fn solve_trees(
                 for (r, &lr) in own.iter().enumerate() {
                     schur[(r, q)] = relative_speed(s, &pairs[lr]);
                 }
+                schur[(q, q)] += pairs[lq].compliance;
                 apply_load(&pairs[lq], -1.0, &mut s.extra);
             }
             let chol = factorise(schur);
@@ -442,7 +480,7 @@ fn factor(pairs: &[ContactPair], mobility: f64, s: &mut TreeScratch) {
                 continue;
             }
             let (child, n_pc) = child_and_normal(&pairs[k], p);
-            let beta = 1.0 / n_pc.dot(s.response_b[child] * n_pc);
+            let beta = 1.0 / (n_pc.dot(s.response_b[child] * n_pc) + pairs[k].compliance);
             s.beta[k] = beta;
             k_matrix += mobility * beta * outer(n_pc);
         }
@@ -533,6 +571,7 @@ mod tests {
                         normal: r.normalize(),
                         gap_m: 0.0,
                         load_n: 0.0,
+                        compliance: 0.0,
                     });
                 }
             }

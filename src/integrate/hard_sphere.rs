@@ -31,11 +31,22 @@
 //! A *bond*, for the analysis, is a pair within the drift limit of contact that the forces press
 //! together: [`HardSphere::bonds`] solves for its static load (every such pair at contact), and
 //! its real Hertz state, picometres from contact, is drawn from the Boltzmann weight of that load
-//! ([`crate::analysis::thermal_bond`]) when the paper's contact metrics are computed. Units: SI.
+//! ([`crate::analysis::thermal_bond`]) when the paper's contact metrics are computed.
+//!
+//! With a stiff pair law (`overdamped-implicit`, [`HardSphereSettings::law`]) the same stepper
+//! runs scenes with a double layer: the candidate pairs (every pair within the law's range plus
+//! what the step could close) carry the Hertz and EDL forces at the end of the step, solved by
+//! backward Euler ([`super::stiff_pairs`]) instead of the complementarity problem, and nothing
+//! is projected. The step limits are the same; a pair counts as landing (and so limits the step
+//! by its free approach) when the step closes its gap by more than the drift limit. Its
+//! *well pairs* ([`HardSphere::well_pairs`]) get their thermal state from
+//! [`crate::analysis::thermal_well`]. Units: SI.
 
 use super::contact_loads::{ContactPair, TreeScratch, gauss_seidel, solve_exact};
+use super::stiff_pairs::{StiffScratch, solve_stiff};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::magnetic::wrapped_minimum_image;
+use crate::forces::pair_law::PairLaw;
 use crate::model::PeriodicBox;
 use crate::neighbours::pair_key;
 use glam::DVec3;
@@ -61,6 +72,9 @@ pub struct HardSphereSettings {
     pub max_sweeps: u32,
     /// Predict the step from the last step's drift and take it with one solve.
     pub predict_step: bool,
+    /// The stiff pair forces, solved implicitly per pair instead of the hard contact
+    /// (`overdamped-implicit`; [`super::stiff_pairs`]). None: hard spheres.
+    pub law: Option<PairLaw>,
 }
 
 /// A contact bond after a step: the pair and its load.
@@ -81,8 +95,23 @@ pub struct HardSphereStats {
     pub dt_s: f64,
     /// Steps taken so far.
     pub total_steps: u64,
-    /// Gauss-Seidel sweeps so far.
+    /// Gauss-Seidel sweeps so far (hard spheres) or Newton iterations (implicit pairs).
     pub total_sweeps: u64,
+}
+
+/// A pair in the well of the implicit pair law after a step: the pair and the balance gap of its
+/// load.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WellPair {
+    /// Smaller particle index.
+    pub i: u32,
+    /// Larger particle index.
+    pub j: u32,
+    /// The gap at which the law's force equals the pair's end-of-step load, m (negative: an
+    /// overlap). It differs from the geometric gap by the step's transverse displacement
+    /// `s^2 / 2r` (the solve holds the gap along the start normal), 0.007 nm at the Brownian
+    /// step limit of 06-C05, which the stiff radial mode relaxes within `gamma / k << dt`.
+    pub gap_m: f64,
 }
 
 /// The hard-sphere Brownian stepper, with the loads it keeps between steps.
@@ -103,6 +132,8 @@ pub struct HardSphere {
     /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
     /// factorisations decide how a solve converges, to round-off).
     static_tree: TreeScratch,
+    /// Newton scratch of the implicit pair law.
+    stiff: StiffScratch,
     last: HardSphereStats,
 }
 
@@ -125,6 +156,7 @@ impl HardSphere {
             predicted_step_s: f64::INFINITY,
             tree: TreeScratch::default(),
             static_tree: TreeScratch::default(),
+            stiff: StiffScratch::default(),
             last: HardSphereStats {
                 dt_s: settings.max_step_s,
                 ..Default::default()
@@ -188,6 +220,37 @@ impl HardSphere {
             .collect()
     }
 
+    /// The pairs of the implicit law whose thermal motion the last step damped: loaded pairs
+    /// with `2 k dt / gamma >= 1` at the balance gap of their load, i.e. whose relative variance
+    /// the backward Euler step cut by a third or more. Empty for hard spheres. Call after a step.
+    pub fn well_pairs(&self, position_m: &[DVec3], bx: &PeriodicBox) -> Vec<WellPair> {
+        let Some(law) = &self.settings.law else {
+            return Vec::new();
+        };
+        let half = 0.5 * bx.length_m;
+        let stiff_enough = 0.5 * self.settings.friction_kg_per_s / self.last.dt_s;
+        self.candidates
+            .iter()
+            .filter_map(|c| {
+                let r_vec = wrapped_minimum_image(
+                    position_m[c.j as usize] - position_m[c.i as usize],
+                    half,
+                    bx.length_m,
+                );
+                if c.load_n <= 0.0 {
+                    return None;
+                }
+                let geometric = r_vec.length() - self.settings.contact_distance_m;
+                let gap_m = law.gap_for_load_near_m(c.load_n, geometric);
+                (law.stiffness_n_per_m(gap_m) >= stiff_enough).then_some(WellPair {
+                    i: c.i,
+                    j: c.j,
+                    gap_m,
+                })
+            })
+            .collect()
+    }
+
     /// Advances the positions by one adaptive step no longer than `horizon_s` (> 0) and returns
     /// the step. `force_n` holds the position-dependent forces (no Hertz), `pairs` the neighbour
     /// list (it must hold every pair within `2R + reach`). Positions may leave the box.
@@ -210,7 +273,7 @@ impl HardSphere {
         // A deterministic solve at the longest step gives the speeds that set the step; the
         // step is then taken with a solve at that step that includes the Brownian displacement.
         let mut sweeps = self.solve_loads(force_n, mobility, dt0);
-        let v_max = self.largest_unheld_speed(force_n, mobility, false);
+        let v_max = self.largest_unheld_speed(force_n, mobility, dt0, false);
         let dt = if v_max > 0.0 {
             dt0.min(s.max_drift_m / v_max)
         } else {
@@ -253,6 +316,7 @@ impl HardSphere {
                 normal: r_vec / r,
                 gap_m: r - d,
                 load_n,
+                compliance: 0.0,
             });
         }
     }
@@ -276,7 +340,7 @@ impl HardSphere {
         let mut sweeps = 0;
         for attempt in 0..2 {
             sweeps += self.solve_with_noise(force_n, mobility, dt);
-            let v_max = self.largest_unheld_speed(force_n, mobility, s.thermal_energy_j > 0.0);
+            let v_max = self.largest_unheld_speed(force_n, mobility, dt, s.thermal_energy_j > 0.0);
             let by_drift = if v_max > 0.0 {
                 s.max_drift_m / v_max
             } else {
@@ -323,7 +387,9 @@ impl HardSphere {
         for (x, v) in position_m.iter_mut().zip(&self.velocity) {
             *x += *v * dt;
         }
-        self.project(position_m, bx);
+        if self.settings.law.is_none() {
+            self.project(position_m, bx);
+        }
         self.last = HardSphereStats {
             dt_s: dt,
             total_steps: self.last.total_steps + 1,
@@ -354,16 +420,20 @@ impl HardSphere {
     }
 
     /// The largest drift speed: the constrained velocities (without their Brownian part
-    /// `mu (F_noisy - F)` when `without_noise`) with only the loads of closed pairs (gap within
-    /// the drift limit) applied, so a pair that the solve lands at contact from further away is
-    /// still limited by its free approach and arrivals are resolved to the drift limit.
+    /// `mu (F_noisy - F)` when `without_noise`) with only the loads of closed pairs applied, so a
+    /// pair that the solve lands at contact (or in its EDL well) from further away is still
+    /// limited by its free approach and arrivals are resolved to the drift limit. A hard pair is
+    /// closed when its gap is within the drift limit; an implicit pair when the step `dt` closes
+    /// its gap by less than the drift limit.
     fn largest_unheld_speed(
         &mut self,
         force_n: &[DVec3],
         mobility: f64,
+        dt: f64,
         without_noise: bool,
     ) -> f64 {
-        let closed_gap = self.settings.max_drift_m;
+        let max_drift = self.settings.max_drift_m;
+        let implicit = self.settings.law.is_some();
         self.scratch.clear();
         self.scratch.extend_from_slice(&self.velocity);
         if without_noise {
@@ -372,7 +442,15 @@ impl HardSphere {
             }
         }
         for c in &self.candidates {
-            if c.load_n > 0.0 && c.gap_m > closed_gap {
+            let landing = if implicit {
+                let u = c
+                    .normal
+                    .dot(self.velocity[c.j as usize] - self.velocity[c.i as usize]);
+                -u * dt > max_drift
+            } else {
+                c.gap_m > max_drift
+            };
+            if c.load_n > 0.0 && landing {
                 let dv = c.normal * (c.load_n * mobility);
                 self.scratch[c.j as usize] -= dv;
                 self.scratch[c.i as usize] += dv;
@@ -386,6 +464,19 @@ impl HardSphere {
     }
 
     fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> u32 {
+        if let Some(law) = &self.settings.law {
+            return solve_stiff(
+                &mut self.candidates,
+                force_n,
+                mobility,
+                dt,
+                law,
+                self.settings.load_tolerance_n,
+                &mut self.stiff,
+                &mut self.velocity,
+            )
+            .iterations;
+        }
         solve(
             &mut self.candidates,
             force_n,

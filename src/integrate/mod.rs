@@ -18,6 +18,7 @@
 pub mod contact_loads;
 pub mod guard;
 pub mod hard_sphere;
+pub mod stiff_pairs;
 pub mod timestep;
 
 use crate::forces::brownian::{NoiseSource, force_std_n};
@@ -132,7 +133,7 @@ impl Integrator {
                 }
             }
             // Its step needs the contact pairs and picks its own length: `hard_sphere`.
-            IntegratorKind::HardSphere => {}
+            IntegratorKind::HardSphere | IntegratorKind::OverdampedImplicit => {}
         }
     }
 

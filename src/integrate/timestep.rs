@@ -18,7 +18,7 @@
 //!   displacements plus the drift limit, so it never trips on a Gaussian tail.
 
 use crate::forces::{ForceField, contact, edl};
-use crate::model::{IntegratorKind, Parameters, Species, parameters::ZETA3};
+use crate::model::{Parameters, Species, parameters::ZETA3};
 
 /// The time scales of a case, s (and the stiffness behind them).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,7 +87,7 @@ impl TimeScales {
 
     /// The automatic step for the parameters' integrator, s.
     pub fn default_dt_s(&self, p: &Parameters, field: &ForceField, s: &Species) -> f64 {
-        if p.integrator == IntegratorKind::HardSphere {
+        if p.integrator.is_adaptive() {
             return hard_sphere_longest_step_s(p, s);
         }
         if p.integrator.is_inertial() {

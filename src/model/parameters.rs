@@ -32,15 +32,21 @@ pub enum IntegratorKind {
     /// force) and an adaptive step; bonds get their Hertz state from the Boltzmann weight of
     /// their load. The fast path for scenes without a double layer (`integrate::hard_sphere`).
     HardSphere,
+    /// Overdamped Brownian dynamics with the stiff pair forces (Hertz, double layer) implicit per
+    /// pair (backward Euler, `integrate::stiff_pairs`) and the same adaptive step; pairs in a
+    /// well get their thermal state from its Boltzmann weight. The fast path for scenes with a
+    /// double layer.
+    OverdampedImplicit,
 }
 
 impl IntegratorKind {
     /// All integrators, in the order shown to users.
-    pub const ALL: [IntegratorKind; 4] = [
+    pub const ALL: [IntegratorKind; 5] = [
         Self::Euler,
         Self::Langevin,
         Self::Overdamped,
         Self::HardSphere,
+        Self::OverdampedImplicit,
     ];
 
     /// The name used in presets and on the command line.
@@ -50,6 +56,7 @@ impl IntegratorKind {
             Self::Langevin => "langevin",
             Self::Overdamped => "overdamped",
             Self::HardSphere => "hard-sphere",
+            Self::OverdampedImplicit => "overdamped-implicit",
         }
     }
 
@@ -60,7 +67,17 @@ impl IntegratorKind {
 
     /// True for the schemes that carry velocities (inertia).
     pub fn is_inertial(self) -> bool {
-        !matches!(self, Self::Overdamped | Self::HardSphere)
+        !matches!(
+            self,
+            Self::Overdamped | Self::HardSphere | Self::OverdampedImplicit
+        )
+    }
+
+    /// True for the adaptive overdamped steppers (`integrate::hard_sphere`): they pick their own
+    /// step, end it on the horizon, and take the contact (and, implicit, the EDL) out of the
+    /// force pass.
+    pub fn is_adaptive(self) -> bool {
+        matches!(self, Self::HardSphere | Self::OverdampedImplicit)
     }
 }
 

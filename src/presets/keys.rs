@@ -429,7 +429,13 @@ pub static KEYS: &[Key] = &[
         name: "integrator",
         unit: "",
         help: "time integrator",
-        kind: Kind::Choice(&["euler", "langevin", "overdamped", "hard-sphere"]),
+        kind: Kind::Choice(&[
+            "euler",
+            "langevin",
+            "overdamped",
+            "hard-sphere",
+            "overdamped-implicit",
+        ]),
         schedulable: false,
         get: |p| Value::Text(p.integrator.name().to_string()),
         set: |p, v| {
@@ -481,7 +487,7 @@ pub static KEYS: &[Key] = &[
     real_key!(
         "hard_sphere_max_drift_dp",
         "",
-        "hard-sphere integrator: largest drift in one step, particle diameters",
+        "adaptive integrators (hard-sphere, overdamped-implicit): largest drift in one step, particle diameters",
         positive(0.1),
         false,
         hard_sphere_max_drift_dp,
@@ -490,7 +496,7 @@ pub static KEYS: &[Key] = &[
     real_key!(
         "hard_sphere_max_noise_dp",
         "",
-        "hard-sphere integrator: rms Brownian displacement per component in the longest step, particle diameters",
+        "adaptive integrators: rms Brownian displacement per component in the longest step, particle diameters",
         positive(0.1),
         false,
         hard_sphere_max_noise_dp,
@@ -498,14 +504,14 @@ pub static KEYS: &[Key] = &[
     ),
     bool_key!(
         "hard_sphere_predict_step",
-        "hard-sphere integrator: predict the step from the last drift (one load solve per step)",
+        "adaptive integrators: predict the step from the last drift (one load solve per step)",
         false,
         hard_sphere_predict_step
     ),
     real_key!(
         "hard_sphere_max_step_s",
         "s",
-        "hard-sphere integrator: largest step (0: the Brownian limit)",
+        "adaptive integrators: largest step (0: the Brownian limit)",
         non_negative(1.0),
         false,
         hard_sphere_max_step_s,

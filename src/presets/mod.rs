@@ -240,6 +240,28 @@ pub fn apply_assignment(
     validate(preset, source)
 }
 
+/// The fast path of a preset's scene: `hard-sphere` when the double layer stays off for the whole
+/// run (parameters and every schedule entry), `overdamped-implicit` otherwise.
+pub fn fast_integrator(preset: &Preset) -> IntegratorKind {
+    let mut after = preset.params.clone();
+    let mut edl = after.edl_on();
+    for entry in &preset.schedule {
+        entry.apply(&mut after);
+        edl |= after.edl_on();
+    }
+    if edl {
+        IntegratorKind::OverdampedImplicit
+    } else {
+        IntegratorKind::HardSphere
+    }
+}
+
+/// Selects the fast path of the scene ([`fast_integrator`]) as the option `source` (`--fast`).
+pub fn apply_fast(preset: &mut Preset, source: &str) -> Result<(), InputError> {
+    let name = fast_integrator(preset).name();
+    apply_assignment(preset, &format!("integrator={name}"), source)
+}
+
 /// Sets the run's duration from the option `source` (`--duration`, a benchmark's duration):
 /// like `duration_s=...`, but a sample interval longer than the new duration is shortened to it,
 /// so a short run still samples its end instead of being refused.
@@ -421,17 +443,17 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
                 .into(),
         );
     }
+    if q.integrator.is_adaptive() && !q.drag_force {
+        return err(format!(
+            "key 'integrator' = \"{}\": needs drag_force = true (the mobility is 1/gamma)",
+            q.integrator.name()
+        ));
+    }
     if q.integrator == IntegratorKind::HardSphere {
-        if !q.drag_force {
-            return err(
-                "key 'integrator' = \"hard-sphere\": needs drag_force = true (the mobility is 1/gamma)"
-                    .into(),
-            );
-        }
         if q.edl_on() {
             return err(format!(
                 "key 'integrator' = \"hard-sphere\": the double layer is on (surface_charge_mC_per_m2 = {}); \
-                 hard spheres cannot resolve its {} nm range: set the charge to 0 or use langevin",
+                 hard spheres cannot resolve its {} nm range: set the charge to 0 or use overdamped-implicit",
                 q.surface_charge_c_per_m2 * 1e3,
                 q.debye_length_m * 1e9
             ));
@@ -443,7 +465,7 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
             if after.edl_on() {
                 return err(format!(
                     "schedule[{n}] switches the double layer on (surface_charge_mC_per_m2 = {}) but \
-                     integrator = \"hard-sphere\" cannot resolve it: use langevin for this preset",
+                     integrator = \"hard-sphere\" cannot resolve it: use overdamped-implicit for this preset",
                     after.surface_charge_c_per_m2 * 1e3
                 ));
             }

@@ -1,5 +1,6 @@
 //! Criterion benches: neighbour rebuild, force pass and a full step per preset, and the cost per
-//! particle-step as N grows from 500 to 50,000 at the paper's volume fraction.
+//! particle-step as N grows from 500 to 50,000 at the paper's volume fraction, with either
+//! dipole far sum.
 //!
 //! `cargo bench --bench engine` (all), `cargo bench --bench engine -- scaling` (one group).
 //! Speed targets live here and in `coreshell-view bench work-precision`, never in timed tests.
@@ -103,17 +104,25 @@ fn scaling(c: &mut Criterion) {
     let mut g = c.benchmark_group("scaling_particle_steps");
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(20));
-    for n in [500usize, 5_000, 50_000] {
-        let mut sim = warmed("06-C05", &[&format!("n_particles={n}")], 0);
-        // One iteration is one full multiple-time-stepping cycle (100 steps).
-        g.throughput(Throughput::Elements(100 * n as u64));
-        g.bench_function(BenchmarkId::from_parameter(n), |b| {
-            b.iter(|| {
-                for _ in 0..100 {
-                    sim.step().expect("stable");
-                }
-            })
-        });
+    // The far sum of each N: the O(N^2) minimum image and the O(N log N) particle-mesh Ewald
+    // (the default picks Ewald from 2000 particles on).
+    for far_sum in ["minimum-image", "ewald"] {
+        for n in [500usize, 5_000, 50_000] {
+            let sets = [
+                format!("n_particles={n}"),
+                format!("dipole_far_sum={far_sum}"),
+            ];
+            let mut sim = warmed("06-C05", &[&sets[0], &sets[1]], 0);
+            // One iteration is one full multiple-time-stepping cycle (100 steps).
+            g.throughput(Throughput::Elements(100 * n as u64));
+            g.bench_function(BenchmarkId::new(far_sum, n), |b| {
+                b.iter(|| {
+                    for _ in 0..100 {
+                        sim.step().expect("stable");
+                    }
+                })
+            });
+        }
     }
     g.finish();
 }

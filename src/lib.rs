@@ -16,7 +16,7 @@
 //! 2. **neighbours** ([`neighbours`]): keep the Verlet list of short-range pairs valid (cell grid,
 //!    rebuilt when a particle has moved half the skin);
 //! 3. **forces** ([`forces`]): contact and EDL over the list, dipoles over all pairs (minimum
-//!    image);
+//!    image) or, from 2000 particles on, near pairs plus a particle-mesh Ewald far field;
 //! 4. **integrate** (second half) and the stability guard ([`integrate::guard`]);
 //! 5. **analysis** ([`analysis`], on its cadence only): contacts, singlets, coordination number,
 //!    fragments, minimum surface gap, chains;

@@ -100,6 +100,15 @@ impl RunSummary {
             RunEnd::BlowUp(b) => format!("stopped: {b}"),
         };
         let far = sim.params().dipole_far_every_steps;
+        let far_sum = if sim
+            .params()
+            .dipole_far_sum
+            .uses_ewald(sim.params().n_particles)
+        {
+            "particle-mesh Ewald"
+        } else {
+            "minimum image"
+        };
         let configuration = if sim.hard_sphere_step().is_some() {
             let pairs = if sim.params().integrator == IntegratorKind::OverdampedImplicit {
                 "Hertz and double layer implicit per pair, well states sampled"
@@ -108,16 +117,16 @@ impl RunSummary {
             };
             format!(
                 "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p); \
-                 dipole far field every {far} steps or {} d_p of drift",
+                 dipole far field ({far_sum}) every {far} steps or {} d_p of drift",
                 sim.params().hard_sphere_max_drift_dp,
                 sim.params().dipole_far_max_drift_dp
             )
         } else if far > 1 {
             format!(
-                "fast default: dipole far field every {far} steps; --accurate for the full sum every step"
+                "fast default: dipole far field ({far_sum}) every {far} steps; --accurate for the full sum every step"
             )
         } else {
-            "accurate: full dipole sum every step".to_string()
+            format!("accurate: full dipole sum ({far_sum}) every step")
         };
         let step = if let Some(hs) = sim.hard_sphere_step() {
             let per_step = hs.total_sweeps as f64 / hs.total_steps.max(1) as f64;

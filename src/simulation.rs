@@ -37,6 +37,7 @@ use crate::integrate::guard::{AfterStep, BlowUp, Guard};
 use crate::integrate::hard_sphere::{
     Bond, HardSphere, HardSphereSettings, HardSphereStats, WellPair,
 };
+use crate::integrate::stiff_pairs::StiffSettings;
 use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
 use crate::model::{IntegratorKind, Parameters, Particles, PeriodicBox, Species};
@@ -224,6 +225,7 @@ impl Simulation {
         let closable_m = 3.0 * max_drift_m + 8.0 * noise_std;
         let law = (p.integrator == IntegratorKind::OverdampedImplicit)
             .then(|| PairLaw::new(&self.field.pair, p.contact_force, self.field.edl));
+        let pull = self.field.pair.head_to_tail_contact_force_n().max(1e-30);
         let mut cutoff = self
             .field
             .short_range_m()
@@ -242,13 +244,19 @@ impl Simulation {
                 max_step_s: dt_s,
                 // Every pair the step could close (into the law's range), within the list.
                 reach_m: (law.map_or(0.0, |l| l.range_m()) + closable_m).min(cutoff - d),
-                load_tolerance_n: 1e-6 * self.field.pair.head_to_tail_contact_force_n().max(1e-30),
+                load_tolerance_n: 1e-6 * pull,
                 // Gauss-Seidel only confirms the exact loads (one sweep) or finishes what the
                 // active-set rounds left in a degenerate rigid loop; the bound keeps such steps
                 // cheap (what it leaves, the next step and the projection absorb).
                 max_sweeps: 500,
                 predict_step: p.hard_sphere_predict_step,
-                law,
+                law: law.map(|law| {
+                    let stiff = StiffSettings {
+                        tolerance_n: p.implicit_load_tolerance * pull,
+                        weak_relaxation: p.implicit_weak_relaxation,
+                    };
+                    (law, stiff)
+                }),
             };
             let states = match law {
                 Some(law) => DampedStates::Well(ThermalWell::new(law, kt)),

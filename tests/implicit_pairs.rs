@@ -291,13 +291,13 @@ fn a_thermal_pair_samples_the_boltzmann_gap_of_its_well() {
     );
 }
 
-/// 06-C05 at 15 mC/m^2, N = 250 (same volume fraction), one seed.
-fn scene(seed: u64, integrator: IntegratorKind) -> Parameters {
+/// 06-C05 at `sigma_mc` mC/m^2, N = 250 (same volume fraction), one seed.
+fn scene(seed: u64, integrator: IntegratorKind, sigma_mc: f64) -> Parameters {
     Parameters {
         n_particles: 250,
         seed,
         integrator,
-        surface_charge_c_per_m2: 15e-3,
+        surface_charge_c_per_m2: sigma_mc * 1e-3,
         threads: 1,
         duration_s: 1e-4,
         sample_interval_s: 1e-5,
@@ -319,14 +319,26 @@ fn metrics_at(params: Parameters, checkpoints: &[f64]) -> Vec<Metrics> {
 }
 
 #[test]
-fn implicit_metrics_match_the_faithful_inertial_path_with_the_double_layer() {
+fn implicit_metrics_match_the_faithful_inertial_path_at_15_mc() {
+    // No contacts: chains at a 2-3 nm gap.
+    compare_with_the_faithful_path(15.0);
+}
+
+#[test]
+fn implicit_metrics_match_the_faithful_inertial_path_at_10_mc() {
+    // The onset of hindering: the well meets the Hertz wall and bonds are contacts part of the
+    // time, so every contact metric depends on the well's thermal state.
+    compare_with_the_faithful_path(10.0);
+}
+
+fn compare_with_the_faithful_path(sigma_mc: f64) {
     let checkpoints = [2.5e-5, 5e-5, 1e-4];
     let seeds: Vec<u64> = (1..=6).collect();
     let run = |kind: IntegratorKind| -> Vec<Vec<Metrics>> {
         std::thread::scope(|s| {
             let handles: Vec<_> = seeds
                 .iter()
-                .map(|&seed| s.spawn(move || metrics_at(scene(seed, kind), &checkpoints)))
+                .map(|&seed| s.spawn(move || metrics_at(scene(seed, kind, sigma_mc), &checkpoints)))
                 .collect();
             handles.into_iter().map(|h| h.join().unwrap()).collect()
         })
@@ -353,7 +365,7 @@ fn implicit_metrics_match_the_faithful_inertial_path_with_the_double_layer() {
             let se = (var / k).sqrt();
             let reference_mean = reference.iter().map(|r| get(&r[c])).sum::<f64>() / k;
             eprintln!(
-                "t {t:.1e} {name}: reference {reference_mean:.4}, implicit - reference {mean:+.4} (SE {se:.4})"
+                "sigma {sigma_mc}, t {t:.1e} {name}: reference {reference_mean:.4}, implicit - reference {mean:+.4} (SE {se:.4})"
             );
             if name.starts_with("min surface gap") {
                 // The bar for the EDL scenes.
@@ -375,7 +387,7 @@ fn implicit_metrics_match_the_faithful_inertial_path_with_the_double_layer() {
 fn the_same_seed_gives_the_same_implicit_run() {
     let run = |seed: u64| {
         metrics_at(
-            scene(seed, IntegratorKind::OverdampedImplicit),
+            scene(seed, IntegratorKind::OverdampedImplicit, 15.0),
             &[2e-5, 4e-5],
         )
     };

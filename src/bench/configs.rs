@@ -73,6 +73,20 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
         &["integrator=hard-sphere", "hard_sphere_max_drift_dp=0.0025"],
         "the hard-sphere path at a quarter of its drift limit",
     ),
+    (
+        "implicit",
+        &["integrator=overdamped-implicit"],
+        "overdamped, Hertz and EDL implicit per pair, adaptive step (drift <= 0.01 d_p), Boltzmann-sampled well gaps",
+    ),
+    (
+        "implicit-tight",
+        &[
+            "integrator=overdamped-implicit",
+            "hard_sphere_max_drift_dp=0.0025",
+            "hard_sphere_max_noise_dp=0.00125",
+        ],
+        "the implicit path at a quarter of its drift limit and half its Brownian step",
+    ),
 ];
 
 /// The configurations run when none are named.

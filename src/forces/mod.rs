@@ -4,13 +4,16 @@
 //! (Debye-Hueckel, eq. 5), [`drag`] (Stokes, eq. 3) and [`brownian`] (eq. 4). Drag and noise
 //! depend on the integrator and are applied there; this module sums the position-dependent forces.
 //! The short-range pass (contact, EDL) runs over the Verlet list with its kernel chosen at compile
-//! time; the dipole pass runs over all pairs. A force that is off is never visited.
+//! time; the dipole pass runs over all pairs, or is split into a near part over the Verlet list
+//! and a far part held between updates, summed over all pairs or by particle-mesh Ewald
+//! ([`ewald`]). A force that is off is never visited.
 
 pub mod brownian;
 pub mod contact;
 pub mod dipole_split;
 pub mod drag;
 pub mod edl;
+pub mod ewald;
 pub mod magnetic;
 pub mod pair_law;
 pub mod pair_sum;
@@ -30,10 +33,12 @@ pub enum DipoleSum {
     },
     /// Multiple time stepping: near part every step over the Verlet list, far part every
     /// `far_every_steps` steps, or sooner once a particle has moved `far_max_drift_m`, over all
-    /// pairs ([`dipole_split`]).
+    /// pairs ([`dipole_split`]) or by the particle-mesh Ewald sum ([`ewald`]).
     Split {
         /// The near/far switch.
         switch: Switch,
+        /// How the far part is summed.
+        far_sum: FarSum,
         /// Steps between far-field updates.
         far_every_steps: u32,
         /// Displacement of any particle since the last update that forces one, m (infinite:
@@ -42,13 +47,27 @@ pub enum DipoleSum {
     },
 }
 
-/// The far-field forces of a [`DipoleSum::Split`], kept between updates.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// How the far part of a [`DipoleSum::Split`] is summed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FarSum {
+    /// All pairs, minimum image ([`dipole_split::add_far_forces`]), O(N^2).
+    MinimumImage,
+    /// Smooth particle-mesh Ewald, fully periodic ([`ewald`]), O(N log N).
+    Ewald {
+        /// The particle diameter that scales the Ewald parameters, m.
+        diameter_m: f64,
+    },
+}
+
+/// The far-field forces of a [`DipoleSum::Split`], kept between updates, with the scratch of the
+/// Ewald sum.
+#[derive(Clone, Debug, Default)]
 pub struct FarFieldCache {
     force_n: Vec<DVec3>,
     position_m: Vec<DVec3>,
     age_steps: u32,
     valid: bool,
+    ewald: ewald::EwaldFarField,
 }
 
 impl FarFieldCache {
@@ -99,6 +118,7 @@ pub struct ForceReport {
 impl ForceField {
     /// The force field of a parameter set.
     pub fn new(p: &Parameters, s: &Species) -> Self {
+        let ewald = p.dipole_far_sum.uses_ewald(p.n_particles);
         Self {
             pair: PairConstants::new(p, s),
             // The adaptive integrators take the Hertz force out of the pass: hard spheres replace
@@ -108,11 +128,19 @@ impl ForceField {
             stiff_pairs_implicit: p.integrator == IntegratorKind::OverdampedImplicit,
             magnetic: p.magnetic_on() && s.moment_a_m2 > 0.0,
             threads: p.resolved_threads(),
-            dipole: if p.dipole_far_every_steps > 1 {
+            // The Ewald far field needs the split even when it is updated every step.
+            dipole: if p.dipole_far_every_steps > 1 || ewald {
                 DipoleSum::Split {
                     switch: Switch {
                         inner_m: p.dipole_near_inner_dp * p.particle_diameter_m,
                         outer_m: p.dipole_near_outer_dp * p.particle_diameter_m,
+                    },
+                    far_sum: if ewald {
+                        FarSum::Ewald {
+                            diameter_m: p.particle_diameter_m,
+                        }
+                    } else {
+                        FarSum::MinimumImage
                     },
                     far_every_steps: p.dipole_far_every_steps,
                     // Fixed steps move a particle about 1e-4 d_p per step, so only the adaptive
@@ -205,6 +233,7 @@ impl ForceField {
             }
             DipoleSum::Split {
                 switch,
+                far_sum,
                 far_every_steps,
                 far_max_drift_m,
             } => {
@@ -216,14 +245,24 @@ impl ForceField {
                 {
                     far.force_n.clear();
                     far.force_n.resize(position_m.len(), DVec3::ZERO);
-                    dipole_split::add_far_forces(
-                        self.pair.dipole_prefactor,
-                        position_m,
-                        bx,
-                        &switch,
-                        self.threads,
-                        &mut far.force_n,
-                    );
+                    match far_sum {
+                        FarSum::MinimumImage => dipole_split::add_far_forces(
+                            self.pair.dipole_prefactor,
+                            position_m,
+                            bx,
+                            &switch,
+                            self.threads,
+                            &mut far.force_n,
+                        ),
+                        FarSum::Ewald { diameter_m } => far.ewald.add_far_forces(
+                            self.pair.dipole_prefactor,
+                            position_m,
+                            bx,
+                            &switch,
+                            diameter_m,
+                            &mut far.force_n,
+                        ),
+                    }
                     far.position_m.clear();
                     if far_max_drift_m.is_finite() {
                         // The reference of the displacement check (fixed steps have none).

@@ -90,6 +90,30 @@ impl PairLaw {
         self.uncapped_stiffness(gap_m.max(self.cap_gap_m()))
     }
 
+    /// The force and the stiffness together (one exponential), (N, N/m).
+    #[inline]
+    pub fn force_and_stiffness(&self, gap_m: f64) -> (f64, f64) {
+        let cap = self.cap_gap_m();
+        let g = gap_m.max(cap);
+        let r = self.contact_distance_m + g;
+        let (mut f, mut k) = (0.0, 0.0);
+        if self.edl_prefactor > 0.0 && r < self.edl_cutoff_distance_m {
+            let kappa = self.kappa_per_m;
+            let edl = edl::edl_force_n(self.edl_prefactor, kappa, self.contact_distance_m, r);
+            f += edl;
+            k += edl * (kappa - kappa / (1.0 + kappa * r) + 2.0 / r);
+        }
+        if g < 0.0 {
+            let root = (-g).sqrt();
+            f += self.hertz_prefactor * (-g) * root;
+            k += 1.5 * self.hertz_prefactor * root;
+        }
+        if gap_m < cap {
+            f += k * (cap - gap_m);
+        }
+        (f, k)
+    }
+
     /// The energy `U(g)`, J (zero beyond the range).
     pub fn energy_j(&self, gap_m: f64) -> f64 {
         let cap = self.cap_gap_m();
@@ -162,14 +186,18 @@ impl PairLaw {
     pub fn gap_for_load_near_m(&self, load_n: f64, guess_m: f64) -> f64 {
         let mut g = guess_m;
         for _ in 0..50 {
-            let f = self.force_n(g);
-            let k = self.stiffness_n_per_m(g);
+            let (f, k) = self.force_and_stiffness(g);
             if f <= 0.0 || k <= 0.0 {
                 return self.gap_for_load_m(load_n);
             }
             let step = (f / load_n).ln() * f / k;
             g += step;
-            if step.abs() <= 1e-16 * self.contact_distance_m {
+            // Quadratic convergence: the step after one of 1e-8 m is below 1e-16 m.
+            if step.abs() <= 1e-8 * self.contact_distance_m.min(1e-6) {
+                g += {
+                    let (f, k) = self.force_and_stiffness(g);
+                    (f / load_n).ln() * f / k
+                };
                 break;
             }
         }
@@ -220,6 +248,7 @@ mod tests {
             let f_fd = -(l.energy_j(g + h) - l.energy_j(g - h)) / (2.0 * h);
             let k = l.stiffness_n_per_m(g);
             assert!((k_fd - k).abs() <= 1e-6 * k_fd.abs(), "{g}: {k_fd} {k}");
+            assert_eq!(l.force_and_stiffness(g), (l.force_n(g), k), "{g}");
             assert!(
                 (f_fd - l.force_n(g)).abs() <= 1e-6 * f_fd.abs(),
                 "{g}: {f_fd} {}",

@@ -43,7 +43,7 @@
 //! [`crate::analysis::thermal_well`]. Units: SI.
 
 use super::contact_loads::{ContactPair, TreeScratch, gauss_seidel, solve_exact};
-use super::stiff_pairs::{StiffScratch, solve_stiff};
+use super::stiff_pairs::{StiffScratch, StiffSettings, solve_stiff};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::forces::pair_law::PairLaw;
@@ -73,8 +73,8 @@ pub struct HardSphereSettings {
     /// Predict the step from the last step's drift and take it with one solve.
     pub predict_step: bool,
     /// The stiff pair forces, solved implicitly per pair instead of the hard contact
-    /// (`overdamped-implicit`; [`super::stiff_pairs`]). None: hard spheres.
-    pub law: Option<PairLaw>,
+    /// (`overdamped-implicit`; [`super::stiff_pairs`]), and how. None: hard spheres.
+    pub law: Option<(PairLaw, StiffSettings)>,
 }
 
 /// A contact bond after a step: the pair and its load.
@@ -224,7 +224,7 @@ impl HardSphere {
     /// with `2 k dt / gamma >= 1` at the balance gap of their load, i.e. whose relative variance
     /// the backward Euler step cut by a third or more. Empty for hard spheres. Call after a step.
     pub fn well_pairs(&self, position_m: &[DVec3], bx: &PeriodicBox) -> Vec<WellPair> {
-        let Some(law) = &self.settings.law else {
+        let Some((law, _)) = &self.settings.law else {
             return Vec::new();
         };
         let half = 0.5 * bx.length_m;
@@ -464,14 +464,14 @@ impl HardSphere {
     }
 
     fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> u32 {
-        if let Some(law) = &self.settings.law {
+        if let Some((law, stiff)) = &self.settings.law {
             return solve_stiff(
                 &mut self.candidates,
                 force_n,
                 mobility,
                 dt,
                 law,
-                self.settings.load_tolerance_n,
+                stiff,
                 &mut self.stiff,
                 &mut self.velocity,
             )

@@ -12,12 +12,25 @@
 //! ```
 //!
 //! the stationary point of the strictly convex `Phi(v) = gamma dt |v - v_hat|^2 / 2 +
-//! sum_b U(g_b + dt u_b)`. Newton's method on `Phi` linearises each force about the current end
-//! gap, `lambda_b = f_b - k_b dt (u_b' - u_b)`, i.e. a pair with compliance `1/(k_b dt)`: each
-//! Newton step is one exact solve of [`contact_loads::solve_linear`] (chains and trees in O(n),
-//! loops through their Schur complement), and a backtracking (Armijo) line search on `Phi` makes
-//! the iteration converge from any start. The iterate is kept as loads, `v = mu (F + G^T
-//! lambda)`, so a line search step is a step in the loads.
+//! sum_b U(g_b + dt u_b)`. Each Newton iteration linearises every force about a gap `g_b`,
+//! `lambda_b = f(g_b) - k_b (g_0b + dt u_b - g_b)`, i.e. a pair with compliance `1/(k_b dt)`,
+//! and is one exact solve of [`contact_loads::solve_linear`] (chains and trees in O(n), loops
+//! through their Schur complement).
+//!
+//! The linearisation gap is the one the pair's current load implies, `g_b = f^-1(lambda_b)`:
+//! Newton's method on the loads, not on the gaps. With `2 mu k dt` in the hundreds the loads are
+//! nearly those of rigid contacts and barely move between steps, while the end gaps move with
+//! each Brownian displacement (2 nm per step for 06-C05, several Debye lengths): Newton on the
+//! gaps overshoots deep into the exponential wall and climbs back one Debye length per
+//! iteration (ten iterations per step), Newton on the loads converges in two or three from the
+//! last step's loads. A pair without a positive load (it opens, or it has no warm load) is
+//! linearised about its end gap instead.
+//!
+//! A pair whose relaxation per step `2 mu k dt` stays below `weak_relaxation` (at its start gap
+//! and at its warm-start end gap) is explicit instead: its force at the start gap joins the soft
+//! forces. That keeps the long EDL tails of neighbouring chains (tens of nanometres apart) out of
+//! the solve, where they would only close loops; explicit Euler on such a pair is stable and
+//! accurate because `2 k dt / gamma` is small.
 //!
 //! The step is L-stable: a pair settles in its EDL well or Hertz contact in one step whatever
 //! `k dt / gamma`, and the fixed point is the exact force balance. Its thermal motion inside the
@@ -30,21 +43,19 @@ use crate::forces::pair_law::PairLaw;
 use glam::DVec3;
 
 /// Most Newton iterations of one solve.
-const MAX_NEWTON: u32 = 100;
-/// Armijo's sufficient-decrease constant.
-const ARMIJO: f64 = 1e-4;
-/// Shortest line-search step before the step is taken anyway.
-const MIN_STEP: f64 = 1e-6;
+const MAX_NEWTON: u32 = 40;
 
 /// Scratch space of [`solve_stiff`], kept between calls.
 #[derive(Clone, Debug, Default)]
 pub struct StiffScratch {
     tree: TreeScratch,
     start_gap: Vec<f64>,
+    /// Gap at which each pair was last linearised (the guess of the next inversion), m.
+    linear_gap: Vec<f64>,
     speed: Vec<f64>,
-    trial_speed: Vec<f64>,
     loads: Vec<f64>,
-    trial: Vec<DVec3>,
+    explicit: Vec<bool>,
+    force: Vec<DVec3>,
 }
 
 /// What one solve did.
@@ -56,10 +67,18 @@ pub struct StiffSolve {
     pub load_mismatch_n: f64,
 }
 
+/// How [`solve_stiff`] treats the pairs and when it stops.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StiffSettings {
+    /// The largest accepted mismatch between a load and the force at its end gap, N.
+    pub tolerance_n: f64,
+    /// Pairs whose relaxation per step `2 mu k dt` stays below this are explicit.
+    pub weak_relaxation: f64,
+}
+
 /// Solves the backward Euler step for the pairs (their gaps are the start gaps, their loads the
-/// warm start; on exit the loads are the end-of-step forces and the gaps unchanged).
-/// `velocity` holds the velocities on exit. `tolerance_n`: the largest accepted mismatch
-/// between a load and the force at its end gap.
+/// warm start; on exit the loads are the end-of-step forces, or the start-gap forces of the
+/// explicit pairs, and the gaps unchanged). `velocity` holds the velocities on exit.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_stiff(
     pairs: &mut [ContactPair],
@@ -67,34 +86,76 @@ pub fn solve_stiff(
     mobility: f64,
     dt: f64,
     law: &PairLaw,
-    tolerance_n: f64,
+    settings: &StiffSettings,
     s: &mut StiffScratch,
     velocity: &mut Vec<DVec3>,
 ) -> StiffSolve {
-    let m = pairs.len();
+    let relative = |c: &ContactPair, v: &[DVec3]| c.normal.dot(v[c.j as usize] - v[c.i as usize]);
     s.start_gap.clear();
     s.start_gap.extend(pairs.iter().map(|c| c.gap_m));
-    // The warm start: the loads given, as forces on the free velocities.
+    // Weak pairs are explicit: their start-gap force joins the soft forces. A pair is weak when
+    // it is at its start gap and at the end gap of its free (warm-start) motion.
     contact_loads::constrained_velocities(pairs, force_n, mobility, velocity);
-    let relative = |c: &ContactPair, v: &[DVec3]| c.normal.dot(v[c.j as usize] - v[c.i as usize]);
+    let weak_stiffness = settings.weak_relaxation / (2.0 * mobility * dt);
+    let mut explicit_force = std::mem::take(&mut s.force);
+    explicit_force.clear();
+    explicit_force.extend_from_slice(force_n);
+    s.explicit.clear();
+    s.loads.clear();
+    for (k, c) in pairs.iter().enumerate() {
+        let g0 = s.start_gap[k];
+        let g1 = g0 + dt * relative(c, velocity);
+        let weak = law.stiffness_n_per_m(g0) < weak_stiffness
+            && law.stiffness_n_per_m(g1) < weak_stiffness;
+        s.explicit.push(weak);
+        if weak {
+            let f = law.force_n(g0);
+            explicit_force[c.j as usize] += f * c.normal;
+            explicit_force[c.i as usize] -= f * c.normal;
+            s.loads.push(f);
+        } else {
+            s.loads.push(c.load_n);
+        }
+    }
+    let force_n = &explicit_force[..];
+    for (k, c) in pairs.iter_mut().enumerate() {
+        c.load_n = if s.explicit[k] { 0.0 } else { s.loads[k] };
+    }
+    contact_loads::constrained_velocities(pairs, force_n, mobility, velocity);
     s.speed.clear();
     s.speed.extend(pairs.iter().map(|c| relative(c, velocity)));
-    s.loads.clear();
-    s.loads.extend(pairs.iter().map(|c| c.load_n));
-    let friction = 1.0 / mobility;
+    // The first inversion of a warm load starts from the start gap, where the last step left the
+    // pair at the balance of that load (the end gap moves with the noise).
+    s.linear_gap.clear();
+    s.linear_gap.extend_from_slice(&s.start_gap);
     let mut result = StiffSolve::default();
-    let speed_tolerance = 1e-3 * tolerance_n * mobility;
+    // The loop solves must be tighter than the Newton tolerance by the loop's stiffness: at half
+    // of it the Newton iterations stalled at their bound (38 per step on bundled chains).
+    let speed_tolerance = 1e-3 * settings.tolerance_n * mobility;
     for iteration in 1..=MAX_NEWTON {
         result.iterations = iteration;
-        // Linearise every force about its end gap at the current iterate.
+        // Linearise each force: about the gap its load implies while it has one (Newton on the
+        // loads), else about its end gap (a pair that opens, or one without a warm load).
         for (k, c) in pairs.iter_mut().enumerate() {
-            let g = s.start_gap[k] + dt * s.speed[k];
-            let f = law.force_n(g);
-            let stiffness = law.stiffness_n_per_m(g);
+            if s.explicit[k] {
+                c.compliance = f64::INFINITY;
+                c.gap_m = s.start_gap[k];
+                c.load_n = 0.0;
+                continue;
+            }
+            let end_gap = s.start_gap[k] + dt * s.speed[k];
+            let g = if s.loads[k] > 0.0 {
+                law.gap_for_load_near_m(s.loads[k], s.linear_gap[k])
+            } else {
+                end_gap
+            };
+            s.linear_gap[k] = g;
+            let (f, stiffness) = law.force_and_stiffness(g);
             if stiffness > 0.0 {
+                // lambda = f - k (g0 + dt u - g): the target speed (g - g0)/dt + f/(k dt) less
+                // the compliance 1/(k dt), written as the gap the solver divides by dt.
                 c.compliance = 1.0 / (stiffness * dt);
-                // Target speed t = u + f / (k dt), written as the gap the solver divides by dt.
-                c.gap_m = -dt * s.speed[k] - f / stiffness;
+                c.gap_m = s.start_gap[k] - g - f / stiffness;
             } else {
                 c.compliance = f64::INFINITY;
                 c.gap_m = s.start_gap[k];
@@ -108,56 +169,20 @@ pub fn solve_stiff(
             dt,
             speed_tolerance,
             &mut s.tree,
-            &mut s.trial,
+            velocity,
         );
-        s.trial_speed.clear();
-        s.trial_speed
-            .extend(pairs.iter().map(|c| relative(c, &s.trial)));
-        // Line search along p = trial - v on Phi; with w = v - v_hat = mu G^T lambda,
-        // Phi(alpha) - Phi(0) = gamma dt (alpha w.p + alpha^2 |p|^2 / 2) + sum_b dU_b.
-        let (mut w_dot_p, mut p2) = (0.0, 0.0);
-        for ((v, t), f) in velocity.iter().zip(&s.trial).zip(force_n) {
-            let p = *t - *v;
-            w_dot_p += (*v - *f * mobility).dot(p);
-            p2 += p.length_squared();
-        }
-        let mut slope = friction * dt * w_dot_p;
-        for k in 0..m {
-            let g = s.start_gap[k] + dt * s.speed[k];
-            slope -= dt * law.force_n(g) * (s.trial_speed[k] - s.speed[k]);
-        }
-        let change = |alpha: f64| {
-            let mut d = friction * dt * (alpha * w_dot_p + 0.5 * alpha * alpha * p2);
-            for k in 0..m {
-                let g0 = s.start_gap[k] + dt * s.speed[k];
-                let g1 = g0 + alpha * dt * (s.trial_speed[k] - s.speed[k]);
-                d += law.energy_j(g1) - law.energy_j(g0);
-            }
-            d
-        };
-        let mut alpha = 1.0;
-        if slope < 0.0 {
-            while alpha > MIN_STEP && change(alpha) > ARMIJO * alpha * slope {
-                alpha *= 0.5;
-            }
-        }
-        // Take the step in the loads and speeds (both are linear in the loads).
         let mut mismatch = 0.0f64;
         for (k, c) in pairs.iter().enumerate() {
-            s.loads[k] += alpha * (c.load_n - s.loads[k]);
-            s.speed[k] += alpha * (s.trial_speed[k] - s.speed[k]);
-            let g = s.start_gap[k] + dt * s.speed[k];
-            mismatch = mismatch.max((s.loads[k] - law.force_n(g)).abs());
-        }
-        if alpha == 1.0 {
-            std::mem::swap(velocity, &mut s.trial);
-        } else {
-            for (v, t) in velocity.iter_mut().zip(&s.trial) {
-                *v += alpha * (*t - *v);
+            s.speed[k] = relative(c, velocity);
+            if s.explicit[k] {
+                continue;
             }
+            s.loads[k] = c.load_n;
+            let end_gap = s.start_gap[k] + dt * s.speed[k];
+            mismatch = mismatch.max((c.load_n.max(0.0) - law.force_n(end_gap)).abs());
         }
         result.load_mismatch_n = mismatch;
-        if mismatch <= tolerance_n {
+        if mismatch <= settings.tolerance_n {
             break;
         }
     }
@@ -166,6 +191,7 @@ pub fn solve_stiff(
         c.load_n = s.loads[k];
         c.compliance = 0.0;
     }
+    s.force = explicit_force;
     result
 }
 
@@ -186,6 +212,14 @@ mod tests {
             edl_prefactor: q * q / (4.0 * std::f64::consts::PI * eps * one_plus * one_plus),
             kappa_per_m: kappa,
             edl_cutoff_distance_m: d + 36e-9,
+        }
+    }
+
+    /// Every pair implicit.
+    fn exact(tolerance_n: f64) -> StiffSettings {
+        StiffSettings {
+            tolerance_n,
+            weak_relaxation: 0.0,
         }
     }
 
@@ -220,7 +254,7 @@ mod tests {
                 1.0 / gamma,
                 dt,
                 &law,
-                1e-9 * pull,
+                &exact(1e-9 * pull),
                 &mut StiffScratch::default(),
                 &mut v,
             );
@@ -253,7 +287,7 @@ mod tests {
             1.0 / gamma,
             dt,
             &law,
-            1e-12 * pull,
+            &exact(1e-12 * pull),
             &mut StiffScratch::default(),
             &mut v,
         );
@@ -281,7 +315,7 @@ mod tests {
             1.0 / gamma,
             1.0,
             &law,
-            1e-9 * pull,
+            &exact(1e-9 * pull),
             &mut StiffScratch::default(),
             &mut v,
         );

@@ -81,6 +81,48 @@ impl IntegratorKind {
     }
 }
 
+/// How the far part of the split dipole sum is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DipoleFarSum {
+    /// All pairs with the minimum image, O(N^2) (`forces::dipole_split`).
+    MinimumImage,
+    /// Smooth particle-mesh Ewald, fully periodic, O(N log N) (`forces::ewald`).
+    Ewald,
+    /// Ewald from [`DipoleFarSum::AUTO_EWALD_FROM_N`] particles on, the minimum image below.
+    Auto,
+}
+
+impl DipoleFarSum {
+    /// All choices, in the order shown to users.
+    pub const ALL: [DipoleFarSum; 3] = [Self::MinimumImage, Self::Ewald, Self::Auto];
+
+    /// The particle count from which [`DipoleFarSum::Auto`] takes the Ewald sum.
+    pub const AUTO_EWALD_FROM_N: usize = 2000;
+
+    /// The name used in presets and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::MinimumImage => "minimum-image",
+            Self::Ewald => "ewald",
+            Self::Auto => "auto",
+        }
+    }
+
+    /// Parses a user-facing name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// True when a run of `n_particles` sums the far field by Ewald.
+    pub fn uses_ewald(self, n_particles: usize) -> bool {
+        match self {
+            Self::MinimumImage => false,
+            Self::Ewald => true,
+            Self::Auto => n_particles >= Self::AUTO_EWALD_FROM_N,
+        }
+    }
+}
+
 /// All parameters of a run (SI units).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameters {
@@ -151,6 +193,14 @@ pub struct Parameters {
     pub dipole_near_inner_dp: f64,
     /// Outer radius of the near/far switch, d_p. Default 4.
     pub dipole_near_outer_dp: f64,
+    /// How the dipole far field is summed: "minimum-image" (all pairs, nearest image, O(N^2);
+    /// 2.8e-4 rms off the periodic forces for a random 06-C05 state), "ewald" (smooth
+    /// particle-mesh Ewald of the fully periodic system, O(N log N), 6e-5 rms off a converged
+    /// Ewald sum, tests/dipole_ewald.rs; it splits the sum even with `dipole_far_every_steps` = 1)
+    /// or "auto": Ewald from 2000 particles on. Default "auto": every run below 2000 particles
+    /// (the paper's N = 500) stays bit-identical, while at N = 50,000 the minimum-image sum costs
+    /// 30 times as much per particle-step as at N = 500.
+    pub dipole_far_sum: DipoleFarSum,
 
     // --- integration ---
     /// The integrator. Default Langevin (BAOAB).
@@ -180,6 +230,15 @@ pub struct Parameters {
     pub hard_sphere_predict_step: bool,
     /// Hard-sphere integrator: largest step, s; 0 uses the Brownian limit above. Default 0.
     pub hard_sphere_max_step_s: f64,
+    /// Overdamped-implicit integrator: the Newton iterations of a step stop once every pair's
+    /// load is within this fraction of F_ht of the force at its end gap. Default 1e-4: a gap
+    /// error of 2.5e-13 m in the 06-C05 EDL well (spread 1.4e-10 m), a force error of 1 % of the
+    /// Brownian force per step.
+    pub implicit_load_tolerance: f64,
+    /// Overdamped-implicit integrator: a pair whose relaxation per step `2 k dt / gamma` stays
+    /// below this (at both ends of the step) is explicit (its force joins the dipoles) instead of
+    /// a member of the implicit solve. Default 0.5.
+    pub implicit_weak_relaxation: f64,
 
     // --- run ---
     /// Simulated time, s. Default 1e-5.
@@ -240,6 +299,7 @@ impl Default for Parameters {
             dipole_far_max_drift_dp: 0.05,
             dipole_near_inner_dp: 3.0,
             dipole_near_outer_dp: 4.0,
+            dipole_far_sum: DipoleFarSum::Auto,
             integrator: IntegratorKind::Langevin,
             time_step_s: 0.0,
             dt_fraction_of_contact_period: 0.05,
@@ -249,6 +309,8 @@ impl Default for Parameters {
             hard_sphere_max_noise_dp: 0.0025,
             hard_sphere_predict_step: true,
             hard_sphere_max_step_s: 0.0,
+            implicit_load_tolerance: 1e-4,
+            implicit_weak_relaxation: 0.5,
             duration_s: 1e-5,
             sample_interval_s: 1e-6,
             seed: 1,

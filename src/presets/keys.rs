@@ -2,7 +2,7 @@
 //! SI [`Parameters`]. Preset files and `--set key=value` both go through this table, so a value is
 //! checked the same way wherever it comes from.
 
-use crate::model::{IntegratorKind, Parameters};
+use crate::model::{DipoleFarSum, IntegratorKind, Parameters};
 use std::fmt;
 
 /// A value as written by the user.
@@ -426,6 +426,19 @@ pub static KEYS: &[Key] = &[
         1.0
     ),
     Key {
+        name: "dipole_far_sum",
+        unit: "",
+        help: "dipole far field: minimum-image (all pairs), ewald (particle mesh), auto (ewald from N = 2000)",
+        kind: Kind::Choice(&["minimum-image", "ewald", "auto"]),
+        schedulable: false,
+        get: |p| Value::Text(p.dipole_far_sum.name().to_string()),
+        set: |p, v| {
+            if let Value::Text(t) = v {
+                p.dipole_far_sum = DipoleFarSum::from_name(t).expect("checked by Kind::check");
+            }
+        },
+    },
+    Key {
         name: "integrator",
         unit: "",
         help: "time integrator",
@@ -515,6 +528,28 @@ pub static KEYS: &[Key] = &[
         non_negative(1.0),
         false,
         hard_sphere_max_step_s,
+        1.0
+    ),
+    real_key!(
+        "implicit_load_tolerance",
+        "",
+        "overdamped-implicit: Newton tolerance on each pair load, in units of F_ht",
+        positive(1e-2),
+        false,
+        implicit_load_tolerance,
+        1.0
+    ),
+    real_key!(
+        "implicit_weak_relaxation",
+        "",
+        "overdamped-implicit: pairs with 2 k dt / gamma below this are explicit (0: all implicit)",
+        Kind::Real {
+            min: 0.0,
+            max: 1.5,
+            min_exclusive: false
+        },
+        false,
+        implicit_weak_relaxation,
         1.0
     ),
     real_key!(

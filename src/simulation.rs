@@ -376,40 +376,36 @@ impl Simulation {
                 &self.nlist,
                 &self.criteria,
             ),
-            Some((hs, DampedStates::Hertz(bond))) => {
-                let separations: BondSeparations = hs
-                    .bonds(&self.state.position_m, &self.force_n, &self.bx)
-                    .into_iter()
-                    .map(|b| {
-                        let s = bond.sample_separation_m(b.load_n, &mut self.bond_rng);
-                        (pair_key(b.i, b.j), s)
-                    })
-                    .collect();
+            Some((hs, states)) => {
+                // The damped thermal states, drawn: hard-sphere bonds' Hertz separations, or
+                // implicit pairs' gaps in their wells.
+                let rng = &mut self.bond_rng;
+                let (separations, unlisted): (BondSeparations, _) = match states {
+                    DampedStates::Hertz(bond) => (
+                        hs.bonds(&self.state.position_m, &self.force_n, &self.bx)
+                            .into_iter()
+                            .map(|b| {
+                                let s = bond.sample_separation_m(b.load_n, rng);
+                                (pair_key(b.i, b.j), s)
+                            })
+                            .collect(),
+                        Unlisted::TouchingAtMost,
+                    ),
+                    DampedStates::Well(well) => (
+                        hs.well_pairs(&self.state.position_m, &self.bx)
+                            .into_iter()
+                            .map(|w| (pair_key(w.i, w.j), well.sample_gap_m(w.gap_m, rng)))
+                            .collect(),
+                        Unlisted::Geometric,
+                    ),
+                };
                 analyse_with_bonds(
                     &self.state.position_m,
                     &self.bx,
                     &self.nlist,
                     &self.criteria,
                     &separations,
-                    Unlisted::TouchingAtMost,
-                )
-            }
-            Some((hs, DampedStates::Well(well))) => {
-                let separations: BondSeparations = hs
-                    .well_pairs(&self.state.position_m, &self.bx)
-                    .into_iter()
-                    .map(|w| {
-                        let s = well.sample_gap_m(w.gap_m, &mut self.bond_rng);
-                        (pair_key(w.i, w.j), s)
-                    })
-                    .collect();
-                analyse_with_bonds(
-                    &self.state.position_m,
-                    &self.bx,
-                    &self.nlist,
-                    &self.criteria,
-                    &separations,
-                    Unlisted::Geometric,
+                    unlisted,
                 )
             }
         };

@@ -6,6 +6,7 @@
 mod common;
 
 use common::boltzmann::{overlap_mean_and_quantile, overlap_probability};
+use common::paired::{Bar, assert_paired, paper_metrics};
 use coreshell_view::analysis::Metrics;
 use coreshell_view::analysis::thermal_bond::ThermalBond;
 use coreshell_view::model::{IntegratorKind, PairConstants, Parameters, Species};
@@ -302,34 +303,16 @@ fn hard_sphere_metrics_match_the_faithful_inertial_path() {
         // What the projection leaves (the analysis counts no residual overlap as a contact).
         assert!(*gap_dp > -1e-5, "hard spheres overlapped by {gap_dp:e} d_p");
     }
-    type Metric = (&'static str, fn(&Metrics) -> f64, f64);
-    let metrics: [Metric; 4] = [
-        ("singlet ratio", |m| m.singlet_ratio, 0.01),
-        ("coordination number", |m| m.coordination_number, 0.02),
-        ("largest fragment ratio", |m| m.largest_fragment_ratio, 0.01),
-        ("min surface gap (pm)", |m| m.min_surface_gap_m * 1e12, 3.0),
-    ];
-    let k = seeds.len() as f64;
-    for (c, t) in checkpoints.iter().enumerate() {
-        for (name, get, floor) in metrics {
-            let diffs: Vec<f64> = fast
-                .iter()
-                .zip(&reference)
-                .map(|(f, r)| get(&f.0[c]) - get(&r.0[c]))
-                .collect();
-            let mean = diffs.iter().sum::<f64>() / k;
-            let var = diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (k - 1.0);
-            let se = (var / k).sqrt();
-            let reference_mean = reference.iter().map(|r| get(&r.0[c])).sum::<f64>() / k;
-            eprintln!(
-                "t {t:.1e} {name}: reference {reference_mean:.4}, hard-sphere - reference {mean:+.4} (SE {se:.4})"
-            );
-            assert!(
-                mean.abs() <= 3.0 * se + floor,
-                "t = {t:e} s, {name}: mean paired difference {mean} exceeds 3 SE ({se}) + {floor}"
-            );
-        }
-    }
+    let metrics = paper_metrics((
+        "min surface gap (pm)",
+        |m| m.min_surface_gap_m * 1e12,
+        Bar::StandardErrors { floor: 3.0 },
+    ));
+    let (fast, reference): (Vec<_>, Vec<_>) = (
+        fast.into_iter().map(|(m, _)| m).collect(),
+        reference.into_iter().map(|(m, _)| m).collect(),
+    );
+    assert_paired("hard-sphere", &checkpoints, &fast, &reference, &metrics);
 }
 
 #[test]

@@ -4,6 +4,9 @@
 //! against their analytic values, and the paper's metrics against the faithful inertial path on a
 //! small scene (the bar: minimum surface gap within 0.3 nm).
 
+mod common;
+
+use common::paired::{Bar, assert_paired, paper_metrics};
 use coreshell_view::analysis::Metrics;
 use coreshell_view::analysis::thermal_bond::ThermalBond;
 use coreshell_view::analysis::thermal_well::ThermalWell;
@@ -345,42 +348,14 @@ fn compare_with_the_faithful_path(sigma_mc: f64) {
     };
     let reference = run(IntegratorKind::Langevin);
     let fast = run(IntegratorKind::OverdampedImplicit);
-    type Metric = (&'static str, fn(&Metrics) -> f64, f64);
-    let metrics: [Metric; 4] = [
-        ("singlet ratio", |m| m.singlet_ratio, 0.01),
-        ("coordination number", |m| m.coordination_number, 0.02),
-        ("largest fragment ratio", |m| m.largest_fragment_ratio, 0.01),
-        ("min surface gap (nm)", |m| m.min_surface_gap_m * 1e9, 0.0),
-    ];
-    let k = seeds.len() as f64;
-    for (c, t) in checkpoints.iter().enumerate() {
-        for (name, get, floor) in metrics {
-            let diffs: Vec<f64> = fast
-                .iter()
-                .zip(&reference)
-                .map(|(f, r)| get(&f[c]) - get(&r[c]))
-                .collect();
-            let mean = diffs.iter().sum::<f64>() / k;
-            let var = diffs.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (k - 1.0);
-            let se = (var / k).sqrt();
-            let reference_mean = reference.iter().map(|r| get(&r[c])).sum::<f64>() / k;
-            eprintln!(
-                "sigma {sigma_mc}, t {t:.1e} {name}: reference {reference_mean:.4}, implicit - reference {mean:+.4} (SE {se:.4})"
-            );
-            if name.starts_with("min surface gap") {
-                // The bar for the EDL scenes.
-                assert!(
-                    mean.abs() <= 0.3,
-                    "t = {t:e} s: min gap differs by {mean} nm"
-                );
-            } else {
-                assert!(
-                    mean.abs() <= 3.0 * se + floor,
-                    "t = {t:e} s, {name}: mean paired difference {mean} exceeds 3 SE ({se}) + {floor}"
-                );
-            }
-        }
-    }
+    // The bar for the EDL scenes.
+    let metrics = paper_metrics((
+        "min surface gap (nm)",
+        |m| m.min_surface_gap_m * 1e9,
+        Bar::Absolute(0.3),
+    ));
+    let label = format!("implicit, sigma {sigma_mc} mC/m^2");
+    assert_paired(&label, &checkpoints, &fast, &reference, &metrics);
 }
 
 #[test]

@@ -73,11 +73,7 @@ pub struct FarFieldCache {
 impl FarFieldCache {
     /// True when some particle has moved more than `limit_m` since the last update.
     fn moved_beyond(&self, position_m: &[DVec3], bx: &PeriodicBox, limit_m: f64) -> bool {
-        let half = 0.5 * bx.length_m;
-        let limit2 = limit_m * limit_m;
-        position_m.iter().zip(&self.position_m).any(|(x, x0)| {
-            magnetic::wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2
-        })
+        crate::neighbours::any_moved_beyond(position_m, &self.position_m, bx, limit_m)
     }
 
     /// Forgets the cached far field (after a change of parameters or of positions by hand).

@@ -76,15 +76,29 @@ impl NeighbourList {
     }
 
     fn moved_half_skin(&self, position_m: &[DVec3], bx: &PeriodicBox) -> bool {
-        let limit2 = 0.25 * self.skin_m * self.skin_m;
-        let half = 0.5 * bx.length_m;
-        position_m
-            .iter()
-            .zip(&self.reference_position_m)
-            .any(|(x, x0)| {
-                wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2
-            })
+        any_moved_beyond(
+            position_m,
+            &self.reference_position_m,
+            bx,
+            0.5 * self.skin_m,
+        )
     }
+}
+
+/// True when some particle is more than `limit_m` (minimum image) from its reference position:
+/// the test that invalidates a Verlet list or a held far field.
+pub fn any_moved_beyond(
+    position_m: &[DVec3],
+    reference_m: &[DVec3],
+    bx: &PeriodicBox,
+    limit_m: f64,
+) -> bool {
+    let limit2 = limit_m * limit_m;
+    let half = 0.5 * bx.length_m;
+    position_m
+        .iter()
+        .zip(reference_m)
+        .any(|(x, x0)| wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2)
 }
 
 /// One number for the pair `[i, j]`, `i < j`, ordered as the lists are (by `i`, then `j`).

@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod boltzmann;
+pub mod paired;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

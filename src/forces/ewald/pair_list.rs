@@ -108,14 +108,12 @@ impl PairList {
     }
 
     fn moved_half_skin(&self, position_m: &[DVec3], bx: &PeriodicBox) -> bool {
-        let limit2 = 0.25 * self.skin_m * self.skin_m;
-        let half = 0.5 * bx.length_m;
-        position_m
-            .iter()
-            .zip(&self.reference_position_m)
-            .any(|(x, x0)| {
-                wrapped_minimum_image(*x - *x0, half, bx.length_m).length_squared() > limit2
-            })
+        crate::neighbours::any_moved_beyond(
+            position_m,
+            &self.reference_position_m,
+            bx,
+            0.5 * self.skin_m,
+        )
     }
 
     fn build(&mut self, position_m: &[DVec3], bx: &PeriodicBox) {

@@ -215,20 +215,20 @@ pub struct Parameters {
     /// Fraction of the overdamped stability limit gamma/k used by the automatic overdamped step.
     /// Default 0.1.
     pub dt_fraction_of_overdamped_limit: f64,
-    /// Hard-sphere integrator: largest drift of a particle in one adaptive step, in particle
-    /// diameters. Default 0.01.
+    /// Adaptive integrators (hard-sphere, overdamped-implicit): largest drift of a particle in
+    /// one adaptive step, in particle diameters. Default 0.01.
     pub hard_sphere_max_drift_dp: f64,
-    /// Hard-sphere integrator: rms Brownian displacement per component in the longest step, in
+    /// Adaptive integrators: rms Brownian displacement per component in the longest step, in
     /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.5e-6 s for 06-C05). Default 0.0025:
     /// twice that made the run slower (more bonds opening and closing per step, 1.46x the wall
     /// time over 5e-2 s) for 11 % fewer steps.
     pub hard_sphere_max_noise_dp: f64,
-    /// Hard-sphere integrator: predict each step from the last step's drift speed and take it with
+    /// Adaptive integrators: predict each step from the last step's drift speed and take it with
     /// one load solve (two when the prediction is off by half), instead of a deterministic solve
     /// for the step and a second with the noise. Default true: 1.38x faster over 0.3 s of 06-C05
-    /// (4 seeds), metrics within 1.3 SE of the two-solve path.
+    /// (4 seeds, hard spheres), metrics within 1.3 SE of the two-solve path.
     pub hard_sphere_predict_step: bool,
-    /// Hard-sphere integrator: largest step, s; 0 uses the Brownian limit above. Default 0.
+    /// Adaptive integrators: largest step, s; 0 uses the Brownian limit above. Default 0.
     pub hard_sphere_max_step_s: f64,
     /// Overdamped-implicit integrator: the Newton iterations of a step stop once every pair's
     /// load is within this fraction of F_ht of the force at its end gap. Default 1e-4: a gap

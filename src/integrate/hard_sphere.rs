@@ -231,15 +231,14 @@ impl HardSphere {
         let stiff_enough = 0.5 * self.settings.friction_kg_per_s / self.last.dt_s;
         self.candidates
             .iter()
+            .filter(|c| c.load_n > 0.0)
             .filter_map(|c| {
                 let r_vec = wrapped_minimum_image(
                     position_m[c.j as usize] - position_m[c.i as usize],
                     half,
                     bx.length_m,
                 );
-                if c.load_n <= 0.0 {
-                    return None;
-                }
+                // The geometric gap is the guess of the balance gap's inversion.
                 let geometric = r_vec.length() - self.settings.contact_distance_m;
                 let gap_m = law.gap_for_load_near_m(c.load_n, geometric);
                 (law.stiffness_n_per_m(gap_m) >= stiff_enough).then_some(WellPair {

@@ -2,6 +2,9 @@
 //! sum: the real-space kernel against finite differences, near + far forces on random and chained
 //! states, momentum, and the threads contract.
 
+mod common;
+
+use common::{relative_rms_error, rms};
 use coreshell_view::forces::dipole_split::Switch;
 use coreshell_view::forces::ewald::far_pair_kernel::FarPairKernel;
 use coreshell_view::forces::ewald::pair_list::PairForce;
@@ -91,20 +94,6 @@ fn plain_ewald_forces(pos: &[DVec3], l: f64) -> Vec<DVec3> {
         }
     }
     f
-}
-
-fn rms(a: &[DVec3]) -> f64 {
-    (a.iter().map(|x| x.length_squared()).sum::<f64>() / a.len() as f64).sqrt()
-}
-
-/// rms |a - b| / rms |b|.
-fn relative_rms_error(a: &[DVec3], b: &[DVec3]) -> f64 {
-    let num: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (*x - *y).length_squared())
-        .sum();
-    (num / a.len() as f64).sqrt() / rms(b)
 }
 
 /// Parameters of a dipole-only force pass over `n` particles with the given far sum.

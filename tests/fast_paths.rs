@@ -1,21 +1,14 @@
 //! Fast paths against the reference path on small scenes: a change that breaks their accuracy
 //! fails here.
 
+mod common;
+
+use common::relative_rms_error;
 use coreshell_view::forces::{FarFieldCache, ForceField};
 use coreshell_view::model::{Parameters, Species};
 use coreshell_view::neighbours::NeighbourList;
 use coreshell_view::simulation::Simulation;
 use glam::DVec3;
-
-fn rms_rel(a: &[DVec3], b: &[DVec3]) -> f64 {
-    let num: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (*x - *y).length_squared())
-        .sum();
-    let den: f64 = b.iter().map(|y| y.length_squared()).sum();
-    (num / den).sqrt()
-}
 
 /// Forces of `params` at the positions of `sim`, recomputed from scratch.
 fn fresh_forces(params: &Parameters, sim: &Simulation) -> Vec<DVec3> {
@@ -63,7 +56,7 @@ fn split_dipole_sum_equals_the_direct_sum_when_fresh() {
         ..direct.clone()
     };
     let sim = chained_sim(direct.clone());
-    let err = rms_rel(&fresh_forces(&split, &sim), &fresh_forces(&direct, &sim));
+    let err = relative_rms_error(&fresh_forces(&split, &sim), &fresh_forces(&direct, &sim));
     assert!(err < 1e-12, "{err:e}");
 }
 
@@ -88,7 +81,10 @@ fn held_far_field_stays_within_1e_3_of_the_full_sum() {
         for step in 1..=1200 {
             sim.step().unwrap();
             if step % every as usize == every as usize - 1 {
-                worst = worst.max(rms_rel(sim.forces_n(), &fresh_forces(&direct, &sim)));
+                worst = worst.max(relative_rms_error(
+                    sim.forces_n(),
+                    &fresh_forces(&direct, &sim),
+                ));
             }
         }
         eprintln!("far field held {every} steps: stale error {worst:e} of the rms force");

@@ -5,6 +5,7 @@
 pub mod boltzmann;
 pub mod paired;
 
+use glam::DVec3;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -64,3 +65,18 @@ pub const BLOW_UP_SCENE: &[&str] = &[
     "--set",
     "sample_interval_s=2e-7",
 ];
+
+/// The rms length of a set of vectors.
+pub fn rms(a: &[DVec3]) -> f64 {
+    (a.iter().map(|x| x.length_squared()).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+/// rms |a - b| / rms |b|: the relative rms error of forces `a` against the reference `b`.
+pub fn relative_rms_error(a: &[DVec3], b: &[DVec3]) -> f64 {
+    let num: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (*x - *y).length_squared())
+        .sum();
+    (num / a.len() as f64).sqrt() / rms(b)
+}

@@ -199,6 +199,9 @@ pub fn solve_stiff(
 mod tests {
     use super::*;
 
+    /// Stokes friction of a 06-C05 particle, kg/s.
+    const GAMMA: f64 = 5.65e-9;
+
     /// 06-C05 at 15 mC/m^2: d = 0.6 um, kappa^-1 = 3 nm.
     fn law() -> PairLaw {
         let d = 6e-7;
@@ -215,12 +218,31 @@ mod tests {
         }
     }
 
-    /// Every pair implicit.
-    fn exact(tolerance_n: f64) -> StiffSettings {
-        StiffSettings {
+    /// One backward Euler step of 06-C05 particles, every pair implicit.
+    fn step(
+        pairs: &mut [ContactPair],
+        force: &[DVec3],
+        dt: f64,
+        law: &PairLaw,
+        tolerance_n: f64,
+        velocity: &mut Vec<DVec3>,
+    ) -> StiffSolve {
+        let settings = StiffSettings {
             tolerance_n,
             weak_relaxation: 0.0,
-        }
+        };
+        let mobility = 1.0 / GAMMA;
+        let mut scratch = StiffScratch::default();
+        solve_stiff(
+            pairs,
+            force,
+            mobility,
+            dt,
+            law,
+            &settings,
+            &mut scratch,
+            velocity,
+        )
     }
 
     fn pair(i: u32, j: u32, normal: DVec3, gap_m: f64) -> ContactPair {
@@ -241,26 +263,16 @@ mod tests {
     fn a_pulled_pair_lands_at_the_force_balance_in_one_step() {
         let law = law();
         let pull = 6.5e-10;
-        let gamma = 5.65e-9;
         let dt = 1e-3;
         let gap_eq = law.gap_for_load_m(pull);
         for start in [30e-9, 10e-9, 1e-9, 1e-11, -5e-9] {
             let mut pairs = vec![pair(0, 1, DVec3::Z, start)];
             let force = [DVec3::Z * pull, -DVec3::Z * pull];
             let mut v = Vec::new();
-            let out = solve_stiff(
-                &mut pairs,
-                &force,
-                1.0 / gamma,
-                dt,
-                &law,
-                &exact(1e-9 * pull),
-                &mut StiffScratch::default(),
-                &mut v,
-            );
+            let out = step(&mut pairs, &force, dt, &law, 1e-9 * pull, &mut v);
             let end_gap = start + dt * (v[1] - v[0]).z;
             assert!(out.load_mismatch_n <= 1e-9 * pull, "{out:?}");
-            let discrete = law.force_n(end_gap) - pull - (end_gap - start) * gamma / (2.0 * dt);
+            let discrete = law.force_n(end_gap) - pull - (end_gap - start) * GAMMA / (2.0 * dt);
             assert!(discrete.abs() < 1e-8 * pull, "{start}: {discrete}");
             assert!(
                 (end_gap - gap_eq).abs() < 1e-12,
@@ -274,25 +286,15 @@ mod tests {
     #[test]
     fn a_short_step_is_backward_euler_of_the_gap() {
         let law = law();
-        let gamma = 5.65e-9;
         let pull = 6.5e-10;
         let dt = 1e-9;
         let g0 = 4e-9;
         let mut pairs = vec![pair(0, 1, DVec3::X, g0)];
         let force = [DVec3::X * pull, -DVec3::X * pull];
         let mut v = Vec::new();
-        solve_stiff(
-            &mut pairs,
-            &force,
-            1.0 / gamma,
-            dt,
-            &law,
-            &exact(1e-12 * pull),
-            &mut StiffScratch::default(),
-            &mut v,
-        );
+        step(&mut pairs, &force, dt, &law, 1e-12 * pull, &mut v);
         let g1 = g0 + dt * (v[1] - v[0]).x;
-        let residual = g1 - g0 + 2.0 * dt / gamma * (pull - law.force_n(g1));
+        let residual = g1 - g0 + 2.0 * dt / GAMMA * (pull - law.force_n(g1));
         assert!(residual.abs() < 1e-20, "{residual}");
     }
 
@@ -300,7 +302,6 @@ mod tests {
     #[test]
     fn a_chain_carries_its_end_pull_through_every_bond() {
         let law = law();
-        let gamma = 5.65e-9;
         let pull = 3e-10;
         let n = 5;
         let mut pairs: Vec<ContactPair> =
@@ -309,16 +310,7 @@ mod tests {
         force[0] = DVec3::Z * pull;
         force[n as usize - 1] = -DVec3::Z * pull;
         let mut v = Vec::new();
-        solve_stiff(
-            &mut pairs,
-            &force,
-            1.0 / gamma,
-            1.0,
-            &law,
-            &exact(1e-9 * pull),
-            &mut StiffScratch::default(),
-            &mut v,
-        );
+        step(&mut pairs, &force, 1.0, &law, 1e-9 * pull, &mut v);
         // One step of 1 s leaves a force offset of (gap change) gamma / (2 dt), 1e-17 N.
         for c in &pairs {
             assert!((c.load_n - pull).abs() < 1e-6 * pull, "{c:?}");

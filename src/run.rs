@@ -1,7 +1,7 @@
 //! The simulation thread's loop: steps, schedule, metric samples (CSV rows), frames for the logger,
 //! progress and the run summary.
 //!
-//! Cadences are in simulation time: a metric sample every `sample_interval_s` (and at t = 0), a
+//! Cadences are in simulation time: a metric sample every `sample_interval_s` (and at t = 0; 100 per run when it is 0), a
 //! frame every `frame_interval_s`. The analysis is computed only when one of them is due. Frames go
 //! through a bounded channel with `try_send`: a slow viewer loses frames (counted), never rows.
 //!
@@ -281,7 +281,7 @@ pub fn run_with_controls(
                 pending_metrics = Some(metrics_sample(&m, sim.dt_s(), steps_per_s));
                 last_metrics = Some(m);
                 while next_sample <= t + half_dt {
-                    next_sample += sim.params().sample_interval_s;
+                    next_sample += sim.params().sample_interval();
                 }
                 progress.set_position((t / duration * 1000.0) as u64);
             }

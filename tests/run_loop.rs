@@ -69,3 +69,19 @@ fn events_survive_dropped_frames_and_every_row_is_written() {
     assert_eq!(rows as u64, summary.rows);
     assert!(rows >= 200, "one row per sample interval: {rows}");
 }
+
+/// A shipped preset samples 100 times per run whatever `--duration` says, and an explicit
+/// `sample_interval_s` wins.
+#[test]
+fn a_preset_samples_a_hundred_times_per_run_unless_the_interval_is_set() {
+    let mut preset = presets::load("06-C05").unwrap();
+    assert_eq!(preset.params.sample_interval_s, 0.0);
+    assert!((preset.params.sample_interval() - 1e-5).abs() < 1e-18);
+    presets::apply_duration(&mut preset, "1", "--duration").unwrap();
+    assert!((preset.params.sample_interval() - 1e-2).abs() < 1e-15);
+    presets::apply_assignment(&mut preset, "sample_interval_s=1e-3", "--set").unwrap();
+    assert_eq!(preset.params.sample_interval(), 1e-3);
+    // Never longer than the run.
+    presets::apply_duration(&mut preset, "1e-4", "--duration").unwrap();
+    assert_eq!(preset.params.sample_interval(), 1e-4);
+}

@@ -78,7 +78,10 @@ pub fn write(target: &CheckpointTarget, sim: &Simulation) -> std::io::Result<Pat
 
 /// The checkpoint of `sim` as preset TOML.
 pub fn checkpoint_toml(target: &CheckpointTarget, sim: &Simulation) -> String {
-    let p = sim.params();
+    // The run's own sampling goes on after loading, whatever duration the loader asks for.
+    let mut params = sim.params().clone();
+    params.sample_interval_s = params.sample_interval();
+    let p = &params;
     let d_p = p.particle_diameter_m;
     let box_dp = sim.periodic_box().length_m / d_p;
     let mut positions_dp: Vec<DVec3> = sim.state().position_m.iter().map(|x| *x / d_p).collect();

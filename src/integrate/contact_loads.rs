@@ -16,12 +16,17 @@
 //!   Schur complement (one more tree solve per loop to build it). The Cholesky factor of that
 //!   complement is kept between calls and refined against the exact residual while it converges
 //!   (the geometry moves little per step), and rebuilt when it does not, when the loop pairs
-//!   change, or after 200 uses.
+//!   change, or after 200 uses. A component with 8 loops or more (chains zipped into a bundle,
+//!   where the `k x k` complement of `k` loops makes a solve O(k^2)) is solved instead by the
+//!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]), kept and
+//!   refined the same way: 1.75x fewer instructions per step than the Schur path in a bundle
+//!   phase of 06-C05 (callgrind, 1e-3 s from t = 0.7 s), the same loads to 1e-9.
 //! * [`gauss_seidel`]: projected Gauss-Seidel, over-relaxed, warm-started from the loads given. It
 //!   confirms the exact solution (one sweep) and finishes whatever the active-set rounds left.
 //!
 //! Units: N for loads, m/s for velocities, kg/s for friction.
 
+use super::loop_component::LoopComponentSolver;
 use crate::neighbours::pair_key;
 use glam::{DMat3, DVec3};
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
@@ -131,6 +136,9 @@ pub struct TreeScratch {
     alpha: Vec<f64>,
     beta: Vec<f64>,
     velocity: Vec<DVec3>,
+    /// The component root of every pair (when some component goes to `loop_solver`).
+    pair_root: Vec<u32>,
+    loop_solver: LoopComponentSolver,
 }
 
 const NO_PARENT: u32 = u32::MAX;
@@ -148,13 +156,20 @@ pub fn solve_exact(
     tolerance_m_per_s: f64,
     scratch: &mut TreeScratch,
 ) -> usize {
-    let n = force_n.len();
     scratch.active.clear();
     scratch.active.extend(pairs.iter().map(|c| c.load_n > 0.0));
     let mut rounds = 0;
     while rounds < ACTIVE_SET_ROUNDS {
         rounds += 1;
-        solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch, n);
+        solve_trees(
+            pairs,
+            force_n,
+            mobility,
+            dt,
+            tolerance_m_per_s,
+            SPARSE_SOLVE_LOOPS,
+            scratch,
+        );
         constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
         let mut changed = false;
         for (k, c) in pairs.iter().enumerate() {
@@ -215,8 +230,8 @@ pub fn solve_linear(
         mobility,
         dt,
         tolerance_m_per_s,
+        SPARSE_SOLVE_LOOPS,
         scratch,
-        force_n.len(),
     );
     constrained_velocities(pairs, force_n, mobility, velocity);
 }
@@ -228,16 +243,19 @@ pub fn solve_linear(
 /// solved exactly for the given forces, once more per loop pair with a unit load and no other
 /// drive (the columns of the Schur complement `S`, the loop pairs' speed response), and the loop
 /// loads follow from the small dense system `S lambda_L = t_L - u_L(0)`. A component with `k`
-/// loops costs `k + 2` forest solves: chains and trees one.
+/// loops costs `k + 2` forest solves: chains and trees one. A component with at least
+/// `sparse_solve_loops` loops is solved instead by the sparse factorisation of its pair-space
+/// system ([`LoopComponentSolver`]), whose cost grows with its size, not with its loops squared.
 fn solve_trees(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
     mobility: f64,
     dt: f64,
     tolerance_m_per_s: f64,
+    sparse_solve_loops: usize,
     s: &mut TreeScratch,
-    n: usize,
 ) {
+    let n = force_n.len();
     s.calls += 1;
     let mut sets = UnionFind::<u32>::new(n);
     s.is_loop.clear();
@@ -293,13 +311,33 @@ fn solve_trees(
         .map(|(k, c)| (sets.find(c.i), k as u32))
         .collect();
     loops.sort_unstable();
+    // The components with many loops go to the sparse solve.
+    let mut many_loops: Vec<u32> = loops
+        .chunk_by(|a, b| a.0 == b.0)
+        .filter(|chunk| chunk.len() >= sparse_solve_loops)
+        .map(|chunk| chunk[0].0)
+        .collect();
+    many_loops.sort_unstable();
+    s.pair_root.clear();
+    if !many_loops.is_empty() {
+        s.pair_root.extend(pairs.iter().map(|c| sets.find(c.i)));
+    }
     for root in 0..n {
         if s.visited[root] || s.offsets[root] == s.offsets[root + 1] {
             continue;
         }
         depth_first_order(pairs, s, root);
-        factor(pairs, mobility, s);
         let component = sets.find(root as u32);
+        if many_loops.binary_search(&component).is_ok() {
+            // Its active pairs, in pair order.
+            let members: Vec<usize> = (0..pairs.len())
+                .filter(|&k| s.active[k] && s.pair_root[k] == component)
+                .collect();
+            s.loop_solver
+                .solve(pairs, &members, force_n, mobility, dt, tolerance_m_per_s);
+            continue;
+        }
+        factor(pairs, mobility, s);
         let first = loops.partition_point(|(c, _)| *c < component);
         let last = loops.partition_point(|(c, _)| *c <= component);
         let own: Vec<usize> = loops[first..last]
@@ -406,6 +444,9 @@ struct SchurEntry {
     last_call: u64,
 }
 
+/// Loops from which a component is solved by the sparse factorisation of its pair-space system
+/// ([`LoopComponentSolver`]) instead of its spanning tree and loop Schur complement.
+const SPARSE_SOLVE_LOOPS: usize = 8;
 /// Refinements of a kept factorisation before it is rebuilt.
 const SCHUR_REFINEMENTS: usize = 6;
 /// Uses of a kept factorisation before it is rebuilt anyway.
@@ -657,6 +698,106 @@ mod tests {
                     sweeps <= 3,
                     "the exact loads needed {sweeps} Gauss-Seidel sweeps"
                 );
+            }
+        }
+    }
+
+    /// A flat strip of `rows` touching chains of `length` particles, side by side in a
+    /// triangular lattice (unit spacing): `(rows - 1) (2 length - 1)` more pairs than a tree.
+    fn strip(rows: usize, length: usize) -> Vec<DVec3> {
+        (0..rows * length)
+            .map(|k| {
+                let (row, column) = (k / length, k % length);
+                DVec3::new(
+                    column as f64 + 0.5 * (row % 2) as f64,
+                    row as f64 * 0.866_025_403_784_438_6,
+                    0.0,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn sparse_loop_solve_matches_the_schur_complement_path() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let mobility = 0.5;
+        let dt = 0.1;
+        for (rows, length) in [(2, 6), (2, 40), (3, 15), (4, 12)] {
+            let centres = strip(rows, length);
+            let mut base = touching_pairs(&centres);
+            assert!(
+                base.len() + 1 - centres.len() >= SPARSE_SOLVE_LOOPS,
+                "the strip has too few loops to test the sparse path"
+            );
+            for c in &mut base {
+                c.gap_m = rng.random_range(-0.01..0.01);
+                c.compliance = mobility * rng.random_range(0.05..0.5);
+            }
+            // The sparse solver keeps its factorisation across the trials (the first solves
+            // afresh, the later ones refine the kept factor of a slightly different geometry).
+            let mut kept = TreeScratch::default();
+            let mut sparse_loads: Vec<f64> = vec![0.0; base.len()];
+            for _trial in 0..10 {
+                for c in &mut base {
+                    let tilt = DVec3::new(
+                        rng.random_range(-1e-3..1e-3),
+                        rng.random_range(-1e-3..1e-3),
+                        rng.random_range(-1e-3..1e-3),
+                    );
+                    c.normal = (c.normal + tilt).normalize();
+                }
+                let force: Vec<DVec3> = centres
+                    .iter()
+                    .map(|_| {
+                        DVec3::new(
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                            rng.random_range(-1.0..1.0),
+                        )
+                    })
+                    .collect();
+                let solve = |sparse_solve_loops: usize, scratch: &mut TreeScratch, warm: &[f64]| {
+                    let mut pairs = base.clone();
+                    for (c, load) in pairs.iter_mut().zip(warm) {
+                        c.load_n = *load;
+                    }
+                    scratch.active = vec![true; pairs.len()];
+                    solve_trees(
+                        &mut pairs,
+                        &force,
+                        mobility,
+                        dt,
+                        1e-13,
+                        sparse_solve_loops,
+                        scratch,
+                    );
+                    pairs.iter().map(|c| c.load_n).collect::<Vec<f64>>()
+                };
+                let schur = solve(usize::MAX, &mut TreeScratch::default(), &sparse_loads);
+                let sparse = solve(1, &mut kept, &sparse_loads);
+                sparse_loads.clone_from(&sparse);
+                let scale = schur.iter().fold(0.0f64, |m, l| m.max(l.abs()));
+                let worst = schur
+                    .iter()
+                    .zip(&sparse)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(scale > 0.1, "the loads are degenerate: {scale:e}");
+                assert!(
+                    worst <= 1e-9 * scale,
+                    "{rows} x {length} strip: loads differ by {worst:e} of {scale:e}"
+                );
+                // The loads really solve u_b = t_b - c_b lambda_b on every pair.
+                let mut pairs = base.clone();
+                for (c, load) in pairs.iter_mut().zip(&sparse) {
+                    c.load_n = *load;
+                }
+                let mut v = Vec::new();
+                constrained_velocities(&pairs, &force, mobility, &mut v);
+                for c in &pairs {
+                    let u = c.normal.dot(v[c.j as usize] - v[c.i as usize]);
+                    let target = -c.gap_m / dt - c.compliance * c.load_n;
+                    assert!((u - target).abs() <= 1e-9 * mobility * scale);
+                }
             }
         }
     }

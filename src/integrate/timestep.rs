@@ -138,5 +138,5 @@ fn hard_sphere_longest_step_s(p: &Parameters, s: &Species) -> f64 {
     } else {
         f64::INFINITY
     };
-    by_noise.min(cap).min(p.sample_interval_s)
+    by_noise.min(cap).min(p.sample_interval())
 }

@@ -243,7 +243,10 @@ pub struct Parameters {
     // --- run ---
     /// Simulated time, s. Default 1e-5.
     pub duration_s: f64,
-    /// Interval between metric samples (CSV rows), s. Default 1e-6.
+    /// Interval between metric samples (CSV rows), s; 0 samples 100 times per run (so a long run
+    /// is not slowed by analysis nobody asked for: 1 s of 06-C05 sampled every 1e-5 s would
+    /// spend a quarter of the fast path's wall time on it). Default 0; read it through
+    /// [`Parameters::sample_interval`].
     pub sample_interval_s: f64,
     /// Seed of the initial arrangement and the Brownian noise. Default 1.
     pub seed: u64,
@@ -312,7 +315,7 @@ impl Default for Parameters {
             implicit_load_tolerance: 1e-4,
             implicit_weak_relaxation: 0.5,
             duration_s: 1e-5,
-            sample_interval_s: 1e-6,
+            sample_interval_s: 0.0,
             seed: 1,
             frame_interval_s: 0.0,
             threads: 0,
@@ -326,6 +329,20 @@ impl Default for Parameters {
 }
 
 impl Parameters {
+    /// Samples per run when `sample_interval_s` is 0.
+    pub const DEFAULT_SAMPLES_PER_RUN: f64 = 100.0;
+
+    /// The interval between metric samples, s: `sample_interval_s`, or a hundredth of the run
+    /// when that is 0, never longer than the run.
+    pub fn sample_interval(&self) -> f64 {
+        let interval = if self.sample_interval_s > 0.0 {
+            self.sample_interval_s
+        } else {
+            self.duration_s / Self::DEFAULT_SAMPLES_PER_RUN
+        };
+        interval.min(self.duration_s)
+    }
+
     /// Relative shell thickness RST = (d_p - d_c) / d_p (eq. 7).
     pub fn relative_shell_thickness(&self) -> f64 {
         (self.particle_diameter_m - self.core_diameter_m) / self.particle_diameter_m

@@ -564,8 +564,8 @@ pub static KEYS: &[Key] = &[
     real_key!(
         "sample_interval_s",
         "s",
-        "interval between metric samples (CSV rows)",
-        positive(1e6),
+        "interval between metric samples (CSV rows) (0: 100 per run)",
+        non_negative(1e6),
         false,
         sample_interval_s,
         1.0

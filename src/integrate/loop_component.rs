@@ -1,0 +1,336 @@
+//! The exact loads of one contact component with many loops, by a sparse Cholesky factorisation
+//! of its pair-space system.
+//!
+//! With mobility `mu`, pair `b = (i, j)` (unit normal `n_b` from i to j) sees the relative
+//! normal speed `u_b = n_b . (v_j - v_i)`, and `v_p = mu (F_p + sum_b lambda_b s_pb n_b)` with
+//! `s_pb = +1` if p is the pair's j, `-1` if its i. Asking every pair of the component for
+//! `u_b = t_b - c_b lambda_b` (`t_b = -g_b / dt`, compliance `c_b`; see
+//! [`super::contact_loads`]) gives the linear system
+//!
+//! ```text
+//!   (mu J J^T + C) lambda = t - mu J F,   (J J^T)_ab = s_pa s_pb n_a . n_b  (p shared by a, b)
+//! ```
+//!
+//! symmetric positive (semi-)definite, with one off-diagonal entry per two pairs that share a
+//! particle. The spanning-tree method of [`super::contact_loads`] needs `k + 2` tree solves and a
+//! dense `k x k` factorisation for `k` loops, so a bundle of chains zipped side by side (100-150
+//! particles, about as many loops) costs O(n^2) per solve; this sparse factorisation (faer's
+//! `L L^T` behind an approximate-minimum-degree ordering) costs about O(n) for these elongated,
+//! quasi one-dimensional contact graphs.
+//!
+//! Kept per set of pairs (the active set changes far less often than the geometry): the
+//! pattern of the matrix with the recipe of every entry, its symbolic factorisation, and the
+//! last numeric factorisation. The geometry moves little per step, so the kept factor of an
+//! earlier matrix is refined against the exact residual of the current one (as the Schur
+//! complements of [`super::contact_loads`] are) until the residual speed is below the tolerance;
+//! it is refactorised when that takes more than a few refinements, and after 200 uses anyway.
+//! The loads are therefore exact to the tolerance the caller gives.
+//!
+//! A singular system (a self-stress: a loop whose contacts cannot all be loaded independently,
+//! e.g. a straight ring through the periodic boundary) is regularised by 1e-12 of the largest
+//! diagonal entry, growing tenfold until it factorises, which picks the smallest loads; such a
+//! factor is used once and not refined.
+//!
+//! Units: N for loads, m/s for speeds, (m/s)/N for the mobility and compliances.
+
+use super::contact_loads::ContactPair;
+use crate::neighbours::pair_key;
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{MatMut, Side};
+use glam::DVec3;
+
+/// What is kept between solves, and the scratch of one solve.
+#[derive(Clone, Debug, Default)]
+pub struct LoopComponentSolver {
+    cache: Vec<Entry>,
+    calls: u64,
+    /// Local index of each particle in the component being solved (`u32::MAX`: not in it).
+    local: Vec<u32>,
+    /// The local pairs incident on each local particle, CSR.
+    incident_offsets: Vec<u32>,
+    incident: Vec<u32>,
+    particles: Vec<u32>,
+    values: Vec<f64>,
+    rhs: Vec<f64>,
+    loads: Vec<f64>,
+    residual: Vec<f64>,
+}
+
+/// The kept state of one set of pairs.
+#[derive(Clone, Debug)]
+struct Entry {
+    keys: Vec<u64>,
+    /// Lower triangle of the system, by column (pair), the diagonal first in each column.
+    pattern: SymbolicSparseColMat<u32>,
+    /// Per stored entry: the two local pairs and the particle they share (`u32::MAX` on the
+    /// diagonal).
+    recipe: Vec<[u32; 3]>,
+    symbolic: SymbolicLlt<u32>,
+    /// The last numeric factorisation, its uses, and whether it needed a regularising shift.
+    factor: Option<(Llt<u32, f64>, u32, bool)>,
+    last_call: u64,
+}
+
+/// Calls a kept set may go unused before it is forgotten.
+const CACHE_CALLS: u64 = 16;
+/// The first regularisation of a singular system, relative to its largest diagonal entry.
+const FIRST_SHIFT: f64 = 1e-12;
+/// Refinements of a kept factorisation before it is rebuilt.
+const REFINEMENTS: usize = 4;
+/// Uses of a kept factorisation before it is rebuilt anyway.
+const MAX_USES: u32 = 200;
+
+impl LoopComponentSolver {
+    /// Sets `pairs[b].load_n` for every pair `b` in `component` (the indices of all the active
+    /// pairs of one connected component, in pair order) to its exact load, which may be negative,
+    /// so that no pair's speed misses its target by more than `tolerance_m_per_s`. The loads on
+    /// entry are the warm start. `force_n` holds the external force on every particle, N.
+    pub fn solve(
+        &mut self,
+        pairs: &mut [ContactPair],
+        component: &[usize],
+        force_n: &[DVec3],
+        mobility: f64,
+        dt: f64,
+        tolerance_m_per_s: f64,
+    ) {
+        self.calls += 1;
+        let keys: Vec<u64> = component
+            .iter()
+            .map(|&b| pair_key(pairs[b].i, pairs[b].j))
+            .collect();
+        self.index_particles(pairs, component, force_n.len());
+        let mut entry = match self.cache.iter().position(|e| e.keys == keys) {
+            Some(at) => self.cache.swap_remove(at),
+            None => self.new_entry(pairs, component, keys),
+        };
+        entry.last_call = self.calls;
+        self.fill_values(&entry, pairs, component, mobility);
+        self.rhs.clear();
+        self.rhs.extend(component.iter().map(|&b| {
+            let c = &pairs[b];
+            -c.gap_m / dt - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize])
+        }));
+        self.loads.clear();
+        self.loads
+            .extend(component.iter().map(|&b| pairs[b].load_n));
+        if !self.refine(&mut entry, tolerance_m_per_s) {
+            self.factorise(&mut entry);
+            self.loads.clone_from(&self.rhs);
+            if let Some((llt, _, _)) = &entry.factor {
+                llt.solve_in_place(column(&mut self.loads));
+            }
+        }
+        for (&b, &load) in component.iter().zip(&self.loads) {
+            pairs[b].load_n = load;
+        }
+        for &p in &self.particles {
+            self.local[p as usize] = u32::MAX;
+        }
+        self.cache.push(entry);
+        let calls = self.calls;
+        self.cache.retain(|e| calls - e.last_call < CACHE_CALLS);
+    }
+
+    /// Local particle indices and the incidence lists of the component's pairs.
+    fn index_particles(&mut self, pairs: &[ContactPair], component: &[usize], n: usize) {
+        if self.local.len() != n {
+            self.local.clear();
+            self.local.resize(n, u32::MAX);
+        }
+        self.particles.clear();
+        for &b in component {
+            for p in [pairs[b].i, pairs[b].j] {
+                if self.local[p as usize] == u32::MAX {
+                    self.local[p as usize] = self.particles.len() as u32;
+                    self.particles.push(p);
+                }
+            }
+        }
+        self.incident_offsets.clear();
+        self.incident_offsets.resize(self.particles.len() + 1, 0);
+        for &b in component {
+            for p in [pairs[b].i, pairs[b].j] {
+                self.incident_offsets[self.local[p as usize] as usize + 1] += 1;
+            }
+        }
+        for q in 0..self.particles.len() {
+            self.incident_offsets[q + 1] += self.incident_offsets[q];
+        }
+        self.incident.clear();
+        self.incident
+            .resize(self.incident_offsets[self.particles.len()] as usize, 0);
+        let mut fill = self.incident_offsets[..self.particles.len()].to_vec();
+        for (a, &b) in component.iter().enumerate() {
+            for p in [pairs[b].i, pairs[b].j] {
+                let q = self.local[p as usize] as usize;
+                self.incident[fill[q] as usize] = a as u32;
+                fill[q] += 1;
+            }
+        }
+    }
+
+    /// The pattern, recipe and symbolic factorisation of a new set of pairs.
+    fn new_entry(&self, pairs: &[ContactPair], component: &[usize], keys: Vec<u64>) -> Entry {
+        let m = component.len();
+        let mut col_ptr = Vec::with_capacity(m + 1);
+        let mut row_idx = Vec::new();
+        let mut recipe = Vec::new();
+        let mut below: Vec<[u32; 3]> = Vec::new();
+        col_ptr.push(0u32);
+        for (a, &b) in component.iter().enumerate() {
+            below.clear();
+            for p in [pairs[b].i, pairs[b].j] {
+                let q = self.local[p as usize] as usize;
+                let incident = &self.incident
+                    [self.incident_offsets[q] as usize..self.incident_offsets[q + 1] as usize];
+                below.extend(
+                    incident
+                        .iter()
+                        .filter(|&&c| c as usize > a)
+                        .map(|&c| [c, a as u32, p]),
+                );
+            }
+            below.sort_unstable();
+            row_idx.push(a as u32);
+            recipe.push([a as u32, a as u32, u32::MAX]);
+            for entry in &below {
+                row_idx.push(entry[0]);
+                recipe.push(*entry);
+            }
+            col_ptr.push(row_idx.len() as u32);
+        }
+        let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
+        let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower)
+            .expect("a symbolic Cholesky factorisation of a small pattern");
+        Entry {
+            keys,
+            pattern,
+            recipe,
+            symbolic,
+            factor: None,
+            last_call: self.calls,
+        }
+    }
+
+    /// The entries of `mu J J^T + C` at the current geometry, in the order of the entry's pattern.
+    fn fill_values(
+        &mut self,
+        entry: &Entry,
+        pairs: &[ContactPair],
+        component: &[usize],
+        mobility: f64,
+    ) {
+        // The normal of pair `a` seen from its particle `p` (pointing away from p's partner).
+        let signed_normal = |a: u32, p: u32| {
+            let c = &pairs[component[a as usize]];
+            if c.j == p { c.normal } else { -c.normal }
+        };
+        self.values.clear();
+        self.values
+            .extend(entry.recipe.iter().map(|&[row, col, shared]| {
+                if shared == u32::MAX {
+                    2.0 * mobility + pairs[component[col as usize]].compliance
+                } else {
+                    mobility * signed_normal(row, shared).dot(signed_normal(col, shared))
+                }
+            }));
+    }
+
+    /// Refines the warm loads with the entry's kept factorisation until the residual speed is
+    /// within `tolerance_m_per_s`; false when there is no usable factorisation or it does not
+    /// converge in time (then it is dropped).
+    fn refine(&mut self, entry: &mut Entry, tolerance_m_per_s: f64) -> bool {
+        let Some((llt, uses, shifted)) = &mut entry.factor else {
+            return false;
+        };
+        if *shifted || *uses >= MAX_USES {
+            entry.factor = None;
+            return false;
+        }
+        *uses += 1;
+        for _ in 0..=REFINEMENTS {
+            residual(
+                &entry.pattern,
+                &self.values,
+                &self.loads,
+                &self.rhs,
+                &mut self.residual,
+            );
+            if self.residual.iter().all(|r| r.abs() <= tolerance_m_per_s) {
+                return true;
+            }
+            llt.solve_in_place(column(&mut self.residual));
+            for (load, dl) in self.loads.iter_mut().zip(&self.residual) {
+                *load += dl;
+            }
+        }
+        entry.factor = None;
+        false
+    }
+
+    /// A fresh numeric factorisation of the current values, shifted until it exists.
+    fn factorise(&mut self, entry: &mut Entry) {
+        let diagonal = |values: &[f64], entry: &Entry| {
+            entry
+                .pattern
+                .col_ptr()
+                .iter()
+                .take(entry.pattern.ncols())
+                .map(|&start| values[start as usize])
+                .collect::<Vec<f64>>()
+        };
+        let scale = diagonal(&self.values, entry)
+            .into_iter()
+            .fold(f64::MIN_POSITIVE, f64::max);
+        let mut shift = 0.0;
+        loop {
+            let matrix = SparseColMatRef::new(entry.pattern.as_ref(), &self.values);
+            if let Ok(llt) = Llt::try_new_with_symbolic(entry.symbolic.clone(), matrix, Side::Lower)
+            {
+                entry.factor = Some((llt, 0, shift > 0.0));
+                return;
+            }
+            let add = if shift == 0.0 {
+                FIRST_SHIFT * scale
+            } else {
+                shift * 9.0
+            };
+            for &start in entry.pattern.col_ptr().iter().take(entry.pattern.ncols()) {
+                self.values[start as usize] += add;
+            }
+            shift += add;
+        }
+    }
+}
+
+/// `out = rhs - A loads` for the symmetric `A` stored as its lower triangle.
+fn residual(
+    pattern: &SymbolicSparseColMat<u32>,
+    values: &[f64],
+    loads: &[f64],
+    rhs: &[f64],
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    out.extend_from_slice(rhs);
+    let col_ptr = pattern.col_ptr();
+    let row_idx = pattern.row_idx();
+    for a in 0..pattern.ncols() {
+        for k in col_ptr[a] as usize..col_ptr[a + 1] as usize {
+            let c = row_idx[k] as usize;
+            out[c] -= values[k] * loads[a];
+            if c != a {
+                out[a] -= values[k] * loads[c];
+            }
+        }
+    }
+}
+
+/// A vector as a one-column matrix.
+fn column(v: &mut [f64]) -> MatMut<'_, f64> {
+    let n = v.len();
+    MatMut::from_column_major_slice_mut(v, n, 1)
+}

@@ -244,6 +244,7 @@ mod tests {
     fn a_checkpoint_loads_back_with_the_same_parameters_and_positions() {
         let mut preset = presets::load("tests/presets/two-touching.toml").unwrap();
         presets::apply_set(&mut preset, "surface_charge_mC_per_m2=12.5").unwrap();
+        presets::apply_set(&mut preset, "sample_interval_s=0").unwrap();
         let mut sim = Simulation::new(
             preset.params.clone(),
             preset.initial_positions_dp.as_deref(),
@@ -262,7 +263,16 @@ mod tests {
         assert!(text.contains("# taken at step 10, t = "), "{text}");
         let loaded = presets::parse(&text, "checkpoint", "checkpoint")
             .unwrap_or_else(|e| panic!("{e}\n{text}"));
+        // The checkpoint carries the run's sampling, so a continuation of any duration keeps it.
+        assert_eq!(sim.params().sample_interval_s, 0.0);
+        assert_eq!(
+            loaded.params.sample_interval_s,
+            sim.params().sample_interval()
+        );
         for key in presets::keys::KEYS {
+            if key.name == "sample_interval_s" {
+                continue;
+            }
             match ((key.get)(&loaded.params), (key.get)(sim.params())) {
                 (Value::Real(a), Value::Real(b)) => {
                     assert!((a - b).abs() <= 1e-12 * b.abs(), "{}: {a} != {b}", key.name)

@@ -18,9 +18,10 @@
 //!   (the geometry moves little per step), and rebuilt when it does not, when the loop pairs
 //!   change, or after 200 uses. A component with 8 loops or more (chains zipped into a bundle,
 //!   where the `k x k` complement of `k` loops makes a solve O(k^2)) is solved instead by the
-//!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]), kept and
-//!   refined the same way: 1.75x fewer instructions per step than the Schur path in a bundle
-//!   phase of 06-C05 (callgrind, 1e-3 s from t = 0.7 s), the same loads to 1e-9.
+//!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]): 1.9x
+//!   fewer instructions per step than the Schur path in a bundle phase of 06-C05 (callgrind,
+//!   1e-3 s from t = 0.7 s), 3 % more where the loop components are still small (from 0.5 s),
+//!   the same loads to 1e-9.
 //! * [`gauss_seidel`]: projected Gauss-Seidel, over-relaxed, warm-started from the loads given. It
 //!   confirms the exact solution (one sweep) and finishes whatever the active-set rounds left.
 //!
@@ -333,8 +334,7 @@ fn solve_trees(
             let members: Vec<usize> = (0..pairs.len())
                 .filter(|&k| s.active[k] && s.pair_root[k] == component)
                 .collect();
-            s.loop_solver
-                .solve(pairs, &members, force_n, mobility, dt, tolerance_m_per_s);
+            s.loop_solver.solve(pairs, &members, force_n, mobility, dt);
             continue;
         }
         factor(pairs, mobility, s);
@@ -733,8 +733,8 @@ mod tests {
                 c.gap_m = rng.random_range(-0.01..0.01);
                 c.compliance = mobility * rng.random_range(0.05..0.5);
             }
-            // The sparse solver keeps its factorisation across the trials (the first solves
-            // afresh, the later ones refine the kept factor of a slightly different geometry).
+            // The sparse solver keeps its pattern and symbolic factorisation across the trials
+            // (the first builds them, the later ones reuse them at a slightly different geometry).
             let mut kept = TreeScratch::default();
             let mut sparse_loads: Vec<f64> = vec![0.0; base.len()];
             for _trial in 0..10 {

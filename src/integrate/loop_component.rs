@@ -19,17 +19,17 @@
 //! quasi one-dimensional contact graphs.
 //!
 //! Kept per set of pairs (the active set changes far less often than the geometry): the
-//! pattern of the matrix with the recipe of every entry, its symbolic factorisation, and the
-//! last numeric factorisation. The geometry moves little per step, so the kept factor of an
-//! earlier matrix is refined against the exact residual of the current one (as the Schur
-//! complements of [`super::contact_loads`] are) until the residual speed is below the tolerance;
-//! it is refactorised when that takes more than a few refinements, and after 200 uses anyway.
-//! The loads are therefore exact to the tolerance the caller gives.
+//! pattern of the matrix with the recipe of every entry, and its symbolic factorisation (an
+//! approximate-minimum-degree ordering and the elimination tree). The numeric factorisation is
+//! redone on every call, so the loads are exact up to rounding: refining a kept factor of an
+//! earlier step's matrix instead, as the Schur complements of [`super::contact_loads`] are, took
+//! 5 % more instructions in the bundle phase of 06-C05 (the Brownian drive changes the right-hand
+//! side completely every step, so it needed several refinements, each a pair of triangular
+//! solves about as dear as the factorisation).
 //!
 //! A singular system (a self-stress: a loop whose contacts cannot all be loaded independently,
 //! e.g. a straight ring through the periodic boundary) is regularised by 1e-12 of the largest
-//! diagonal entry, growing tenfold until it factorises, which picks the smallest loads; such a
-//! factor is used once and not refined.
+//! diagonal entry, growing tenfold until it factorises, which picks the smallest loads.
 //!
 //! Units: N for loads, m/s for speeds, (m/s)/N for the mobility and compliances.
 
@@ -53,9 +53,7 @@ pub struct LoopComponentSolver {
     incident: Vec<u32>,
     particles: Vec<u32>,
     values: Vec<f64>,
-    rhs: Vec<f64>,
     loads: Vec<f64>,
-    residual: Vec<f64>,
 }
 
 /// The kept state of one set of pairs.
@@ -68,8 +66,6 @@ struct Entry {
     /// diagonal).
     recipe: Vec<[u32; 3]>,
     symbolic: SymbolicLlt<u32>,
-    /// The last numeric factorisation, its uses, and whether it needed a regularising shift.
-    factor: Option<(Llt<u32, f64>, u32, bool)>,
     last_call: u64,
 }
 
@@ -77,16 +73,11 @@ struct Entry {
 const CACHE_CALLS: u64 = 16;
 /// The first regularisation of a singular system, relative to its largest diagonal entry.
 const FIRST_SHIFT: f64 = 1e-12;
-/// Refinements of a kept factorisation before it is rebuilt.
-const REFINEMENTS: usize = 4;
-/// Uses of a kept factorisation before it is rebuilt anyway.
-const MAX_USES: u32 = 200;
 
 impl LoopComponentSolver {
     /// Sets `pairs[b].load_n` for every pair `b` in `component` (the indices of all the active
-    /// pairs of one connected component, in pair order) to its exact load, which may be negative,
-    /// so that no pair's speed misses its target by more than `tolerance_m_per_s`. The loads on
-    /// entry are the warm start. `force_n` holds the external force on every particle, N.
+    /// pairs of one connected component, in pair order) to its exact load, which may be negative.
+    /// `force_n` holds the external force on every particle, N.
     pub fn solve(
         &mut self,
         pairs: &mut [ContactPair],
@@ -94,7 +85,6 @@ impl LoopComponentSolver {
         force_n: &[DVec3],
         mobility: f64,
         dt: f64,
-        tolerance_m_per_s: f64,
     ) {
         self.calls += 1;
         let keys: Vec<u64> = component
@@ -108,21 +98,14 @@ impl LoopComponentSolver {
         };
         entry.last_call = self.calls;
         self.fill_values(&entry, pairs, component, mobility);
-        self.rhs.clear();
-        self.rhs.extend(component.iter().map(|&b| {
+        self.loads.clear();
+        self.loads.extend(component.iter().map(|&b| {
             let c = &pairs[b];
             -c.gap_m / dt - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize])
         }));
-        self.loads.clear();
-        self.loads
-            .extend(component.iter().map(|&b| pairs[b].load_n));
-        if !self.refine(&mut entry, tolerance_m_per_s) {
-            self.factorise(&mut entry);
-            self.loads.clone_from(&self.rhs);
-            if let Some((llt, _, _)) = &entry.factor {
-                llt.solve_in_place(column(&mut self.loads));
-            }
-        }
+        let llt = self.factorise(&entry);
+        let n = self.loads.len();
+        llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut self.loads, n, 1));
         for (&b, &load) in component.iter().zip(&self.loads) {
             pairs[b].load_n = load;
         }
@@ -210,7 +193,6 @@ impl LoopComponentSolver {
             pattern,
             recipe,
             symbolic,
-            factor: None,
             last_call: self.calls,
         }
     }
@@ -239,98 +221,29 @@ impl LoopComponentSolver {
             }));
     }
 
-    /// Refines the warm loads with the entry's kept factorisation until the residual speed is
-    /// within `tolerance_m_per_s`; false when there is no usable factorisation or it does not
-    /// converge in time (then it is dropped).
-    fn refine(&mut self, entry: &mut Entry, tolerance_m_per_s: f64) -> bool {
-        let Some((llt, uses, shifted)) = &mut entry.factor else {
-            return false;
-        };
-        if *shifted || *uses >= MAX_USES {
-            entry.factor = None;
-            return false;
-        }
-        *uses += 1;
-        for _ in 0..=REFINEMENTS {
-            residual(
-                &entry.pattern,
-                &self.values,
-                &self.loads,
-                &self.rhs,
-                &mut self.residual,
-            );
-            if self.residual.iter().all(|r| r.abs() <= tolerance_m_per_s) {
-                return true;
-            }
-            llt.solve_in_place(column(&mut self.residual));
-            for (load, dl) in self.loads.iter_mut().zip(&self.residual) {
-                *load += dl;
-            }
-        }
-        entry.factor = None;
-        false
-    }
-
-    /// A fresh numeric factorisation of the current values, shifted until it exists.
-    fn factorise(&mut self, entry: &mut Entry) {
-        let diagonal = |values: &[f64], entry: &Entry| {
-            entry
-                .pattern
-                .col_ptr()
-                .iter()
-                .take(entry.pattern.ncols())
-                .map(|&start| values[start as usize])
-                .collect::<Vec<f64>>()
-        };
-        let scale = diagonal(&self.values, entry)
-            .into_iter()
+    /// The numeric factorisation of the current values, shifted until it exists.
+    fn factorise(&mut self, entry: &Entry) -> Llt<u32, f64> {
+        let diagonal = &entry.pattern.col_ptr()[..entry.pattern.ncols()];
+        let scale = diagonal
+            .iter()
+            .map(|&start| self.values[start as usize])
             .fold(f64::MIN_POSITIVE, f64::max);
         let mut shift = 0.0;
         loop {
             let matrix = SparseColMatRef::new(entry.pattern.as_ref(), &self.values);
             if let Ok(llt) = Llt::try_new_with_symbolic(entry.symbolic.clone(), matrix, Side::Lower)
             {
-                entry.factor = Some((llt, 0, shift > 0.0));
-                return;
+                return llt;
             }
             let add = if shift == 0.0 {
                 FIRST_SHIFT * scale
             } else {
                 shift * 9.0
             };
-            for &start in entry.pattern.col_ptr().iter().take(entry.pattern.ncols()) {
+            for &start in diagonal {
                 self.values[start as usize] += add;
             }
             shift += add;
         }
     }
-}
-
-/// `out = rhs - A loads` for the symmetric `A` stored as its lower triangle.
-fn residual(
-    pattern: &SymbolicSparseColMat<u32>,
-    values: &[f64],
-    loads: &[f64],
-    rhs: &[f64],
-    out: &mut Vec<f64>,
-) {
-    out.clear();
-    out.extend_from_slice(rhs);
-    let col_ptr = pattern.col_ptr();
-    let row_idx = pattern.row_idx();
-    for a in 0..pattern.ncols() {
-        for k in col_ptr[a] as usize..col_ptr[a + 1] as usize {
-            let c = row_idx[k] as usize;
-            out[c] -= values[k] * loads[a];
-            if c != a {
-                out[a] -= values[k] * loads[c];
-            }
-        }
-    }
-}
-
-/// A vector as a one-column matrix.
-fn column(v: &mut [f64]) -> MatMut<'_, f64> {
-    let n = v.len();
-    MatMut::from_column_major_slice_mut(v, n, 1)
 }

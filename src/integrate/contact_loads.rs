@@ -18,10 +18,10 @@
 //!   (the geometry moves little per step), and rebuilt when it does not, when the loop pairs
 //!   change, or after 200 uses. A component with 8 loops or more (chains zipped into a bundle,
 //!   where the `k x k` complement of `k` loops makes a solve O(k^2)) is solved instead by the
-//!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]): 1.9x
+//!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]): 2.0x
 //!   fewer instructions per step than the Schur path in a bundle phase of 06-C05 (callgrind,
-//!   1e-3 s from t = 0.7 s), 3 % more where the loop components are still small (from 0.5 s),
-//!   the same loads to 1e-9.
+//!   1e-3 s from t = 0.7 s of seed 0), about the same where the loop components are still small
+//!   (from 0.5 s), the same loads to 1e-9.
 //! * [`gauss_seidel`]: projected Gauss-Seidel, over-relaxed, warm-started from the loads given. It
 //!   confirms the exact solution (one sweep) and finishes whatever the active-set rounds left.
 //!
@@ -330,11 +330,15 @@ fn solve_trees(
         depth_first_order(pairs, s, root);
         let component = sets.find(root as u32);
         if many_loops.binary_search(&component).is_ok() {
-            // Its active pairs, in pair order.
+            // Its active pairs and the inactive ones between its particles, in pair order.
             let members: Vec<usize> = (0..pairs.len())
-                .filter(|&k| s.active[k] && s.pair_root[k] == component)
+                .filter(|&k| {
+                    s.pair_root[k] == component
+                        && (s.active[k] || sets.find(pairs[k].j) == component)
+                })
                 .collect();
-            s.loop_solver.solve(pairs, &members, force_n, mobility, dt);
+            s.loop_solver
+                .solve(pairs, &members, &s.active, force_n, mobility, dt);
             continue;
         }
         factor(pairs, mobility, s);
@@ -736,6 +740,10 @@ mod tests {
             // The sparse solver keeps its pattern and symbolic factorisation across the trials
             // (the first builds them, the later ones reuse them at a slightly different geometry).
             let mut kept = TreeScratch::default();
+            // A few pairs inactive: the Schur path leaves them out, the sparse one keeps them in
+            // its pattern with no load.
+            let mut active: Vec<bool> =
+                (0..base.len()).map(|_| rng.random::<f64>() > 0.1).collect();
             let mut sparse_loads: Vec<f64> = vec![0.0; base.len()];
             for _trial in 0..10 {
                 for c in &mut base {
@@ -756,12 +764,15 @@ mod tests {
                         )
                     })
                     .collect();
+                // Contacts open and close between the trials.
+                let flip = rng.random_range(0..active.len());
+                active[flip] = !active[flip];
                 let solve = |sparse_solve_loops: usize, scratch: &mut TreeScratch, warm: &[f64]| {
                     let mut pairs = base.clone();
-                    for (c, load) in pairs.iter_mut().zip(warm) {
-                        c.load_n = *load;
+                    for ((c, load), on) in pairs.iter_mut().zip(warm).zip(&active) {
+                        c.load_n = if *on { *load } else { 0.0 };
                     }
-                    scratch.active = vec![true; pairs.len()];
+                    scratch.active.clone_from(&active);
                     solve_trees(
                         &mut pairs,
                         &force,
@@ -793,7 +804,11 @@ mod tests {
                 }
                 let mut v = Vec::new();
                 constrained_velocities(&pairs, &force, mobility, &mut v);
-                for c in &pairs {
+                for (c, on) in pairs.iter().zip(&active) {
+                    if !on {
+                        assert_eq!(c.load_n, 0.0, "an inactive pair carries a load");
+                        continue;
+                    }
                     let u = c.normal.dot(v[c.j as usize] - v[c.i as usize]);
                     let target = -c.gap_m / dt - c.compliance * c.load_n;
                     assert!((u - target).abs() <= 1e-9 * mobility * scale);

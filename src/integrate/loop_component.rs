@@ -18,9 +18,12 @@
 //! `L L^T` behind an approximate-minimum-degree ordering) costs about O(n) for these elongated,
 //! quasi one-dimensional contact graphs.
 //!
-//! Kept per set of pairs (the active set changes far less often than the geometry): the
-//! pattern of the matrix with the recipe of every entry, and its symbolic factorisation (an
-//! approximate-minimum-degree ordering and the elimination tree). The numeric factorisation is
+//! Kept per set of pairs: the pattern of the matrix with the recipe of every entry, and its
+//! symbolic factorisation (an approximate-minimum-degree ordering and the elimination tree). The
+//! set is that of every candidate pair between the component's particles, active or not (an
+//! inactive pair has an identity row and no load), so the weak side contacts of a bundle that
+//! open and close from step to step do not make a new symbolic factorisation: 5 % fewer
+//! instructions in the bundle phase of 06-C05 than keying on the active pairs alone. The numeric factorisation is
 //! redone on every call, so the loads are exact up to rounding: refining a kept factor of an
 //! earlier step's matrix instead, as the Schur complements of [`super::contact_loads`] are, took
 //! 5 % more instructions in the bundle phase of 06-C05 (the Brownian drive changes the right-hand
@@ -75,13 +78,17 @@ const CACHE_CALLS: u64 = 16;
 const FIRST_SHIFT: f64 = 1e-12;
 
 impl LoopComponentSolver {
-    /// Sets `pairs[b].load_n` for every pair `b` in `component` (the indices of all the active
-    /// pairs of one connected component, in pair order) to its exact load, which may be negative.
-    /// `force_n` holds the external force on every particle, N.
+    /// Sets `pairs[b].load_n` for every pair `b` in `component` to its exact load, which may be
+    /// negative. `component` holds, in pair order, the indices of the active pairs of one
+    /// connected component (`active[b]`) and of the inactive pairs between its particles, which
+    /// get no load: they only keep the pattern, and so the symbolic factorisation, the same
+    /// while contacts of the component open and close. `force_n` holds the external force on
+    /// every particle, N.
     pub fn solve(
         &mut self,
         pairs: &mut [ContactPair],
         component: &[usize],
+        active: &[bool],
         force_n: &[DVec3],
         mobility: f64,
         dt: f64,
@@ -97,11 +104,16 @@ impl LoopComponentSolver {
             None => self.new_entry(pairs, component, keys),
         };
         entry.last_call = self.calls;
-        self.fill_values(&entry, pairs, component, mobility);
+        self.fill_values(&entry, pairs, component, active, mobility);
         self.loads.clear();
         self.loads.extend(component.iter().map(|&b| {
             let c = &pairs[b];
-            -c.gap_m / dt - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize])
+            if active[b] {
+                -c.gap_m / dt
+                    - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize])
+            } else {
+                0.0
+            }
         }));
         let llt = self.factorise(&entry);
         let n = self.loads.len();
@@ -197,12 +209,14 @@ impl LoopComponentSolver {
         }
     }
 
-    /// The entries of `mu J J^T + C` at the current geometry, in the order of the entry's pattern.
+    /// The entries of `mu J J^T + C` at the current geometry, in the order of the entry's pattern;
+    /// an inactive pair's row and column are those of the identity, scaled by `2 mu`.
     fn fill_values(
         &mut self,
         entry: &Entry,
         pairs: &[ContactPair],
         component: &[usize],
+        active: &[bool],
         mobility: f64,
     ) {
         // The normal of pair `a` seen from its particle `p` (pointing away from p's partner).
@@ -213,8 +227,19 @@ impl LoopComponentSolver {
         self.values.clear();
         self.values
             .extend(entry.recipe.iter().map(|&[row, col, shared]| {
+                let (row_active, col_active) = (
+                    active[component[row as usize]],
+                    active[component[col as usize]],
+                );
                 if shared == u32::MAX {
-                    2.0 * mobility + pairs[component[col as usize]].compliance
+                    2.0 * mobility
+                        + if col_active {
+                            pairs[component[col as usize]].compliance
+                        } else {
+                            0.0
+                        }
+                } else if !(row_active && col_active) {
+                    0.0
                 } else {
                     mobility * signed_normal(row, shared).dot(signed_normal(col, shared))
                 }

@@ -221,7 +221,8 @@ pub struct Parameters {
     /// Adaptive integrators: rms Brownian displacement per component in the longest step, in
     /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.5e-6 s for 06-C05). Default 0.0025:
     /// twice that made the run slower (more bonds opening and closing per step, 1.46x the wall
-    /// time over 5e-2 s) for 11 % fewer steps.
+    /// time over 5e-2 s) for 11 % fewer steps, and once chains have formed the drift limit binds
+    /// instead (the relaxation of their bending modes; README "Speed and accuracy").
     pub hard_sphere_max_noise_dp: f64,
     /// Adaptive integrators: predict each step from the last step's drift speed and take it with
     /// one load solve (two when the prediction is off by half), instead of a deterministic solve

@@ -707,7 +707,7 @@ mod tests {
     }
 
     /// A flat strip of `rows` touching chains of `length` particles, side by side in a
-    /// triangular lattice (unit spacing): `(rows - 1) (2 length - 1)` more pairs than a tree.
+    /// triangular lattice (unit spacing), with `(rows - 1) (2 length - 2)` loops.
     fn strip(rows: usize, length: usize) -> Vec<DVec3> {
         (0..rows * length)
             .map(|k| {

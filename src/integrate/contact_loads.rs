@@ -624,6 +624,15 @@ mod tests {
         out
     }
 
+    /// A vector with components uniform in `[-half_width, half_width)`.
+    fn random_vector(rng: &mut Xoshiro256PlusPlus, half_width: f64) -> DVec3 {
+        DVec3::new(
+            rng.random_range(-half_width..half_width),
+            rng.random_range(-half_width..half_width),
+            rng.random_range(-half_width..half_width),
+        )
+    }
+
     /// Largest violation of the complementarity conditions, in units of the force scale.
     fn kkt_violation(pairs: &[ContactPair], force: &[DVec3], mobility: f64) -> f64 {
         let mut v = Vec::new();
@@ -671,13 +680,7 @@ mod tests {
             for trial in 0..50 {
                 let force: Vec<DVec3> = centres
                     .iter()
-                    .map(|_| {
-                        DVec3::new(
-                            rng.random_range(-1.0..1.0),
-                            rng.random_range(-1.0..1.0),
-                            rng.random_range(-1.0..1.0),
-                        )
-                    })
+                    .map(|_| random_vector(&mut rng, 1.0))
                     .collect();
                 // Pull everything together on odd trials, so most pairs carry loads.
                 let centre = centres.iter().sum::<DVec3>() / centres.len() as f64;
@@ -747,22 +750,11 @@ mod tests {
             let mut sparse_loads: Vec<f64> = vec![0.0; base.len()];
             for _trial in 0..10 {
                 for c in &mut base {
-                    let tilt = DVec3::new(
-                        rng.random_range(-1e-3..1e-3),
-                        rng.random_range(-1e-3..1e-3),
-                        rng.random_range(-1e-3..1e-3),
-                    );
-                    c.normal = (c.normal + tilt).normalize();
+                    c.normal = (c.normal + random_vector(&mut rng, 1e-3)).normalize();
                 }
                 let force: Vec<DVec3> = centres
                     .iter()
-                    .map(|_| {
-                        DVec3::new(
-                            rng.random_range(-1.0..1.0),
-                            rng.random_range(-1.0..1.0),
-                            rng.random_range(-1.0..1.0),
-                        )
-                    })
+                    .map(|_| random_vector(&mut rng, 1.0))
                     .collect();
                 // Contacts open and close between the trials.
                 let flip = rng.random_range(0..active.len());

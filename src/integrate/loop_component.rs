@@ -98,10 +98,9 @@ impl LoopComponentSolver {
             .iter()
             .map(|&b| pair_key(pairs[b].i, pairs[b].j))
             .collect();
-        self.index_particles(pairs, component, force_n.len());
         let mut entry = match self.cache.iter().position(|e| e.keys == keys) {
             Some(at) => self.cache.swap_remove(at),
-            None => self.new_entry(pairs, component, keys),
+            None => self.new_entry(pairs, component, keys, force_n.len()),
         };
         entry.last_call = self.calls;
         self.fill_values(&entry, pairs, component, active, mobility);
@@ -120,9 +119,6 @@ impl LoopComponentSolver {
         llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut self.loads, n, 1));
         for (&b, &load) in component.iter().zip(&self.loads) {
             pairs[b].load_n = load;
-        }
-        for &p in &self.particles {
-            self.local[p as usize] = u32::MAX;
         }
         self.cache.push(entry);
         let calls = self.calls;
@@ -167,8 +163,15 @@ impl LoopComponentSolver {
         }
     }
 
-    /// The pattern, recipe and symbolic factorisation of a new set of pairs.
-    fn new_entry(&self, pairs: &[ContactPair], component: &[usize], keys: Vec<u64>) -> Entry {
+    /// The pattern, recipe and symbolic factorisation of a new set of pairs (of `n` particles).
+    fn new_entry(
+        &mut self,
+        pairs: &[ContactPair],
+        component: &[usize],
+        keys: Vec<u64>,
+        n: usize,
+    ) -> Entry {
+        self.index_particles(pairs, component, n);
         let m = component.len();
         let mut col_ptr = Vec::with_capacity(m + 1);
         let mut row_idx = Vec::new();
@@ -196,6 +199,9 @@ impl LoopComponentSolver {
                 recipe.push(*entry);
             }
             col_ptr.push(row_idx.len() as u32);
+        }
+        for &p in &self.particles {
+            self.local[p as usize] = u32::MAX;
         }
         let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
         let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower)

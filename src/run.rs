@@ -1,9 +1,10 @@
 //! The simulation thread's loop: steps, schedule, metric samples (CSV rows), frames for the logger,
 //! progress and the run summary.
 //!
-//! Cadences are in simulation time: a metric sample every `sample_interval_s` (and at t = 0; 100 per run when it is 0), a
-//! frame every `frame_interval_s`. The analysis is computed only when one of them is due. Frames go
-//! through a bounded channel with `try_send`: a slow viewer loses frames (counted), never rows.
+//! Cadences are in simulation time: a metric sample every `sample_interval_s` (and at t = 0;
+//! 100 per run when it is 0), a frame every `frame_interval_s`. The analysis is computed only when
+//! one of them is due. Frames go through a bounded channel with `try_send`: a slow viewer loses
+//! frames (counted), never rows.
 //!
 //! With live controls ([`run_with_controls`]) the loop reads one atomic flag per step; pending
 //! commands are applied between two steps (parameters, frame cadence, pause, snapshot, quit).

@@ -162,15 +162,7 @@ pub fn solve_exact(
     let mut rounds = 0;
     while rounds < ACTIVE_SET_ROUNDS {
         rounds += 1;
-        solve_trees(
-            pairs,
-            force_n,
-            mobility,
-            dt,
-            tolerance_m_per_s,
-            SPARSE_SOLVE_LOOPS,
-            scratch,
-        );
+        solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch);
         constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
         let mut changed = false;
         for (k, c) in pairs.iter().enumerate() {
@@ -208,7 +200,7 @@ pub fn solve_exact(
 /// gets the load with `u_b = t_b - c_b lambda_b` (which may be negative), a pair with an infinite
 /// compliance none. Used by the Newton iterations of stiff pair forces
 /// ([`super::stiff_pairs`]); the components are solved as in [`solve_exact`] (trees by
-/// elimination, loops through their Schur complement). `velocity` holds the velocities on exit.
+/// elimination, loops through their Schur complement, many loops by a sparse factorisation). `velocity` holds the velocities on exit.
 pub fn solve_linear(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
@@ -225,19 +217,33 @@ pub fn solve_linear(
     for c in pairs.iter_mut().filter(|c| !c.compliance.is_finite()) {
         c.load_n = 0.0;
     }
-    solve_trees(
+    solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch);
+    constrained_velocities(pairs, force_n, mobility, velocity);
+}
+
+/// One linear solve: every active component gets its exact loads (which may be negative); the
+/// sparse factorisation takes the components with [`SPARSE_SOLVE_LOOPS`] loops or more.
+fn solve_trees(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    s: &mut TreeScratch,
+) {
+    solve_components(
         pairs,
         force_n,
         mobility,
         dt,
         tolerance_m_per_s,
         SPARSE_SOLVE_LOOPS,
-        scratch,
+        s,
     );
-    constrained_velocities(pairs, force_n, mobility, velocity);
 }
 
-/// One linear solve: every active component gets its exact loads (which may be negative).
+/// [`solve_trees`] with the loop count from which a component goes to the sparse
+/// factorisation given (the tests compare both paths on the same components).
 ///
 /// The active pairs that close a loop (found by union-find in pair order) are left out of a
 /// spanning forest; their loads `lambda_L` act on the forest as external forces. The forest is
@@ -247,7 +253,7 @@ pub fn solve_linear(
 /// loops costs `k + 2` forest solves: chains and trees one. A component with at least
 /// `sparse_solve_loops` loops is solved instead by the sparse factorisation of its pair-space
 /// system ([`LoopComponentSolver`]), whose cost grows with its size, not with its loops squared.
-fn solve_trees(
+fn solve_components(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
     mobility: f64,
@@ -312,13 +318,12 @@ fn solve_trees(
         .map(|(k, c)| (sets.find(c.i), k as u32))
         .collect();
     loops.sort_unstable();
-    // The components with many loops go to the sparse solve.
-    let mut many_loops: Vec<u32> = loops
+    // The components with many loops go to the sparse solve (ascending: `loops` is sorted).
+    let many_loops: Vec<u32> = loops
         .chunk_by(|a, b| a.0 == b.0)
         .filter(|chunk| chunk.len() >= sparse_solve_loops)
         .map(|chunk| chunk[0].0)
         .collect();
-    many_loops.sort_unstable();
     s.pair_root.clear();
     if !many_loops.is_empty() {
         s.pair_root.extend(pairs.iter().map(|c| sets.find(c.i)));
@@ -765,7 +770,7 @@ mod tests {
                         c.load_n = if *on { *load } else { 0.0 };
                     }
                     scratch.active.clone_from(&active);
-                    solve_trees(
+                    solve_components(
                         &mut pairs,
                         &force,
                         mobility,

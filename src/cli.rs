@@ -34,19 +34,23 @@ pub struct Cli {
     #[arg(long, value_name = "N")]
     pub seed: Option<String>,
 
-    /// Use the reference configuration (the full dipole sum every step) instead of the fast
-    /// default (far field every 100 steps); see `bench work-precision`.
+    /// Use the reference configuration (BAOAB at the automatic step, the full dipole sum every
+    /// step) instead of the scene default (`integrator = auto`: the validated fast path where
+    /// inertia is negligible, BAOAB with the far field every 100 steps where it is not); see
+    /// `bench work-precision`.
     #[arg(long, conflicts_with = "fast")]
     pub accurate: bool,
 
-    /// Use the scene's fast path (overdamped, adaptive step): integrator=hard-sphere (hard-sphere
-    /// contacts, bond states drawn from their Boltzmann weight) when the double layer is off for
-    /// the whole run, otherwise integrator=overdamped-implicit (Hertz and double layer implicit
-    /// per pair, well states drawn). Applies after --set; see README "Speed and accuracy".
+    /// Use the scene's fast path (overdamped, adaptive step) for the whole run, even where the
+    /// scene default keeps inertia: integrator=hard-sphere (hard-sphere contacts, bond states
+    /// drawn from their Boltzmann weight) when the double layer is off for the whole run,
+    /// otherwise integrator=overdamped-implicit (Hertz and double layer implicit per pair, well
+    /// states drawn). Applies after --set; see README "Speed and accuracy".
     #[arg(long)]
     pub fast: bool,
 
-    /// Run exactly this many steps of the case's time step (overrides the duration).
+    /// Run exactly this many steps of the case's time step (overrides the duration); with
+    /// integrator = auto the step is BAOAB's fixed one.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,
 
@@ -96,6 +100,7 @@ impl Cli {
             out.push(("--seed", format!("seed={s}")));
         }
         if self.accurate {
+            out.push(("--accurate", "integrator=langevin".to_string()));
             out.push(("--accurate", "dipole_far_every_steps=1".to_string()));
         }
         out.extend(self.set.iter().map(|a| ("--set", a.clone())));

@@ -13,6 +13,7 @@ use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
 use coreshell_view::bench::{BenchCommand, save_cost};
 use coreshell_view::cli::{Cli, Command};
 use coreshell_view::controls;
+use coreshell_view::model::IntegratorKind;
 use coreshell_view::presets::{self, InputError, Preset, keys};
 use coreshell_view::run::RunEnd;
 use coreshell_view::session::{SessionOptions, SessionOutcome, run_session_with_controls};
@@ -128,7 +129,7 @@ fn main() -> ExitCode {
             sim.state().len(),
             sim.periodic_box().length_m,
             sim.dt_s(),
-            sim.params().integrator.name(),
+            sim.params().integrator_in_use().name(),
             plan.describe()
         );
     }
@@ -189,6 +190,10 @@ fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
     }
     if cli.fast {
         presets::apply_fast(&mut preset, "--fast")?;
+    }
+    if cli.steps.is_some() && preset.params.integrator == IntegratorKind::Auto {
+        // A step count means the fixed step of the faithful path.
+        presets::apply_assignment(&mut preset, "integrator=langevin", "--steps")?;
     }
     Ok(preset)
 }

@@ -110,8 +110,9 @@ impl RunSummary {
         } else {
             "minimum image"
         };
-        let configuration = if sim.hard_sphere_step().is_some() {
-            let pairs = if sim.params().integrator == IntegratorKind::OverdampedImplicit {
+        let kind = sim.params().integrator_in_use();
+        let path = if sim.hard_sphere_step().is_some() {
+            let pairs = if kind == IntegratorKind::OverdampedImplicit {
                 "Hertz and double layer implicit per pair, well states sampled"
             } else {
                 "hard spheres, bond states sampled"
@@ -123,15 +124,24 @@ impl RunSummary {
                 sim.params().dipole_far_max_drift_dp
             )
         } else if far > 1 {
-            format!(
-                "fast default: dipole far field ({far_sum}) every {far} steps; --accurate for the full sum every step"
-            )
+            format!("faithful: dipole far field ({far_sum}) every {far} steps")
         } else {
             format!("accurate: full dipole sum ({far_sum}) every step")
         };
+        let chosen = if sim.params().integrator == IntegratorKind::Auto {
+            "scene default (integrator = auto)"
+        } else {
+            "integrator as set"
+        };
+        let reference = if kind == IntegratorKind::Langevin && far <= 1 {
+            "this is the reference"
+        } else {
+            "--accurate runs the reference (BAOAB, full dipole sum every step)"
+        };
+        let configuration = format!("{chosen}, {path}; {reference}");
         let step = if let Some(hs) = sim.hard_sphere_step() {
             let per_step = hs.total_sweeps as f64 / hs.total_steps.max(1) as f64;
-            let what = if sim.params().integrator == IntegratorKind::OverdampedImplicit {
+            let what = if kind == IntegratorKind::OverdampedImplicit {
                 "Newton iterations"
             } else {
                 "load sweeps"
@@ -150,7 +160,7 @@ impl RunSummary {
              metrics rows: {}; frames: {} sent, {} dropped",
             self.steps,
             self.sim_time_s,
-            sim.params().integrator.name(),
+            kind.name(),
             sim.neighbours().builds(),
             total,
             self.steps_per_s(),

@@ -125,7 +125,7 @@ impl Simulation {
             scales: TimeScales::of(&params, &species, &field),
             criteria: criteria_of(&params, &species),
             integrator: Integrator::new(IntegratorInputs {
-                kind: params.integrator,
+                kind: params.integrator_in_use(),
                 dt_s: 1.0,
                 mass_kg: 1.0,
                 friction_kg_per_s: 0.0,
@@ -165,6 +165,7 @@ impl Simulation {
     /// Recomputes everything derived from the parameters (after a change), keeps the state.
     fn derive_from_parameters(&mut self) {
         let p = &self.params;
+        let kind = p.integrator_in_use();
         self.species = Species::from_parameters(p);
         self.field = ForceField::new(p, &self.species);
         self.criteria = criteria_of(p, &self.species);
@@ -179,7 +180,7 @@ impl Simulation {
             self.integrator.dt_s()
         };
         self.integrator = Integrator::new(IntegratorInputs {
-            kind: p.integrator,
+            kind,
             dt_s,
             mass_kg: self.species.mass_kg,
             friction_kg_per_s: if p.drag_force {
@@ -195,7 +196,7 @@ impl Simulation {
         });
         let skin_m = p.neighbour_skin_dp * p.particle_diameter_m;
         let mut max_step_m = p.guard_max_step_fraction_of_skin * skin_m;
-        if p.integrator.is_adaptive() {
+        if kind.is_adaptive() {
             // The largest legitimate step: the drift limit plus a 12-sigma Brownian displacement
             // (a move beyond half the skin only makes the neighbour list rebuild).
             let noise_m = if p.brownian_on() {
@@ -223,7 +224,7 @@ impl Simulation {
         // What one step can close: the drift of both particles, with margin, and an 8-sigma
         // Brownian step (5.7 sigma of a pair's relative displacement).
         let closable_m = 3.0 * max_drift_m + 8.0 * noise_std;
-        let law = (p.integrator == IntegratorKind::OverdampedImplicit)
+        let law = (kind == IntegratorKind::OverdampedImplicit)
             .then(|| PairLaw::new(&self.field.pair, p.contact_force, self.field.edl));
         let pull = self.field.pair.head_to_tail_contact_force_n().max(1e-30);
         let mut cutoff = self
@@ -235,7 +236,7 @@ impl Simulation {
             cutoff = cutoff.max(d + law.range_m() + closable_m);
         }
         self.nlist = NeighbourList::new(cutoff, skin_m);
-        self.hard_sphere = p.integrator.is_adaptive().then(|| {
+        self.hard_sphere = kind.is_adaptive().then(|| {
             let settings = HardSphereSettings {
                 contact_distance_m: d,
                 friction_kg_per_s: self.species.friction_kg_per_s,

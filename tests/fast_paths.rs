@@ -5,7 +5,7 @@ mod common;
 
 use common::relative_rms_error;
 use coreshell_view::forces::{FarFieldCache, ForceField};
-use coreshell_view::model::{Parameters, Species};
+use coreshell_view::model::{IntegratorKind, Parameters, Species};
 use coreshell_view::neighbours::NeighbourList;
 use coreshell_view::simulation::Simulation;
 use glam::DVec3;
@@ -70,6 +70,7 @@ fn held_far_field_stays_within_1e_3_of_the_full_sum() {
         let params = Parameters {
             n_particles: 500,
             dipole_far_every_steps: every,
+            integrator: IntegratorKind::Langevin,
             ..Parameters::default()
         };
         let direct = Parameters {
@@ -105,6 +106,7 @@ fn split_and_direct_trajectories_agree_without_noise() {
         brownian_force: false,
         volume_fraction: 0.02,
         dipole_far_every_steps: 1,
+        integrator: IntegratorKind::Langevin,
         ..Parameters::default()
     };
     let mut a = Simulation::new(base.clone(), None).unwrap();
@@ -167,6 +169,8 @@ fn every_force_pass_obeys_newton_three() {
             dipole_far_every_steps: far_every,
             threads,
             surface_charge_c_per_m2: sigma,
+            // The faithful force pass, which carries the contact and double-layer forces.
+            integrator: IntegratorKind::Langevin,
             ..Parameters::default()
         };
         let sim = chained_sim(params.clone());

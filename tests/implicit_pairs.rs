@@ -379,3 +379,48 @@ fn fast_picks_the_implicit_path_when_the_double_layer_is_on_at_any_time() {
     // Off at the start, switched on by the schedule.
     assert_eq!(pick("edl-breakup"), IntegratorKind::OverdampedImplicit);
 }
+
+#[test]
+fn the_scene_default_switches_stepper_when_the_double_layer_is_switched() {
+    // A touching pair under `integrator = auto`: hard spheres hold it at contact; switching the
+    // double layer on (a schedule entry or a live control) moves it to the implicit pair law,
+    // which opens the contact to the balance gap (3.1 nm at 15 mC/m^2, the test above); off
+    // again, the hard spheres close it.
+    let params = Parameters {
+        integrator: IntegratorKind::Auto,
+        ..pair_scene(0.0, false)
+    };
+    let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0)];
+    let mut sim = Simulation::new(params, Some(&start)).expect("set up");
+    let run_until = |sim: &mut Simulation, t: f64| {
+        sim.set_horizon_s(t);
+        while sim.time_s() < t {
+            sim.step().expect("stable");
+        }
+    };
+    assert_eq!(sim.params().integrator_in_use(), IntegratorKind::HardSphere);
+    run_until(&mut sim, 1e-3);
+    assert!(
+        gap_of(&sim).abs() < 1e-12,
+        "held at contact: {:e}",
+        gap_of(&sim)
+    );
+    assert_eq!(sim.hard_sphere_bonds().len(), 1);
+    sim.change_parameters(|p| p.surface_charge_c_per_m2 = 15e-3);
+    assert_eq!(
+        sim.params().integrator_in_use(),
+        IntegratorKind::OverdampedImplicit
+    );
+    run_until(&mut sim, 6e-3);
+    let open = gap_of(&sim);
+    assert!((3.0e-9..3.2e-9).contains(&open), "balance gap {open:e}");
+    assert!(sim.hard_sphere_bonds().is_empty());
+    sim.change_parameters(|p| p.surface_charge_c_per_m2 = 0.0);
+    assert_eq!(sim.params().integrator_in_use(), IntegratorKind::HardSphere);
+    run_until(&mut sim, 8e-3);
+    assert!(
+        gap_of(&sim).abs() < 1e-12,
+        "closed again: {:e}",
+        gap_of(&sim)
+    );
+}

@@ -4,7 +4,7 @@
 use coreshell_view::analysis::{AnalysisCriteria, analyse, analyse_brute_force};
 use coreshell_view::forces::magnetic;
 use coreshell_view::initial::random_positions_dp;
-use coreshell_view::model::{Parameters, PeriodicBox};
+use coreshell_view::model::{IntegratorKind, Parameters, PeriodicBox};
 use coreshell_view::neighbours::{NeighbourList, brute_force_pairs};
 use coreshell_view::presets;
 use coreshell_view::run::{RunConfig, run};
@@ -165,8 +165,10 @@ fn aligned_chains_count_separated_but_aligned_particles() {
 
 #[test]
 fn list_based_analysis_equals_brute_force_analysis() {
+    // The geometric analysis of the faithful path (the hard-sphere one samples bond states).
     let params = Parameters {
         n_particles: 300,
+        integrator: IntegratorKind::Langevin,
         ..Parameters::default()
     };
     let mut sim = Simulation::new(params, None).unwrap();

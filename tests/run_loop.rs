@@ -85,3 +85,60 @@ fn a_preset_samples_a_hundred_times_per_run_unless_the_interval_is_set() {
     presets::apply_duration(&mut preset, "1e-4", "--duration").unwrap();
     assert_eq!(preset.params.sample_interval(), 1e-4);
 }
+
+#[test]
+fn the_scene_default_is_the_fast_path_where_inertia_is_negligible() {
+    use coreshell_view::model::IntegratorKind;
+    let mut by_choice = [0usize; 3];
+    for p in presets::shipped() {
+        let q = &p.params;
+        assert_eq!(q.integrator, IntegratorKind::Auto, "{}", p.name);
+        // Inertial (last-approach Stokes number >= 0.1): the thin-shell 4 um cores (St 0.44-1.3,
+        // notes §2), 60-C40 (0.13) and 20-C20 (0.32); everything else is overdamped (10-C10 and
+        // 25-C20 the closest, at 0.08-0.09), with the implicit pair law while the double layer
+        // is on.
+        let case = p.case.clone().unwrap_or_default();
+        let inertial = ["20-C20", "40-C40", "41-C40", "48-C40", "60-C40"];
+        let expected = if inertial.contains(&case.as_str()) {
+            IntegratorKind::Langevin
+        } else if q.edl_on() {
+            IntegratorKind::OverdampedImplicit
+        } else {
+            IntegratorKind::HardSphere
+        };
+        let got = q.integrator_in_use();
+        assert_eq!(got, expected, "{} ({case})", p.name);
+        by_choice[match got {
+            IntegratorKind::Langevin => 0,
+            IntegratorKind::OverdampedImplicit => 1,
+            _ => 2,
+        }] += 1;
+    }
+    assert!(by_choice.iter().all(|&n| n > 0), "{by_choice:?}");
+    // A fixed step, or a force the fast paths need switched off, keeps the faithful path.
+    let base = presets::load("06-C05").unwrap().params;
+    assert_eq!(base.integrator_in_use(), IntegratorKind::HardSphere);
+    for (what, q) in [
+        ("a fixed step", {
+            let mut q = base.clone();
+            q.time_step_s = 1e-9;
+            q
+        }),
+        ("no drag", {
+            let mut q = base.clone();
+            q.drag_force = false;
+            q
+        }),
+        ("no contact force", {
+            let mut q = base.clone();
+            q.contact_force = false;
+            q
+        }),
+    ] {
+        assert_eq!(q.integrator_in_use(), IntegratorKind::Langevin, "{what}");
+    }
+    // An explicit choice is kept.
+    let mut q = base.clone();
+    q.integrator = IntegratorKind::Euler;
+    assert_eq!(q.integrator_in_use(), IntegratorKind::Euler);
+}

@@ -1,7 +1,11 @@
 //! Named configurations for the work-precision benchmark: each is a list of `key=value`
 //! assignments applied on top of the preset (the same checks as `--set`).
 //!
-//! A custom configuration is written `name:key=value;key=value`.
+//! A custom configuration is written `name:key=value;key=value`. The base they apply to is the
+//! faithful path: a preset whose integrator is `auto` (the program's default) is benchmarked
+//! with `integrator = langevin` unless a configuration sets the integrator; `default` is the
+//! program's scene default (`integrator = auto`) and `faithful` BAOAB with the far field every
+//! 100 steps.
 
 use crate::presets::{self, InputError, Preset};
 
@@ -21,12 +25,13 @@ pub const REFERENCE: &str = "reference";
 pub const NAMED: &[(&str, &[&str], &str)] = &[
     (
         REFERENCE,
-        &["dipole_far_every_steps=1"],
+        &["integrator=langevin", "dipole_far_every_steps=1"],
         "BAOAB, automatic step, full dipole sum every step",
     ),
     (
         "reference-half-dt",
         &[
+            "integrator=langevin",
             "dipole_far_every_steps=1",
             "dt_fraction_of_contact_period=0.025",
             "dt_fraction_of_momentum_time=0.05",
@@ -35,8 +40,13 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
     ),
     (
         "default",
-        &[],
-        "the program's defaults (far field every 100 steps)",
+        &["integrator=auto"],
+        "the program's scene default (integrator = auto: the fast path where inertia is negligible)",
+    ),
+    (
+        "faithful",
+        &["integrator=langevin"],
+        "BAOAB at the automatic step, far field every 100 steps (the default where inertia matters)",
     ),
     (
         "mts-20",
@@ -93,7 +103,7 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
 pub const DEFAULT_SET: &[&str] = &[
     REFERENCE,
     "reference-half-dt",
-    "default",
+    "faithful",
     "mts-1000",
     "coarse-dt",
     "euler",

@@ -19,6 +19,7 @@ use super::configs::{self, Config};
 use super::ensemble::{Trajectory, run_seeds};
 use super::figure;
 use crate::analysis::Metrics;
+use crate::model::IntegratorKind;
 use crate::presets::{self, InputError};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -42,7 +43,7 @@ pub struct WorkPrecisionArgs {
     #[arg(long, value_delimiter = ',')]
     pub configs: Vec<String>,
     /// The configuration the others are compared with (one of --configs, or a shipped name). For
-    /// long windows, `default` (the faithful path with the far field every 100 steps, shown
+    /// long windows, `faithful` (BAOAB with the far field every 100 steps, shown
     /// within 1 SE of `reference`) is 15x cheaper than the full-sum `reference`.
     #[arg(long, default_value = configs::REFERENCE)]
     pub reference: String,
@@ -188,6 +189,10 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     }
     if args.deterministic {
         presets::apply_set(&mut preset, "brownian_force=false")?;
+    }
+    if preset.params.integrator == IntegratorKind::Auto {
+        // The configurations are defined against the faithful path (`default` asks for auto).
+        presets::apply_set(&mut preset, "integrator=langevin")?;
     }
     let specs: Vec<String> = if args.configs.is_empty() {
         configs::DEFAULT_SET.iter().map(|s| s.to_string()).collect()

@@ -115,13 +115,14 @@ impl ForceField {
     /// The force field of a parameter set.
     pub fn new(p: &Parameters, s: &Species) -> Self {
         let ewald = p.dipole_far_sum.uses_ewald(p.n_particles);
+        let kind = p.integrator_in_use();
         Self {
             pair: PairConstants::new(p, s),
             // The adaptive integrators take the Hertz force out of the pass: hard spheres replace
             // it by their contact loads, the implicit stepper solves it with the EDL.
-            contact: p.contact_force && !p.integrator.is_adaptive(),
+            contact: p.contact_force && !kind.is_adaptive(),
             edl: p.edl_on(),
-            stiff_pairs_implicit: p.integrator == IntegratorKind::OverdampedImplicit,
+            stiff_pairs_implicit: kind == IntegratorKind::OverdampedImplicit,
             magnetic: p.magnetic_on() && s.moment_a_m2 > 0.0,
             threads: p.resolved_threads(),
             // The Ewald far field needs the split even when it is updated every step.
@@ -141,7 +142,7 @@ impl ForceField {
                     far_every_steps: p.dipole_far_every_steps,
                     // Fixed steps move a particle about 1e-4 d_p per step, so only the adaptive
                     // hard-sphere step (up to 0.01 d_p) needs the displacement check.
-                    far_max_drift_m: if p.integrator.is_adaptive() {
+                    far_max_drift_m: if kind.is_adaptive() {
                         p.dipole_far_max_drift_dp * p.particle_diameter_m
                     } else {
                         f64::INFINITY
@@ -297,6 +298,10 @@ impl ForceField {
         if NEAR_DIPOLE {
             reach2 = reach2.max(switch.outer_m * switch.outer_m);
         }
+        let (inner2, outer2) = (
+            switch.inner_m * switch.inner_m,
+            switch.outer_m * switch.outer_m,
+        );
         let half = 0.5 * bx.length_m;
         let l = bx.length_m;
         let mut report = ForceReport::default();
@@ -307,26 +312,35 @@ impl ForceField {
             if r2 >= reach2 {
                 continue;
             }
-            let r = r2.sqrt();
-            let mut f = 0.0;
-            if CONTACT && r < d {
-                let overlap = d - r;
-                f += contact::hertz_force_n(c.hertz_prefactor, overlap);
-                if overlap > report.max_overlap_m {
-                    report = ForceReport {
-                        max_overlap_m: overlap,
-                        max_overlap_particle: i,
-                    };
+            let mut fv = DVec3::ZERO;
+            if CONTACT || EDL {
+                let r = r2.sqrt();
+                let mut f = 0.0;
+                if CONTACT && r < d {
+                    let overlap = d - r;
+                    f += contact::hertz_force_n(c.hertz_prefactor, overlap);
+                    if overlap > report.max_overlap_m {
+                        report = ForceReport {
+                            max_overlap_m: overlap,
+                            max_overlap_particle: i,
+                        };
+                    }
                 }
+                if EDL && r2 < edl_cut2 {
+                    f += edl::edl_force_n(c.edl_prefactor, c.kappa_per_m, d, r);
+                }
+                // Repulsive: pushes j along +r_vec, i along -r_vec.
+                fv = r_vec * (f / r);
             }
-            if EDL && r2 < edl_cut2 {
-                f += edl::edl_force_n(c.edl_prefactor, c.kappa_per_m, d, r);
-            }
-            // Repulsive: pushes j along +r_vec, i along -r_vec.
-            let mut fv = r_vec * (f / r);
-            if NEAR_DIPOLE && r < switch.outer_m {
-                fv += switch.near_weight(r)
-                    * magnetic::parallel_dipole_force_on_j(c.dipole_prefactor, r_vec);
+            // Most near pairs are inside the inner radius, where the weight is 1 and no square
+            // root is needed.
+            if NEAR_DIPOLE && r2 < outer2 {
+                let weight = if r2 <= inner2 {
+                    1.0
+                } else {
+                    switch.near_weight(r2.sqrt())
+                };
+                fv += weight * magnetic::parallel_dipole_force_on_j(c.dipole_prefactor, r_vec);
             }
             force_n[j] += fv;
             force_n[i] -= fv;

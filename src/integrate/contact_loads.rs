@@ -137,8 +137,9 @@ pub struct TreeScratch {
     alpha: Vec<f64>,
     beta: Vec<f64>,
     velocity: Vec<DVec3>,
-    /// The component root of every pair (when some component goes to `loop_solver`).
-    pair_root: Vec<u32>,
+    /// The pairs of the components that go to `loop_solver`, as (component root, pair index),
+    /// sorted.
+    sparse_members: Vec<(u32, u32)>,
     loop_solver: LoopComponentSolver,
 }
 
@@ -324,9 +325,17 @@ fn solve_components(
         .filter(|chunk| chunk.len() >= sparse_solve_loops)
         .map(|chunk| chunk[0].0)
         .collect();
-    s.pair_root.clear();
+    // Their members by component, in pair order: the active pairs and the inactive ones
+    // between their particles.
+    s.sparse_members.clear();
     if !many_loops.is_empty() {
-        s.pair_root.extend(pairs.iter().map(|c| sets.find(c.i)));
+        for (k, c) in pairs.iter().enumerate() {
+            let root = sets.find(c.i);
+            if many_loops.binary_search(&root).is_ok() && (s.active[k] || sets.find(c.j) == root) {
+                s.sparse_members.push((root, k as u32));
+            }
+        }
+        s.sparse_members.sort_unstable();
     }
     for root in 0..n {
         if s.visited[root] || s.offsets[root] == s.offsets[root + 1] {
@@ -335,12 +344,11 @@ fn solve_components(
         depth_first_order(pairs, s, root);
         let component = sets.find(root as u32);
         if many_loops.binary_search(&component).is_ok() {
-            // Its active pairs and the inactive ones between its particles, in pair order.
-            let members: Vec<usize> = (0..pairs.len())
-                .filter(|&k| {
-                    s.pair_root[k] == component
-                        && (s.active[k] || sets.find(pairs[k].j) == component)
-                })
+            let first = s.sparse_members.partition_point(|(c, _)| *c < component);
+            let last = s.sparse_members.partition_point(|(c, _)| *c <= component);
+            let members: Vec<usize> = s.sparse_members[first..last]
+                .iter()
+                .map(|(_, k)| *k as usize)
                 .collect();
             s.loop_solver
                 .solve(pairs, &members, &s.active, force_n, mobility, dt);

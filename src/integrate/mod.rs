@@ -55,7 +55,8 @@ pub struct IntegratorInputs {
 }
 
 impl Integrator {
-    /// Precomputes the coefficients.
+    /// Precomputes the coefficients. `kind` must be resolved
+    /// ([`crate::model::Parameters::integrator_in_use`]), never `auto`.
     pub fn new(inp: IntegratorInputs) -> Self {
         let IntegratorInputs {
             kind,
@@ -135,6 +136,7 @@ impl Integrator {
             }
             // Its step needs the contact pairs and picks its own length: `hard_sphere`.
             IntegratorKind::HardSphere | IntegratorKind::OverdampedImplicit => {}
+            IntegratorKind::Auto => unreachable!("the integrator is resolved before it is built"),
         }
     }
 

@@ -87,10 +87,11 @@ impl TimeScales {
 
     /// The automatic step for the parameters' integrator, s.
     pub fn default_dt_s(&self, p: &Parameters, field: &ForceField, s: &Species) -> f64 {
-        if p.integrator.is_adaptive() {
+        let kind = p.integrator_in_use();
+        if kind.is_adaptive() {
             return hard_sphere_longest_step_s(p, s);
         }
-        if p.integrator.is_inertial() {
+        if kind.is_inertial() {
             let by_contact = p.dt_fraction_of_contact_period * self.contact_period_s;
             let by_drag = if p.drag_force {
                 p.dt_fraction_of_momentum_time * self.momentum_time_s

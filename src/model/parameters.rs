@@ -37,11 +37,17 @@ pub enum IntegratorKind {
     /// well get their thermal state from its Boltzmann weight. The fast path for scenes with a
     /// double layer.
     OverdampedImplicit,
+    /// The scene's fastest validated integrator, chosen from the current parameters by
+    /// [`Parameters::integrator_in_use`]: `hard-sphere` without and `overdamped-implicit` with
+    /// the double layer where inertia is negligible (last-approach Stokes number below
+    /// [`Parameters::INERTIAL_STOKES_NUMBER`]), `langevin` otherwise.
+    Auto,
 }
 
 impl IntegratorKind {
     /// All integrators, in the order shown to users.
-    pub const ALL: [IntegratorKind; 5] = [
+    pub const ALL: [IntegratorKind; 6] = [
+        Self::Auto,
         Self::Euler,
         Self::Langevin,
         Self::Overdamped,
@@ -57,6 +63,7 @@ impl IntegratorKind {
             Self::Overdamped => "overdamped",
             Self::HardSphere => "hard-sphere",
             Self::OverdampedImplicit => "overdamped-implicit",
+            Self::Auto => "auto",
         }
     }
 
@@ -65,12 +72,10 @@ impl IntegratorKind {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// True for the schemes that carry velocities (inertia).
+    /// True for the schemes that carry velocities (inertia). `auto` is neither inertial nor
+    /// adaptive: ask [`Parameters::integrator_in_use`] what it runs.
     pub fn is_inertial(self) -> bool {
-        !matches!(
-            self,
-            Self::Overdamped | Self::HardSphere | Self::OverdampedImplicit
-        )
+        matches!(self, Self::Euler | Self::Langevin)
     }
 
     /// True for the adaptive overdamped steppers (`integrate::hard_sphere`): they pick their own
@@ -203,7 +208,9 @@ pub struct Parameters {
     pub dipole_far_sum: DipoleFarSum,
 
     // --- integration ---
-    /// The integrator. Default Langevin (BAOAB).
+    /// The integrator. Default `auto`: the scene's fast path where it is validated (hard
+    /// spheres without the double layer, the implicit pair law with it), BAOAB where inertia
+    /// matters or a fixed step is asked for ([`Parameters::integrator_in_use`]).
     pub integrator: IntegratorKind,
     /// Time step, s; 0 derives it from the case (see `integrate::timestep`). Default 0.
     pub time_step_s: f64,
@@ -304,7 +311,7 @@ impl Default for Parameters {
             dipole_near_inner_dp: 3.0,
             dipole_near_outer_dp: 4.0,
             dipole_far_sum: DipoleFarSum::Auto,
-            integrator: IntegratorKind::Langevin,
+            integrator: IntegratorKind::Auto,
             time_step_s: 0.0,
             dt_fraction_of_contact_period: 0.05,
             dt_fraction_of_momentum_time: 0.1,
@@ -379,5 +386,37 @@ impl Parameters {
     /// True when the Brownian force acts.
     pub fn brownian_on(&self) -> bool {
         self.brownian_force && self.temperature_k > 0.0
+    }
+
+    /// The last-approach Stokes number from which `integrator = auto` keeps inertia (BAOAB):
+    /// 0.1. The fast paths are overdamped; notes §2 give 0.007 for 06-C05 and 0.005-0.02 for
+    /// the other 0.5 um cores and 120-C40, against 0.44-1.3 for the thin-shell 4 um cores
+    /// (48-C40, 41-C40, 40-C40), whose collisions are ballistic.
+    pub const INERTIAL_STOKES_NUMBER: f64 = 0.1;
+
+    /// The integrator this parameter set runs: `integrator`, or for `auto` the scene's fastest
+    /// validated choice at these parameters:
+    ///
+    /// * `langevin` (BAOAB, the faithful path) when inertia matters (the last-approach Stokes
+    ///   number of [`crate::model::Species::last_approach_stokes_number`] is at least
+    ///   [`Self::INERTIAL_STOKES_NUMBER`]), when a fixed step is asked for (`time_step_s` > 0),
+    ///   or when a force the fast paths need is off (drag: their mobility; contact: they
+    ///   impose it);
+    /// * otherwise `overdamped-implicit` while the double layer is on and `hard-sphere` while
+    ///   it is off, so a schedule entry or a live control that switches it changes the stepper
+    ///   (both integrate the same overdamped dynamics).
+    pub fn integrator_in_use(&self) -> IntegratorKind {
+        if self.integrator != IntegratorKind::Auto {
+            return self.integrator;
+        }
+        let species = crate::model::Species::from_parameters(self);
+        let inertial = species.last_approach_stokes_number(self) >= Self::INERTIAL_STOKES_NUMBER;
+        if inertial || self.time_step_s > 0.0 || !self.drag_force || !self.contact_force {
+            IntegratorKind::Langevin
+        } else if self.edl_on() {
+            IntegratorKind::OverdampedImplicit
+        } else {
+            IntegratorKind::HardSphere
+        }
     }
 }

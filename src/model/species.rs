@@ -55,6 +55,26 @@ impl Species {
     pub fn momentum_time_s(&self) -> f64 {
         self.mass_kg / self.friction_kg_per_s
     }
+
+    /// The overdamped time of the last head-to-tail approach of two dipoles, from a centre
+    /// distance of 2 d_p to contact, s (infinite without the dipole force): the relative
+    /// coordinate obeys `dr/dt = -2 F / gamma` with `F = 6 P / r^4`, `P = mu0 m^2 / (4 pi)`,
+    /// so `t = gamma ((2 d)^5 - d^5) / (60 P) = 31 gamma d^5 / (60 P)`; notes §2 give
+    /// 5.39 us (d_p/d_c)^6 for the paper's M and eta, 16.1 us for 06-C05.
+    pub fn last_approach_time_s(&self, p: &Parameters) -> f64 {
+        if !p.magnetic_on() || self.moment_a_m2 <= 0.0 {
+            return f64::INFINITY;
+        }
+        let prefactor = MU0 * self.moment_a_m2.powi(2) / (4.0 * PI);
+        let d = 2.0 * self.radius_m;
+        31.0 * self.friction_kg_per_s * d.powi(5) / (60.0 * prefactor)
+    }
+
+    /// The Stokes number of the last approach, `tau_p / t_last` (notes §2: 0.007 for 06-C05,
+    /// 1.3 for 40-C40); 0 without the dipole force. Above about 0.1 collisions are ballistic.
+    pub fn last_approach_stokes_number(&self, p: &Parameters) -> f64 {
+        self.momentum_time_s() / self.last_approach_time_s(p)
+    }
 }
 
 /// Constants of a pair of identical particles, precomputed for the pair kernels.
@@ -132,5 +152,45 @@ mod tests {
         let s = Species::from_parameters(&p);
         assert!((s.mass_kg / 6.2e-16 - 1.0).abs() < 0.01, "{}", s.mass_kg);
         assert!((s.momentum_time_s() / 1.10e-7 - 1.0).abs() < 0.01);
+    }
+
+    #[test]
+    fn last_approach_stokes_numbers_match_notes_table() {
+        // notes §2: t_last = 5.39 us (d_p/d_c)^6 and St for the cases of its table (two
+        // significant digits there, so 5 %; 06-C05's 0.007 and 120-C40's 0.005 are one digit).
+        let p = Parameters::default();
+        let s = Species::from_parameters(&p);
+        let t_06 = 5.39e-6 * (0.6f64 / 0.5).powi(6);
+        assert!((s.last_approach_time_s(&p) / t_06 - 1.0).abs() < 0.005);
+        for (dp_um, dc_um, st, tolerance) in [
+            (0.5, 0.5, 0.020, 0.05),
+            (0.6, 0.5, 0.007, 0.05),
+            (4.0, 4.0, 1.3, 0.05),
+            (4.1, 4.0, 1.1, 0.05),
+            (4.8, 4.0, 0.44, 0.05),
+            (12.0, 4.0, 0.005, 0.05),
+        ] {
+            let q = Parameters {
+                particle_diameter_m: dp_um * 1e-6,
+                core_diameter_m: dc_um * 1e-6,
+                ..Parameters::default()
+            };
+            let got = Species::from_parameters(&q).last_approach_stokes_number(&q);
+            // One-digit table entries are rounded: allow half a unit of their last digit.
+            let allowed = if st < 0.01 { 0.0005 / st } else { tolerance };
+            assert!(
+                (got / st - 1.0).abs() <= allowed,
+                "{dp_um}-{dc_um}: St {got} against {st}"
+            );
+        }
+        // Without the dipole force nothing drives the approach: St = 0.
+        let off = Parameters {
+            field_on: false,
+            ..Parameters::default()
+        };
+        assert_eq!(
+            Species::from_parameters(&off).last_approach_stokes_number(&off),
+            0.0
+        );
     }
 }

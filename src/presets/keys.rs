@@ -441,8 +441,9 @@ pub static KEYS: &[Key] = &[
     Key {
         name: "integrator",
         unit: "",
-        help: "time integrator",
+        help: "time integrator (auto: hard-sphere or overdamped-implicit where inertia is negligible, else langevin)",
         kind: Kind::Choice(&[
+            "auto",
             "euler",
             "langevin",
             "overdamped",

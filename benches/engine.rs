@@ -31,10 +31,13 @@ fn warmed(preset: &str, sets: &[&str], warm_steps: usize) -> Simulation {
 
 const PRESETS: [&str; 4] = ["06-C05", "chain-formation", "06-C05-sigma15", "40-C40"];
 
+/// The faithful path (BAOAB), whatever the scene default picks.
+const FAITHFUL: &str = "integrator=langevin";
+
 fn neighbour_rebuild(c: &mut Criterion) {
     let mut g = c.benchmark_group("neighbour_rebuild");
     for name in PRESETS {
-        let sim = warmed(name, &[], 0);
+        let sim = warmed(name, &[FAITHFUL], 0);
         let mut list = NeighbourList::new(sim.neighbours().cutoff_m(), sim.neighbours().skin_m());
         g.bench_function(name, |b| {
             b.iter(|| list.rebuild(black_box(&sim.state().position_m), sim.periodic_box()))
@@ -46,7 +49,8 @@ fn neighbour_rebuild(c: &mut Criterion) {
 fn force_pass(c: &mut Criterion) {
     let mut g = c.benchmark_group("force_pass");
     for name in PRESETS {
-        let sim = warmed(name, &[], 0);
+        // The faithful force pass (the adaptive paths take contact and EDL out of it).
+        let sim = warmed(name, &[FAITHFUL], 0);
         for (label, far_every) in [("direct", 1u32), ("far-every-100", 100)] {
             let params = Parameters {
                 dipole_far_every_steps: far_every,
@@ -77,16 +81,15 @@ fn full_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("full_step_x100");
     g.sample_size(20);
     for name in PRESETS {
-        for (label, set) in [
-            ("default", "dipole_far_every_steps=100"),
-            ("accurate", "dipole_far_every_steps=1"),
-            ("fast", "integrator=hard-sphere"),
+        // The scene default (`auto`: hard spheres for 06-C05 and chain-formation, the implicit
+        // pair law for 06-C05-sigma15, BAOAB for the inertial 40-C40), the faithful path and
+        // the reference.
+        for (label, sets) in [
+            ("default", &["integrator=auto"][..]),
+            ("faithful", &[FAITHFUL, "dipole_far_every_steps=100"][..]),
+            ("accurate", &[FAITHFUL, "dipole_far_every_steps=1"][..]),
         ] {
-            if set == "integrator=hard-sphere" && name == "06-C05-sigma15" {
-                // The fast path refuses the double layer.
-                continue;
-            }
-            let mut sim = warmed(name, &[set], 1000);
+            let mut sim = warmed(name, sets, 1000);
             g.throughput(Throughput::Elements(100));
             g.bench_function(BenchmarkId::new(name, label), |b| {
                 b.iter(|| {
@@ -112,7 +115,8 @@ fn scaling(c: &mut Criterion) {
                 format!("n_particles={n}"),
                 format!("dipole_far_sum={far_sum}"),
             ];
-            let mut sim = warmed("06-C05", &[&sets[0], &sets[1]], 0);
+            // The faithful path's fixed step, so every N does the same work per step.
+            let mut sim = warmed("06-C05", &[&sets[0], &sets[1], FAITHFUL], 0);
             // One iteration is one full multiple-time-stepping cycle (100 steps).
             g.throughput(Throughput::Elements(100 * n as u64));
             g.bench_function(BenchmarkId::new(far_sum, n), |b| {

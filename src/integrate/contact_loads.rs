@@ -137,9 +137,15 @@ pub struct TreeScratch {
     alpha: Vec<f64>,
     beta: Vec<f64>,
     velocity: Vec<DVec3>,
-    /// The pairs of the components that go to `loop_solver`, as (component root, pair index),
-    /// sorted.
-    sparse_members: Vec<(u32, u32)>,
+    /// The pairs of the components that go to `loop_solver`, by component (CSR over the
+    /// components' slots in `many_loops`), in pair order; and each pair's slot (`u32::MAX`:
+    /// none).
+    sparse_offsets: Vec<u32>,
+    /// The loop-closing pairs by component root (CSR over the particles), in pair order.
+    loop_offsets: Vec<u32>,
+    loop_pairs: Vec<u32>,
+    sparse_members: Vec<u32>,
+    sparse_slot: Vec<u32>,
     loop_solver: LoopComponentSolver,
 }
 
@@ -311,31 +317,67 @@ fn solve_components(
     s.alpha.resize(pairs.len(), 0.0);
     s.beta.clear();
     s.beta.resize(pairs.len(), 0.0);
-    // Loop pairs by component (the root of the component's first particle).
-    let mut loops: Vec<(u32, u32)> = pairs
-        .iter()
-        .enumerate()
-        .filter(|(k, _)| s.is_loop[*k])
-        .map(|(k, c)| (sets.find(c.i), k as u32))
-        .collect();
-    loops.sort_unstable();
-    // The components with many loops go to the sparse solve (ascending: `loops` is sorted).
-    let many_loops: Vec<u32> = loops
-        .chunk_by(|a, b| a.0 == b.0)
-        .filter(|chunk| chunk.len() >= sparse_solve_loops)
-        .map(|chunk| chunk[0].0)
+    // Loop pairs by component (the root of the component's first particle), in pair order: a
+    // counting sort over the roots.
+    s.loop_offsets.clear();
+    s.loop_offsets.resize(n + 1, 0);
+    for (k, c) in pairs.iter().enumerate() {
+        if s.is_loop[k] {
+            s.loop_offsets[sets.find(c.i) as usize + 1] += 1;
+        }
+    }
+    for p in 0..n {
+        s.loop_offsets[p + 1] += s.loop_offsets[p];
+    }
+    s.loop_pairs.clear();
+    s.loop_pairs.resize(s.loop_offsets[n] as usize, 0);
+    s.fill.clear();
+    s.fill.extend_from_slice(&s.loop_offsets[..n]);
+    for (k, c) in pairs.iter().enumerate() {
+        if s.is_loop[k] {
+            let root = sets.find(c.i) as usize;
+            s.loop_pairs[s.fill[root] as usize] = k as u32;
+            s.fill[root] += 1;
+        }
+    }
+    // The components with many loops go to the sparse solve (ascending).
+    let many_loops: Vec<u32> = (0..n)
+        .filter(|&r| (s.loop_offsets[r + 1] - s.loop_offsets[r]) as usize >= sparse_solve_loops)
+        .map(|r| r as u32)
         .collect();
     // Their members by component, in pair order: the active pairs and the inactive ones
     // between their particles.
-    s.sparse_members.clear();
+    // (A counting sort: the slot of each pair, then the members in pair order.)
+    s.sparse_slot.clear();
+    s.sparse_offsets.clear();
+    s.sparse_offsets.resize(many_loops.len() + 1, 0);
     if !many_loops.is_empty() {
         for (k, c) in pairs.iter().enumerate() {
             let root = sets.find(c.i);
-            if many_loops.binary_search(&root).is_ok() && (s.active[k] || sets.find(c.j) == root) {
-                s.sparse_members.push((root, k as u32));
+            let slot = match many_loops.binary_search(&root) {
+                Ok(slot) if s.active[k] || sets.find(c.j) == root => slot as u32,
+                _ => u32::MAX,
+            };
+            if slot != u32::MAX {
+                s.sparse_offsets[slot as usize + 1] += 1;
+            }
+            s.sparse_slot.push(slot);
+        }
+        for slot in 0..many_loops.len() {
+            s.sparse_offsets[slot + 1] += s.sparse_offsets[slot];
+        }
+        s.sparse_members.clear();
+        s.sparse_members
+            .resize(s.sparse_offsets[many_loops.len()] as usize, 0);
+        s.fill.clear();
+        s.fill
+            .extend_from_slice(&s.sparse_offsets[..many_loops.len()]);
+        for (k, &slot) in s.sparse_slot.iter().enumerate() {
+            if slot != u32::MAX {
+                s.sparse_members[s.fill[slot as usize] as usize] = k as u32;
+                s.fill[slot as usize] += 1;
             }
         }
-        s.sparse_members.sort_unstable();
     }
     for root in 0..n {
         if s.visited[root] || s.offsets[root] == s.offsets[root + 1] {
@@ -343,23 +385,24 @@ fn solve_components(
         }
         depth_first_order(pairs, s, root);
         let component = sets.find(root as u32);
-        if many_loops.binary_search(&component).is_ok() {
-            let first = s.sparse_members.partition_point(|(c, _)| *c < component);
-            let last = s.sparse_members.partition_point(|(c, _)| *c <= component);
-            let members: Vec<usize> = s.sparse_members[first..last]
+        if let Ok(slot) = many_loops.binary_search(&component) {
+            let members: Vec<usize> = s.sparse_members
+                [s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize]
                 .iter()
-                .map(|(_, k)| *k as usize)
+                .map(|&k| k as usize)
                 .collect();
             s.loop_solver
                 .solve(pairs, &members, &s.active, force_n, mobility, dt);
             continue;
         }
         factor(pairs, mobility, s);
-        let first = loops.partition_point(|(c, _)| *c < component);
-        let last = loops.partition_point(|(c, _)| *c <= component);
-        let own: Vec<usize> = loops[first..last]
+        let (first, last) = (
+            s.loop_offsets[component as usize] as usize,
+            s.loop_offsets[component as usize + 1] as usize,
+        );
+        let own: Vec<usize> = s.loop_pairs[first..last]
             .iter()
-            .map(|(_, k)| *k as usize)
+            .map(|&k| k as usize)
             .collect();
         if own.is_empty() {
             substitute(pairs, force_n, dt, false, s);

@@ -18,8 +18,12 @@
 //! `L L^T` behind an approximate-minimum-degree ordering) costs about O(n) for these elongated,
 //! quasi one-dimensional contact graphs.
 //!
-//! Kept per set of pairs: the pattern of the matrix with the recipe of every entry, and its
-//! symbolic factorisation (an approximate-minimum-degree ordering and the elimination tree). The
+//! Kept per set of pairs: an approximate-minimum-degree ordering (faer's AMD), the upper
+//! triangle of the matrix in that order with the recipe of every entry, its symbolic simplicial
+//! factorisation (elimination tree and the pattern of `L`) and the storage of `L`; each call only
+//! fills the values and runs faer's numeric up-looking factorisation and the two triangular
+//! solves, in the kept order (faer's high-level `Llt` re-permutes the matrix on every call,
+//! 7 % of a bundle-phase step of 06-C05). The
 //! set is that of every candidate pair between the component's particles, active or not (an
 //! inactive pair has an identity row and no load), so the weak side contacts of a bundle that
 //! open and close from step to step do not make a new symbolic factorisation: 5 % fewer
@@ -38,10 +42,14 @@
 
 use super::contact_loads::ContactPair;
 use crate::neighbours::pair_key;
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::amd;
+use faer::sparse::linalg::cholesky::simplicial::{
+    self, SimplicialLltRef, SymbolicSimplicialCholesky,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{MatMut, Side};
+use faer::{Conj, MatMut, Par};
 use glam::DVec3;
 
 /// What is kept between solves, and the scratch of one solve.
@@ -55,20 +63,36 @@ pub struct LoopComponentSolver {
     incident_offsets: Vec<u32>,
     incident: Vec<u32>,
     particles: Vec<u32>,
+    /// This call's normals, activity and compliances of the local pairs.
+    normals: Vec<DVec3>,
+    active: Vec<bool>,
+    compliances: Vec<f64>,
     values: Vec<f64>,
-    loads: Vec<f64>,
+    /// The right-hand side, then the loads, in elimination order.
+    rhs: Vec<f64>,
+}
+
+/// One stored entry of the upper triangle: the local pairs of its row and column (equal on the
+/// diagonal) and the sign `s_pa s_pb` of the particle they share.
+#[derive(Clone, Copy, Debug)]
+struct Recipe {
+    row: u32,
+    col: u32,
+    sign: f64,
 }
 
 /// The kept state of one set of pairs.
 #[derive(Clone, Debug)]
 struct Entry {
     keys: Vec<u64>,
-    /// Lower triangle of the system, by column (pair), the diagonal first in each column.
+    /// Elimination position of every local pair (the inverse AMD permutation).
+    position: Vec<u32>,
+    /// Upper triangle of the permuted system, by column, rows ascending (the diagonal last).
     pattern: SymbolicSparseColMat<u32>,
-    /// Per stored entry: the two local pairs and the particle they share (`u32::MAX` on the
-    /// diagonal).
-    recipe: Vec<[u32; 3]>,
-    symbolic: SymbolicLlt<u32>,
+    recipe: Vec<Recipe>,
+    symbolic: SymbolicSimplicialCholesky<u32>,
+    /// The values of `L` (pattern in `symbolic`).
+    factor: Vec<f64>,
     last_call: u64,
 }
 
@@ -103,22 +127,27 @@ impl LoopComponentSolver {
             None => self.new_entry(pairs, component, keys, force_n.len()),
         };
         entry.last_call = self.calls;
-        self.fill_values(&entry, pairs, component, active, mobility);
-        self.loads.clear();
-        self.loads.extend(component.iter().map(|&b| {
-            let c = &pairs[b];
+        self.gather(pairs, component, active);
+        self.fill_values(&entry, mobility);
+        let m = component.len();
+        self.rhs.clear();
+        self.rhs.resize(m, 0.0);
+        for (a, &b) in component.iter().enumerate() {
             if active[b] {
-                -c.gap_m / dt
-                    - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize])
-            } else {
-                0.0
+                let c = &pairs[b];
+                self.rhs[entry.position[a] as usize] = -c.gap_m / dt
+                    - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize]);
             }
-        }));
-        let llt = self.factorise(&entry);
-        let n = self.loads.len();
-        llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut self.loads, n, 1));
-        for (&b, &load) in component.iter().zip(&self.loads) {
-            pairs[b].load_n = load;
+        }
+        self.factorise(&mut entry);
+        SimplicialLltRef::new(&entry.symbolic, &entry.factor).solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut self.rhs, m, 1),
+            Par::Seq,
+            MemStack::new(&mut []),
+        );
+        for (a, &b) in component.iter().enumerate() {
+            pairs[b].load_n = self.rhs[entry.position[a] as usize];
         }
         self.cache.push(entry);
         let calls = self.calls;
@@ -163,7 +192,8 @@ impl LoopComponentSolver {
         }
     }
 
-    /// The pattern, recipe and symbolic factorisation of a new set of pairs (of `n` particles).
+    /// The ordering, pattern, recipe and symbolic factorisation of a new set of pairs (of `n`
+    /// particles).
     fn new_entry(
         &mut self,
         pairs: &[ContactPair],
@@ -173,13 +203,21 @@ impl LoopComponentSolver {
     ) -> Entry {
         self.index_particles(pairs, component, n);
         let m = component.len();
+        // Every pair of local pairs that share a particle, as (row, col, sign) with row > col,
+        // and the lower pattern in the original order for the ordering.
+        let mut below: Vec<Recipe> = Vec::new();
         let mut col_ptr = Vec::with_capacity(m + 1);
-        let mut row_idx = Vec::new();
-        let mut recipe = Vec::new();
-        let mut below: Vec<[u32; 3]> = Vec::new();
+        let mut row_idx: Vec<u32> = Vec::new();
         col_ptr.push(0u32);
+        let sign_at = |a: usize, p: u32| {
+            if pairs[component[a]].j == p {
+                1.0
+            } else {
+                -1.0
+            }
+        };
         for (a, &b) in component.iter().enumerate() {
-            below.clear();
+            let first = below.len();
             for p in [pairs[b].i, pairs[b].j] {
                 let q = self.local[p as usize] as usize;
                 let incident = &self.incident
@@ -188,91 +226,156 @@ impl LoopComponentSolver {
                     incident
                         .iter()
                         .filter(|&&c| c as usize > a)
-                        .map(|&c| [c, a as u32, p]),
+                        .map(|&c| Recipe {
+                            row: c,
+                            col: a as u32,
+                            sign: sign_at(a, p) * sign_at(c as usize, p),
+                        }),
                 );
             }
-            below.sort_unstable();
+            below[first..].sort_unstable_by_key(|r| r.row);
             row_idx.push(a as u32);
-            recipe.push([a as u32, a as u32, u32::MAX]);
-            for entry in &below {
-                row_idx.push(entry[0]);
-                recipe.push(*entry);
-            }
+            row_idx.extend(below[first..].iter().map(|r| r.row));
             col_ptr.push(row_idx.len() as u32);
         }
         for &p in &self.particles {
             self.local[p as usize] = u32::MAX;
         }
+        let lower = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
+        let mut order = vec![0u32; m];
+        let mut position = vec![0u32; m];
+        amd::order(
+            &mut order,
+            &mut position,
+            lower.as_ref(),
+            amd::Control::default(),
+            MemStack::new(&mut MemBuffer::new(amd::order_scratch::<u32>(
+                m,
+                lower.compute_nnz(),
+            ))),
+        )
+        .expect("an ordering of a small pattern");
+        // The upper triangle in elimination order: (col, row) ascending, the diagonal last.
+        let mut upper: Vec<(u32, u32, Recipe)> = (0..m as u32)
+            .map(|a| {
+                let at = position[a as usize];
+                let diagonal = Recipe {
+                    row: a,
+                    col: a,
+                    sign: 0.0,
+                };
+                (at, at, diagonal)
+            })
+            .chain(below.iter().map(|r| {
+                let (x, y) = (position[r.row as usize], position[r.col as usize]);
+                (x.max(y), x.min(y), *r)
+            }))
+            .collect();
+        upper.sort_unstable_by_key(|&(col, row, _)| (col, row));
+        let mut col_ptr = vec![0u32; m + 1];
+        for &(col, _, _) in &upper {
+            col_ptr[col as usize + 1] += 1;
+        }
+        for k in 0..m {
+            col_ptr[k + 1] += col_ptr[k];
+        }
+        let row_idx: Vec<u32> = upper.iter().map(|&(_, row, _)| row).collect();
+        let recipe: Vec<Recipe> = upper.iter().map(|&(_, _, r)| r).collect();
         let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
-        let symbolic = SymbolicLlt::try_new(pattern.as_ref(), Side::Lower)
-            .expect("a symbolic Cholesky factorisation of a small pattern");
+        let mut etree = vec![0i32; m];
+        let mut col_counts = vec![0u32; m];
+        let etree = simplicial::prefactorize_symbolic_cholesky(
+            &mut etree,
+            &mut col_counts,
+            pattern.as_ref(),
+            MemStack::new(&mut MemBuffer::new(
+                simplicial::prefactorize_symbolic_cholesky_scratch::<u32>(m, pattern.compute_nnz()),
+            )),
+        );
+        let symbolic = simplicial::factorize_simplicial_symbolic_cholesky(
+            pattern.as_ref(),
+            etree,
+            &col_counts,
+            MemStack::new(&mut MemBuffer::new(
+                simplicial::factorize_simplicial_symbolic_cholesky_scratch::<u32>(m),
+            )),
+        )
+        .expect("a symbolic Cholesky factorisation of a small pattern");
+        let factor = vec![0.0; symbolic.len_val()];
         Entry {
             keys,
+            position,
             pattern,
             recipe,
             symbolic,
+            factor,
             last_call: self.calls,
         }
     }
 
-    /// The entries of `mu J J^T + C` at the current geometry, in the order of the entry's pattern;
-    /// an inactive pair's row and column are those of the identity, scaled by `2 mu`.
-    fn fill_values(
-        &mut self,
-        entry: &Entry,
-        pairs: &[ContactPair],
-        component: &[usize],
-        active: &[bool],
-        mobility: f64,
-    ) {
-        // The normal of pair `a` seen from its particle `p` (pointing away from p's partner).
-        let signed_normal = |a: u32, p: u32| {
-            let c = &pairs[component[a as usize]];
-            if c.j == p { c.normal } else { -c.normal }
-        };
-        self.values.clear();
-        self.values
-            .extend(entry.recipe.iter().map(|&[row, col, shared]| {
-                let (row_active, col_active) = (
-                    active[component[row as usize]],
-                    active[component[col as usize]],
-                );
-                if shared == u32::MAX {
-                    2.0 * mobility
-                        + if col_active {
-                            pairs[component[col as usize]].compliance
-                        } else {
-                            0.0
-                        }
-                } else if !(row_active && col_active) {
-                    0.0
-                } else {
-                    mobility * signed_normal(row, shared).dot(signed_normal(col, shared))
-                }
-            }));
+    /// This call's normals, activity and compliances of the component's pairs.
+    fn gather(&mut self, pairs: &[ContactPair], component: &[usize], active: &[bool]) {
+        self.normals.clear();
+        self.normals
+            .extend(component.iter().map(|&b| pairs[b].normal));
+        self.active.clear();
+        self.active.extend(component.iter().map(|&b| active[b]));
+        self.compliances.clear();
+        self.compliances
+            .extend(component.iter().map(|&b| pairs[b].compliance));
     }
 
-    /// The numeric factorisation of the current values, shifted until it exists.
-    fn factorise(&mut self, entry: &Entry) -> Llt<u32, f64> {
-        let diagonal = &entry.pattern.col_ptr()[..entry.pattern.ncols()];
+    /// The entries of `mu J J^T + C` at the current geometry, in the order of the entry's pattern;
+    /// an inactive pair's row and column are those of the identity, scaled by `2 mu`.
+    fn fill_values(&mut self, entry: &Entry, mobility: f64) {
+        let (normals, active, compliances) = (&self.normals, &self.active, &self.compliances);
+        self.values.clear();
+        self.values.extend(entry.recipe.iter().map(|r| {
+            let (row, col) = (r.row as usize, r.col as usize);
+            if row == col {
+                2.0 * mobility + if active[col] { compliances[col] } else { 0.0 }
+            } else if active[row] && active[col] {
+                mobility * r.sign * normals[row].dot(normals[col])
+            } else {
+                0.0
+            }
+        }));
+    }
+
+    /// The numeric factorisation of the current values into `entry.factor`, the diagonal shifted
+    /// until it exists.
+    fn factorise(&mut self, entry: &mut Entry) {
+        // The diagonal is the last entry of each column of the upper triangle.
+        let diagonal = &entry.pattern.col_ptr()[1..];
         let scale = diagonal
             .iter()
-            .map(|&start| self.values[start as usize])
+            .map(|&end| self.values[end as usize - 1])
             .fold(f64::MIN_POSITIVE, f64::max);
+        let m = entry.pattern.ncols();
+        let mut scratch = MemBuffer::new(StackReq::any_of(&[
+            simplicial::factorize_simplicial_numeric_llt_scratch::<u32, f64>(m),
+        ]));
         let mut shift = 0.0;
         loop {
             let matrix = SparseColMatRef::new(entry.pattern.as_ref(), &self.values);
-            if let Ok(llt) = Llt::try_new_with_symbolic(entry.symbolic.clone(), matrix, Side::Lower)
+            if simplicial::factorize_simplicial_numeric_llt(
+                &mut entry.factor,
+                matrix,
+                LltRegularization::default(),
+                &entry.symbolic,
+                MemStack::new(&mut scratch),
+            )
+            .is_ok()
             {
-                return llt;
+                return;
             }
             let add = if shift == 0.0 {
                 FIRST_SHIFT * scale
             } else {
                 shift * 9.0
             };
-            for &start in diagonal {
-                self.values[start as usize] += add;
+            for &end in diagonal {
+                self.values[end as usize - 1] += add;
             }
             shift += add;
         }

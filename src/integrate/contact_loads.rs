@@ -22,6 +22,10 @@
 //!   fewer instructions per step than the Schur path in a bundle phase of 06-C05 (callgrind,
 //!   1e-3 s from t = 0.7 s of seed 0), about the same where the loop components are still small
 //!   (from 0.5 s), the same loads to 1e-9.
+//!
+//!   The structure of a solve (spanning forest, adjacency, depth-first orders, loop pairs) depends
+//!   only on the pairs and their activity; it is kept and reused while both stay the same, as they
+//!   do for most solves late in a run.
 //! * [`gauss_seidel`]: projected Gauss-Seidel, over-relaxed, warm-started from the loads given. It
 //!   confirms the exact solution (one sweep) and finishes whatever the active-set rounds left.
 //!
@@ -141,6 +145,19 @@ pub struct TreeScratch {
     /// components' slots in `many_loops`), in pair order; and each pair's slot (`u32::MAX`:
     /// none).
     sparse_offsets: Vec<u32>,
+    /// The roots of the components that go to `loop_solver`, ascending.
+    many_loops: Vec<u32>,
+    /// The depth-first orders of every component of the forest, one after the other, and each
+    /// component's range in it with its root.
+    component_order: Vec<u32>,
+    components: Vec<(u32, u32, u32)>,
+    /// What the structure was built for: the pairs' keys and activity, the particle count and
+    /// the sparse threshold (None: nothing built yet).
+    structure_keys: Vec<u64>,
+    structure_active: Vec<bool>,
+    structure_for: Option<(usize, usize)>,
+    /// How many times the structure was built.
+    structure_builds: u64,
     /// The loop-closing pairs by component root (CSR over the particles), in pair order.
     loop_offsets: Vec<u32>,
     loop_pairs: Vec<u32>,
@@ -150,6 +167,20 @@ pub struct TreeScratch {
 }
 
 const NO_PARENT: u32 = u32::MAX;
+
+impl TreeScratch {
+    /// True when the kept structure ([`build_structure`]) was built for these pairs, in this
+    /// order and with this activity, `n` particles and this sparse threshold.
+    fn structure_is_for(&self, pairs: &[ContactPair], n: usize, sparse_solve_loops: usize) -> bool {
+        self.structure_for == Some((n, sparse_solve_loops))
+            && self.structure_active == self.active
+            && self.structure_keys.len() == pairs.len()
+            && pairs
+                .iter()
+                .zip(&self.structure_keys)
+                .all(|(c, &key)| pair_key(c.i, c.j) == key)
+    }
+}
 
 /// The active-set method with exact solves of every active component. On exit the loads are
 /// exact unless the rounds ran out (then [`gauss_seidel`] finishes). `tolerance_m_per_s` is the
@@ -271,43 +302,9 @@ fn solve_components(
 ) {
     let n = force_n.len();
     s.calls += 1;
-    let mut sets = UnionFind::<u32>::new(n);
-    s.is_loop.clear();
-    s.is_loop.resize(pairs.len(), false);
-    for (k, c) in pairs.iter().enumerate() {
-        if s.active[k] && !sets.union(c.i, c.j) {
-            s.is_loop[k] = true;
-        }
+    if !s.structure_is_for(pairs, n, sparse_solve_loops) {
+        build_structure(pairs, n, sparse_solve_loops, s);
     }
-    // CSR adjacency of the forest.
-    s.offsets.clear();
-    s.offsets.resize(n + 1, 0);
-    let in_forest = |s: &TreeScratch, k: usize| s.active[k] && !s.is_loop[k];
-    for (k, c) in pairs.iter().enumerate() {
-        if in_forest(s, k) {
-            s.offsets[c.i as usize + 1] += 1;
-            s.offsets[c.j as usize + 1] += 1;
-        }
-    }
-    for p in 0..n {
-        s.offsets[p + 1] += s.offsets[p];
-    }
-    s.entries.clear();
-    s.entries.resize(s.offsets[n] as usize, 0);
-    s.fill.clear();
-    s.fill.extend_from_slice(&s.offsets[..n]);
-    for (k, c) in pairs.iter().enumerate() {
-        if in_forest(s, k) {
-            for p in [c.i as usize, c.j as usize] {
-                s.entries[s.fill[p] as usize] = k as u32;
-                s.fill[p] += 1;
-            }
-        }
-    }
-    s.visited.clear();
-    s.visited.resize(n, false);
-    s.parent_pair.clear();
-    s.parent_pair.resize(n, NO_PARENT);
     s.response_b.resize(n, DMat3::ZERO);
     s.response_a.resize(n, DVec3::ZERO);
     s.velocity.resize(n, DVec3::ZERO);
@@ -317,75 +314,12 @@ fn solve_components(
     s.alpha.resize(pairs.len(), 0.0);
     s.beta.clear();
     s.beta.resize(pairs.len(), 0.0);
-    // Loop pairs by component (the root of the component's first particle), in pair order: a
-    // counting sort over the roots.
-    s.loop_offsets.clear();
-    s.loop_offsets.resize(n + 1, 0);
-    for (k, c) in pairs.iter().enumerate() {
-        if s.is_loop[k] {
-            s.loop_offsets[sets.find(c.i) as usize + 1] += 1;
-        }
-    }
-    for p in 0..n {
-        s.loop_offsets[p + 1] += s.loop_offsets[p];
-    }
-    s.loop_pairs.clear();
-    s.loop_pairs.resize(s.loop_offsets[n] as usize, 0);
-    s.fill.clear();
-    s.fill.extend_from_slice(&s.loop_offsets[..n]);
-    for (k, c) in pairs.iter().enumerate() {
-        if s.is_loop[k] {
-            let root = sets.find(c.i) as usize;
-            s.loop_pairs[s.fill[root] as usize] = k as u32;
-            s.fill[root] += 1;
-        }
-    }
-    // The components with many loops go to the sparse solve (ascending).
-    let many_loops: Vec<u32> = (0..n)
-        .filter(|&r| (s.loop_offsets[r + 1] - s.loop_offsets[r]) as usize >= sparse_solve_loops)
-        .map(|r| r as u32)
-        .collect();
-    // Their members by component, in pair order: the active pairs and the inactive ones
-    // between their particles.
-    // (A counting sort: the slot of each pair, then the members in pair order.)
-    s.sparse_slot.clear();
-    s.sparse_offsets.clear();
-    s.sparse_offsets.resize(many_loops.len() + 1, 0);
-    if !many_loops.is_empty() {
-        for (k, c) in pairs.iter().enumerate() {
-            let root = sets.find(c.i);
-            let slot = match many_loops.binary_search(&root) {
-                Ok(slot) if s.active[k] || sets.find(c.j) == root => slot as u32,
-                _ => u32::MAX,
-            };
-            if slot != u32::MAX {
-                s.sparse_offsets[slot as usize + 1] += 1;
-            }
-            s.sparse_slot.push(slot);
-        }
-        for slot in 0..many_loops.len() {
-            s.sparse_offsets[slot + 1] += s.sparse_offsets[slot];
-        }
-        s.sparse_members.clear();
-        s.sparse_members
-            .resize(s.sparse_offsets[many_loops.len()] as usize, 0);
-        s.fill.clear();
-        s.fill
-            .extend_from_slice(&s.sparse_offsets[..many_loops.len()]);
-        for (k, &slot) in s.sparse_slot.iter().enumerate() {
-            if slot != u32::MAX {
-                s.sparse_members[s.fill[slot as usize] as usize] = k as u32;
-                s.fill[slot as usize] += 1;
-            }
-        }
-    }
-    for root in 0..n {
-        if s.visited[root] || s.offsets[root] == s.offsets[root + 1] {
-            continue;
-        }
-        depth_first_order(pairs, s, root);
-        let component = sets.find(root as u32);
-        if let Ok(slot) = many_loops.binary_search(&component) {
+    for at in 0..s.components.len() {
+        let (first, last, component) = s.components[at];
+        s.order.clear();
+        s.order
+            .extend_from_slice(&s.component_order[first as usize..last as usize]);
+        if let Ok(slot) = s.many_loops.binary_search(&component) {
             let members: Vec<usize> = s.sparse_members
                 [s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize]
                 .iter()
@@ -492,6 +426,143 @@ fn solve_components(
     let calls = s.calls;
     s.schur_cache
         .retain(|e| calls - e.last_call < SCHUR_CACHE_CALLS);
+}
+
+/// The structure of one linear solve, which depends only on the pairs and their activity: the
+/// spanning forest of the active pairs (union-find in pair order; the pairs that close a loop
+/// are left out), its CSR adjacency, the depth-first order of every component, the loop pairs by
+/// component, and the members of the components that go to the sparse solve. Kept in `s` with
+/// what it was built for, so a solve with the same pairs and activity as the last (most solves
+/// late in a run: 55-78 % in 06-C05) skips it.
+fn build_structure(
+    pairs: &[ContactPair],
+    n: usize,
+    sparse_solve_loops: usize,
+    s: &mut TreeScratch,
+) {
+    let mut sets = UnionFind::<u32>::new(n);
+    s.is_loop.clear();
+    s.is_loop.resize(pairs.len(), false);
+    for (k, c) in pairs.iter().enumerate() {
+        if s.active[k] && !sets.union(c.i, c.j) {
+            s.is_loop[k] = true;
+        }
+    }
+    // CSR adjacency of the forest.
+    s.offsets.clear();
+    s.offsets.resize(n + 1, 0);
+    let in_forest = |s: &TreeScratch, k: usize| s.active[k] && !s.is_loop[k];
+    for (k, c) in pairs.iter().enumerate() {
+        if in_forest(s, k) {
+            s.offsets[c.i as usize + 1] += 1;
+            s.offsets[c.j as usize + 1] += 1;
+        }
+    }
+    for p in 0..n {
+        s.offsets[p + 1] += s.offsets[p];
+    }
+    s.entries.clear();
+    s.entries.resize(s.offsets[n] as usize, 0);
+    s.fill.clear();
+    s.fill.extend_from_slice(&s.offsets[..n]);
+    for (k, c) in pairs.iter().enumerate() {
+        if in_forest(s, k) {
+            for p in [c.i as usize, c.j as usize] {
+                s.entries[s.fill[p] as usize] = k as u32;
+                s.fill[p] += 1;
+            }
+        }
+    }
+    // Loop pairs by component (the root of the component's first particle), in pair order: a
+    // counting sort over the roots.
+    s.loop_offsets.clear();
+    s.loop_offsets.resize(n + 1, 0);
+    for (k, c) in pairs.iter().enumerate() {
+        if s.is_loop[k] {
+            s.loop_offsets[sets.find(c.i) as usize + 1] += 1;
+        }
+    }
+    for p in 0..n {
+        s.loop_offsets[p + 1] += s.loop_offsets[p];
+    }
+    s.loop_pairs.clear();
+    s.loop_pairs.resize(s.loop_offsets[n] as usize, 0);
+    s.fill.clear();
+    s.fill.extend_from_slice(&s.loop_offsets[..n]);
+    for (k, c) in pairs.iter().enumerate() {
+        if s.is_loop[k] {
+            let root = sets.find(c.i) as usize;
+            s.loop_pairs[s.fill[root] as usize] = k as u32;
+            s.fill[root] += 1;
+        }
+    }
+    // The components with many loops go to the sparse solve (ascending).
+    s.many_loops.clear();
+    s.many_loops.extend(
+        (0..n)
+            .filter(|&r| (s.loop_offsets[r + 1] - s.loop_offsets[r]) as usize >= sparse_solve_loops)
+            .map(|r| r as u32),
+    );
+    let many_loops = &s.many_loops;
+    // Their members by component, in pair order: the active pairs and the inactive ones
+    // between their particles.
+    // (A counting sort: the slot of each pair, then the members in pair order.)
+    s.sparse_slot.clear();
+    s.sparse_offsets.clear();
+    s.sparse_offsets.resize(many_loops.len() + 1, 0);
+    if !many_loops.is_empty() {
+        for (k, c) in pairs.iter().enumerate() {
+            let root = sets.find(c.i);
+            let slot = match many_loops.binary_search(&root) {
+                Ok(slot) if s.active[k] || sets.find(c.j) == root => slot as u32,
+                _ => u32::MAX,
+            };
+            if slot != u32::MAX {
+                s.sparse_offsets[slot as usize + 1] += 1;
+            }
+            s.sparse_slot.push(slot);
+        }
+        for slot in 0..many_loops.len() {
+            s.sparse_offsets[slot + 1] += s.sparse_offsets[slot];
+        }
+        s.sparse_members.clear();
+        s.sparse_members
+            .resize(s.sparse_offsets[many_loops.len()] as usize, 0);
+        s.fill.clear();
+        s.fill
+            .extend_from_slice(&s.sparse_offsets[..many_loops.len()]);
+        for (k, &slot) in s.sparse_slot.iter().enumerate() {
+            if slot != u32::MAX {
+                s.sparse_members[s.fill[slot as usize] as usize] = k as u32;
+                s.fill[slot as usize] += 1;
+            }
+        }
+    }
+    s.visited.clear();
+    s.visited.resize(n, false);
+    s.parent_pair.clear();
+    s.parent_pair.resize(n, NO_PARENT);
+    s.component_order.clear();
+    s.components.clear();
+    for root in 0..n {
+        if s.visited[root] || s.offsets[root] == s.offsets[root + 1] {
+            continue;
+        }
+        depth_first_order(pairs, s, root);
+        let first = s.component_order.len() as u32;
+        s.component_order.extend_from_slice(&s.order);
+        s.components.push((
+            first,
+            s.component_order.len() as u32,
+            sets.find(root as u32),
+        ));
+    }
+    s.structure_keys.clear();
+    s.structure_keys
+        .extend(pairs.iter().map(|c| pair_key(c.i, c.j)));
+    s.structure_active.clone_from(&s.active);
+    s.structure_for = Some((n, sparse_solve_loops));
+    s.structure_builds += 1;
 }
 
 /// A kept factorisation of one component's Schur complement.
@@ -778,6 +849,57 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    #[test]
+    fn a_kept_structure_gives_the_loads_of_a_fresh_one() {
+        // The same pairs and activity at a moving geometry: the structure is built once and the
+        // loads match a solve from scratch, on the Schur path and on the sparse one.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let (mobility, dt) = (0.5, 0.1);
+        let centres = strip(3, 8);
+        let mut base = touching_pairs(&centres);
+        for c in &mut base {
+            c.gap_m = rng.random_range(-0.01..0.01);
+            c.compliance = mobility * rng.random_range(0.05..0.5);
+        }
+        let active: Vec<bool> = (0..base.len()).map(|k| k % 7 != 3).collect();
+        for sparse_solve_loops in [usize::MAX, 1] {
+            let mut kept = TreeScratch::default();
+            for _trial in 0..6 {
+                for c in &mut base {
+                    c.normal = (c.normal + random_vector(&mut rng, 1e-3)).normalize();
+                }
+                let force: Vec<DVec3> = centres
+                    .iter()
+                    .map(|_| random_vector(&mut rng, 1.0))
+                    .collect();
+                let solve = |scratch: &mut TreeScratch| {
+                    let mut pairs = base.clone();
+                    scratch.active.clone_from(&active);
+                    solve_components(
+                        &mut pairs,
+                        &force,
+                        mobility,
+                        dt,
+                        1e-13,
+                        sparse_solve_loops,
+                        scratch,
+                    );
+                    pairs.iter().map(|c| c.load_n).collect::<Vec<f64>>()
+                };
+                let fresh = solve(&mut TreeScratch::default());
+                let again = solve(&mut kept);
+                let scale = fresh.iter().fold(0.0f64, |m, l| m.max(l.abs()));
+                let worst = fresh
+                    .iter()
+                    .zip(&again)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(scale > 0.1, "degenerate loads: {scale:e}");
+                assert!(worst <= 1e-9 * scale, "{worst:e} of {scale:e}");
+            }
+            assert_eq!(kept.structure_builds, 1, "the structure was rebuilt");
+        }
     }
 
     #[test]

@@ -158,6 +158,11 @@ pub struct TreeScratch {
     structure_for: Option<(usize, usize)>,
     /// How many times the structure was built.
     structure_builds: u64,
+    /// Solve only the components that a pair flipped by the last active-set round touches
+    /// (`flipped`, by pair; `touched`, by particle): the others keep their loads.
+    only_flipped: bool,
+    flipped: Vec<bool>,
+    touched: Vec<bool>,
     /// The loop-closing pairs by component root (CSR over the particles), in pair order.
     loop_offsets: Vec<u32>,
     loop_pairs: Vec<u32>,
@@ -197,26 +202,30 @@ pub fn solve_exact(
 ) -> usize {
     scratch.active.clear();
     scratch.active.extend(pairs.iter().map(|c| c.load_n > 0.0));
+    scratch.flipped.clear();
+    scratch.flipped.resize(pairs.len(), false);
     let mut rounds = 0;
     while rounds < ACTIVE_SET_ROUNDS {
         rounds += 1;
+        // After the first round only the components a flipped pair touches are solved again:
+        // the loads of the others depend on nothing that changed.
+        scratch.only_flipped = rounds > 1;
         solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch);
         constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
         let mut changed = false;
         for (k, c) in pairs.iter().enumerate() {
-            if scratch.active[k] {
-                if c.load_n < 0.0 {
-                    scratch.active[k] = false;
-                    changed = true;
-                }
+            let flip = if scratch.active[k] {
+                c.load_n < 0.0
             } else {
                 let u = c
                     .normal
                     .dot(scratch.velocity[c.j as usize] - scratch.velocity[c.i as usize]);
-                if u < -c.gap_m / dt - tolerance_m_per_s {
-                    scratch.active[k] = true;
-                    changed = true;
-                }
+                u < -c.gap_m / dt - tolerance_m_per_s
+            };
+            scratch.flipped[k] = flip;
+            if flip {
+                scratch.active[k] = !scratch.active[k];
+                changed = true;
             }
         }
         for (k, c) in pairs.iter_mut().enumerate() {
@@ -228,6 +237,7 @@ pub fn solve_exact(
             break;
         }
     }
+    scratch.only_flipped = false;
     for c in pairs.iter_mut() {
         c.load_n = c.load_n.max(0.0);
     }
@@ -314,11 +324,22 @@ fn solve_components(
     s.alpha.resize(pairs.len(), 0.0);
     s.beta.clear();
     s.beta.resize(pairs.len(), 0.0);
+    if s.only_flipped {
+        s.touched.clear();
+        s.touched.resize(n, false);
+        for (c, _) in pairs.iter().zip(&s.flipped).filter(|(_, f)| **f) {
+            s.touched[c.i as usize] = true;
+            s.touched[c.j as usize] = true;
+        }
+    }
     for at in 0..s.components.len() {
         let (first, last, component) = s.components[at];
+        let order = &s.component_order[first as usize..last as usize];
+        if s.only_flipped && !order.iter().any(|&p| s.touched[p as usize]) {
+            continue;
+        }
         s.order.clear();
-        s.order
-            .extend_from_slice(&s.component_order[first as usize..last as usize]);
+        s.order.extend_from_slice(order);
         if let Ok(slot) = s.many_loops.binary_search(&component) {
             let members: Vec<usize> = s.sparse_members
                 [s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize]

@@ -246,8 +246,8 @@ impl Simulation {
                 // Every pair the step could close (into the law's range), within the list.
                 reach_m: (law.map_or(0.0, |l| l.range_m()) + closable_m).min(cutoff - d),
                 load_tolerance_n: 1e-6 * pull,
-                // Gauss-Seidel only confirms the exact loads (one sweep) or finishes what the
-                // active-set rounds left in a degenerate rigid loop; the bound keeps such steps
+                // Gauss-Seidel only finishes what the active-set rounds left in a degenerate
+                // rigid loop (exact loads need no sweep); the bound keeps such steps
                 // cheap (what it leaves, the next step and the projection absorb).
                 max_sweeps: 500,
                 predict_step: p.hard_sphere_predict_step,

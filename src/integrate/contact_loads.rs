@@ -27,7 +27,8 @@
 //!   only on the pairs and their activity; it is kept and reused while both stay the same, as they
 //!   do for most solves late in a run.
 //! * [`gauss_seidel`]: projected Gauss-Seidel, over-relaxed, warm-started from the loads given. It
-//!   confirms the exact solution (one sweep) and finishes whatever the active-set rounds left.
+//!   finishes whatever the active-set rounds left when they run out (the hard-sphere stepper
+//!   skips it when they converged: a confirming sweep moved no load beyond the tolerance).
 //!
 //! Units: N for loads, m/s for velocities, kg/s for friction.
 
@@ -161,6 +162,9 @@ pub struct TreeScratch {
     /// Solve only the components that a pair flipped by the last active-set round touches
     /// (`flipped`, by pair; `touched`, by particle): the others keep their loads.
     only_flipped: bool,
+    /// The last [`solve_exact`] ended on a round that flipped no pair: its loads are exact and
+    /// `velocity` holds their constrained velocities.
+    converged: bool,
     flipped: Vec<bool>,
     touched: Vec<bool>,
     /// The loop-closing pairs by component root (CSR over the particles), in pair order.
@@ -174,6 +178,12 @@ pub struct TreeScratch {
 const NO_PARENT: u32 = u32::MAX;
 
 impl TreeScratch {
+    /// The constrained velocities of the last [`solve_exact`] when it converged (its last round
+    /// flipped no pair, so its loads are the exact solution), None when its rounds ran out.
+    pub fn converged_velocities(&self) -> Option<&[DVec3]> {
+        self.converged.then_some(self.velocity.as_slice())
+    }
+
     /// True when the kept structure ([`build_structure`]) was built for these pairs, in this
     /// order and with this activity, `n` particles and this sparse threshold.
     fn structure_is_for(&self, pairs: &[ContactPair], n: usize, sparse_solve_loops: usize) -> bool {
@@ -205,6 +215,7 @@ pub fn solve_exact(
     scratch.flipped.clear();
     scratch.flipped.resize(pairs.len(), false);
     let mut rounds = 0;
+    let mut changed_last_round = true;
     while rounds < ACTIVE_SET_ROUNDS {
         rounds += 1;
         // After the first round only the components a flipped pair touches are solved again:
@@ -233,11 +244,13 @@ pub fn solve_exact(
                 c.load_n = 0.0;
             }
         }
+        changed_last_round = changed;
         if !changed {
             break;
         }
     }
     scratch.only_flipped = false;
+    scratch.converged = !changed_last_round;
     for c in pairs.iter_mut() {
         c.load_n = c.load_n.max(0.0);
     }

@@ -515,8 +515,8 @@ impl HardSphere {
     }
 }
 
-/// Exact loads on the tree components, then Gauss-Seidel for the rest (and to confirm).
-/// Returns the Gauss-Seidel sweeps.
+/// Exact loads on the tree components, then Gauss-Seidel for what the active-set rounds left
+/// when they ran out. Returns the Gauss-Seidel sweeps.
 fn solve(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
@@ -528,6 +528,12 @@ fn solve(
 ) -> u32 {
     let speed_tolerance = s.load_tolerance_n * mobility;
     solve_exact(pairs, force_n, mobility, dt, speed_tolerance, tree);
+    if let Some(v) = tree.converged_velocities() {
+        // Exact loads: a confirming sweep would change none by more than the tolerance.
+        velocity.clear();
+        velocity.extend_from_slice(v);
+        return 0;
+    }
     gauss_seidel(
         pairs,
         force_n,

@@ -18,10 +18,10 @@
 //!   (the geometry moves little per step), and rebuilt when it does not, when the loop pairs
 //!   change, or after 200 uses. A component with 8 loops or more (chains zipped into a bundle,
 //!   where the `k x k` complement of `k` loops makes a solve O(k^2)) is solved instead by the
-//!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]): 2.0x
-//!   fewer instructions per step than the Schur path in a bundle phase of 06-C05 (callgrind,
-//!   1e-3 s from t = 0.7 s of seed 0), about the same where the loop components are still small
-//!   (from 0.5 s), the same loads to 1e-9.
+//!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]): when it
+//!   was introduced, 2.0x fewer instructions per step than the Schur path in a bundle phase of
+//!   06-C05 (callgrind, 1e-3 s from t = 0.7 s of seed 0), about the same where the loop
+//!   components are still small (from 0.5 s), the same loads to 1e-9.
 //!
 //!   The structure of a solve (spanning forest, adjacency, depth-first orders, loop pairs) depends
 //!   only on the pairs and their activity; it is kept and reused while both stay the same, as they

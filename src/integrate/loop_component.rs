@@ -26,11 +26,12 @@
 //! 7 % of a bundle-phase step of 06-C05). The
 //! set is that of every candidate pair between the component's particles, active or not (an
 //! inactive pair has an identity row and no load), so the weak side contacts of a bundle that
-//! open and close from step to step do not make a new symbolic factorisation: 5 % fewer
-//! instructions in the bundle phase of 06-C05 than keying on the active pairs alone. The numeric factorisation is
-//! redone on every call, so the loads are exact up to rounding: refining a kept factor of an
-//! earlier step's matrix instead, as the Schur complements of [`super::contact_loads`] are, took
-//! 5 % more instructions in the bundle phase of 06-C05 (the Brownian drive changes the right-hand
+//! open and close from step to step do not make a new symbolic factorisation: keying on the
+//! active pairs alone took 28 % more instructions over 1e-3 s from t = 0.7 s of 06-C05's seed 0
+//! and 9 % more from t = 0.9 s of seed 1 (callgrind). The numeric factorisation is redone on
+//! every call, so the loads are exact up to rounding: refining a kept factor of an earlier step's
+//! matrix instead, as the Schur complements of [`super::contact_loads`] are, took 5 % more
+//! instructions in the bundle phase of 06-C05 (the Brownian drive changes the right-hand
 //! side completely every step, so it needed several refinements, each a pair of triangular
 //! solves about as dear as the factorisation).
 //!

@@ -141,4 +141,14 @@ fn the_scene_default_is_the_fast_path_where_inertia_is_negligible() {
     let mut q = base.clone();
     q.integrator = IntegratorKind::Euler;
     assert_eq!(q.integrator_in_use(), IntegratorKind::Euler);
+    // --list-params says what auto resolves to.
+    let listing = presets::keys::describe(&base);
+    let line = listing
+        .lines()
+        .find(|l| l.starts_with("integrator = "))
+        .expect("the integrator key is listed");
+    assert!(
+        line.starts_with("integrator = \"auto\"") && line.ends_with("; here hard-sphere"),
+        "{line}"
+    );
 }

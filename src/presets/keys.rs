@@ -674,8 +674,15 @@ pub fn describe(p: &Parameters) -> String {
         } else {
             format!(" [{}]", k.unit)
         };
+        // What `auto` resolves to at these parameters (a schedule or live control that switches
+        // the double layer moves it between the two overdamped paths).
+        let resolved = if k.name == "integrator" && p.integrator == IntegratorKind::Auto {
+            format!("; here {}", p.integrator_in_use().name())
+        } else {
+            String::new()
+        };
         out.push_str(&format!(
-            "{} = {}  #{} {}\n",
+            "{} = {}  #{} {}{resolved}\n",
             k.name,
             (k.get)(p),
             unit,

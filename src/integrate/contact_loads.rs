@@ -885,6 +885,73 @@ mod tests {
             .collect()
     }
 
+    /// The touching pairs of `centres` with random gaps (within 0.01) and compliances (0.05 to
+    /// 0.5 of the mobility).
+    fn compliant_pairs(
+        centres: &[DVec3],
+        mobility: f64,
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Vec<ContactPair> {
+        let mut pairs = touching_pairs(centres);
+        for c in &mut pairs {
+            c.gap_m = rng.random_range(-0.01..0.01);
+            c.compliance = mobility * rng.random_range(0.05..0.5);
+        }
+        pairs
+    }
+
+    /// Tilts every normal by up to 1e-3 (a step's change of geometry) and draws new forces.
+    fn next_trial(
+        pairs: &mut [ContactPair],
+        centres: &[DVec3],
+        rng: &mut Xoshiro256PlusPlus,
+    ) -> Vec<DVec3> {
+        for c in pairs.iter_mut() {
+            c.normal = (c.normal + random_vector(rng, 1e-3)).normalize();
+        }
+        centres.iter().map(|_| random_vector(rng, 1.0)).collect()
+    }
+
+    /// The loads of one [`solve_components`] call on a copy of `base` with the given activity
+    /// and warm loads (inactive pairs start at 0).
+    #[allow(clippy::too_many_arguments)]
+    fn component_loads(
+        base: &[ContactPair],
+        active: &[bool],
+        warm: &[f64],
+        force: &[DVec3],
+        mobility: f64,
+        dt: f64,
+        sparse_solve_loops: usize,
+        scratch: &mut TreeScratch,
+    ) -> Vec<f64> {
+        let mut pairs = base.to_vec();
+        for ((c, load), on) in pairs.iter_mut().zip(warm).zip(active) {
+            c.load_n = if *on { *load } else { 0.0 };
+        }
+        scratch.active = active.to_vec();
+        solve_components(
+            &mut pairs,
+            force,
+            mobility,
+            dt,
+            1e-13,
+            sparse_solve_loops,
+            scratch,
+        );
+        pairs.iter().map(|c| c.load_n).collect()
+    }
+
+    /// The largest difference between two load sets, and the largest load of the first.
+    fn largest_difference(a: &[f64], b: &[f64]) -> (f64, f64) {
+        let scale = a.iter().fold(0.0f64, |m, l| m.max(l.abs()));
+        let worst = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        (worst, scale)
+    }
+
     #[test]
     fn a_kept_structure_gives_the_loads_of_a_fresh_one() {
         // The same pairs and activity at a moving geometry: the structure is built once and the
@@ -892,43 +959,20 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
         let (mobility, dt) = (0.5, 0.1);
         let centres = strip(3, 8);
-        let mut base = touching_pairs(&centres);
-        for c in &mut base {
-            c.gap_m = rng.random_range(-0.01..0.01);
-            c.compliance = mobility * rng.random_range(0.05..0.5);
-        }
+        let mut base = compliant_pairs(&centres, mobility, &mut rng);
         let active: Vec<bool> = (0..base.len()).map(|k| k % 7 != 3).collect();
+        let cold = vec![0.0; base.len()];
         for sparse_solve_loops in [usize::MAX, 1] {
             let mut kept = TreeScratch::default();
             for _trial in 0..6 {
-                for c in &mut base {
-                    c.normal = (c.normal + random_vector(&mut rng, 1e-3)).normalize();
-                }
-                let force: Vec<DVec3> = centres
-                    .iter()
-                    .map(|_| random_vector(&mut rng, 1.0))
-                    .collect();
+                let force = next_trial(&mut base, &centres, &mut rng);
                 let solve = |scratch: &mut TreeScratch| {
-                    let mut pairs = base.clone();
-                    scratch.active.clone_from(&active);
-                    solve_components(
-                        &mut pairs,
-                        &force,
-                        mobility,
-                        dt,
-                        1e-13,
-                        sparse_solve_loops,
-                        scratch,
-                    );
-                    pairs.iter().map(|c| c.load_n).collect::<Vec<f64>>()
+                    let (warm, loops) = (&cold, sparse_solve_loops);
+                    component_loads(&base, &active, warm, &force, mobility, dt, loops, scratch)
                 };
                 let fresh = solve(&mut TreeScratch::default());
                 let again = solve(&mut kept);
-                let scale = fresh.iter().fold(0.0f64, |m, l| m.max(l.abs()));
-                let worst = fresh
-                    .iter()
-                    .zip(&again)
-                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                let (worst, scale) = largest_difference(&fresh, &again);
                 assert!(scale > 0.1, "degenerate loads: {scale:e}");
                 assert!(worst <= 1e-9 * scale, "{worst:e} of {scale:e}");
             }
@@ -943,15 +987,11 @@ mod tests {
         let dt = 0.1;
         for (rows, length) in [(2, 6), (2, 40), (3, 15), (4, 12)] {
             let centres = strip(rows, length);
-            let mut base = touching_pairs(&centres);
+            let mut base = compliant_pairs(&centres, mobility, &mut rng);
             assert!(
                 base.len() + 1 - centres.len() >= SPARSE_SOLVE_LOOPS,
                 "the strip has too few loops to test the sparse path"
             );
-            for c in &mut base {
-                c.gap_m = rng.random_range(-0.01..0.01);
-                c.compliance = mobility * rng.random_range(0.05..0.5);
-            }
             // The sparse solver keeps its pattern and symbolic factorisation across the trials
             // (the first builds them, the later ones reuse them at a slightly different geometry).
             let mut kept = TreeScratch::default();
@@ -961,41 +1001,18 @@ mod tests {
                 (0..base.len()).map(|_| rng.random::<f64>() > 0.1).collect();
             let mut sparse_loads: Vec<f64> = vec![0.0; base.len()];
             for _trial in 0..10 {
-                for c in &mut base {
-                    c.normal = (c.normal + random_vector(&mut rng, 1e-3)).normalize();
-                }
-                let force: Vec<DVec3> = centres
-                    .iter()
-                    .map(|_| random_vector(&mut rng, 1.0))
-                    .collect();
+                let force = next_trial(&mut base, &centres, &mut rng);
                 // Contacts open and close between the trials.
                 let flip = rng.random_range(0..active.len());
                 active[flip] = !active[flip];
                 let solve = |sparse_solve_loops: usize, scratch: &mut TreeScratch, warm: &[f64]| {
-                    let mut pairs = base.clone();
-                    for ((c, load), on) in pairs.iter_mut().zip(warm).zip(&active) {
-                        c.load_n = if *on { *load } else { 0.0 };
-                    }
-                    scratch.active.clone_from(&active);
-                    solve_components(
-                        &mut pairs,
-                        &force,
-                        mobility,
-                        dt,
-                        1e-13,
-                        sparse_solve_loops,
-                        scratch,
-                    );
-                    pairs.iter().map(|c| c.load_n).collect::<Vec<f64>>()
+                    let loops = sparse_solve_loops;
+                    component_loads(&base, &active, warm, &force, mobility, dt, loops, scratch)
                 };
                 let schur = solve(usize::MAX, &mut TreeScratch::default(), &sparse_loads);
                 let sparse = solve(1, &mut kept, &sparse_loads);
                 sparse_loads.clone_from(&sparse);
-                let scale = schur.iter().fold(0.0f64, |m, l| m.max(l.abs()));
-                let worst = schur
-                    .iter()
-                    .zip(&sparse)
-                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                let (worst, scale) = largest_difference(&schur, &sparse);
                 assert!(scale > 0.1, "the loads are degenerate: {scale:e}");
                 assert!(
                     worst <= 1e-9 * scale,

@@ -143,8 +143,7 @@ pub struct TreeScratch {
     beta: Vec<f64>,
     velocity: Vec<DVec3>,
     /// The pairs of the components that go to `loop_solver`, by component (CSR over the
-    /// components' slots in `many_loops`), in pair order; and each pair's slot (`u32::MAX`:
-    /// none).
+    /// components' slots in `many_loops`), in pair order.
     sparse_offsets: Vec<u32>,
     /// The roots of the components that go to `loop_solver`, ascending.
     many_loops: Vec<u32>,
@@ -171,7 +170,6 @@ pub struct TreeScratch {
     loop_offsets: Vec<u32>,
     loop_pairs: Vec<u32>,
     sparse_members: Vec<u32>,
-    sparse_slot: Vec<u32>,
     loop_solver: LoopComponentSolver,
 }
 
@@ -483,53 +481,31 @@ fn build_structure(
         }
     }
     // CSR adjacency of the forest.
-    s.offsets.clear();
-    s.offsets.resize(n + 1, 0);
-    let in_forest = |s: &TreeScratch, k: usize| s.active[k] && !s.is_loop[k];
-    for (k, c) in pairs.iter().enumerate() {
-        if in_forest(s, k) {
-            s.offsets[c.i as usize + 1] += 1;
-            s.offsets[c.j as usize + 1] += 1;
-        }
-    }
-    for p in 0..n {
-        s.offsets[p + 1] += s.offsets[p];
-    }
-    s.entries.clear();
-    s.entries.resize(s.offsets[n] as usize, 0);
-    s.fill.clear();
-    s.fill.extend_from_slice(&s.offsets[..n]);
-    for (k, c) in pairs.iter().enumerate() {
-        if in_forest(s, k) {
-            for p in [c.i as usize, c.j as usize] {
-                s.entries[s.fill[p] as usize] = k as u32;
-                s.fill[p] += 1;
-            }
-        }
-    }
-    // Loop pairs by component (the root of the component's first particle), in pair order: a
-    // counting sort over the roots.
-    s.loop_offsets.clear();
-    s.loop_offsets.resize(n + 1, 0);
-    for (k, c) in pairs.iter().enumerate() {
-        if s.is_loop[k] {
-            s.loop_offsets[sets.find(c.i) as usize + 1] += 1;
-        }
-    }
-    for p in 0..n {
-        s.loop_offsets[p + 1] += s.loop_offsets[p];
-    }
-    s.loop_pairs.clear();
-    s.loop_pairs.resize(s.loop_offsets[n] as usize, 0);
-    s.fill.clear();
-    s.fill.extend_from_slice(&s.loop_offsets[..n]);
-    for (k, c) in pairs.iter().enumerate() {
-        if s.is_loop[k] {
-            let root = sets.find(c.i) as usize;
-            s.loop_pairs[s.fill[root] as usize] = k as u32;
-            s.fill[root] += 1;
-        }
-    }
+    let (active, is_loop) = (&s.active, &s.is_loop);
+    let in_forest = |k: usize| active[k] && !is_loop[k];
+    bucket_into(
+        n,
+        pairs
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| in_forest(*k))
+            .flat_map(|(k, c)| [(c.i as usize, k as u32), (c.j as usize, k as u32)]),
+        &mut s.offsets,
+        &mut s.entries,
+        &mut s.fill,
+    );
+    // Loop pairs by component (the root of the component's first particle), in pair order.
+    bucket_into(
+        n,
+        pairs
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| is_loop[*k])
+            .map(|(k, c)| (sets.find(c.i) as usize, k as u32)),
+        &mut s.loop_offsets,
+        &mut s.loop_pairs,
+        &mut s.fill,
+    );
     // The components with many loops go to the sparse solve (ascending).
     s.many_loops.clear();
     s.many_loops.extend(
@@ -537,41 +513,22 @@ fn build_structure(
             .filter(|&r| (s.loop_offsets[r + 1] - s.loop_offsets[r]) as usize >= sparse_solve_loops)
             .map(|r| r as u32),
     );
-    let many_loops = &s.many_loops;
     // Their members by component, in pair order: the active pairs and the inactive ones
     // between their particles.
-    // (A counting sort: the slot of each pair, then the members in pair order.)
-    s.sparse_slot.clear();
-    s.sparse_offsets.clear();
-    s.sparse_offsets.resize(many_loops.len() + 1, 0);
-    if !many_loops.is_empty() {
-        for (k, c) in pairs.iter().enumerate() {
+    let many_loops = &s.many_loops;
+    bucket_into(
+        many_loops.len(),
+        pairs.iter().enumerate().filter_map(|(k, c)| {
             let root = sets.find(c.i);
-            let slot = match many_loops.binary_search(&root) {
-                Ok(slot) if s.active[k] || sets.find(c.j) == root => slot as u32,
-                _ => u32::MAX,
-            };
-            if slot != u32::MAX {
-                s.sparse_offsets[slot as usize + 1] += 1;
+            match many_loops.binary_search(&root) {
+                Ok(slot) if active[k] || sets.find(c.j) == root => Some((slot, k as u32)),
+                _ => None,
             }
-            s.sparse_slot.push(slot);
-        }
-        for slot in 0..many_loops.len() {
-            s.sparse_offsets[slot + 1] += s.sparse_offsets[slot];
-        }
-        s.sparse_members.clear();
-        s.sparse_members
-            .resize(s.sparse_offsets[many_loops.len()] as usize, 0);
-        s.fill.clear();
-        s.fill
-            .extend_from_slice(&s.sparse_offsets[..many_loops.len()]);
-        for (k, &slot) in s.sparse_slot.iter().enumerate() {
-            if slot != u32::MAX {
-                s.sparse_members[s.fill[slot as usize] as usize] = k as u32;
-                s.fill[slot as usize] += 1;
-            }
-        }
-    }
+        }),
+        &mut s.sparse_offsets,
+        &mut s.sparse_members,
+        &mut s.fill,
+    );
     s.visited.clear();
     s.visited.resize(n, false);
     s.parent_pair.clear();
@@ -597,6 +554,33 @@ fn build_structure(
     s.structure_active.clone_from(&s.active);
     s.structure_for = Some((n, sparse_solve_loops));
     s.structure_builds += 1;
+}
+
+/// A counting sort into CSR: `offsets` (one more than `buckets`) and `entries` get, bucket by
+/// bucket, the values `items` puts in each, in the order it yields them; `fill` is scratch.
+fn bucket_into(
+    buckets: usize,
+    items: impl Iterator<Item = (usize, u32)> + Clone,
+    offsets: &mut Vec<u32>,
+    entries: &mut Vec<u32>,
+    fill: &mut Vec<u32>,
+) {
+    offsets.clear();
+    offsets.resize(buckets + 1, 0);
+    for (bucket, _) in items.clone() {
+        offsets[bucket + 1] += 1;
+    }
+    for b in 0..buckets {
+        offsets[b + 1] += offsets[b];
+    }
+    entries.clear();
+    entries.resize(offsets[buckets] as usize, 0);
+    fill.clear();
+    fill.extend_from_slice(&offsets[..buckets]);
+    for (bucket, value) in items {
+        entries[fill[bucket] as usize] = value;
+        fill[bucket] += 1;
+    }
 }
 
 /// A kept factorisation of one component's Schur complement.

@@ -43,7 +43,7 @@
 
 use super::contact_loads::ContactPair;
 use crate::neighbours::pair_key;
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::simplicial::{
@@ -353,9 +353,10 @@ impl LoopComponentSolver {
             .map(|&end| self.values[end as usize - 1])
             .fold(f64::MIN_POSITIVE, f64::max);
         let m = entry.pattern.ncols();
-        let mut scratch = MemBuffer::new(StackReq::any_of(&[
-            simplicial::factorize_simplicial_numeric_llt_scratch::<u32, f64>(m),
-        ]));
+        let mut scratch = MemBuffer::new(simplicial::factorize_simplicial_numeric_llt_scratch::<
+            u32,
+            f64,
+        >(m));
         let mut shift = 0.0;
         loop {
             let matrix = SparseColMatRef::new(entry.pattern.as_ref(), &self.values);

@@ -38,3 +38,4 @@ pub mod run;
 pub mod session;
 pub mod simulation;
 pub mod viewer;
+pub mod workers;

@@ -42,6 +42,7 @@ use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
 use crate::model::{IntegratorKind, Parameters, Particles, PeriodicBox, Species};
 use crate::neighbours::{NeighbourList, pair_key};
+use crate::workers::Workers;
 use glam::DVec3;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -87,6 +88,8 @@ pub struct Simulation {
     previous_m: Vec<DVec3>,
     noise: NoiseSource,
     report: ForceReport,
+    /// The threads of the step's parallel sections (`threads`).
+    workers: Workers,
     /// The adaptive stepper and the statistics of what it damps (adaptive integrators only).
     hard_sphere: Option<(HardSphere, DampedStates)>,
     /// Draws of the bonds' Hertz states (a stream of its own, so sampling never alters the run).
@@ -121,6 +124,7 @@ impl Simulation {
         let n = state.len();
         let field = ForceField::new(&params, &species);
         let bond_seed = params.seed ^ 0xB04D_5EED;
+        let workers = Workers::new(params.resolved_threads());
         let mut sim = Self {
             scales: TimeScales::of(&params, &species, &field),
             criteria: criteria_of(&params, &species),
@@ -147,6 +151,7 @@ impl Simulation {
             far_field: FarFieldCache::default(),
             previous_m: vec![DVec3::ZERO; n],
             report: ForceReport::default(),
+            workers,
             hard_sphere: None,
             bond_rng: Xoshiro256PlusPlus::seed_from_u64(bond_seed),
             horizon_s: f64::INFINITY,
@@ -165,6 +170,9 @@ impl Simulation {
     /// Recomputes everything derived from the parameters (after a change), keeps the state.
     fn derive_from_parameters(&mut self) {
         let p = &self.params;
+        if self.workers.threads() != p.resolved_threads() {
+            self.workers = Workers::new(p.resolved_threads());
+        }
         let kind = p.integrator_in_use();
         self.species = Species::from_parameters(p);
         self.field = ForceField::new(p, &self.species);
@@ -263,7 +271,7 @@ impl Simulation {
                 Some(law) => DampedStates::Well(ThermalWell::new(law, kt)),
                 None => DampedStates::Hertz(ThermalBond::new(self.field.pair.hertz_prefactor, kt)),
             };
-            (HardSphere::new(settings), states)
+            (HardSphere::new(settings, self.workers.clone()), states)
         });
         self.refresh();
     }
@@ -454,12 +462,13 @@ impl Simulation {
     }
     /// The force pass at the current positions (the far field is reused while it is fresh).
     fn compute_forces(&mut self) {
-        self.report = self.field.compute(
+        self.report = self.field.compute_on(
             &self.state.position_m,
             &self.bx,
             &self.nlist,
             &mut self.far_field,
             &mut self.force_n,
+            &self.workers,
         );
     }
     /// The neighbour list.

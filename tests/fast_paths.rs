@@ -4,10 +4,11 @@
 mod common;
 
 use common::relative_rms_error;
-use coreshell_view::forces::{FarFieldCache, ForceField};
+use coreshell_view::forces::{FarFieldCache, ForceField, PARALLEL_PAIRS};
 use coreshell_view::model::{IntegratorKind, Parameters, Species};
 use coreshell_view::neighbours::NeighbourList;
 use coreshell_view::simulation::Simulation;
+use coreshell_view::workers::Workers;
 use glam::DVec3;
 
 /// Forces of `params` at the positions of `sim`, recomputed from scratch.
@@ -41,6 +42,50 @@ fn chained_sim(params: Parameters) -> Simulation {
     }
     sim.refresh();
     sim
+}
+
+#[test]
+fn the_near_pair_pass_split_between_threads_gives_the_serial_forces() {
+    // Contact, EDL and near dipoles over a list long enough to be split.
+    let params = Parameters {
+        n_particles: 800,
+        dipole_far_every_steps: 25,
+        surface_charge_c_per_m2: 15e-3,
+        integrator: IntegratorKind::Langevin,
+        ..Parameters::default()
+    };
+    let sim = chained_sim(params.clone());
+    let s = Species::from_parameters(&params);
+    let field = ForceField::new(&params, &s);
+    let mut nlist = NeighbourList::new(field.short_range_m(), 0.1 * params.particle_diameter_m);
+    nlist.rebuild(&sim.state().position_m, sim.periodic_box());
+    assert!(
+        nlist.pairs().len() >= PARALLEL_PAIRS,
+        "{} listed pairs: too few to split",
+        nlist.pairs().len()
+    );
+    let on = |workers: &Workers| {
+        let mut out = vec![DVec3::ZERO; sim.state().len()];
+        let report = field.compute_on(
+            &sim.state().position_m,
+            sim.periodic_box(),
+            &nlist,
+            &mut FarFieldCache::default(),
+            &mut out,
+            workers,
+        );
+        (out, report.max_overlap_m)
+    };
+    let (serial, serial_overlap) = on(&Workers::serial());
+    let (pooled, pooled_overlap) = on(&Workers::new(2));
+    assert_eq!(
+        (pooled.clone(), pooled_overlap),
+        on(&Workers::sequential(2)),
+        "the threads changed the result of the same split"
+    );
+    assert_eq!(pooled_overlap, serial_overlap);
+    let err = relative_rms_error(&pooled, &serial);
+    assert!(err > 0.0 && err < 1e-14, "{err:e}");
 }
 
 #[test]

@@ -317,11 +317,23 @@ fn hard_sphere_metrics_match_the_faithful_inertial_path() {
 
 #[test]
 fn the_same_seed_gives_the_same_fast_run() {
-    let run = |seed: u64| {
-        let (m, _) = metrics_at(scene(seed, IntegratorKind::HardSphere), &[2e-5, 4e-5]);
+    let run = |seed: u64, threads: usize| {
+        let params = Parameters {
+            threads,
+            ..scene(seed, IntegratorKind::HardSphere)
+        };
+        let (m, _) = metrics_at(params, &[2e-5, 4e-5]);
         m
     };
-    let a = run(3);
-    assert_eq!(a, run(3), "a seed must reproduce its run exactly");
-    assert_ne!(a, run(4), "another seed gives another run");
+    let a = run(3, 1);
+    assert_eq!(a, run(3, 1), "a seed must reproduce its run exactly");
+    assert_ne!(a, run(4, 1), "another seed gives another run");
+    // Two threads split the load solve and the near-pair pass between them: the split, not the
+    // scheduling, fixes the result.
+    let b = run(3, 2);
+    assert_eq!(
+        b,
+        run(3, 2),
+        "a seed and thread count must reproduce the run exactly"
+    );
 }

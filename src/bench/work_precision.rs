@@ -190,6 +190,11 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     if args.deterministic {
         presets::apply_set(&mut preset, "brownian_force=false")?;
     }
+    if preset.params.threads == 0 {
+        // The seeds run in parallel, one per core: a run of its own threads would only have its
+        // workers spin against the other runs.
+        presets::apply_set(&mut preset, "threads=1")?;
+    }
     if preset.params.integrator == IntegratorKind::Auto {
         // The configurations are defined against the faithful path (`default` asks for auto).
         presets::apply_set(&mut preset, "integrator=langevin")?;

@@ -20,8 +20,21 @@ pub mod pair_sum;
 
 use crate::model::{IntegratorKind, PairConstants, Parameters, PeriodicBox, Species};
 use crate::neighbours::NeighbourList;
+use crate::workers::Workers;
 use dipole_split::Switch;
 use glam::DVec3;
+
+/// From this many listed pairs on, the pass over the Verlet list is split between the threads
+/// (below it a join costs more than half the pass).
+pub const PARALLEL_PAIRS: usize = 1024;
+
+/// One thread's share of the pass over the Verlet list: a range of the list, the forces it
+/// adds and its largest overlap.
+struct ListedPart<'a> {
+    pairs: &'a [[u32; 2]],
+    force_n: Vec<DVec3>,
+    report: ForceReport,
+}
 
 /// How the dipole sum is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -177,8 +190,9 @@ impl ForceField {
         }
     }
 
-    /// Overwrites `force_n` with the sum of the position-dependent forces. With a split dipole
-    /// sum, `far` holds the far field between its updates.
+    /// Overwrites `force_n` with the sum of the position-dependent forces, on the calling thread
+    /// alone (the pair sums are still split into `threads` parts). With a split dipole sum, `far`
+    /// holds the far field between its updates.
     pub fn compute(
         &self,
         position_m: &[DVec3],
@@ -187,30 +201,45 @@ impl ForceField {
         far: &mut FarFieldCache,
         force_n: &mut [DVec3],
     ) -> ForceReport {
+        self.compute_on(position_m, bx, nlist, far, force_n, &Workers::serial())
+    }
+
+    /// [`Self::compute`] with the pass over the Verlet list split between `workers` (from
+    /// [`PARALLEL_PAIRS`] listed pairs on): contiguous ranges of the list, each summed into its
+    /// own buffer, the buffers added in order, so the result depends on the thread count only.
+    pub fn compute_on(
+        &self,
+        position_m: &[DVec3],
+        bx: &PeriodicBox,
+        nlist: &NeighbourList,
+        far: &mut FarFieldCache,
+        force_n: &mut [DVec3],
+        workers: &Workers,
+    ) -> ForceReport {
         force_n.fill(DVec3::ZERO);
         let near = self.near_switch().is_some();
         let edl = self.edl && !self.stiff_pairs_implicit;
         let report = match (self.contact, edl, near) {
             (true, true, true) => {
-                self.short_range::<true, true, true>(position_m, bx, nlist, force_n)
+                self.short_range::<true, true, true>(position_m, bx, nlist, force_n, workers)
             }
             (true, true, false) => {
-                self.short_range::<true, true, false>(position_m, bx, nlist, force_n)
+                self.short_range::<true, true, false>(position_m, bx, nlist, force_n, workers)
             }
             (true, false, true) => {
-                self.short_range::<true, false, true>(position_m, bx, nlist, force_n)
+                self.short_range::<true, false, true>(position_m, bx, nlist, force_n, workers)
             }
             (true, false, false) => {
-                self.short_range::<true, false, false>(position_m, bx, nlist, force_n)
+                self.short_range::<true, false, false>(position_m, bx, nlist, force_n, workers)
             }
             (false, true, true) => {
-                self.short_range::<false, true, true>(position_m, bx, nlist, force_n)
+                self.short_range::<false, true, true>(position_m, bx, nlist, force_n, workers)
             }
             (false, true, false) => {
-                self.short_range::<false, true, false>(position_m, bx, nlist, force_n)
+                self.short_range::<false, true, false>(position_m, bx, nlist, force_n, workers)
             }
             (false, false, true) => {
-                self.short_range::<false, false, true>(position_m, bx, nlist, force_n)
+                self.short_range::<false, false, true>(position_m, bx, nlist, force_n, workers)
             }
             (false, false, false) => ForceReport::default(),
         };
@@ -277,11 +306,55 @@ impl ForceField {
         report
     }
 
+    /// The pass over the Verlet list, split between `workers` when it is long enough to pay.
     fn short_range<const CONTACT: bool, const EDL: bool, const NEAR_DIPOLE: bool>(
         &self,
         position_m: &[DVec3],
         bx: &PeriodicBox,
         nlist: &NeighbourList,
+        force_n: &mut [DVec3],
+        workers: &Workers,
+    ) -> ForceReport {
+        let pairs = nlist.pairs();
+        if workers.threads() == 1 || pairs.len() < PARALLEL_PAIRS {
+            return self.listed_pairs::<CONTACT, EDL, NEAR_DIPOLE>(position_m, bx, pairs, force_n);
+        }
+        let n = position_m.len();
+        let mut parts: Vec<ListedPart> = pairs
+            .chunks(pairs.len().div_ceil(workers.threads()))
+            .map(|range| ListedPart {
+                pairs: range,
+                force_n: vec![DVec3::ZERO; n],
+                report: ForceReport::default(),
+            })
+            .collect();
+        workers.for_each(&mut parts, &|part: &mut ListedPart| {
+            part.report = self.listed_pairs::<CONTACT, EDL, NEAR_DIPOLE>(
+                position_m,
+                bx,
+                part.pairs,
+                &mut part.force_n,
+            );
+        });
+        let mut report = ForceReport::default();
+        for part in &parts {
+            for (f, g) in force_n.iter_mut().zip(&part.force_n) {
+                *f += *g;
+            }
+            if part.report.max_overlap_m > report.max_overlap_m {
+                report = part.report;
+            }
+        }
+        report
+    }
+
+    /// Contact, EDL and near dipole forces of `pairs` (from the Verlet list), added to
+    /// `force_n`, with the largest overlap among them.
+    fn listed_pairs<const CONTACT: bool, const EDL: bool, const NEAR_DIPOLE: bool>(
+        &self,
+        position_m: &[DVec3],
+        bx: &PeriodicBox,
+        pairs: &[[u32; 2]],
         force_n: &mut [DVec3],
     ) -> ForceReport {
         let c = &self.pair;
@@ -305,7 +378,7 @@ impl ForceField {
         let half = 0.5 * bx.length_m;
         let l = bx.length_m;
         let mut report = ForceReport::default();
-        for &[i, j] in nlist.pairs() {
+        for &[i, j] in pairs {
             let (i, j) = (i as usize, j as usize);
             let r_vec = magnetic::wrapped_minimum_image(position_m[j] - position_m[i], half, l);
             let r2 = r_vec.length_squared();

@@ -171,11 +171,25 @@ pub struct TreeScratch {
     loop_pairs: Vec<u32>,
     sparse_members: Vec<u32>,
     loop_solver: LoopComponentSolver,
+    /// Solves of each component since [`TreeScratch::reset_solve_counts`], by the component's
+    /// lowest particle (the root of its depth-first order).
+    solve_counts: Vec<u16>,
 }
 
 const NO_PARENT: u32 = u32::MAX;
 
 impl TreeScratch {
+    /// How many times the component whose lowest particle is `lowest` was solved (in any
+    /// active-set round) since the last reset.
+    pub fn solve_count(&self, lowest: usize) -> u16 {
+        self.solve_counts.get(lowest).copied().unwrap_or(0)
+    }
+
+    /// Restarts the solve counts.
+    pub fn reset_solve_counts(&mut self) {
+        self.solve_counts.fill(0);
+    }
+
     /// The constrained velocities of the last [`solve_exact`] when it converged (its last round
     /// flipped no pair, so its loads are the exact solution), None when its rounds ran out.
     pub fn converged_velocities(&self) -> Option<&[DVec3]> {
@@ -351,6 +365,11 @@ fn solve_components(
         }
         s.order.clear();
         s.order.extend_from_slice(order);
+        if s.solve_counts.len() != n {
+            s.solve_counts.resize(n, 0);
+        }
+        let count = &mut s.solve_counts[order[0] as usize];
+        *count = count.saturating_add(1);
         if let Ok(slot) = s.many_loops.binary_search(&component) {
             let members: Vec<usize> = s.sparse_members
                 [s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize]
@@ -595,7 +614,7 @@ struct SchurEntry {
 
 /// Loops from which a component is solved by the sparse factorisation of its pair-space system
 /// ([`LoopComponentSolver`]) instead of its spanning tree and loop Schur complement.
-const SPARSE_SOLVE_LOOPS: usize = 8;
+pub(super) const SPARSE_SOLVE_LOOPS: usize = 8;
 /// Refinements of a kept factorisation before it is rebuilt.
 const SCHUR_REFINEMENTS: usize = 6;
 /// Uses of a kept factorisation before it is rebuilt anyway.

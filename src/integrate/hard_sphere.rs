@@ -42,13 +42,15 @@
 //! *well pairs* ([`HardSphere::well_pairs`]) get their thermal state from
 //! [`crate::analysis::thermal_well`]. Units: SI.
 
-use super::contact_loads::{ContactPair, TreeScratch, gauss_seidel, solve_exact};
+use super::contact_loads::{ContactPair, gauss_seidel};
+use super::load_groups::LoadGroups;
 use super::stiff_pairs::{StiffScratch, StiffSettings, solve_stiff};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::forces::pair_law::PairLaw;
 use crate::model::PeriodicBox;
 use crate::neighbours::pair_key;
+use crate::workers::Workers;
 use glam::DVec3;
 
 /// Settings of the hard-sphere stepper.
@@ -128,10 +130,11 @@ pub struct HardSphere {
     normals: Vec<DVec3>,
     /// The step the last drift speed allows, s (predicted steps).
     predicted_step_s: f64,
-    tree: TreeScratch,
+    /// The load solve, in independent pair groups on the simulation's threads.
+    loads: LoadGroups,
     /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
     /// factorisations decide how a solve converges, to round-off).
-    static_tree: TreeScratch,
+    static_tree: LoadGroups,
     /// Newton scratch of the implicit pair law.
     stiff: StiffScratch,
     last: HardSphereStats,
@@ -143,8 +146,8 @@ const PROJECTION_SWEEPS: u32 = 8;
 const PROJECTION_TOLERANCE_DP: f64 = 1e-7;
 
 impl HardSphere {
-    /// A stepper with no loads yet.
-    pub fn new(settings: HardSphereSettings) -> Self {
+    /// A stepper with no loads yet, solving independent pair groups on `workers`.
+    pub fn new(settings: HardSphereSettings, workers: Workers) -> Self {
         Self {
             settings,
             candidates: Vec::new(),
@@ -154,8 +157,8 @@ impl HardSphere {
             noisy_force: Vec::new(),
             normals: Vec::new(),
             predicted_step_s: f64::INFINITY,
-            tree: TreeScratch::default(),
-            static_tree: TreeScratch::default(),
+            loads: LoadGroups::new(workers),
+            static_tree: LoadGroups::new(Workers::serial()),
             stiff: StiffScratch::default(),
             last: HardSphereStats {
                 dt_s: settings.max_step_s,
@@ -482,7 +485,7 @@ impl HardSphere {
             mobility,
             dt,
             &self.settings,
-            &mut self.tree,
+            &mut self.loads,
             &mut self.velocity,
         )
     }
@@ -523,15 +526,12 @@ fn solve(
     mobility: f64,
     dt: f64,
     s: &HardSphereSettings,
-    tree: &mut TreeScratch,
+    loads: &mut LoadGroups,
     velocity: &mut Vec<DVec3>,
 ) -> u32 {
     let speed_tolerance = s.load_tolerance_n * mobility;
-    solve_exact(pairs, force_n, mobility, dt, speed_tolerance, tree);
-    if let Some(v) = tree.converged_velocities() {
+    if loads.solve_exact(pairs, force_n, mobility, dt, speed_tolerance, velocity) {
         // Exact loads: a confirming sweep would change none by more than the tolerance.
-        velocity.clear();
-        velocity.extend_from_slice(v);
         return 0;
     }
     gauss_seidel(

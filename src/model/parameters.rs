@@ -260,8 +260,9 @@ pub struct Parameters {
     pub seed: u64,
     /// Interval between viewer frames, s; 0 picks about 200 frames per run. Default 0.
     pub frame_interval_s: f64,
-    /// Threads for the all-pairs dipole sums; 0 uses every core. The pair sums are split into
-    /// this many fixed parts, so the same seed and thread count give the same run. Default 0.
+    /// Threads for the all-pairs dipole sums, the pass over the Verlet list and the hard-sphere
+    /// load solve ([`crate::workers`]); 0 uses every core. The work is split into this many fixed
+    /// parts, so the same seed and thread count give the same run. Default 0.
     pub threads: usize,
 
     // --- neighbours ---

@@ -592,7 +592,7 @@ pub static KEYS: &[Key] = &[
     int_key!(
         "threads",
         "",
-        "threads for the dipole pair sums (0: every core); results depend on it, reproducibly",
+        "threads for the pair sums, the near-pair pass and the hard-sphere load solve (0: every core); results depend on it, reproducibly",
         0,
         1024,
         threads,

@@ -1,0 +1,106 @@
+//! The worker threads of one simulation: fork-join inside a step.
+//!
+//! A step of the fast paths takes 100-300 us, so its parallel sections (the near-pair force
+//! pass, the load solves of independent pair groups) last tens of microseconds and follow each
+//! other with serial work in between. A rayon join costs about 50 us on these machines once its
+//! worker has gone to sleep between two sections; micropool's workers spin for a while before
+//! they sleep and the calling thread takes a share of the work, so a join costs about 5 us
+//! (a microbenchmark here: a 75 us section split in two between 75 us of serial work took 110 us,
+//! against 140 us serially and 164 us through rayon).
+//!
+//! The split of the work is fixed by the thread count, never by scheduling, so the same seed and
+//! thread count give the same run. With one thread there is no pool and every section runs on the
+//! calling thread.
+
+use std::sync::Arc;
+
+/// Spin iterations an idle worker makes before it sleeps (a few milliseconds: longer than the
+/// serial stretch between two parallel sections of a step).
+const IDLE_SPIN: usize = 1 << 16;
+
+/// A simulation's worker threads (`threads - 1` of them: the calling thread is one of the
+/// `threads`). Clones share the threads.
+#[derive(Clone)]
+pub struct Workers {
+    threads: usize,
+    pool: Option<Arc<micropool::ThreadPool>>,
+}
+
+impl std::fmt::Debug for Workers {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Workers({} threads)", self.threads)
+    }
+}
+
+impl Workers {
+    /// `threads` threads in all (at least one).
+    pub fn new(threads: usize) -> Self {
+        let threads = threads.max(1);
+        let pool = (threads > 1).then(|| {
+            Arc::new(
+                micropool::ThreadPoolBuilder::default()
+                    .num_threads(threads - 1)
+                    .idle_spin_cycles(IDLE_SPIN)
+                    .build(),
+            )
+        });
+        Self { threads, pool }
+    }
+
+    /// The calling thread alone.
+    pub fn serial() -> Self {
+        Self::new(1)
+    }
+
+    /// The split of `threads` threads with no pool: every part runs on the calling thread, one
+    /// after the other. Gives the same results as [`Self::new`] with as many threads (tests).
+    pub fn sequential(threads: usize) -> Self {
+        Self {
+            threads: threads.max(1),
+            pool: None,
+        }
+    }
+
+    /// Threads in all, the calling one included.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Runs `work` on every item, the items split in halves between the calling thread and the
+    /// pool (in order on the calling thread when there is no pool).
+    pub fn for_each<T, F>(&self, items: &mut [T], work: &F)
+    where
+        T: Send,
+        F: Fn(&mut T) + Sync,
+    {
+        match (&self.pool, items) {
+            (_, []) => {}
+            (_, [one]) => work(one),
+            (None, items) => items.iter_mut().for_each(work),
+            (Some(pool), items) => {
+                let (a, b) = items.split_at_mut(items.len() / 2);
+                pool.join(|| self.for_each(a, work), || self.for_each(b, work));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_item_is_worked_once_whatever_the_thread_count() {
+        for threads in [1, 2, 3] {
+            let workers = Workers::new(threads);
+            for len in [0, 1, 2, 5, 16] {
+                let mut items: Vec<(usize, u32)> = (0..len).map(|k| (k, 0)).collect();
+                workers.for_each(&mut items, &|item: &mut (usize, u32)| {
+                    item.1 += 1 + item.0 as u32
+                });
+                let want: Vec<(usize, u32)> = (0..len).map(|k| (k, 1 + k as u32)).collect();
+                assert_eq!(items, want, "{threads} threads, {len} items");
+            }
+        }
+    }
+}

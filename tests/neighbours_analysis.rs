@@ -9,6 +9,7 @@ use coreshell_view::neighbours::{NeighbourList, brute_force_pairs};
 use coreshell_view::presets;
 use coreshell_view::run::{RunConfig, run};
 use coreshell_view::simulation::Simulation;
+use coreshell_view::workers::Workers;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -206,7 +207,7 @@ fn a9_minimum_image_dipole_sum_against_replica_sum() {
     let bx = PeriodicBox { length_m: l };
     let pos = random_positions_dp(500, l, 5).unwrap();
     let mut mi = vec![DVec3::ZERO; 500];
-    magnetic::add_all_pair_forces(1.0, &pos, &bx, None, 1, &mut mi);
+    magnetic::add_all_pair_forces(1.0, &pos, &bx, None, &Workers::serial(), &mut mi);
     let r1 = magnetic::replica_sum_forces(1.0, &pos, &bx, 1);
     let r2 = magnetic::replica_sum_forces(1.0, &pos, &bx, 2);
     let r3 = magnetic::replica_sum_forces(1.0, &pos, &bx, 3);
@@ -224,7 +225,7 @@ fn a9_minimum_image_dipole_sum_against_replica_sum() {
     assert!(d23 < 0.5 * d13, "replica convergence {d23:e} vs {d13:e}");
     // A cut-off at 10 d_p is worse than the minimum image (notes §2.3 item 6).
     let mut cut = vec![DVec3::ZERO; 500];
-    magnetic::add_all_pair_forces(1.0, &pos, &bx, Some(10.0), 2, &mut cut);
+    magnetic::add_all_pair_forces(1.0, &pos, &bx, Some(10.0), &Workers::new(2), &mut cut);
     assert!(rms_error(&cut, &r3, &all) > 2.0 * err);
 }
 

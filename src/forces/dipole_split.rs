@@ -12,6 +12,7 @@
 
 use super::magnetic::parallel_dipole_force_on_j;
 use crate::model::PeriodicBox;
+use crate::workers::Workers;
 use glam::DVec3;
 
 /// The smooth near/far switch.
@@ -39,13 +40,13 @@ impl Switch {
 }
 
 /// Adds the far part `(1 - S) F` of every pair to `force_n` (positions wrapped into the box),
-/// split over `parts` deterministic parts ([`super::pair_sum`]).
+/// split over the deterministic parts of `workers` ([`super::pair_sum`]).
 pub fn add_far_forces(
     prefactor: f64,
     position_m: &[DVec3],
     bx: &PeriodicBox,
     switch: &Switch,
-    parts: usize,
+    workers: &Workers,
     force_n: &mut [DVec3],
 ) {
     let outer2 = switch.outer_m * switch.outer_m;
@@ -58,5 +59,5 @@ pub fn add_far_forces(
             f
         }
     };
-    super::pair_sum::add_pair_forces(position_m, bx, parts, kernel, force_n);
+    super::pair_sum::add_pair_forces(position_m, bx, workers, kernel, force_n);
 }

@@ -18,6 +18,7 @@
 //! reference that checks the minimum-image sum (notes test A9).
 
 use crate::model::PeriodicBox;
+use crate::workers::Workers;
 use glam::DVec3;
 
 /// Force on dipole j from dipole i, general orientations (eq. 6), N. `r = x_j - x_i`.
@@ -62,21 +63,21 @@ pub fn parallel_dipole_energy(prefactor: f64, r: DVec3) -> f64 {
 }
 
 /// Adds the dipole forces of all pairs (minimum image; optional spherical cut-off `cutoff_m`)
-/// to `force_n`, split over `parts` deterministic parts ([`super::pair_sum`]). Positions must be
-/// wrapped into the box.
+/// to `force_n`, split over the deterministic parts of `workers` ([`super::pair_sum`]).
+/// Positions must be wrapped into the box.
 pub fn add_all_pair_forces(
     prefactor: f64,
     position_m: &[DVec3],
     bx: &PeriodicBox,
     cutoff_m: Option<f64>,
-    parts: usize,
+    workers: &Workers,
     force_n: &mut [DVec3],
 ) {
     match cutoff_m {
         None => super::pair_sum::add_pair_forces(
             position_m,
             bx,
-            parts,
+            workers,
             |r| parallel_dipole_force_on_j(prefactor, r),
             force_n,
         ),
@@ -89,7 +90,7 @@ pub fn add_all_pair_forces(
                     DVec3::ZERO
                 }
             };
-            super::pair_sum::add_pair_forces(position_m, bx, parts, kernel, force_n)
+            super::pair_sum::add_pair_forces(position_m, bx, workers, kernel, force_n)
         }
     }
 }

@@ -191,8 +191,9 @@ impl ForceField {
     }
 
     /// Overwrites `force_n` with the sum of the position-dependent forces, on the calling thread
-    /// alone (the pair sums are still split into `threads` parts). With a split dipole sum, `far`
-    /// holds the far field between its updates.
+    /// alone (the work is still split into `threads` parts, run in turn: the result is that of a
+    /// simulation with as many threads). With a split dipole sum, `far` holds the far field
+    /// between its updates.
     pub fn compute(
         &self,
         position_m: &[DVec3],
@@ -201,12 +202,14 @@ impl ForceField {
         far: &mut FarFieldCache,
         force_n: &mut [DVec3],
     ) -> ForceReport {
-        self.compute_on(position_m, bx, nlist, far, force_n, &Workers::serial())
+        let workers = Workers::sequential(self.threads);
+        self.compute_on(position_m, bx, nlist, far, force_n, &workers)
     }
 
-    /// [`Self::compute`] with the pass over the Verlet list split between `workers` (from
-    /// [`PARALLEL_PAIRS`] listed pairs on): contiguous ranges of the list, each summed into its
-    /// own buffer, the buffers added in order, so the result depends on the thread count only.
+    /// [`Self::compute`] on `workers` (which must have `threads` threads): the all-pairs sums
+    /// split by rows, and the pass over the Verlet list (from [`PARALLEL_PAIRS`] listed pairs
+    /// on) in contiguous ranges of the list, each part summed into its own buffer and the buffers
+    /// added in order, so the result depends on the thread count only.
     pub fn compute_on(
         &self,
         position_m: &[DVec3],
@@ -253,7 +256,7 @@ impl ForceField {
                     position_m,
                     bx,
                     cutoff_m,
-                    self.threads,
+                    workers,
                     force_n,
                 );
             }
@@ -277,7 +280,7 @@ impl ForceField {
                             position_m,
                             bx,
                             &switch,
-                            self.threads,
+                            workers,
                             &mut far.force_n,
                         ),
                         FarSum::Ewald { diameter_m } => far.ewald.add_far_forces(

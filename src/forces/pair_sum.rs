@@ -1,49 +1,49 @@
 //! The all-pairs sum behind the dipole force, split over threads deterministically.
 //!
-//! The rows `i` of the pair triangle (`j > i`, minimum image) are cut into `parts` contiguous
-//! ranges holding equal numbers of pairs; each part accumulates into its own force buffer with
-//! Newton's third law, and the buffers are added in part order. The result therefore depends on
-//! `parts` (the run's `threads` parameter), never on how rayon schedules the parts: the same seed
-//! and thread count give the same run. `parts = 1` is the plain serial double loop.
+//! The rows `i` of the pair triangle (`j > i`, minimum image) are cut into as many contiguous
+//! ranges as the [`Workers`] have threads, holding equal numbers of pairs; each part accumulates
+//! into its own force buffer with Newton's third law, and the buffers are added in part order.
+//! The result therefore depends on the part count (the run's `threads` parameter), never on how
+//! the parts are scheduled: the same seed and thread count give the same run. One part is the
+//! plain serial double loop.
+//!
+//! The parts run on the simulation's own workers, not on rayon's pool: on these 2-core machines
+//! the simulation's worker spins for a few milliseconds after each parallel section of a step,
+//! and a rayon pool beside it ran the far-field refresh of 06-C05 no faster than one thread.
 
 use super::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::workers::Workers;
 use glam::DVec3;
-use rayon::prelude::*;
 
 /// Adds `force_on_j(r)` for every pair (`r = x_j - x_i`, minimum image; `-force` on i) to
-/// `force_n`. Positions must be wrapped into the box.
+/// `force_n`, in a part per thread of `workers`. Positions must be wrapped into the box.
 pub fn add_pair_forces<F>(
     position_m: &[DVec3],
     bx: &PeriodicBox,
-    parts: usize,
+    workers: &Workers,
     force_on_j: F,
     force_n: &mut [DVec3],
 ) where
     F: Fn(DVec3) -> DVec3 + Sync,
 {
     let n = position_m.len();
-    let parts = parts.clamp(1, n.max(1));
+    let parts = workers.threads().clamp(1, n.max(1));
     if parts == 1 {
         accumulate_rows(position_m, bx, 0..n, &force_on_j, force_n);
         return;
     }
     let bounds = balanced_row_bounds(n, parts);
-    let partial: Vec<Vec<DVec3>> = (0..parts)
-        .into_par_iter()
-        .map(|k| {
-            let mut buffer = vec![DVec3::ZERO; n];
-            accumulate_rows(
-                position_m,
-                bx,
-                bounds[k]..bounds[k + 1],
-                &force_on_j,
-                &mut buffer,
-            );
-            buffer
-        })
+    let mut partial: Vec<(std::ops::Range<usize>, Vec<DVec3>)> = (0..parts)
+        .map(|k| (bounds[k]..bounds[k + 1], vec![DVec3::ZERO; n]))
         .collect();
-    for buffer in &partial {
+    workers.for_each(&mut partial, &|(rows, buffer): &mut (
+        std::ops::Range<usize>,
+        Vec<DVec3>,
+    )| {
+        accumulate_rows(position_m, bx, rows.clone(), &force_on_j, buffer);
+    });
+    for (_, buffer) in &partial {
         for (f, b) in force_n.iter_mut().zip(buffer) {
             *f += *b;
         }
@@ -114,12 +114,12 @@ mod tests {
             .collect();
         let kernel = |r: DVec3| r / r.length_squared().powi(2);
         let mut serial = vec![DVec3::ZERO; 300];
-        add_pair_forces(&pos, &bx, 1, kernel, &mut serial);
+        add_pair_forces(&pos, &bx, &Workers::serial(), kernel, &mut serial);
         for parts in [2, 3, 8] {
             let mut split = vec![DVec3::ZERO; 300];
-            add_pair_forces(&pos, &bx, parts, kernel, &mut split);
+            add_pair_forces(&pos, &bx, &Workers::new(parts), kernel, &mut split);
             let mut again = vec![DVec3::ZERO; 300];
-            add_pair_forces(&pos, &bx, parts, kernel, &mut again);
+            add_pair_forces(&pos, &bx, &Workers::sequential(parts), kernel, &mut again);
             assert_eq!(split, again, "deterministic for a given part count");
             for (a, b) in split.iter().zip(&serial) {
                 assert!(

@@ -310,7 +310,13 @@ mod tests {
             let mut list = PairList::new(cutoff, 0.4);
             for _ in 0..6 {
                 let mut reference = vec![DVec3::ZERO; pos.len()];
-                pair_sum::add_pair_forces(&pos, &bx, 1, |r| law.force_on_j(r), &mut reference);
+                pair_sum::add_pair_forces(
+                    &pos,
+                    &bx,
+                    &crate::workers::Workers::serial(),
+                    |r| law.force_on_j(r),
+                    &mut reference,
+                );
                 let mut listed = vec![DVec3::ZERO; pos.len()];
                 list.add_pair_forces(&pos, &bx, &law, &mut listed);
                 for (a, b) in listed.iter().zip(&reference) {

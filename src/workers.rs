@@ -66,6 +66,23 @@ impl Workers {
         self.threads
     }
 
+    /// Runs `a` and `b`, on two threads when there is a pool (in turn otherwise).
+    pub fn join<A, B>(&self, a: A, b: B)
+    where
+        A: FnOnce() + Send,
+        B: FnOnce() + Send,
+    {
+        match &self.pool {
+            Some(pool) => {
+                pool.join(a, b);
+            }
+            None => {
+                a();
+                b();
+            }
+        }
+    }
+
     /// Runs `work` on every item, the items split in halves between the calling thread and the
     /// pool (in order on the calling thread when there is no pool).
     pub fn for_each<T, F>(&self, items: &mut [T], work: &F)

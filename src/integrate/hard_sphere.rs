@@ -130,6 +130,8 @@ pub struct HardSphere {
     normals: Vec<DVec3>,
     /// The step the last drift speed allows, s (predicted steps).
     predicted_step_s: f64,
+    /// The simulation's threads.
+    workers: Workers,
     /// The load solve, in independent pair groups on the simulation's threads.
     loads: LoadGroups,
     /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
@@ -157,7 +159,8 @@ impl HardSphere {
             noisy_force: Vec::new(),
             normals: Vec::new(),
             predicted_step_s: f64::INFINITY,
-            loads: LoadGroups::new(workers),
+            loads: LoadGroups::new(workers.clone()),
+            workers,
             static_tree: LoadGroups::new(Workers::serial()),
             stiff: StiffScratch::default(),
             last: HardSphereStats {
@@ -266,12 +269,26 @@ impl HardSphere {
         horizon_s: f64,
     ) -> HardSphereStats {
         let s = self.settings;
-        self.collect_candidates(position_m, bx, pairs);
         let mobility = 1.0 / s.friction_kg_per_s;
         let dt0 = s.max_step_s.min(horizon_s);
         if s.predict_step {
-            return self.advance_predicted(position_m, force_n, bx, noise, dt0);
+            // The candidates and the step's normal draws are independent: one thread each.
+            let (candidates, normals) = (&mut self.candidates, &mut self.normals);
+            let warm_loads = &self.warm_loads;
+            self.workers.join(
+                || collect_candidates(candidates, warm_loads, &s, position_m, bx, pairs),
+                || draw_normals(normals, &s, force_n.len(), noise),
+            );
+            return self.advance_predicted(position_m, force_n, bx, dt0);
         }
+        collect_candidates(
+            &mut self.candidates,
+            &self.warm_loads,
+            &s,
+            position_m,
+            bx,
+            pairs,
+        );
         // A deterministic solve at the longest step gives the speeds that set the step; the
         // step is then taken with a solve at that step that includes the Brownian displacement.
         let mut sweeps = self.solve_loads(force_n, mobility, dt0);
@@ -284,60 +301,25 @@ impl HardSphere {
         // The deterministic loads warm-start the next step.
         self.keep_warm_loads();
         if s.thermal_energy_j > 0.0 || dt < dt0 {
-            self.draw_normals(force_n.len(), noise);
+            draw_normals(&mut self.normals, &s, force_n.len(), noise);
             sweeps += self.solve_with_noise(force_n, mobility, dt);
         }
         self.take_step(position_m, bx, dt, sweeps)
     }
 
-    fn collect_candidates(&mut self, position_m: &[DVec3], bx: &PeriodicBox, pairs: &[[u32; 2]]) {
-        let d = self.settings.contact_distance_m;
-        let reach = d + self.settings.reach_m;
-        let reach2 = reach * reach;
-        let half = 0.5 * bx.length_m;
-        // Both the list and the warm loads are sorted by pair: a merge finds each warm load.
-        let mut warm = self.warm_loads.iter().peekable();
-        self.candidates.clear();
-        for &[i, j] in pairs {
-            let r_vec = wrapped_minimum_image(
-                position_m[j as usize] - position_m[i as usize],
-                half,
-                bx.length_m,
-            );
-            let r2 = r_vec.length_squared();
-            if r2 >= reach2 {
-                continue;
-            }
-            let r = r2.sqrt();
-            let key = pair_key(i, j);
-            while warm.next_if(|(k, _)| *k < key).is_some() {}
-            let load_n = warm.next_if(|(k, _)| *k == key).map_or(0.0, |(_, l)| *l);
-            self.candidates.push(ContactPair {
-                i,
-                j,
-                normal: r_vec / r,
-                gap_m: r - d,
-                load_n,
-                compliance: 0.0,
-            });
-        }
-    }
-
     /// The step predicted from the last step's drift, taken with one solve that includes the
-    /// Brownian displacement; when the drift that solve finds passes the limit by half (a bond
-    /// let go, a new arrival), the step is shortened to the limit and solved once more with the
-    /// same normal draws, rescaled.
+    /// Brownian displacement (this step's normal draws are made); when the drift that solve finds
+    /// passes the limit by half (a bond let go, a new arrival), the step is shortened to the limit
+    /// and solved once more with the same normal draws, rescaled.
     fn advance_predicted(
         &mut self,
         position_m: &mut [DVec3],
         force_n: &[DVec3],
         bx: &PeriodicBox,
-        noise: &mut NoiseSource,
         dt0: f64,
     ) -> HardSphereStats {
         let s = self.settings;
         let mobility = 1.0 / s.friction_kg_per_s;
-        self.draw_normals(force_n.len(), noise);
         let mut dt = dt0.min(self.predicted_step_s);
         let mut sweeps = 0;
         for attempt in 0..2 {
@@ -367,14 +349,6 @@ impl HardSphere {
                 .filter(|c| c.load_n > 0.0)
                 .map(|c| (pair_key(c.i, c.j), c.load_n)),
         );
-    }
-
-    /// Draws this step's standard normal numbers of the Brownian displacement, in particle order.
-    fn draw_normals(&mut self, n: usize, noise: &mut NoiseSource) {
-        self.normals.clear();
-        if self.settings.thermal_energy_j > 0.0 {
-            self.normals.extend((0..n).map(|_| noise.standard_normal()));
-        }
     }
 
     /// Moves the particles with the constrained velocities of the last solve and removes what
@@ -515,6 +489,62 @@ impl HardSphere {
                 return;
             }
         }
+    }
+}
+
+/// The candidate pairs of a step: the listed pairs within `reach_m` of contact, with their gaps,
+/// normals and the last step's loads (`warm_loads`, by pair key) as warm starts.
+fn collect_candidates(
+    candidates: &mut Vec<ContactPair>,
+    warm_loads: &[(u64, f64)],
+    settings: &HardSphereSettings,
+    position_m: &[DVec3],
+    bx: &PeriodicBox,
+    pairs: &[[u32; 2]],
+) {
+    let d = settings.contact_distance_m;
+    let reach = d + settings.reach_m;
+    let reach2 = reach * reach;
+    let half = 0.5 * bx.length_m;
+    // Both the list and the warm loads are sorted by pair: a merge finds each warm load.
+    let mut warm = warm_loads.iter().peekable();
+    candidates.clear();
+    for &[i, j] in pairs {
+        let r_vec = wrapped_minimum_image(
+            position_m[j as usize] - position_m[i as usize],
+            half,
+            bx.length_m,
+        );
+        let r2 = r_vec.length_squared();
+        if r2 >= reach2 {
+            continue;
+        }
+        let r = r2.sqrt();
+        let key = pair_key(i, j);
+        while warm.next_if(|(k, _)| *k < key).is_some() {}
+        let load_n = warm.next_if(|(k, _)| *k == key).map_or(0.0, |(_, l)| *l);
+        candidates.push(ContactPair {
+            i,
+            j,
+            normal: r_vec / r,
+            gap_m: r - d,
+            load_n,
+            compliance: 0.0,
+        });
+    }
+}
+
+/// This step's standard normal numbers of the Brownian displacement, in particle order (none
+/// without the Brownian force).
+fn draw_normals(
+    normals: &mut Vec<DVec3>,
+    settings: &HardSphereSettings,
+    n: usize,
+    noise: &mut NoiseSource,
+) {
+    normals.clear();
+    if settings.thermal_energy_j > 0.0 {
+        normals.extend((0..n).map(|_| noise.standard_normal()));
     }
 }
 

@@ -499,6 +499,8 @@ fn build_structure(
             s.is_loop[k] = true;
         }
     }
+    // The root of every particle's component, once (the lookups below are many).
+    let root_of = sets.into_labeling();
     // CSR adjacency of the forest.
     let (active, is_loop) = (&s.active, &s.is_loop);
     let in_forest = |k: usize| active[k] && !is_loop[k];
@@ -520,7 +522,7 @@ fn build_structure(
             .iter()
             .enumerate()
             .filter(|(k, _)| is_loop[*k])
-            .map(|(k, c)| (sets.find(c.i) as usize, k as u32)),
+            .map(|(k, c)| (root_of[c.i as usize] as usize, k as u32)),
         &mut s.loop_offsets,
         &mut s.loop_pairs,
         &mut s.fill,
@@ -534,15 +536,17 @@ fn build_structure(
     );
     // Their members by component, in pair order: the active pairs and the inactive ones
     // between their particles.
-    let many_loops = &s.many_loops;
+    let mut slot_of_root = vec![u32::MAX; n];
+    for (slot, &root) in s.many_loops.iter().enumerate() {
+        slot_of_root[root as usize] = slot as u32;
+    }
     bucket_into(
-        many_loops.len(),
+        s.many_loops.len(),
         pairs.iter().enumerate().filter_map(|(k, c)| {
-            let root = sets.find(c.i);
-            match many_loops.binary_search(&root) {
-                Ok(slot) if active[k] || sets.find(c.j) == root => Some((slot, k as u32)),
-                _ => None,
-            }
+            let root = root_of[c.i as usize];
+            let slot = slot_of_root[root as usize];
+            (slot != u32::MAX && (active[k] || root_of[c.j as usize] == root))
+                .then_some((slot as usize, k as u32))
         }),
         &mut s.sparse_offsets,
         &mut s.sparse_members,
@@ -561,11 +565,8 @@ fn build_structure(
         depth_first_order(pairs, s, root);
         let first = s.component_order.len() as u32;
         s.component_order.extend_from_slice(&s.order);
-        s.components.push((
-            first,
-            s.component_order.len() as u32,
-            sets.find(root as u32),
-        ));
+        s.components
+            .push((first, s.component_order.len() as u32, root_of[root]));
     }
     s.structure_keys.clear();
     s.structure_keys

@@ -558,15 +558,15 @@ fn build_structure(
     s.parent_pair.resize(n, NO_PARENT);
     s.component_order.clear();
     s.components.clear();
-    for root in 0..n {
-        if s.visited[root] || s.offsets[root] == s.offsets[root + 1] {
+    for (start, &root) in root_of.iter().enumerate() {
+        if s.visited[start] || s.offsets[start] == s.offsets[start + 1] {
             continue;
         }
-        depth_first_order(pairs, s, root);
+        depth_first_order(pairs, s, start);
         let first = s.component_order.len() as u32;
         s.component_order.extend_from_slice(&s.order);
         s.components
-            .push((first, s.component_order.len() as u32, root_of[root]));
+            .push((first, s.component_order.len() as u32, root));
     }
     s.structure_keys.clear();
     s.structure_keys

@@ -136,7 +136,7 @@ pub struct HardSphere {
     loads: LoadGroups,
     /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
     /// factorisations decide how a solve converges, to round-off).
-    static_tree: LoadGroups,
+    static_loads: LoadGroups,
     /// Newton scratch of the implicit pair law.
     stiff: StiffScratch,
     last: HardSphereStats,
@@ -161,7 +161,7 @@ impl HardSphere {
             predicted_step_s: f64::INFINITY,
             loads: LoadGroups::new(workers.clone()),
             workers,
-            static_tree: LoadGroups::new(Workers::serial()),
+            static_loads: LoadGroups::new(Workers::serial()),
             stiff: StiffScratch::default(),
             last: HardSphereStats {
                 dt_s: settings.max_step_s,
@@ -212,7 +212,7 @@ impl HardSphere {
             mobility,
             1.0,
             &s,
-            &mut self.static_tree,
+            &mut self.static_loads,
             &mut self.scratch,
         );
         closed

@@ -75,6 +75,7 @@ impl Workers {
         match &self.pool {
             Some(pool) => {
                 pool.join(a, b);
+                keep_spinning(pool);
             }
             None => {
                 a();
@@ -95,11 +96,43 @@ impl Workers {
             (_, [one]) => work(one),
             (None, items) => items.iter_mut().for_each(work),
             (Some(pool), items) => {
-                let (a, b) = items.split_at_mut(items.len() / 2);
-                pool.join(|| self.for_each(a, work), || self.for_each(b, work));
+                split_between(pool, items, work);
+                keep_spinning(pool);
             }
         }
     }
+}
+
+/// Runs `work` on every item, the items split in halves between the calling thread and `pool`.
+fn split_between<T, F>(pool: &micropool::ThreadPool, items: &mut [T], work: &F)
+where
+    T: Send,
+    F: Fn(&mut T) + Sync,
+{
+    match items {
+        [] => {}
+        [one] => work(one),
+        _ => {
+            let (a, b) = items.split_at_mut(items.len() / 2);
+            pool.join(
+                || split_between(pool, a, work),
+                || split_between(pool, b, work),
+            );
+        }
+    }
+}
+
+/// Hands the pool an empty background task after a join, so its workers spin again.
+///
+/// A micropool worker spins before it sleeps only if it found work since it last slept. When a
+/// section is shorter than a worker's wake-up (about 50 us here), the calling thread has done
+/// both halves before the woken worker looks, the worker finds nothing and goes straight back to
+/// sleep, and from then on every join pays a wake-up and runs on one thread. Seed 0 of 06-C05
+/// fell into that state (151.5 s for 1 s, with 5 s of system time, against 118 s for seed 2). An
+/// empty task is work the worker always finds, so it spins through the serial stretch to the
+/// next join.
+fn keep_spinning(pool: &micropool::ThreadPool) {
+    drop(pool.spawn_owned(|| ()));
 }
 
 #[cfg(test)]

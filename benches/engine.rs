@@ -1,6 +1,6 @@
 //! Criterion benches: neighbour rebuild, force pass and a full step per preset, and the cost per
 //! particle-step as N grows from 500 to 50,000 at the paper's volume fraction, with either
-//! dipole far sum.
+//! dipole far sum; and the logger's chain tracking per frame.
 //!
 //! `cargo bench --bench engine` (all), `cargo bench --bench engine -- scaling` (one group).
 //! Speed targets live here and in `coreshell-view bench work-precision`, never in timed tests.
@@ -10,6 +10,7 @@ use coreshell_view::model::{Parameters, Species};
 use coreshell_view::neighbours::NeighbourList;
 use coreshell_view::presets;
 use coreshell_view::simulation::Simulation;
+use coreshell_view::viewer::ChainTracker;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
 use std::hint::black_box;
@@ -131,5 +132,49 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, neighbour_rebuild, force_pass, full_step, scaling);
+/// The cluster labels of `n` particles in chains of 2 to 12 consecutive particles (every
+/// seventh particle a singlet); `shift` moves the chain boundaries, so that consecutive frames
+/// of different shifts split, merge, form and dissolve chains.
+fn chain_labels(n: usize, shift: usize) -> Vec<Option<u32>> {
+    let mut labels = vec![None; n];
+    let (mut start, mut label) = (shift, 0u32);
+    while start < n {
+        let len = 2 + (label as usize * 5 + shift) % 11;
+        for slot in labels.iter_mut().skip(start).take(len) {
+            *slot = Some(label);
+        }
+        start += len + usize::from(label % 7 == 0);
+        label += 1;
+    }
+    labels
+}
+
+/// What the logger thread spends per frame on chain identities (the stable colours and the
+/// chain events), for 500 and 50,000 particles, alternating two frames that differ at every
+/// chain boundary.
+fn chain_tracking(c: &mut Criterion) {
+    let mut g = c.benchmark_group("chain_tracking");
+    for n in [500usize, 50_000] {
+        let frames = [chain_labels(n, 0), chain_labels(n, 3)];
+        let mut tracker = ChainTracker::new();
+        g.throughput(Throughput::Elements(2 * n as u64));
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| {
+                for frame in &frames {
+                    black_box(tracker.update(frame));
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(
+    benches,
+    neighbour_rebuild,
+    force_pass,
+    full_step,
+    scaling,
+    chain_tracking
+);
 criterion_main!(benches);

@@ -11,6 +11,10 @@
 //! The split of the work is fixed by the thread count, never by scheduling, so the same seed and
 //! thread count give the same run. With one thread there is no pool and every section runs on the
 //! calling thread.
+//!
+//! The workers run under Linux's `SCHED_IDLE` policy ([`give_way_to_other_threads`]), so the time
+//! they spend waiting for the next section goes to the recording's threads and a live viewer
+//! instead of being held by the spin.
 
 use std::sync::Arc;
 
@@ -41,6 +45,15 @@ impl Workers {
                 micropool::ThreadPoolBuilder::default()
                     .num_threads(threads - 1)
                     .idle_spin_cycles(IDLE_SPIN)
+                    .spawn_handler(|index, body| {
+                        std::thread::Builder::new()
+                            .name(format!("sim-worker-{index}"))
+                            .spawn(move || {
+                                give_way_to_other_threads();
+                                body()
+                            })
+                            .expect("spawning a simulation worker thread")
+                    })
                     .build(),
             )
         });
@@ -122,6 +135,31 @@ where
     }
 }
 
+/// Puts the calling worker thread under Linux's `SCHED_IDLE` policy: it runs whenever a core has
+/// nothing else to do and gives way at once to any other thread that wakes (elsewhere the
+/// threads keep the default policy).
+///
+/// The worker spins between the parallel sections of a step, so under the default policy it
+/// holds its core even while it waits. The recording's threads (the logger, Rerun's batcher and
+/// file writer) and a live viewer's render threads then got only a time share of that core, and
+/// `--save` took 34 % longer than `--headless` on 1e-4 s of 06-C05. Under `SCHED_IDLE` they run
+/// in the worker's waiting time, and the kernel places a waking thread on the worker's core as
+/// if that core were idle. A section whose half the worker has taken and not finished is done
+/// when the worker runs again, so the policy can delay a step but never changes what it
+/// computes: the split of the work is fixed by the thread count alone.
+///
+/// A failure (a kernel without the policy) leaves the default policy, which is only slower
+/// beside other busy threads; nothing is reported.
+fn give_way_to_other_threads() {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: `sched_setscheduler` with pid 0 changes only the calling thread's policy, and
+        // `param` is a valid `sched_param` for SCHED_IDLE (whose priority must be 0).
+        let _ = unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) };
+    }
+}
+
 /// Hands the pool an empty background task after a join, so its workers spin again.
 ///
 /// A micropool worker spins before it sleeps only if it found work since it last slept. When a
@@ -152,5 +190,44 @@ mod tests {
                 assert_eq!(items, want, "{threads} threads, {len} items");
             }
         }
+    }
+
+    /// The pool's worker runs under `SCHED_IDLE` wherever a thread may take that policy.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn the_worker_gives_way_to_other_threads() {
+        let policy = || unsafe { libc::sched_getscheduler(0) };
+        let allowed = std::thread::spawn(move || {
+            give_way_to_other_threads();
+            policy()
+        })
+        .join()
+        .unwrap()
+            == libc::SCHED_IDLE;
+        if !allowed {
+            eprintln!("this kernel refuses SCHED_IDLE; nothing to check");
+            return;
+        }
+        let workers = Workers::new(2);
+        let pool = workers.pool.as_ref().expect("two threads have a pool");
+        let task = pool.spawn_owned(move || {
+            let name = std::thread::current().name().map(str::to_owned);
+            (name, policy())
+        });
+        // Background tasks are only taken by the pool's own threads; joining at once could
+        // run it here instead.
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while !task.complete() && std::time::Instant::now() < deadline {
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        assert!(task.complete(), "the worker never took the task");
+        let (name, worker_policy) = task.join();
+        assert_eq!(name.as_deref(), Some("sim-worker-0"));
+        assert_eq!(worker_policy, libc::SCHED_IDLE);
+        assert_ne!(
+            policy(),
+            libc::SCHED_IDLE,
+            "the calling thread keeps its policy"
+        );
     }
 }

@@ -25,7 +25,7 @@
 //!
 //! [`Frame::cluster_of`]: super::frame::Frame::cluster_of
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 use std::fmt;
 
 /// Stable identity of one chain, unique over a run (never reused).
@@ -132,8 +132,8 @@ impl Default for ChainTracker {
 /// One chain of the current frame while it is being matched.
 struct Cluster {
     members: Vec<usize>,
-    /// Previous chain id -> how many of `members` belonged to it.
-    overlap: HashMap<ChainId, usize>,
+    /// (previous chain id, how many of `members` belonged to it), by id.
+    overlap: Vec<(ChainId, usize)>,
     id: Option<ChainId>,
 }
 
@@ -231,7 +231,7 @@ impl ChainTracker {
         let mut candidates: Vec<(usize, ChainId, usize)> = clusters
             .iter()
             .enumerate()
-            .flat_map(|(c, cluster)| cluster.overlap.iter().map(move |(&id, &n)| (n, id, c)))
+            .flat_map(|(c, cluster)| cluster.overlap.iter().map(move |&(id, n)| (n, id, c)))
             .collect();
         // Most shared particles first; ties to the older id, then to the lower cluster.
         candidates.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
@@ -251,29 +251,37 @@ impl ChainTracker {
 
 /// The chains (clusters of two or more) of this frame, ordered by their lowest particle index,
 /// each with its overlap with the previous chains.
+///
+/// Grouped by sorting (label, particle) rather than by hashing: the logger runs this on every
+/// frame, and sorting took half the time of the hash maps it replaced (`cargo bench --bench
+/// engine -- chain_tracking`).
 fn group_clusters(cluster_of: &[Option<u32>], previous: &[Option<ChainId>]) -> Vec<Cluster> {
-    let mut by_label: HashMap<u32, Vec<usize>> = HashMap::new();
-    for (i, label) in cluster_of.iter().enumerate() {
-        if let Some(label) = label {
-            by_label.entry(*label).or_default().push(i);
-        }
-    }
-    let mut clusters: Vec<Cluster> = by_label
-        .into_values()
-        .filter(|members| members.len() >= 2)
-        .map(|members| {
-            let mut overlap = HashMap::new();
-            for id in members.iter().filter_map(|&i| previous[i]) {
-                *overlap.entry(id).or_insert(0) += 1;
-            }
+    let mut labelled: Vec<(u32, u32)> = cluster_of
+        .iter()
+        .enumerate()
+        .filter_map(|(i, label)| label.map(|label| (label, i as u32)))
+        .collect();
+    labelled.sort_unstable();
+    let mut ids = Vec::new();
+    let mut clusters: Vec<Cluster> = labelled
+        .chunk_by(|a, b| a.0 == b.0)
+        .filter(|group| group.len() >= 2)
+        .map(|group| {
+            // Sorted by particle within a label, so members[0] is the lowest index.
+            let members: Vec<usize> = group.iter().map(|&(_, i)| i as usize).collect();
+            ids.clear();
+            ids.extend(members.iter().filter_map(|&i| previous[i]));
+            ids.sort_unstable();
             Cluster {
+                overlap: ids
+                    .chunk_by(|a, b| a == b)
+                    .map(|run| (run[0], run.len()))
+                    .collect(),
                 members,
-                overlap,
                 id: None,
             }
         })
         .collect();
-    // Members are pushed in index order, so members[0] is the lowest index.
     clusters.sort_by_key(|c| c.members[0]);
     clusters
 }
@@ -283,28 +291,30 @@ fn splits_and_dissolutions(
     previous: &[Option<ChainId>],
     current: &[Option<ChainId>],
 ) -> Vec<ChainEvent> {
-    // Previous chain -> (its size, current chain -> how many of its particles are there).
-    let mut fate: HashMap<ChainId, (usize, HashMap<ChainId, usize>)> = HashMap::new();
-    for (old, new) in previous.iter().zip(current) {
-        if let Some(old) = old {
-            let (size, parts) = fate.entry(*old).or_default();
-            *size += 1;
-            if let Some(new) = new {
-                *parts.entry(*new).or_insert(0) += 1;
-            }
-        }
-    }
-    let mut fate: Vec<_> = fate.into_iter().collect();
-    fate.sort_by_key(|(id, _)| *id);
-    fate.into_iter()
-        .filter_map(|(id, (size, parts))| match parts.len() {
-            0 => Some(ChainEvent::Dissolved { id, size }),
-            1 => None,
-            _ => {
-                let mut parts: Vec<_> = parts.into_iter().collect();
-                parts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-                let freed = size - parts.iter().map(|(_, n)| n).sum::<usize>();
-                Some(ChainEvent::Broken { id, parts, freed })
+    // (previous chain, current chain) of every particle that was in a chain, sorted: each
+    // previous chain's run holds its size, and its sub-runs where its particles went.
+    let mut moves: Vec<(ChainId, Option<ChainId>)> = previous
+        .iter()
+        .zip(current)
+        .filter_map(|(old, new)| old.map(|old| (old, *new)))
+        .collect();
+    moves.sort_unstable();
+    moves
+        .chunk_by(|a, b| a.0 == b.0)
+        .filter_map(|run| {
+            let (id, size) = (run[0].0, run.len());
+            let mut parts: Vec<(ChainId, usize)> = run
+                .chunk_by(|a, b| a.1 == b.1)
+                .filter_map(|to| to[0].1.map(|new| (new, to.len())))
+                .collect();
+            match parts.len() {
+                0 => Some(ChainEvent::Dissolved { id, size }),
+                1 => None,
+                _ => {
+                    parts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+                    let freed = size - parts.iter().map(|(_, n)| n).sum::<usize>();
+                    Some(ChainEvent::Broken { id, parts, freed })
+                }
             }
         })
         .collect()
@@ -316,7 +326,7 @@ fn merges(clusters: &[Cluster]) -> Vec<ChainEvent> {
         .iter()
         .filter(|cluster| cluster.overlap.len() >= 2)
         .map(|cluster| {
-            let mut from: Vec<_> = cluster.overlap.iter().map(|(&id, &n)| (id, n)).collect();
+            let mut from = cluster.overlap.clone();
             from.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
             ChainEvent::Merged {
                 into: cluster.id.expect("every cluster has an id after matching"),

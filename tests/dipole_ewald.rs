@@ -260,6 +260,45 @@ fn near_plus_spme_far_matches_plain_ewald_on_chains_and_singlets() {
     assert!(net < 1e-5, "{net:e}");
 }
 
+/// The size `auto` hands to the Ewald sum (from 2,000 particles): its mesh and splitting are chosen
+/// for the box of each N, so the accuracy at 500 particles says nothing about them. A random state
+/// and chains with singlets (where the minimum image misses the chains' periodic images).
+#[test]
+fn auto_at_4000_particles_is_the_ewald_sum_and_matches_plain_ewald() {
+    let n = 4000;
+    assert!(DipoleFarSum::Auto.uses_ewald(n));
+    let l = box_dp(n);
+    let random = random_positions_dp(n, l, 13).unwrap();
+    let (chains, singlets) = chained_state(n, l, 17);
+    for (name, pos) in [("random", &random), ("chains", &chains)] {
+        let reference = plain_ewald_forces(pos, l);
+        let auto = force_pass_dp(&dipole_only(n, DipoleFarSum::Auto, 2), pos);
+        let minimum_image = force_pass_dp(&dipole_only(n, DipoleFarSum::MinimumImage, 2), pos);
+        let err = relative_rms_error(&auto, &reference);
+        let err_mi = relative_rms_error(&minimum_image, &reference);
+        let net = auto.iter().sum::<DVec3>().length() / (n as f64 * rms(&auto));
+        println!(
+            "{n} particles, {name}: auto (SPME) {err:.2e}, minimum image {err_mi:.2e}, |sum F| / (N F_rms) = {net:.2e}"
+        );
+        assert!(err <= 1e-4, "{name}: auto vs plain Ewald: {err:e}");
+        assert!(net < 1e-5, "{name}: {net:e}");
+        if name == "chains" {
+            let pick = |f: &[DVec3]| singlets.iter().map(|&i| f[i]).collect::<Vec<_>>();
+            let err_singlets = relative_rms_error(&pick(&auto), &pick(&reference));
+            let mi_singlets = relative_rms_error(&pick(&minimum_image), &pick(&reference));
+            println!(
+                "  {} singlets: auto {err_singlets:.2e}, minimum image {mi_singlets:.2e} of their rms force",
+                singlets.len()
+            );
+            assert!(err_singlets <= 1e-3, "{err_singlets:e}");
+            assert!(
+                err < err_mi,
+                "{err:e} against the minimum image's {err_mi:e}"
+            );
+        }
+    }
+}
+
 #[test]
 fn ewald_ignores_the_thread_count_and_auto_keeps_small_runs_on_the_minimum_image() {
     let n = 600;

@@ -196,6 +196,7 @@ mod tests {
     #[cfg(target_os = "linux")]
     #[test]
     fn the_worker_gives_way_to_other_threads() {
+        // SAFETY: `sched_getscheduler(0)` only reads the calling thread's policy.
         let policy = || unsafe { libc::sched_getscheduler(0) };
         let allowed = std::thread::spawn(move || {
             give_way_to_other_threads();

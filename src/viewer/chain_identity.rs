@@ -253,8 +253,9 @@ impl ChainTracker {
 /// each with its overlap with the previous chains.
 ///
 /// Grouped by sorting (label, particle) rather than by hashing: the logger runs this on every
-/// frame, and sorting took half the time of the hash maps it replaced (`cargo bench --bench
-/// engine -- chain_tracking`).
+/// frame, and a tracker update with sorting took 11 % less time than with the hash maps it
+/// replaced at 500 particles and 31 % less at 50,000 (`cargo bench --bench engine --
+/// chain_tracking`).
 fn group_clusters(cluster_of: &[Option<u32>], previous: &[Option<ChainId>]) -> Vec<Cluster> {
     let mut labelled: Vec<(u32, u32)> = cluster_of
         .iter()

@@ -1,5 +1,8 @@
 //! What recording costs: the same run headless and with `--save`, alternated so that machine
 //! noise hits both alike, compared as the ratio of median wall times measured in one process.
+//! The report also gives the frame rate the recording saw and the extra wall time per frame: the
+//! default cadence is about 200 frames per run whatever its length, so a short run records many
+//! frames per wall second and shows the recording's cost at its largest.
 
 use crate::presets::{self, InputError};
 use crate::session::{SessionOptions, run_session};
@@ -37,6 +40,7 @@ pub fn run(args: &SaveCostArgs) -> Result<String, InputError> {
     let path = dir.join("save-cost.rrd");
     let mut headless = Vec::new();
     let mut saving = Vec::new();
+    let mut frames_saved = 0;
     let mut report = String::new();
     for k in 0..args.repeats.max(1) {
         for save in [false, true] {
@@ -71,7 +75,8 @@ pub fn run(args: &SaveCostArgs) -> Result<String, InputError> {
                 if save { "--save" } else { "headless" }
             );
             if save {
-                saving.push(wall)
+                saving.push(wall);
+                frames_saved = frames;
             } else {
                 headless.push(wall)
             }
@@ -82,11 +87,13 @@ pub fn run(args: &SaveCostArgs) -> Result<String, InputError> {
     let (h, s) = (median(&mut headless), median(&mut saving));
     let _ = writeln!(
         report,
-        "{}: {:e} s simulated, default frame cadence; median wall headless {h:.3} s, --save {s:.3} s: {:+.1} % ({} bytes recorded)",
+        "{}: {:e} s simulated, default frame cadence; median wall headless {h:.3} s, --save {s:.3} s: {:+.1} % ({} bytes recorded; {frames_saved} frames, {:.0} per wall second of --save, {:.2} ms of extra wall per frame)",
         preset.name,
         args.duration,
         100.0 * (s / h - 1.0),
-        size
+        size,
+        frames_saved as f64 / s,
+        1e3 * (s - h) / (frames_saved.max(1) as f64),
     );
     Ok(report)
 }

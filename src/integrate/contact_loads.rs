@@ -340,6 +340,7 @@ fn solve_components(
     if !s.structure_is_for(pairs, n, sparse_solve_loops) {
         build_structure(pairs, n, sparse_solve_loops, s);
     }
+    s.solve_counts.resize(n, 0);
     s.response_b.resize(n, DMat3::ZERO);
     s.response_a.resize(n, DVec3::ZERO);
     s.velocity.resize(n, DVec3::ZERO);
@@ -365,9 +366,6 @@ fn solve_components(
         }
         s.order.clear();
         s.order.extend_from_slice(order);
-        if s.solve_counts.len() != n {
-            s.solve_counts.resize(n, 0);
-        }
         let count = &mut s.solve_counts[order[0] as usize];
         *count = count.saturating_add(1);
         if let Ok(slot) = s.many_loops.binary_search(&component) {

@@ -47,7 +47,7 @@ impl AnalysisCriteria {
 }
 
 /// The scalar observables.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Metrics {
     /// Number of contacts (pairs with overlap > 0).
     pub n_contacts: usize,

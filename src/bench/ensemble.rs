@@ -5,7 +5,6 @@ use crate::integrate::guard::BlowUp;
 use crate::model::Parameters;
 use crate::simulation::Simulation;
 use glam::DVec3;
-use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 /// One run: metrics at each checkpoint, and its cost.
@@ -57,18 +56,4 @@ pub fn run_one(
         steps: sim.step_count(),
         mean_dt_s: sim.time_s() / sim.step_count().max(1) as f64,
     })
-}
-
-/// Runs every seed, in parallel over seeds (each run is itself sequential and seeded, so the
-/// result does not depend on the thread count).
-pub fn run_seeds(
-    params: &Parameters,
-    initial_dp: Option<&[DVec3]>,
-    seeds: &[u64],
-    checkpoints_s: &[f64],
-) -> Result<Vec<Trajectory>, BlowUp> {
-    seeds
-        .par_iter()
-        .map(|&s| run_one(params, initial_dp, s, checkpoints_s))
-        .collect()
 }

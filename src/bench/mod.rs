@@ -7,6 +7,7 @@
 pub mod configs;
 pub mod ensemble;
 pub mod figure;
+pub mod run_store;
 pub mod save_cost;
 pub mod work_precision;
 

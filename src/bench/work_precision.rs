@@ -14,13 +14,22 @@
 //!
 //! `--deterministic` switches the noise off and starts every run from the same arrangement; it
 //! reports the rms position error against the smallest step and the fitted order of convergence.
+//!
+//! Every finished run is stored in `<out>/runs` ([`run_store`](super::run_store)) as soon as it
+//! ends, and a later benchmark with the same program, preset, flags and configurations reuses
+//! it: an interrupted benchmark resumes where it stopped, and `--shard I/N` runs only its share
+//! of the runs, so the tasks of a job array can share them out. A shard only stores its runs and
+//! says how many of all the runs are stored; the same command without `--shard` then reports
+//! from the stored runs (running any that are still missing).
 
 use super::configs::{self, Config};
-use super::ensemble::{Trajectory, run_seeds};
+use super::ensemble::{Trajectory, run_one};
 use super::figure;
+use super::run_store::{self, RunStore, Shard, Stored};
 use crate::analysis::Metrics;
 use crate::model::IntegratorKind;
 use crate::presets::{self, InputError};
+use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -56,9 +65,15 @@ pub struct WorkPrecisionArgs {
     /// Noise off, same start: position error against step size and the fitted order.
     #[arg(long)]
     pub deterministic: bool,
-    /// Directory for work_precision.csv, .png and .svg.
+    /// Directory for work_precision.csv, .png and .svg, and for the finished runs (`runs/`),
+    /// which a later benchmark with the same program and settings reuses instead of rerunning.
     #[arg(long, default_value = "work-precision")]
     pub out: PathBuf,
+    /// Run only this task's share I/N of the runs (0 <= I < N; run j is this task's when
+    /// j % N = I). Each task stores its runs in --out/runs; the same command without --shard
+    /// then reports from them.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
     /// Only redraw the figure from the work_precision.csv already in --out.
     #[arg(long)]
     pub replot: bool,
@@ -229,22 +244,35 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     } else {
         (1..=args.seeds.max(2)).collect()
     };
-    let mut results: Vec<(String, Vec<Trajectory>)> = Vec::new();
-    for (c, p) in &prepared {
-        eprintln!(
-            "running {} on {} seed(s) for {duration:e} s ...",
-            c.name,
-            seeds.len()
-        );
-        let runs = run_seeds(
-            &p.params,
-            p.initial_positions_dp.as_deref(),
-            &seeds,
-            &checkpoints,
-        )
-        .map_err(|b| WorkPrecisionError::BlowUp(format!("configuration {}: {b}", c.name)))?;
-        results.push((c.name.clone(), runs));
-    }
+    let store = RunStore::open(args.out.join("runs"))
+        .map_err(|e| WorkPrecisionError::Output(format!("{}/runs: {e}", args.out.display())))?;
+    let program = run_store::program_identity().map_err(|e| {
+        WorkPrecisionError::Output(format!("reading the program's own executable: {e}"))
+    })?;
+    let (results, reused) = match run_or_load(
+        &prepared,
+        &seeds,
+        &checkpoints,
+        &store,
+        &program,
+        args.shard,
+    )? {
+        Runs::All { by_config, reused } => (by_config, reused),
+        Runs::ShardDone {
+            shard,
+            stored,
+            total,
+        } => {
+            return Ok(format!(
+                "shard {}/{}: its runs are stored in {}; {stored} of {total} runs are there. \
+                 Once every shard has finished, the same command without --shard writes the \
+                 report from them.\n",
+                shard.index,
+                shard.count,
+                store.dir().display(),
+            ));
+        }
+    };
     let n = preset.params.n_particles;
 
     let mut report = String::new();
@@ -261,6 +289,14 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
             .find(|(n, _, _)| *n == args.reference)
             .map_or("a custom configuration", |(_, _, w)| *w);
         let _ = writeln!(report, "reference: {} ({what})", args.reference);
+    }
+    if reused > 0 {
+        let _ = writeln!(
+            report,
+            "{reused} of {} runs were stored by an earlier benchmark in {} (same program and settings; wall times as measured then)",
+            prepared.len() * seeds.len(),
+            store.dir().display()
+        );
     }
     let mut rows = Vec::new();
     if args.deterministic {
@@ -297,6 +333,152 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         );
     }
     Ok(report)
+}
+
+/// One run of the benchmark: a configuration (index into the prepared list) on a seed.
+#[derive(Clone, Copy, Debug)]
+struct Job {
+    config: usize,
+    seed: u64,
+}
+
+fn jobs(n_configs: usize, seeds: &[u64]) -> Vec<Job> {
+    (0..n_configs)
+        .flat_map(|config| seeds.iter().map(move |&seed| Job { config, seed }))
+        .collect()
+}
+
+fn job_fingerprint(
+    job: Job,
+    prepared: &[(Config, presets::Preset)],
+    checkpoints: &[f64],
+    program: &str,
+) -> String {
+    let p = &prepared[job.config].1;
+    let params = crate::model::Parameters {
+        seed: job.seed,
+        ..p.params.clone()
+    };
+    run_store::fingerprint(
+        program,
+        &params,
+        p.initial_positions_dp.as_deref(),
+        checkpoints,
+    )
+}
+
+/// What [`run_or_load`] ends with.
+enum Runs {
+    /// Every configuration's runs, and how many of them were loaded from the store.
+    All {
+        by_config: Vec<(String, Vec<Trajectory>)>,
+        reused: usize,
+    },
+    /// A shard has stored its runs; `stored` of all `total` runs are in the store.
+    ShardDone {
+        shard: Shard,
+        stored: usize,
+        total: usize,
+    },
+}
+
+/// Every configuration's runs, each loaded from the store or run now (in parallel over the runs,
+/// each stored as it ends). A shard only runs and stores its share.
+fn run_or_load(
+    prepared: &[(Config, presets::Preset)],
+    seeds: &[u64],
+    checkpoints: &[f64],
+    store: &RunStore,
+    program: &str,
+    shard: Option<Shard>,
+) -> Result<Runs, WorkPrecisionError> {
+    let all = jobs(prepared.len(), seeds);
+    let mut done: Vec<Option<Trajectory>> = vec![None; all.len()];
+    let mut to_run = Vec::new();
+    for (k, &job) in all.iter().enumerate() {
+        let name = &prepared[job.config].0.name;
+        let fp = job_fingerprint(job, prepared, checkpoints, program);
+        match store.load(name, job.seed, &fp) {
+            Stored::Reusable(t) => done[k] = Some(t),
+            Stored::Missing => to_run.push((k, fp)),
+            Stored::Stale(why) => {
+                eprintln!("rerunning {name} seed {}: {why}", job.seed);
+                to_run.push((k, fp));
+            }
+        }
+    }
+    let loaded = done.iter().flatten().count();
+    let mine: Vec<(usize, String)> = to_run
+        .into_iter()
+        .filter(|(k, _)| shard.is_none_or(|s| s.owns(*k)))
+        .collect();
+    let left_to_others = all.len() - loaded - mine.len();
+    let duration = checkpoints.last().copied().unwrap_or(0.0);
+    eprintln!(
+        "{} runs of {duration:e} s: {loaded} stored in {}, {} to run now{}",
+        all.len(),
+        store.dir().display(),
+        mine.len(),
+        if left_to_others > 0 {
+            format!(", {left_to_others} left to other shards")
+        } else {
+            String::new()
+        }
+    );
+    let finished: Vec<(usize, Trajectory)> = mine
+        .par_iter()
+        .map(|(k, fp)| {
+            let job = all[*k];
+            let (c, p) = &prepared[job.config];
+            let run = run_one(
+                &p.params,
+                p.initial_positions_dp.as_deref(),
+                job.seed,
+                checkpoints,
+            )
+            .map_err(|b| {
+                WorkPrecisionError::BlowUp(format!(
+                    "configuration {} seed {}: {b}",
+                    c.name, job.seed
+                ))
+            })?;
+            let path = store
+                .save(&c.name, fp, checkpoints, &run)
+                .map_err(|e| WorkPrecisionError::Output(format!("storing a run: {e}")))?;
+            eprintln!(
+                "finished {} seed {}: {:.1} s wall, {} steps; stored in {}",
+                c.name,
+                job.seed,
+                run.wall.as_secs_f64(),
+                run.steps,
+                path.display()
+            );
+            Ok((*k, run))
+        })
+        .collect::<Result<_, WorkPrecisionError>>()?;
+    for (k, run) in finished {
+        done[k] = Some(run);
+    }
+    if let Some(shard) = shard {
+        // The report is written once, by the command without --shard: shards of a job array
+        // that end together would otherwise write it at the same time.
+        return Ok(Runs::ShardDone {
+            shard,
+            stored: done.iter().flatten().count(),
+            total: all.len(),
+        });
+    }
+    let mut runs = done
+        .into_iter()
+        .map(|t| t.expect("every run loaded or run"));
+    let by_config = prepared
+        .iter()
+        .map(|(c, _)| (c.name.clone(), runs.by_ref().take(seeds.len()).collect()))
+        .collect();
+    Ok(Runs::All {
+        by_config,
+        reused: loaded,
+    })
 }
 
 fn table(rows: &[Row]) -> String {

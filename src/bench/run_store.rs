@@ -1,0 +1,320 @@
+//! Finished runs of the work-precision benchmark, kept on disk so that a long benchmark resumes
+//! after an interruption and splits across the tasks of a cluster scheduler's job array.
+//!
+//! A run is one configuration on one seed. When it ends it is written to
+//! `<out>/runs/<config>-seed<k>.toml`, first under a temporary name and then renamed, so a file
+//! there is always complete. It holds the run's metrics at every checkpoint, its final positions,
+//! its wall time and steps, and a fingerprint: the SHA-256 of the program that ran it (the bytes
+//! of the executable), of its parameters (seed included), of its start and of its checkpoint
+//! times. A later benchmark reuses a stored run only when it computes the same fingerprint;
+//! another build, another `--set`, duration or checkpoint count reruns the run and replaces the
+//! file. A reused run keeps the wall time measured when it ran.
+
+use super::ensemble::Trajectory;
+use crate::analysis::Metrics;
+use crate::model::Parameters;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+use std::time::Duration;
+
+/// Version of the stored run format.
+pub const RUN_FORMAT_VERSION: u32 = 1;
+
+/// One task's share of the runs: the runs whose index `j` (configurations in order, seeds within
+/// each) has `j % count == index`. Written `I/N` with `0 <= I < N`, as
+/// `$SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT` gives it for `--array=0-(N-1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This task, from 0.
+    pub index: usize,
+    /// Number of tasks.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Whether run number `j` belongs to this shard.
+    pub fn owns(&self, j: usize) -> bool {
+        j % self.count == self.index
+    }
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("'{s}' is not I/N with whole numbers 0 <= I < N (for example 0/4)");
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: usize = i.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// The SHA-256 of the running executable, in hex: the identity of the code that computes a run.
+/// On Linux it reads `/proc/self/exe`, which stays the started binary even if the file was
+/// rebuilt since.
+pub fn program_identity() -> std::io::Result<String> {
+    let bytes = std::fs::read("/proc/self/exe")
+        .or_else(|_| std::env::current_exe().and_then(std::fs::read))?;
+    Ok(hex(&Sha256::digest(&bytes)))
+}
+
+/// The fingerprint of a run: what makes its result what it is.
+pub fn fingerprint(
+    program: &str,
+    params: &Parameters,
+    initial_dp: Option<&[DVec3]>,
+    checkpoints_s: &[f64],
+) -> String {
+    let mut h = Sha256::new();
+    h.update(format!("format {RUN_FORMAT_VERSION}\nprogram {program}\n"));
+    // Debug prints every field, and each f64 exactly (shortest round-trip form).
+    h.update(format!("{params:?}\n"));
+    match initial_dp {
+        Some(p) => h.update(format!("start {p:?}\n")),
+        None => h.update("start random\n"),
+    }
+    h.update(format!("checkpoints {checkpoints_s:?}\n"));
+    hex(&h.finalize())
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().fold(String::new(), |mut s, b| {
+        let _ = write!(s, "{b:02x}");
+        s
+    })
+}
+
+/// The file format of one stored run.
+#[derive(Serialize, Deserialize)]
+struct RunFile {
+    format_version: u32,
+    config: String,
+    seed: u64,
+    fingerprint: String,
+    wall_s: f64,
+    steps: u64,
+    mean_dt_s: f64,
+    checkpoints_s: Vec<f64>,
+    final_positions_m: Vec<[f64; 3]>,
+    metrics: Vec<Metrics>,
+}
+
+/// What the store holds for a run.
+#[derive(Debug)]
+pub enum Stored {
+    /// A run with the same fingerprint.
+    Reusable(Trajectory),
+    /// No file for the run.
+    Missing,
+    /// A file that cannot be reused, and why.
+    Stale(String),
+}
+
+/// The directory of stored runs.
+#[derive(Clone, Debug)]
+pub struct RunStore {
+    dir: PathBuf,
+}
+
+impl RunStore {
+    /// Opens (creating it if needed) the store in `dir`.
+    pub fn open(dir: PathBuf) -> std::io::Result<Self> {
+        std::fs::create_dir_all(&dir)?;
+        Ok(Self { dir })
+    }
+
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Where the run of `config` on `seed` is kept. Characters other than letters, digits, `.`,
+    /// `-` and `_` in the name become `_` (the file records the real name).
+    pub fn path(&self, config: &str, seed: u64) -> PathBuf {
+        let safe: String = config
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        self.dir.join(format!("{safe}-seed{seed}.toml"))
+    }
+
+    /// The stored run of `config` on `seed`, if its fingerprint is `fingerprint`.
+    pub fn load(&self, config: &str, seed: u64, fingerprint: &str) -> Stored {
+        let path = self.path(config, seed);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Stored::Missing,
+            Err(e) => return Stored::Stale(format!("{}: {e}", path.display())),
+        };
+        let file: RunFile = match toml::from_str(&text) {
+            Ok(f) => f,
+            Err(e) => return Stored::Stale(format!("{}: not a stored run: {e}", path.display())),
+        };
+        if file.format_version != RUN_FORMAT_VERSION {
+            return Stored::Stale(format!(
+                "{}: format version {} (this program writes {RUN_FORMAT_VERSION})",
+                path.display(),
+                file.format_version
+            ));
+        }
+        if file.config != config || file.seed != seed || file.fingerprint != fingerprint {
+            return Stored::Stale(format!(
+                "{}: made by another build of the program or with other parameters",
+                path.display()
+            ));
+        }
+        Stored::Reusable(Trajectory {
+            seed,
+            metrics: file.metrics,
+            final_positions_m: file
+                .final_positions_m
+                .iter()
+                .map(|&p| DVec3::from_array(p))
+                .collect(),
+            wall: Duration::from_secs_f64(file.wall_s.max(0.0)),
+            steps: file.steps,
+            mean_dt_s: file.mean_dt_s,
+        })
+    }
+
+    /// Writes a finished run (atomically: a temporary file renamed into place); returns its path.
+    pub fn save(
+        &self,
+        config: &str,
+        fingerprint: &str,
+        checkpoints_s: &[f64],
+        run: &Trajectory,
+    ) -> std::io::Result<PathBuf> {
+        let file = RunFile {
+            format_version: RUN_FORMAT_VERSION,
+            config: config.to_string(),
+            seed: run.seed,
+            fingerprint: fingerprint.to_string(),
+            wall_s: run.wall.as_secs_f64(),
+            steps: run.steps,
+            mean_dt_s: run.mean_dt_s,
+            checkpoints_s: checkpoints_s.to_vec(),
+            final_positions_m: run.final_positions_m.iter().map(|p| p.to_array()).collect(),
+            metrics: run.metrics.clone(),
+        };
+        let text = toml::to_string(&file).map_err(std::io::Error::other)?;
+        let path = self.path(config, run.seed);
+        let tmp = path.with_extension(format!("toml.tmp-{}", std::process::id()));
+        std::fs::write(&tmp, text)
+            .and_then(|()| std::fs::rename(&tmp, &path))
+            .inspect_err(|_| {
+                let _ = std::fs::remove_file(&tmp);
+            })?;
+        Ok(path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(seed: u64) -> Trajectory {
+        Trajectory {
+            seed,
+            metrics: vec![
+                Metrics {
+                    singlet_ratio: 0.1 + 1e-17,
+                    min_surface_gap_m: -3.2e-12,
+                    n_contacts: 7,
+                    ..Metrics::default()
+                },
+                Metrics {
+                    min_surface_gap_m: f64::INFINITY,
+                    ..Metrics::default()
+                },
+            ],
+            final_positions_m: vec![DVec3::new(1e-6, -2.5e-7, 1.0 / 3.0)],
+            wall: Duration::from_millis(1234),
+            steps: 99,
+            mean_dt_s: 1.0 / 7.0 * 1e-9,
+        }
+    }
+
+    #[test]
+    fn a_saved_run_loads_back_exactly_under_its_fingerprint_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = RunStore::open(dir.path().join("runs")).unwrap();
+        let r = run(3);
+        assert!(matches!(store.load("a b", 3, "f1"), Stored::Missing));
+        let path = store.save("a b", "f1", &[1e-3, 2e-3], &r).unwrap();
+        assert_eq!(path.file_name().unwrap(), "a_b-seed3.toml");
+        let Stored::Reusable(back) = store.load("a b", 3, "f1") else {
+            panic!("not reusable")
+        };
+        assert_eq!(back.metrics, r.metrics);
+        assert_eq!(back.final_positions_m, r.final_positions_m);
+        assert_eq!(
+            (back.steps, back.mean_dt_s, back.wall),
+            (99, r.mean_dt_s, r.wall)
+        );
+        assert!(matches!(store.load("a b", 3, "f2"), Stored::Stale(_)));
+        // Another name that maps to the same file is not taken for this one.
+        assert!(matches!(store.load("a_b", 3, "f1"), Stored::Stale(_)));
+        // No temporary file is left beside it.
+        let names: Vec<_> = std::fs::read_dir(store.dir()).unwrap().collect();
+        assert_eq!(names.len(), 1);
+    }
+
+    #[test]
+    fn a_damaged_file_is_stale_not_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = RunStore::open(dir.path().to_path_buf()).unwrap();
+        std::fs::write(store.path("x", 1), "format_version = 1\nconfig = \"x\"\n").unwrap();
+        let Stored::Stale(why) = store.load("x", 1, "f") else {
+            panic!("not stale")
+        };
+        assert!(why.contains("not a stored run"), "{why}");
+    }
+
+    #[test]
+    fn the_fingerprint_follows_program_parameters_start_and_checkpoints() {
+        let p = Parameters::default();
+        let base = fingerprint("prog", &p, None, &[1e-3]);
+        assert_eq!(base, fingerprint("prog", &p, None, &[1e-3]));
+        assert_eq!(base.len(), 64);
+        let seeded = Parameters {
+            seed: p.seed + 1,
+            ..p.clone()
+        };
+        let start = [DVec3::ZERO, DVec3::X];
+        for other in [
+            fingerprint("prog2", &p, None, &[1e-3]),
+            fingerprint("prog", &seeded, None, &[1e-3]),
+            fingerprint("prog", &p, Some(&start), &[1e-3]),
+            fingerprint("prog", &p, None, &[1e-3, 2e-3]),
+        ] {
+            assert_ne!(base, other);
+        }
+    }
+
+    #[test]
+    fn shards_are_parsed_and_split_the_runs_between_them() {
+        let s: Shard = "1/3".parse().unwrap();
+        assert_eq!(s, Shard { index: 1, count: 3 });
+        let owned: Vec<usize> = (0..8).filter(|&j| s.owns(j)).collect();
+        assert_eq!(owned, [1, 4, 7]);
+        for bad in ["3/3", "1", "a/2", "0/0", "-1/2"] {
+            let e = bad.parse::<Shard>().unwrap_err();
+            assert!(e.contains(bad), "{e}");
+        }
+    }
+}

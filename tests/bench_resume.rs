@@ -1,0 +1,142 @@
+//! `bench work-precision` keeps every finished run in `--out/runs`: an interrupted benchmark
+//! resumes without rerunning what it finished, the shards of a job array (`--shard I/N`) share
+//! the runs out, and the report from stored runs is the report a single fresh benchmark gives.
+//! A run stored under other settings is rerun, never mixed in.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn bench(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "bench",
+        "work-precision",
+        "--preset",
+        "06-C05",
+        "--set",
+        "n_particles=40",
+        "--duration",
+        "2e-6",
+        "--seeds",
+        "2",
+        "--checkpoints",
+        "2",
+        "--configs",
+        "faithful,hard-sphere",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+        .args(&args)
+        .output()
+        .expect("run coreshell-view")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// The table's rows without the wall-time column (config, steps, mean dt, the z values and the
+/// gap difference), which are the same whenever the runs are.
+fn table_without_wall(report: &str) -> Vec<String> {
+    report
+        .lines()
+        .skip_while(|l| !l.starts_with("config "))
+        .skip(1)
+        .take_while(|l| !l.starts_with("wrote "))
+        .map(|l| {
+            let cols: Vec<&str> = l.split_whitespace().collect();
+            let mut kept = vec![cols[0]];
+            kept.extend_from_slice(&cols[2..]);
+            kept.join(" ")
+        })
+        .collect()
+}
+
+#[test]
+fn shards_share_the_runs_and_the_stored_report_equals_a_fresh_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let fresh = bench(&dir.path().join("fresh"), &[]);
+    assert!(fresh.status.success(), "{}", text(&fresh.stderr));
+    let fresh_table = table_without_wall(&text(&fresh.stdout));
+    assert_eq!(fresh_table.len(), 3, "{}", text(&fresh.stdout));
+
+    let shared = dir.path().join("shared");
+    let first = bench(&shared, &["--shard", "0/2"]);
+    assert!(first.status.success(), "{}", text(&first.stderr));
+    assert!(
+        text(&first.stdout).contains("3 of 6 runs are there"),
+        "{}",
+        text(&first.stdout)
+    );
+    assert!(!shared.join("work_precision.csv").exists());
+    let second = bench(&shared, &["--shard", "1/2"]);
+    assert!(second.status.success(), "{}", text(&second.stderr));
+    assert!(
+        text(&second.stdout).contains("6 of 6 runs are there"),
+        "{}",
+        text(&second.stdout)
+    );
+    let mut stored: Vec<String> = std::fs::read_dir(shared.join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    stored.sort();
+    assert_eq!(
+        stored,
+        [
+            "faithful-seed1.toml",
+            "faithful-seed2.toml",
+            "hard-sphere-seed1.toml",
+            "hard-sphere-seed2.toml",
+            "reference-seed1.toml",
+            "reference-seed2.toml"
+        ]
+    );
+
+    let report = bench(&shared, &[]);
+    assert!(report.status.success(), "{}", text(&report.stderr));
+    assert!(
+        text(&report.stderr).contains("6 stored in") && text(&report.stderr).contains("0 to run"),
+        "{}",
+        text(&report.stderr)
+    );
+    let stdout = text(&report.stdout);
+    assert!(stdout.contains("6 of 6 runs were stored"), "{stdout}");
+    assert_eq!(table_without_wall(&stdout), fresh_table);
+    assert!(shared.join("work_precision.csv").exists());
+}
+
+#[test]
+fn a_run_stored_under_other_settings_is_rerun() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("wp");
+    assert!(bench(&out, &[]).status.success());
+    let before = std::fs::read_to_string(out.join("runs/faithful-seed1.toml")).unwrap();
+    // Another parameter: every run's fingerprint changes.
+    let other = bench(&out, &["--set", "temperature_K=310"]);
+    assert!(other.status.success(), "{}", text(&other.stderr));
+    let log = text(&other.stderr);
+    assert!(
+        log.contains("0 stored in") && log.contains("6 to run now"),
+        "{log}"
+    );
+    assert_eq!(log.matches("rerunning ").count(), 6, "{log}");
+    assert!(log.contains("with other parameters"), "{log}");
+    let after = std::fs::read_to_string(out.join("runs/faithful-seed1.toml")).unwrap();
+    assert_ne!(before, after);
+    assert!(!text(&other.stdout).contains("were stored by an earlier"));
+}
+
+#[test]
+fn a_shard_outside_its_range_is_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("wp");
+    for bad in ["2/2", "1", "x/3"] {
+        let o = bench(&out, &["--shard", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        let e = text(&o.stderr);
+        assert!(e.contains("--shard") && e.contains("0 <= I < N"), "{e}");
+    }
+    assert!(!out.exists());
+}

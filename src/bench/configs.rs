@@ -7,6 +7,7 @@
 //! program's scene default (`integrator = auto`) and `faithful` BAOAB with the far field every
 //! 100 steps.
 
+use crate::presets::keys::{self, Value};
 use crate::presets::{self, InputError, Preset};
 
 /// A named configuration.
@@ -109,6 +110,42 @@ pub const DEFAULT_SET: &[&str] = &[
     "euler",
 ];
 
+/// The controls of the step size, one or more per integrator: halving them all halves the step
+/// of whichever integrator runs (a control at 0, "derived", stays derived and follows the halved
+/// fractions).
+const STEP_KEYS: &[&str] = &[
+    "time_step_s",
+    "dt_fraction_of_contact_period",
+    "dt_fraction_of_momentum_time",
+    "dt_fraction_of_overdamped_limit",
+    "hard_sphere_max_drift_dp",
+    "hard_sphere_max_noise_dp",
+    "hard_sphere_max_step_s",
+];
+
+/// The name of [`half_step`]'s configuration.
+pub fn half_step_name(name: &str) -> String {
+    format!("{name}-half-step")
+}
+
+/// `config` at half its step: its assignments followed by every step control of `applied` (the
+/// preset with `config` applied) halved. It shows whether a reference is converged.
+pub fn half_step(config: &Config, applied: &Preset) -> Config {
+    let mut assignments = config.assignments.clone();
+    for name in STEP_KEYS {
+        let key = keys::find(name).expect("a step control is a key");
+        if let Value::Real(v) = (key.get)(&applied.params)
+            && v > 0.0
+        {
+            assignments.push(format!("{name}={:?}", v / 2.0));
+        }
+    }
+    Config {
+        name: half_step_name(&config.name),
+        assignments,
+    }
+}
+
 /// Parses a configuration name or a `name:key=value;...` definition.
 pub fn parse(spec: &str) -> Result<Config, InputError> {
     if let Some((name, body)) = spec.split_once(':') {
@@ -149,4 +186,41 @@ pub fn apply(preset: &Preset, config: &Config) -> Result<Preset, InputError> {
         presets::apply_assignment(&mut p, a, &format!("--configs {}", config.name))?;
     }
     Ok(p)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_step_halves_the_step_of_the_faithful_and_the_hard_sphere_paths() {
+        let preset = presets::load("06-C05").unwrap();
+        for (name, check) in [
+            ("faithful", "dt_fraction_of_contact_period"),
+            ("hard-sphere-tight", "hard_sphere_max_drift_dp"),
+        ] {
+            let config = parse(name).unwrap();
+            let full = apply(&preset, &config).unwrap();
+            let half_config = half_step(&config, &full);
+            assert_eq!(half_config.name, format!("{name}-half-step"));
+            let half = apply(&preset, &half_config).unwrap();
+            let key = keys::find(check).unwrap();
+            let (Value::Real(a), Value::Real(b)) =
+                ((key.get)(&full.params), (key.get)(&half.params))
+            else {
+                panic!("{check} is not real")
+            };
+            assert_eq!(b, a / 2.0, "{name}: {check}");
+            // Everything else the configuration sets is kept.
+            assert_eq!(half.params.integrator, full.params.integrator);
+            if name == "faithful" {
+                let dt = |p: &Preset| {
+                    crate::simulation::Simulation::new(p.params.clone(), None)
+                        .unwrap()
+                        .dt_s()
+                };
+                assert!((dt(&half) / dt(&full) - 0.5).abs() < 1e-12);
+            }
+        }
+    }
 }

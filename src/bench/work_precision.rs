@@ -9,7 +9,8 @@
 //! 1/(N sqrt K) for ratios, 2/(N sqrt K) for the coordination number, 1 pm for the gap, so that
 //! exact agreement is not divided by 0.) The table reports the largest z over the checkpoints:
 //! z <= 2 means "within two standard errors at every checkpoint". With few seeds, and the maximum
-//! taken over checkpoints and metrics, values near 2-3 arise by chance. `reference-half-dt` shows
+//! taken over checkpoints and metrics, values near 2-3 arise by chance. `reference-half-dt`, or
+//! for any reference `--check-reference` (the reference with every step control halved), shows
 //! whether the reference is converged.
 //!
 //! `--deterministic` switches the noise off and starts every run from the same arrangement; it
@@ -62,6 +63,10 @@ pub struct WorkPrecisionArgs {
     /// Parameter changes applied to the preset before every configuration.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Also run the reference at half its step (every step control halved, named
+    /// `<reference>-half-step`) and report whether the reference is converged.
+    #[arg(long)]
+    pub check_reference: bool,
     /// Noise off, same start: position error against step size and the fitted order.
     #[arg(long)]
     pub deterministic: bool,
@@ -228,10 +233,23 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     if !args.deterministic && !list.iter().any(|c| c.name == args.reference) {
         list.insert(0, configs::parse(&args.reference)?);
     }
-    let prepared: Vec<(Config, presets::Preset)> = list
+    let mut prepared: Vec<(Config, presets::Preset)> = list
         .into_iter()
         .map(|c| configs::apply(&preset, &c).map(|p| (c, p)))
         .collect::<Result<_, _>>()?;
+    let half_name = configs::half_step_name(&args.reference);
+    if args.check_reference
+        && !args.deterministic
+        && !prepared.iter().any(|(c, _)| c.name == half_name)
+    {
+        let (reference, applied) = prepared
+            .iter()
+            .find(|(c, _)| c.name == args.reference)
+            .expect("the reference was added");
+        let half = configs::half_step(reference, applied);
+        let p = configs::apply(&preset, &half)?;
+        prepared.push((half, p));
+    }
     std::fs::create_dir_all(&args.out)
         .map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", args.out.display())))?;
 
@@ -312,17 +330,13 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
             rows.push(compare(name, runs, &ref_stats, n));
         }
         report.push_str(&table(&rows));
-        if let Some(half) = rows.iter().find(|r| r.name == "reference-half-dt") {
-            let worst = half.max_z.iter().copied().fold(0.0, f64::max);
-            let _ = writeln!(
-                report,
-                "reference converged: halving its step moves no metric by more than {worst:.2} standard errors ({})",
-                if worst <= 2.0 {
-                    "yes, within 2"
-                } else {
-                    "NO: beyond 2; use a smaller reference step"
-                }
-            );
+        let half_of_reference = rows.iter().find(|r| {
+            r.name == half_name
+                || (args.reference == configs::REFERENCE && r.name == "reference-half-dt")
+        });
+        let reference_row = rows.iter().find(|r| r.name == args.reference);
+        if let (Some(half), Some(full)) = (half_of_reference, reference_row) {
+            report.push_str(&convergence_line(half, full));
         }
         write_csv(&args.out.join("work_precision.csv"), &rows)?;
         figure::draw(&args.out, &preset.name, &rows).map_err(WorkPrecisionError::Output)?;
@@ -479,6 +493,30 @@ fn run_or_load(
         by_config,
         reused: loaded,
     })
+}
+
+/// Whether the reference is converged, from its run at half its step. A step that did not fall
+/// to near half (the sampling cadence or the checkpoints can cap an adaptive step) shows nothing.
+fn convergence_line(half: &Row, reference: &Row) -> String {
+    let ratio = half.mean_dt_s / reference.mean_dt_s;
+    let worst = half.max_z.iter().copied().fold(0.0, f64::max);
+    if ratio > 0.75 {
+        return format!(
+            "reference convergence NOT SHOWN: {} has a mean step of {ratio:.2} of the reference's, \
+             not half (the sampling cadence or the checkpoints cap the step)\n",
+            half.name
+        );
+    }
+    format!(
+        "reference converged: a mean step {ratio:.2} of its own ({}) moves no metric by more than \
+         {worst:.2} standard errors ({})\n",
+        half.name,
+        if worst <= 2.0 {
+            "yes, within 2"
+        } else {
+            "NO: beyond 2; use a smaller reference step"
+        }
+    )
 }
 
 fn table(rows: &[Row]) -> String {

@@ -1,12 +1,19 @@
-//! `bench work-precision` keeps every finished run in `--out/runs`: an interrupted benchmark
-//! resumes without rerunning what it finished, the shards of a job array (`--shard I/N`) share
-//! the runs out, and the report from stored runs is the report a single fresh benchmark gives.
-//! A run stored under other settings is rerun, never mixed in.
+//! End-to-end runs of `bench work-precision` on a small scene.
+//!
+//! It keeps every finished run in `--out/runs`: an interrupted benchmark resumes without
+//! rerunning what it finished, the shards of a job array (`--shard I/N`) share the runs out, and
+//! the report from stored runs is the report a single fresh benchmark gives. A run stored under
+//! other settings is rerun, never mixed in. `--check-reference` adds the reference at half its
+//! step and says whether the reference is converged.
 
 use std::path::Path;
 use std::process::{Command, Output};
 
 fn bench(out: &Path, extra: &[&str]) -> Output {
+    bench_configs(out, "faithful,hard-sphere", "2e-6", extra)
+}
+
+fn bench_configs(out: &Path, configs: &str, duration: &str, extra: &[&str]) -> Output {
     let mut args = vec![
         "bench",
         "work-precision",
@@ -15,13 +22,13 @@ fn bench(out: &Path, extra: &[&str]) -> Output {
         "--set",
         "n_particles=40",
         "--duration",
-        "2e-6",
+        duration,
         "--seeds",
         "2",
         "--checkpoints",
         "2",
         "--configs",
-        "faithful,hard-sphere",
+        configs,
         "--out",
         out.to_str().unwrap(),
     ];
@@ -139,4 +146,46 @@ fn a_shard_outside_its_range_is_refused_before_anything_runs() {
         assert!(e.contains("--shard") && e.contains("0 <= I < N"), "{e}");
     }
     assert!(!out.exists());
+}
+
+#[test]
+fn check_reference_runs_the_reference_at_half_its_step_and_says_if_it_is_converged() {
+    let dir = tempfile::tempdir().unwrap();
+    // 2e-4 s: long enough that the sampling cadence does not cap the adaptive step.
+    let o = bench_configs(
+        &dir.path().join("wp"),
+        "hard-sphere",
+        "2e-4",
+        &["--reference", "hard-sphere", "--check-reference"],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let report = text(&o.stdout);
+    let steps = |name: &str| -> f64 {
+        let row = report
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("no row {name}: {report}"));
+        row.split_whitespace().nth(2).unwrap().parse().unwrap()
+    };
+    let ratio = steps("hard-sphere-half-step") / steps("hard-sphere");
+    assert!((1.8..=2.5).contains(&ratio), "{ratio}: {report}");
+    assert!(
+        report.contains("reference converged: a mean step 0.4")
+            && report.contains("(hard-sphere-half-step) moves no metric by more than"),
+        "{report}"
+    );
+    // Where the sampling cadence caps the step, halving the controls shows nothing, and the
+    // report says so instead of calling the reference converged.
+    let capped = bench_configs(
+        &dir.path().join("capped"),
+        "hard-sphere",
+        "2e-6",
+        &["--reference", "hard-sphere", "--check-reference"],
+    );
+    let capped_report = text(&capped.stdout);
+    assert!(
+        capped_report.contains("reference convergence NOT SHOWN")
+            && !capped_report.contains("reference converged"),
+        "{capped_report}"
+    );
 }

@@ -25,12 +25,14 @@ pub struct Trajectory {
 }
 
 /// Runs `params` with the given seed, sampling at `checkpoints_s` (ascending, the last one is
-/// the end of the run).
+/// the end of the run); `at_checkpoint(k, wall)` is called after checkpoint `k` (from 0) with
+/// the wall time so far.
 pub fn run_one(
     params: &Parameters,
     initial_dp: Option<&[DVec3]>,
     seed: u64,
     checkpoints_s: &[f64],
+    at_checkpoint: impl Fn(usize, Duration),
 ) -> Result<Trajectory, BlowUp> {
     let params = Parameters {
         seed,
@@ -40,13 +42,14 @@ pub fn run_one(
         Simulation::new(params, initial_dp).expect("placement was checked when the preset loaded");
     let start = Instant::now();
     let mut metrics = Vec::with_capacity(checkpoints_s.len());
-    for &t in checkpoints_s {
+    for (k, &t) in checkpoints_s.iter().enumerate() {
         // Adaptive steps end on the checkpoint.
         sim.set_horizon_s(t);
         while sim.time_s() + 0.5 * sim.dt_s() < t {
             sim.step()?;
         }
         metrics.push(sim.analyse().metrics);
+        at_checkpoint(k, start.elapsed());
     }
     Ok(Trajectory {
         seed,

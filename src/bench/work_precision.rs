@@ -34,6 +34,9 @@ use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+/// A run that has taken this much wall time, s, reports each checkpoint it passes.
+const PROGRESS_AFTER_S: f64 = 10.0;
+
 /// Arguments of `bench work-precision`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct WorkPrecisionArgs {
@@ -444,11 +447,26 @@ fn run_or_load(
         .map(|(k, fp)| {
             let job = all[*k];
             let (c, p) = &prepared[job.config];
+            // Long runs say how far they are at each checkpoint; short ones only when they end.
+            let progress = |k: usize, wall: std::time::Duration| {
+                if wall.as_secs_f64() >= PROGRESS_AFTER_S && k + 1 < checkpoints.len() {
+                    eprintln!(
+                        "  {} seed {}: checkpoint {} of {} (t = {:e} s) after {:.0} s",
+                        c.name,
+                        job.seed,
+                        k + 1,
+                        checkpoints.len(),
+                        checkpoints[k],
+                        wall.as_secs_f64()
+                    );
+                }
+            };
             let run = run_one(
                 &p.params,
                 p.initial_positions_dp.as_deref(),
                 job.seed,
                 checkpoints,
+                progress,
             )
             .map_err(|b| {
                 WorkPrecisionError::BlowUp(format!(

@@ -146,8 +146,18 @@ impl RunSummary {
             } else {
                 "load sweeps"
             };
+            // Steps the Newton solve of the implicit pair law made shorter, and any it could
+            // not make converge.
+            let shortened = if hs.total_halvings > 0 || hs.total_unconverged > 0 {
+                format!(
+                    ", {} step halvings after an unconverged Newton solve, {} steps left unconverged",
+                    hs.total_halvings, hs.total_unconverged
+                )
+            } else {
+                String::new()
+            };
             format!(
-                "adaptive dt, mean {:.3e} s, {per_step:.1} {what} per step",
+                "adaptive dt, mean {:.3e} s, {per_step:.1} {what} per step{shortened}",
                 self.sim_time_s / self.steps.max(1) as f64,
             )
         } else {

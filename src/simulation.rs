@@ -33,9 +33,9 @@ pub enum SetupError {
         dt_s: f64,
     },
 }
-use crate::integrate::guard::{AfterStep, BlowUp, Guard};
+use crate::integrate::guard::{self, AfterStep, BlowUp, Guard};
 use crate::integrate::hard_sphere::{
-    Bond, HardSphere, HardSphereSettings, HardSphereStats, WellPair,
+    self, Bond, HardSphere, HardSphereSettings, HardSphereStats, WellPair,
 };
 use crate::integrate::stiff_pairs::StiffSettings;
 use crate::integrate::timestep::TimeScales;
@@ -139,6 +139,7 @@ impl Simulation {
                 max_overlap_m: 0.0,
                 max_step_m: 0.0,
                 radius_m: species.radius_m,
+                step_controls: guard::FIXED_STEP_CONTROLS,
             },
             nlist: NeighbourList::new(0.0, 0.0),
             noise: NoiseSource::new(params.seed, 1),
@@ -205,21 +206,31 @@ impl Simulation {
         let skin_m = p.neighbour_skin_dp * p.particle_diameter_m;
         let mut max_step_m = p.guard_max_step_fraction_of_skin * skin_m;
         if kind.is_adaptive() {
-            // The largest legitimate step: the drift limit plus a 12-sigma Brownian displacement
-            // (a move beyond half the skin only makes the neighbour list rebuild).
+            // The largest legitimate step: the drift limit with what a predicted step may pass it
+            // by (twice the accepted overshoot, for a second solve whose drift moved again), plus
+            // a 12-sigma Brownian displacement (a move beyond half the skin only makes the
+            // neighbour list rebuild).
             let noise_m = if p.brownian_on() {
                 (2.0 * p.thermal_energy_j() * dt_s / self.species.friction_kg_per_s).sqrt()
             } else {
                 0.0
             };
-            let legitimate =
-                p.hard_sphere_max_drift_dp * p.particle_diameter_m + 12.0 * 3f64.sqrt() * noise_m;
+            let drift_m = 2.0
+                * hard_sphere::PREDICTED_DRIFT_OVERSHOOT
+                * p.hard_sphere_max_drift_dp
+                * p.particle_diameter_m;
+            let legitimate = drift_m + 12.0 * 3f64.sqrt() * noise_m;
             max_step_m = max_step_m.max(legitimate);
         }
         self.guard = Guard {
             max_overlap_m: p.guard_max_overlap_fraction_of_radius * self.species.radius_m,
             max_step_m,
             radius_m: self.species.radius_m,
+            step_controls: if kind.is_adaptive() {
+                guard::ADAPTIVE_STEP_CONTROLS
+            } else {
+                guard::FIXED_STEP_CONTROLS
+            },
         };
         let d = 2.0 * self.species.radius_m;
         let max_drift_m = p.hard_sphere_max_drift_dp * p.particle_diameter_m;
@@ -345,6 +356,15 @@ impl Simulation {
         self.nlist.update(&self.state.position_m, &self.bx);
         let t2 = Instant::now();
         self.compute_forces();
+        if let Some((hs, _)) = &self.hard_sphere {
+            // The adaptive integrators hold contacts in their solve: the guard checks the
+            // overlaps that solve left.
+            let (overlap_m, particle) = hs.largest_overlap(&self.state.position_m, &self.bx);
+            if overlap_m > self.report.max_overlap_m {
+                self.report.max_overlap_m = overlap_m;
+                self.report.max_overlap_particle = particle;
+            }
+        }
         let t3 = Instant::now();
         self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;

@@ -182,22 +182,50 @@ impl PairLaw {
 
     /// The gap at which the force equals `load_n > 0`, by Newton's method on `ln f` from `guess_m`
     /// (a few iterations from a nearby gap: `ln f` is nearly linear in the EDL well), falling
-    /// back to [`Self::gap_for_load_m`] where the law has no force. m.
+    /// back to [`Self::gap_for_load_m`] for loads outside the law's range. m.
+    ///
+    /// The Newton steps are safeguarded by the bracket of the root that the evaluations give (`f`
+    /// decreases with `g`): a step that leaves it is replaced by bisection. Without the bracket,
+    /// a load above the EDL force at contact (the root is then an overlap) made Newton cycle
+    /// between the two branches of `ln f`, the EDL's straight line and the Hertz logarithm: for
+    /// 41-C40 at 20 mC/m^2 it went between 4 nm and -2 nm and returned a gap whose force was an
+    /// eighth of the load.
     pub fn gap_for_load_near_m(&self, load_n: f64, guess_m: f64) -> f64 {
-        let mut g = guess_m;
-        for _ in 0..50 {
+        let tolerance_m = 1e-8 * self.contact_distance_m.min(1e-6);
+        // f(lo) > load >= f(hi), from the search range of `gap_for_load_m`.
+        let (mut lo, mut hi) = (-0.1 * self.contact_distance_m, self.range_m());
+        if self.force_n(lo) <= load_n || !(lo < hi) {
+            return self.gap_for_load_m(load_n);
+        }
+        let mut g = guess_m.clamp(lo, hi);
+        for _ in 0..100 {
             let (f, k) = self.force_and_stiffness(g);
-            if f <= 0.0 || k <= 0.0 {
-                return self.gap_for_load_m(load_n);
+            if f > load_n {
+                lo = g;
+            } else {
+                hi = g;
             }
-            let step = (f / load_n).ln() * f / k;
-            g += step;
+            if f <= 0.0 || k <= 0.0 {
+                g = 0.5 * (lo + hi);
+                continue;
+            }
+            let newton = g + (f / load_n).ln() * f / k;
+            let next = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            let step = next - g;
+            g = next;
             // Quadratic convergence: the step after one of 1e-8 m is below 1e-16 m.
-            if step.abs() <= 1e-8 * self.contact_distance_m.min(1e-6) {
-                g += {
-                    let (f, k) = self.force_and_stiffness(g);
-                    (f / load_n).ln() * f / k
-                };
+            if step.abs() <= tolerance_m || hi - lo <= tolerance_m {
+                let (f, k) = self.force_and_stiffness(g);
+                if f > 0.0 && k > 0.0 {
+                    let last = g + (f / load_n).ln() * f / k;
+                    if last > lo && last < hi {
+                        g = last;
+                    }
+                }
                 break;
             }
         }
@@ -268,5 +296,50 @@ mod tests {
             let near = l.gap_for_load_near_m(l.force_n(g), g + 0.3e-9);
             assert!((near - g).abs() < 1e-15, "{g} {near}");
         }
+    }
+
+    /// 41-C40 at 20 mC/m^2: d = 4.1 um, kappa^-1 = 3 nm, the EDL force at contact 2.2e-8 N, far
+    /// below the magnetic loads of its chains.
+    fn large_particle_law() -> PairLaw {
+        let d = 4.1e-6;
+        let kappa = 1.0 / 3e-9;
+        PairLaw {
+            contact_distance_m: d,
+            hertz_prefactor: 4.0 / 3.0 * 3.7e10 * (0.25 * d).sqrt(),
+            edl_prefactor: 2.2e-8 * d * d / (1.0 + kappa * d),
+            kappa_per_m: kappa,
+            edl_cutoff_distance_m: d + 36e-9,
+        }
+    }
+
+    #[test]
+    fn a_load_above_the_contact_edl_force_inverts_to_its_overlap_from_any_guess() {
+        // Regression: unguarded Newton on ln f cycled between the EDL and Hertz branches for
+        // these loads and returned a gap whose force was an eighth of the load.
+        let l = large_particle_law();
+        let at_contact = l.force_n(0.0);
+        assert!((at_contact / 2.2e-8 - 1.0).abs() < 1e-9);
+        for load in [
+            1.5 * at_contact,
+            2.0 * at_contact,
+            1e2 * at_contact,
+            1e4 * at_contact,
+        ] {
+            let reference = l.gap_for_load_m(load);
+            assert!(reference < 0.0, "{load}: {reference}");
+            for guess in [4.18e-9, 1e-9, 0.0, -2e-9, -3e-8, 2e-8] {
+                let g = l.gap_for_load_near_m(load, guess);
+                assert!(
+                    (l.force_n(g) / load - 1.0).abs() < 1e-9,
+                    "load {load:e} from {guess:e}: gap {g:e}, force {:e}",
+                    l.force_n(g)
+                );
+                assert!((g - reference).abs() < 1e-14, "{g} {reference}");
+            }
+        }
+        // Below the contact force the root is in the well, reached from an overlap too.
+        let load = 0.3 * at_contact;
+        let g = l.gap_for_load_near_m(load, -2e-9);
+        assert!(g > 0.0 && (l.force_n(g) / load - 1.0).abs() < 1e-9, "{g}");
     }
 }

@@ -20,7 +20,16 @@ pub struct Guard {
     pub max_step_m: f64,
     /// Particle radius, m (to report overlaps as fractions).
     pub radius_m: f64,
+    /// The settings that make the step smaller, named in the messages (`time_step_s` for the
+    /// inertial integrators, the drift and noise limits for the adaptive ones).
+    pub step_controls: &'static str,
 }
+
+/// [`Guard::step_controls`] of a fixed-step integrator.
+pub const FIXED_STEP_CONTROLS: &str = "a smaller time_step_s";
+/// [`Guard::step_controls`] of an adaptive integrator.
+pub const ADAPTIVE_STEP_CONTROLS: &str =
+    "a smaller hard_sphere_max_drift_dp or hard_sphere_max_noise_dp";
 
 /// Where and how a run blew up.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,10 +78,11 @@ impl Guard {
         (report.max_overlap_m > 0.5 * self.max_overlap_m).then(|| {
             format!(
                 "guard: Hertz overlap {:.4} R at particle {} is above half the limit {:.4} R \
-                 (a smaller time_step_s keeps contacts resolved)",
+                 ({} keeps contacts resolved)",
                 report.max_overlap_m / self.radius_m,
                 report.max_overlap_particle,
-                self.max_overlap_m / self.radius_m
+                self.max_overlap_m / self.radius_m,
+                self.step_controls
             )
         })
     }
@@ -125,10 +135,11 @@ impl Guard {
                 report.max_overlap_particle,
                 format!(
                     "Hertz overlap {:.3e} m = {:.4} R exceeds the guard {:.4} R \
-                     (set guard_max_overlap_fraction_of_radius or a smaller time_step_s)",
+                     (set guard_max_overlap_fraction_of_radius or {})",
                     report.max_overlap_m,
                     report.max_overlap_m / self.radius_m,
-                    self.max_overlap_m / self.radius_m
+                    self.max_overlap_m / self.radius_m,
+                    self.step_controls
                 ),
             ));
         }
@@ -141,9 +152,10 @@ impl Guard {
                     i,
                     format!(
                         "displacement {:.3e} m in one step exceeds the guard {:.3e} m \
-                         (a fraction of the neighbour skin; reduce time_step_s)",
+                         (a fraction of the neighbour skin; {})",
                         d2.sqrt(),
-                        self.max_step_m
+                        self.max_step_m,
+                        self.step_controls
                     ),
                 ));
             }
@@ -161,6 +173,7 @@ mod tests {
             max_overlap_m: 0.05,
             max_step_m: 0.01,
             radius_m: 1.0,
+            step_controls: FIXED_STEP_CONTROLS,
         }
     }
 

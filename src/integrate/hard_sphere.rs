@@ -99,6 +99,10 @@ pub struct HardSphereStats {
     pub total_steps: u64,
     /// Gauss-Seidel sweeps so far (hard spheres) or Newton iterations (implicit pairs).
     pub total_sweeps: u64,
+    /// Step halvings so far after a Newton solve of the implicit pair law that did not converge.
+    pub total_halvings: u64,
+    /// Steps so far taken with an unconverged Newton solve (after [`MAX_STEP_HALVINGS`]).
+    pub total_unconverged: u64,
 }
 
 /// A pair in the well of the implicit pair law after a step: the pair and the balance gap of its
@@ -126,6 +130,8 @@ pub struct HardSphere {
     velocity: Vec<DVec3>,
     scratch: Vec<DVec3>,
     noisy_force: Vec<DVec3>,
+    /// The candidates' loads on entry to a step (the warm start a shortened step solves from).
+    entry_loads: Vec<f64>,
     /// This step's standard normal draws of the Brownian displacement (predicted steps).
     normals: Vec<DVec3>,
     /// The step the last drift speed allows, s (predicted steps).
@@ -144,6 +150,14 @@ pub struct HardSphere {
 
 /// Most sweeps of the overlap projection (what is left is closed by the next step's drift).
 const PROJECTION_SWEEPS: u32 = 8;
+/// A predicted step is kept while the drift its solve finds is at most this many times the drift
+/// limit; beyond, it is shortened to the limit and solved again (once). So a step's drift can
+/// pass the limit by this factor, and by more after a second solve whose drift moved again (the
+/// stability guard allows for both, [`crate::simulation`]).
+pub const PREDICTED_DRIFT_OVERSHOOT: f64 = 1.5;
+/// A step whose Newton solve of the implicit pair law does not converge is halved and solved
+/// again (the same normal draws, rescaled), at most this many times.
+pub const MAX_STEP_HALVINGS: u32 = 8;
 /// Overlaps below this (particle diameters) are left alone.
 const PROJECTION_TOLERANCE_DP: f64 = 1e-7;
 
@@ -157,6 +171,7 @@ impl HardSphere {
             velocity: Vec::new(),
             scratch: Vec::new(),
             noisy_force: Vec::new(),
+            entry_loads: Vec::new(),
             normals: Vec::new(),
             predicted_step_s: f64::INFINITY,
             loads: LoadGroups::new(workers.clone()),
@@ -291,7 +306,7 @@ impl HardSphere {
         );
         // A deterministic solve at the longest step gives the speeds that set the step; the
         // step is then taken with a solve at that step that includes the Brownian displacement.
-        let mut sweeps = self.solve_loads(force_n, mobility, dt0);
+        let (mut sweeps, _) = self.solve_loads(force_n, mobility, dt0);
         let v_max = self.largest_unheld_speed(force_n, mobility, dt0, false);
         let dt = if v_max > 0.0 {
             dt0.min(s.max_drift_m / v_max)
@@ -302,9 +317,11 @@ impl HardSphere {
         self.keep_warm_loads();
         if s.thermal_energy_j > 0.0 || dt < dt0 {
             draw_normals(&mut self.normals, &s, force_n.len(), noise);
-            sweeps += self.solve_with_noise(force_n, mobility, dt);
+            let (more, shortened, halvings) = self.solve_shortening(force_n, mobility, dt);
+            sweeps += more;
+            return self.take_step(position_m, bx, shortened, sweeps, halvings);
         }
-        self.take_step(position_m, bx, dt, sweeps)
+        self.take_step(position_m, bx, dt, sweeps, 0)
     }
 
     /// The step predicted from the last step's drift, taken with one solve that includes the
@@ -322,22 +339,32 @@ impl HardSphere {
         let mobility = 1.0 / s.friction_kg_per_s;
         let mut dt = dt0.min(self.predicted_step_s);
         let mut sweeps = 0;
+        let mut halvings = 0;
         for attempt in 0..2 {
-            sweeps += self.solve_with_noise(force_n, mobility, dt);
+            let (more, shortened, took) = self.solve_shortening(force_n, mobility, dt);
+            sweeps += more;
+            halvings += took;
+            dt = shortened;
             let v_max = self.largest_unheld_speed(force_n, mobility, dt, s.thermal_energy_j > 0.0);
             let by_drift = if v_max > 0.0 {
                 s.max_drift_m / v_max
             } else {
                 f64::INFINITY
             };
-            self.predicted_step_s = by_drift;
-            if attempt == 1 || dt <= 1.5 * by_drift {
+            // After a shortened step the step grows back by doubling, not to the drift limit
+            // at which the Newton solve failed.
+            self.predicted_step_s = if halvings > 0 {
+                by_drift.min(2.0 * dt)
+            } else {
+                by_drift
+            };
+            if attempt == 1 || dt <= PREDICTED_DRIFT_OVERSHOOT * by_drift {
                 break;
             }
             dt = dt0.min(by_drift);
         }
         self.keep_warm_loads();
-        self.take_step(position_m, bx, dt, sweeps)
+        self.take_step(position_m, bx, dt, sweeps, halvings)
     }
 
     /// Keeps this step's loads to warm-start the next (candidates are in pair order).
@@ -359,6 +386,7 @@ impl HardSphere {
         bx: &PeriodicBox,
         dt: f64,
         sweeps: u32,
+        halvings: u32,
     ) -> HardSphereStats {
         for (x, v) in position_m.iter_mut().zip(&self.velocity) {
             *x += *v * dt;
@@ -366,17 +394,50 @@ impl HardSphere {
         if self.settings.law.is_none() {
             self.project(position_m, bx);
         }
+        let unconverged = halvings > MAX_STEP_HALVINGS;
         self.last = HardSphereStats {
             dt_s: dt,
             total_steps: self.last.total_steps + 1,
             total_sweeps: self.last.total_sweeps + u64::from(sweeps),
+            total_halvings: self.last.total_halvings + u64::from(halvings.min(MAX_STEP_HALVINGS)),
+            total_unconverged: self.last.total_unconverged + u64::from(unconverged),
         };
         self.last
     }
 
     /// Solves the loads at step `dt` with the Brownian displacement `sqrt(2 kT dt/gamma) xi` (the
     /// stored normal draws) entering as the force `gamma sqrt(2 kT dt/gamma) xi / dt`.
-    fn solve_with_noise(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> u32 {
+    /// [`Self::solve_with_noise`] at `dt`, halved while the Newton solve of the implicit pair
+    /// law does not converge (from the step's entry loads each time, the same normal draws
+    /// rescaled), at most [`MAX_STEP_HALVINGS`] times. Returns the sweeps or iterations, the step
+    /// solved and the halvings (`MAX_STEP_HALVINGS + 1`: the last solve did not converge).
+    fn solve_shortening(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, f64, u32) {
+        let implicit = self.settings.law.is_some();
+        if implicit {
+            self.entry_loads.clear();
+            self.entry_loads
+                .extend(self.candidates.iter().map(|c| c.load_n));
+        }
+        let mut dt = dt;
+        let mut sweeps = 0;
+        for halvings in 0..=MAX_STEP_HALVINGS {
+            let (more, converged) = self.solve_with_noise(force_n, mobility, dt);
+            sweeps += more;
+            if converged {
+                return (sweeps, dt, halvings);
+            }
+            if halvings == MAX_STEP_HALVINGS {
+                break;
+            }
+            dt *= 0.5;
+            for (c, &load) in self.candidates.iter_mut().zip(&self.entry_loads) {
+                c.load_n = load;
+            }
+        }
+        (sweeps, dt, MAX_STEP_HALVINGS + 1)
+    }
+
+    fn solve_with_noise(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, bool) {
         if self.settings.thermal_energy_j <= 0.0 {
             return self.solve_loads(force_n, mobility, dt);
         }
@@ -439,9 +500,12 @@ impl HardSphere {
             .sqrt()
     }
 
-    fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> u32 {
+    /// The loads at step `dt`; returns the sweeps (hard spheres) or Newton iterations, and
+    /// whether the Newton solve converged (always true for hard spheres, whose Gauss-Seidel
+    /// sweeps finish what the exact solves leave).
+    fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, bool) {
         if let Some((law, stiff)) = &self.settings.law {
-            return solve_stiff(
+            let result = solve_stiff(
                 &mut self.candidates,
                 force_n,
                 mobility,
@@ -450,10 +514,13 @@ impl HardSphere {
                 stiff,
                 &mut self.stiff,
                 &mut self.velocity,
-            )
-            .iterations;
+            );
+            return (
+                result.iterations,
+                result.load_mismatch_n <= stiff.tolerance_n,
+            );
         }
-        solve(
+        let sweeps = solve(
             &mut self.candidates,
             force_n,
             mobility,
@@ -461,7 +528,28 @@ impl HardSphere {
             &self.settings,
             &mut self.loads,
             &mut self.velocity,
-        )
+        );
+        (sweeps, true)
+    }
+
+    /// The largest overlap `2R - r` among this step's candidate pairs at `position_m` (after
+    /// the step), and a particle of that pair; (0, 0) when none overlaps. The stability guard
+    /// checks it: the contact force of these integrators is in the solve, not in the force pass.
+    pub fn largest_overlap(&self, position_m: &[DVec3], bx: &PeriodicBox) -> (f64, usize) {
+        let d = self.settings.contact_distance_m;
+        let half = 0.5 * bx.length_m;
+        let mut closest2 = d * d;
+        let mut particle = None;
+        for c in &self.candidates {
+            let (i, j) = (c.i as usize, c.j as usize);
+            let r2 = wrapped_minimum_image(position_m[j] - position_m[i], half, bx.length_m)
+                .length_squared();
+            if r2 < closest2 {
+                closest2 = r2;
+                particle = Some(i);
+            }
+        }
+        particle.map_or((0.0, 0), |i| (d - closest2.sqrt(), i))
     }
 
     /// Removes what overlap the solve left (round-off; loads that ran out of rounds) by moving

@@ -30,7 +30,9 @@
 //! and at its warm-start end gap) is explicit instead: its force at the start gap joins the soft
 //! forces. That keeps the long EDL tails of neighbouring chains (tens of nanometres apart) out of
 //! the solve, where they would only close loops; explicit Euler on such a pair is stable and
-//! accurate because `2 k dt / gamma` is small.
+//! accurate because `2 k dt / gamma` is small. An explicit pair whose end gap in the converged
+//! solve turns out stiff (the step moved it further than its free motion said) is made implicit
+//! and the iterations go on.
 //!
 //! The step is L-stable: a pair settles in its EDL well or Hertz contact in one step whatever
 //! `k dt / gamma`, and the fixed point is the exact force balance. Its thermal motion inside the
@@ -117,11 +119,10 @@ pub fn solve_stiff(
             s.loads.push(c.load_n);
         }
     }
-    let force_n = &explicit_force[..];
     for (k, c) in pairs.iter_mut().enumerate() {
         c.load_n = if s.explicit[k] { 0.0 } else { s.loads[k] };
     }
-    contact_loads::constrained_velocities(pairs, force_n, mobility, velocity);
+    contact_loads::constrained_velocities(pairs, &explicit_force, mobility, velocity);
     s.speed.clear();
     s.speed.extend(pairs.iter().map(|c| relative(c, velocity)));
     // The first inversion of a warm load starts from the start gap, where the last step left the
@@ -164,7 +165,7 @@ pub fn solve_stiff(
         }
         contact_loads::solve_linear(
             pairs,
-            force_n,
+            &explicit_force,
             mobility,
             dt,
             speed_tolerance,
@@ -183,7 +184,24 @@ pub fn solve_stiff(
         }
         result.load_mismatch_n = mismatch;
         if mismatch <= settings.tolerance_n {
-            break;
+            // An explicit pair whose end gap is stiff after all (the step moved it further than
+            // its free motion said: at large steps such a pair passed into a deep overlap
+            // unresisted) is made implicit, and the iterations go on.
+            let mut flipped = false;
+            for (k, c) in pairs.iter().enumerate() {
+                let end_gap = s.start_gap[k] + dt * s.speed[k];
+                if s.explicit[k] && law.stiffness_n_per_m(end_gap) >= weak_stiffness {
+                    s.explicit[k] = false;
+                    let f = s.loads[k];
+                    explicit_force[c.j as usize] -= f * c.normal;
+                    explicit_force[c.i as usize] += f * c.normal;
+                    flipped = true;
+                }
+            }
+            if !flipped {
+                break;
+            }
+            result.load_mismatch_n = f64::INFINITY;
         }
     }
     for (k, c) in pairs.iter_mut().enumerate() {

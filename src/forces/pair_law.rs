@@ -194,7 +194,7 @@ impl PairLaw {
         let tolerance_m = 1e-8 * self.contact_distance_m.min(1e-6);
         // f(lo) > load >= f(hi), from the search range of `gap_for_load_m`.
         let (mut lo, mut hi) = (-0.1 * self.contact_distance_m, self.range_m());
-        if self.force_n(lo) <= load_n || !(lo < hi) {
+        if self.force_n(lo) <= load_n || lo >= hi {
             return self.gap_for_load_m(load_n);
         }
         let mut g = guess_m.clamp(lo, hi);

@@ -405,8 +405,6 @@ impl HardSphere {
         self.last
     }
 
-    /// Solves the loads at step `dt` with the Brownian displacement `sqrt(2 kT dt/gamma) xi` (the
-    /// stored normal draws) entering as the force `gamma sqrt(2 kT dt/gamma) xi / dt`.
     /// [`Self::solve_with_noise`] at `dt`, halved while the Newton solve of the implicit pair
     /// law does not converge (from the step's entry loads each time, the same normal draws
     /// rescaled), at most [`MAX_STEP_HALVINGS`] times. Returns the sweeps or iterations, the step
@@ -437,6 +435,9 @@ impl HardSphere {
         (sweeps, dt, MAX_STEP_HALVINGS + 1)
     }
 
+    /// Solves the loads at step `dt` with the Brownian displacement `sqrt(2 kT dt/gamma) xi` (the
+    /// stored normal draws) entering as the force `gamma sqrt(2 kT dt/gamma) xi / dt`; returns
+    /// what [`Self::solve_loads`] does.
     fn solve_with_noise(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, bool) {
         if self.settings.thermal_energy_j <= 0.0 {
             return self.solve_loads(force_n, mobility, dt);

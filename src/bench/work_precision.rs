@@ -448,15 +448,15 @@ fn run_or_load(
             let job = all[*k];
             let (c, p) = &prepared[job.config];
             // Long runs say how far they are at each checkpoint; short ones only when they end.
-            let progress = |k: usize, wall: std::time::Duration| {
-                if wall.as_secs_f64() >= PROGRESS_AFTER_S && k + 1 < checkpoints.len() {
+            let progress = |checkpoint: usize, wall: std::time::Duration| {
+                if wall.as_secs_f64() >= PROGRESS_AFTER_S && checkpoint + 1 < checkpoints.len() {
                     eprintln!(
                         "  {} seed {}: checkpoint {} of {} (t = {:e} s) after {:.0} s",
                         c.name,
                         job.seed,
-                        k + 1,
+                        checkpoint + 1,
                         checkpoints.len(),
-                        checkpoints[k],
+                        checkpoints[checkpoint],
                         wall.as_secs_f64()
                     );
                 }

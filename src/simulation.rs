@@ -356,6 +356,8 @@ impl Simulation {
         self.nlist.update(&self.state.position_m, &self.bx);
         let t2 = Instant::now();
         self.compute_forces();
+        let t3 = Instant::now();
+        // Timed with the integration stage, which it checks.
         if let Some((hs, _)) = &self.hard_sphere {
             // The adaptive integrators hold contacts in their solve: the guard checks the
             // overlaps that solve left.
@@ -365,7 +367,6 @@ impl Simulation {
                 self.report.max_overlap_particle = particle;
             }
         }
-        let t3 = Instant::now();
         self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;
         // Landing exactly on the horizon keeps samples on their times.

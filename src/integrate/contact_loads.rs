@@ -58,8 +58,12 @@ pub struct ContactPair {
 
 /// Over-relaxation factor of the Gauss-Seidel sweeps.
 const OVER_RELAXATION: f64 = 1.6;
-/// Most active-set rounds before the Gauss-Seidel sweeps take over.
-const ACTIVE_SET_ROUNDS: usize = 20;
+/// Most active-set rounds before the Gauss-Seidel sweeps take over (single pivots may need many
+/// more than the few rounds of block pivoting).
+const ACTIVE_SET_ROUNDS: usize = 200;
+/// Rounds of block pivoting that may leave the count of infeasible pairs above its best before
+/// single pivots take over ([`solve_exact`]).
+const BLOCK_ROUNDS_WITHOUT_PROGRESS: usize = 10;
 
 /// Fills `velocity` with `mu F + ` the loads' contributions.
 pub fn constrained_velocities(
@@ -214,6 +218,19 @@ impl TreeScratch {
 /// speed by which a constraint may be violated before its pair is activated, and the residual
 /// speed at which a kept loop factorisation counts as converged. Returns the active-set rounds
 /// used.
+///
+/// Each round flips every infeasible pair at once (block principal pivoting: a held pair with a
+/// negative load opens, an open pair whose approach exceeds its gap closes). That usually ends in
+/// one to three rounds but can cycle: in a bundle of 06-C05 (about 100 particles, 200 candidate
+/// pairs) the same pairs opened and closed until the rounds ran out on thousands of steps, and
+/// the Gauss-Seidel sweeps that then took over stopped at their limit unconverged (11.7 sweeps of
+/// 500 per step on average over 0.4 s of a one-thread run of seed 1). So, after Júdice and
+/// Pires' hybrid, a round that leaves the count of infeasible pairs at or above its fewest so far
+/// uses up one of [`BLOCK_ROUNDS_WITHOUT_PROGRESS`]; when none is left, a round flips a single
+/// pair, the infeasible one with the highest index (Murty's least-index rule, which cannot cycle
+/// on the positive definite systems of contact loads), until the count falls below its fewest
+/// again. The same run then needed 0.1 sweeps per step and took 133 s instead of 193 s. The
+/// exact loads are unique, so the rule changes no converged result.
 pub fn solve_exact(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
@@ -222,12 +239,36 @@ pub fn solve_exact(
     tolerance_m_per_s: f64,
     scratch: &mut TreeScratch,
 ) -> usize {
+    solve_exact_pivoting(
+        pairs,
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+        BLOCK_ROUNDS_WITHOUT_PROGRESS,
+        scratch,
+    )
+}
+
+/// [`solve_exact`] with the block rounds that may go without progress given (the tests run it
+/// with `usize::MAX`, pure block pivoting, to show the cycles single pivots end).
+fn solve_exact_pivoting(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    block_rounds_without_progress: usize,
+    scratch: &mut TreeScratch,
+) -> usize {
     scratch.active.clear();
     scratch.active.extend(pairs.iter().map(|c| c.load_n > 0.0));
     scratch.flipped.clear();
     scratch.flipped.resize(pairs.len(), false);
     let mut rounds = 0;
-    let mut changed_last_round = true;
+    let mut converged = false;
+    let mut fewest_infeasible = usize::MAX;
+    let mut block_rounds_left = block_rounds_without_progress;
     while rounds < ACTIVE_SET_ROUNDS {
         rounds += 1;
         // After the first round only the components a flipped pair touches are solved again:
@@ -235,7 +276,8 @@ pub fn solve_exact(
         scratch.only_flipped = rounds > 1;
         solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch);
         constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
-        let mut changed = false;
+        let mut infeasible = 0;
+        let mut highest_infeasible = 0;
         for (k, c) in pairs.iter().enumerate() {
             let flip = if scratch.active[k] {
                 c.load_n < 0.0
@@ -247,22 +289,34 @@ pub fn solve_exact(
             };
             scratch.flipped[k] = flip;
             if flip {
-                scratch.active[k] = !scratch.active[k];
-                changed = true;
+                infeasible += 1;
+                highest_infeasible = k;
             }
         }
+        if infeasible == 0 {
+            converged = true;
+            break;
+        }
+        if infeasible < fewest_infeasible {
+            fewest_infeasible = infeasible;
+            block_rounds_left = block_rounds_without_progress;
+        } else if block_rounds_left > 0 {
+            block_rounds_left -= 1;
+        } else {
+            scratch.flipped.fill(false);
+            scratch.flipped[highest_infeasible] = true;
+        }
         for (k, c) in pairs.iter_mut().enumerate() {
+            if scratch.flipped[k] {
+                scratch.active[k] = !scratch.active[k];
+            }
             if !scratch.active[k] {
                 c.load_n = 0.0;
             }
         }
-        changed_last_round = changed;
-        if !changed {
-            break;
-        }
     }
     scratch.only_flipped = false;
-    scratch.converged = !changed_last_round;
+    scratch.converged = converged;
     for c in pairs.iter_mut() {
         c.load_n = c.load_n.max(0.0);
     }
@@ -1038,5 +1092,86 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The bundle of `tests/data/cycling-bundle-loads.txt` (a candidate component of 06-C05 and
+    /// its warm start, where a run spent thousands of steps in Gauss-Seidel sweeps): its pairs,
+    /// the force on each of its particles, the mobility, the step and the speed tolerance.
+    fn cycling_bundle() -> (Vec<ContactPair>, Vec<DVec3>, f64, f64, f64) {
+        let text = include_str!("../../tests/data/cycling-bundle-loads.txt");
+        let (mut pairs, mut force_n) = (Vec::new(), Vec::new());
+        let mut scalars = [0.0; 3];
+        for line in text.lines().filter(|l| !l.starts_with('#')) {
+            let words: Vec<&str> = line.split_whitespace().collect();
+            let real = |k: usize| -> f64 { words[k].parse().expect("a number") };
+            match words[0] {
+                "mobility" => scalars = [real(1), real(3), real(5)],
+                "pair" => pairs.push(ContactPair {
+                    i: words[1].parse().expect("an index"),
+                    j: words[2].parse().expect("an index"),
+                    normal: DVec3::new(real(3), real(4), real(5)),
+                    gap_m: real(6),
+                    load_n: real(7),
+                    compliance: real(8),
+                }),
+                "force" => force_n.push(DVec3::new(real(1), real(2), real(3))),
+                other => panic!("unknown line kind {other}"),
+            }
+        }
+        let [mobility, dt, tolerance] = scalars;
+        (pairs, force_n, mobility, dt, tolerance)
+    }
+
+    #[test]
+    fn single_pivots_end_the_block_pivoting_cycle_of_a_bundle_at_its_exact_loads() {
+        let (pairs, force_n, mobility, dt, tolerance) = cycling_bundle();
+        assert_eq!((pairs.len(), force_n.len()), (197, 102));
+        // Pure block pivoting cycles from this warm start until its rounds run out.
+        let mut block = pairs.clone();
+        let mut scratch = TreeScratch::default();
+        let rounds = solve_exact_pivoting(
+            &mut block,
+            &force_n,
+            mobility,
+            dt,
+            tolerance,
+            usize::MAX,
+            &mut scratch,
+        );
+        assert_eq!(rounds, ACTIVE_SET_ROUNDS);
+        assert!(scratch.converged_velocities().is_none());
+        // The hybrid converges, to loads that satisfy every complementarity condition.
+        let mut hybrid = pairs.clone();
+        let mut scratch = TreeScratch::default();
+        let rounds = solve_exact(&mut hybrid, &force_n, mobility, dt, tolerance, &mut scratch);
+        assert!(rounds < ACTIVE_SET_ROUNDS / 2, "{rounds} rounds");
+        assert!(scratch.converged_velocities().is_some());
+        let mut velocity = Vec::new();
+        constrained_velocities(&hybrid, &force_n, mobility, &mut velocity);
+        let (mut held, mut worst_held, mut worst_open) = (0, 0.0f64, 0.0f64);
+        for c in &hybrid {
+            assert!(c.load_n >= 0.0);
+            let u = c
+                .normal
+                .dot(velocity[c.j as usize] - velocity[c.i as usize]);
+            let target = -c.gap_m / dt;
+            if c.load_n > 0.0 {
+                held += 1;
+                worst_held = worst_held.max((u - target).abs());
+            } else {
+                worst_open = worst_open.max(target - u);
+            }
+        }
+        assert!(held > 100, "{held} held pairs");
+        // Held pairs close at exactly their gap (to rounding of speeds near 1e-3 m/s), open
+        // ones no faster than the tolerance allows.
+        assert!(
+            worst_held < 1e-12,
+            "held pair off its gap by {worst_held:e} m/s"
+        );
+        assert!(
+            worst_open <= tolerance,
+            "open pair closing too fast by {worst_open:e} m/s"
+        );
     }
 }

@@ -174,6 +174,10 @@ pub struct TreeScratch {
     loop_offsets: Vec<u32>,
     loop_pairs: Vec<u32>,
     sparse_members: Vec<u32>,
+    /// The slot in `many_loops` of the component each pair is a member of (`u32::MAX`: none),
+    /// and each slot's loops, kept up to date by [`absorb_flips_inside_bundles`].
+    sparse_slot_of_pair: Vec<u32>,
+    sparse_loops: Vec<u32>,
     loop_solver: LoopComponentSolver,
     /// Solves of each component since [`TreeScratch::reset_solve_counts`], by the component's
     /// lowest particle (the root of its depth-first order).
@@ -203,8 +207,19 @@ impl TreeScratch {
     /// True when the kept structure ([`build_structure`]) was built for these pairs, in this
     /// order and with this activity, `n` particles and this sparse threshold.
     fn structure_is_for(&self, pairs: &[ContactPair], n: usize, sparse_solve_loops: usize) -> bool {
+        self.structure_active == self.active
+            && self.structure_pairs_are(pairs, n, sparse_solve_loops)
+    }
+
+    /// True when the kept structure was built for these pairs, in this order, `n` particles and
+    /// this sparse threshold, whatever the activity.
+    fn structure_pairs_are(
+        &self,
+        pairs: &[ContactPair],
+        n: usize,
+        sparse_solve_loops: usize,
+    ) -> bool {
         self.structure_for == Some((n, sparse_solve_loops))
-            && self.structure_active == self.active
             && self.structure_keys.len() == pairs.len()
             && pairs
                 .iter()
@@ -391,7 +406,9 @@ fn solve_components(
 ) {
     let n = force_n.len();
     s.calls += 1;
-    if !s.structure_is_for(pairs, n, sparse_solve_loops) {
+    if !s.structure_is_for(pairs, n, sparse_solve_loops)
+        && !absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, s)
+    {
         build_structure(pairs, n, sparse_solve_loops, s);
     }
     s.solve_counts.resize(n, 0);
@@ -604,6 +621,18 @@ fn build_structure(
         &mut s.sparse_members,
         &mut s.fill,
     );
+    s.sparse_slot_of_pair.clear();
+    s.sparse_slot_of_pair.resize(pairs.len(), u32::MAX);
+    s.sparse_loops.clear();
+    for (slot, &root) in s.many_loops.iter().enumerate() {
+        let members =
+            &s.sparse_members[s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize];
+        for &k in members {
+            s.sparse_slot_of_pair[k as usize] = slot as u32;
+        }
+        s.sparse_loops
+            .push(s.loop_offsets[root as usize + 1] - s.loop_offsets[root as usize]);
+    }
     s.visited.clear();
     s.visited.resize(n, false);
     s.parent_pair.clear();
@@ -626,6 +655,57 @@ fn build_structure(
     s.structure_active.clone_from(&s.active);
     s.structure_for = Some((n, sparse_solve_loops));
     s.structure_builds += 1;
+}
+
+/// Takes into the kept structure the changes of activity since it was built that leave it valid,
+/// and returns true; returns false, changing nothing, when some change needs a new structure.
+///
+/// The changes it takes are inside the components on the sparse solve (the bundles): a pair
+/// between two particles of a bundle that closes (it closes a loop: its ends are connected
+/// already) and a loop pair of a bundle that opens (the spanning forest stays whole), as long as
+/// every bundle keeps `sparse_solve_loops` loops. The particles of every component, the forest,
+/// the bundles' members and so their kept factorisations stay what they were; only which loops
+/// are active changes, and the sparse solve reads that from the activity itself. This is what
+/// most active-set rounds in a bundle change, and a structure rebuilt for each of them (every
+/// pair of the step) was 39 % of the time in the bundle phase of a run where the rounds are many.
+fn absorb_flips_inside_bundles(
+    pairs: &[ContactPair],
+    n: usize,
+    sparse_solve_loops: usize,
+    s: &mut TreeScratch,
+) -> bool {
+    if !s.structure_pairs_are(pairs, n, sparse_solve_loops) {
+        return false;
+    }
+    let mut loops = s.sparse_loops.clone();
+    for (k, (&now, &then)) in s.active.iter().zip(&s.structure_active).enumerate() {
+        if now == then {
+            continue;
+        }
+        let slot = s.sparse_slot_of_pair[k];
+        if slot == u32::MAX {
+            return false;
+        }
+        let slot_loops = &mut loops[slot as usize];
+        if now {
+            *slot_loops += 1;
+        } else if s.is_loop[k] {
+            *slot_loops -= 1;
+        } else {
+            return false;
+        }
+    }
+    if loops.iter().any(|&l| (l as usize) < sparse_solve_loops) {
+        return false;
+    }
+    for k in 0..pairs.len() {
+        if s.active[k] != s.structure_active[k] {
+            s.is_loop[k] = s.active[k];
+            s.structure_active[k] = s.active[k];
+        }
+    }
+    s.sparse_loops = loops;
+    true
 }
 
 /// A counting sort into CSR: `offsets` (one more than `buckets`) and `entries` get, bucket by
@@ -1034,6 +1114,60 @@ mod tests {
             }
             assert_eq!(kept.structure_builds, 1, "the structure was rebuilt");
         }
+    }
+
+    #[test]
+    fn flips_inside_a_bundle_keep_its_structure_and_give_the_loads_of_a_fresh_one() {
+        // A strip of three zipped chains on the sparse solve; pairs between its particles close
+        // and then open again one at a time (what the active-set rounds in a bundle do): the
+        // structure is built once and every solve matches one from scratch. A particle cut off
+        // from the bundle needs a new structure.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(17);
+        let (mobility, dt) = (0.5, 0.1);
+        let centres = strip(3, 8);
+        let base = compliant_pairs(&centres, mobility, &mut rng);
+        let force = next_trial(&mut base.clone(), &centres, &mut rng);
+        let warm = vec![0.0; base.len()];
+        let mut active: Vec<bool> = (0..base.len()).map(|k| k % 7 != 3).collect();
+        let toggled: Vec<usize> = (0..base.len()).filter(|k| k % 7 == 3).take(4).collect();
+        let sparse = 1;
+        let mut kept = TreeScratch::default();
+        let check = |active: &[bool], kept: &mut TreeScratch| {
+            let fresh = component_loads(
+                &base,
+                active,
+                &warm,
+                &force,
+                mobility,
+                dt,
+                sparse,
+                &mut TreeScratch::default(),
+            );
+            let again = component_loads(&base, active, &warm, &force, mobility, dt, sparse, kept);
+            let (worst, scale) = largest_difference(&fresh, &again);
+            assert!(scale > 0.1, "degenerate loads: {scale:e}");
+            assert!(worst <= 1e-9 * scale, "{worst:e} of {scale:e}");
+        };
+        check(&active, &mut kept);
+        for &k in toggled.iter().chain(&toggled) {
+            active[k] = !active[k];
+            check(&active, &mut kept);
+        }
+        assert_eq!(
+            kept.structure_builds, 1,
+            "a flip inside the bundle rebuilt the structure"
+        );
+        // Every pair of particle 0 opens: it leaves the bundle.
+        for (k, c) in base.iter().enumerate() {
+            if c.i == 0 {
+                active[k] = false;
+            }
+        }
+        check(&active, &mut kept);
+        assert_eq!(
+            kept.structure_builds, 2,
+            "a particle left the bundle in the kept structure"
+        );
     }
 
     #[test]

@@ -174,10 +174,10 @@ pub struct TreeScratch {
     loop_offsets: Vec<u32>,
     loop_pairs: Vec<u32>,
     sparse_members: Vec<u32>,
-    /// The slot in `many_loops` of the component each pair is a member of (`u32::MAX`: none),
-    /// and each slot's loops, kept up to date by [`absorb_flips_inside_bundles`].
+    /// The slot in `many_loops` of the component each pair is a member of (`u32::MAX`: none).
     sparse_slot_of_pair: Vec<u32>,
-    sparse_loops: Vec<u32>,
+    /// The particles of each slot's component.
+    sparse_particles: Vec<u32>,
     loop_solver: LoopComponentSolver,
     /// Solves of each component since [`TreeScratch::reset_solve_counts`], by the component's
     /// lowest particle (the root of its depth-first order).
@@ -623,15 +623,12 @@ fn build_structure(
     );
     s.sparse_slot_of_pair.clear();
     s.sparse_slot_of_pair.resize(pairs.len(), u32::MAX);
-    s.sparse_loops.clear();
-    for (slot, &root) in s.many_loops.iter().enumerate() {
+    for slot in 0..s.many_loops.len() {
         let members =
             &s.sparse_members[s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize];
         for &k in members {
             s.sparse_slot_of_pair[k as usize] = slot as u32;
         }
-        s.sparse_loops
-            .push(s.loop_offsets[root as usize + 1] - s.loop_offsets[root as usize]);
     }
     s.visited.clear();
     s.visited.resize(n, false);
@@ -649,6 +646,13 @@ fn build_structure(
         s.components
             .push((first, s.component_order.len() as u32, root));
     }
+    s.sparse_particles.clear();
+    s.sparse_particles.extend(s.many_loops.iter().map(|&root| {
+        s.components
+            .iter()
+            .find(|&&(_, _, r)| r == root)
+            .map_or(0, |&(first, last, _)| last - first)
+    }));
     s.structure_keys.clear();
     s.structure_keys
         .extend(pairs.iter().map(|c| pair_key(c.i, c.j)));
@@ -660,14 +664,15 @@ fn build_structure(
 /// Takes into the kept structure the changes of activity since it was built that leave it valid,
 /// and returns true; returns false, changing nothing, when some change needs a new structure.
 ///
-/// The changes it takes are inside the components on the sparse solve (the bundles): a pair
-/// between two particles of a bundle that closes (it closes a loop: its ends are connected
-/// already) and a loop pair of a bundle that opens (the spanning forest stays whole), as long as
-/// every bundle keeps `sparse_solve_loops` loops. The particles of every component, the forest,
-/// the bundles' members and so their kept factorisations stay what they were; only which loops
-/// are active changes, and the sparse solve reads that from the activity itself. This is what
-/// most active-set rounds in a bundle change, and a structure rebuilt for each of them (every
-/// pair of the step) was 39 % of the time in the bundle phase of a run where the rounds are many.
+/// The changes it takes are inside the components on the sparse solve (the bundles): any pair
+/// among a bundle's members (its pairs and the open ones between its particles) may close or
+/// open, as long as the bundle's held pairs still connect all its particles and leave it
+/// `sparse_solve_loops` loops. The particles of every component and the bundles' members, and so
+/// their kept factorisations, stay what they were, and the sparse solve reads which pairs are
+/// held from the activity itself (the bundle's spanning forest, which only the tree solves read,
+/// is left as it was built). This is what most active-set rounds in a bundle change, and a
+/// structure rebuilt for each of them (every pair of the step) was 39 % of the time in the bundle
+/// phase of a run where the rounds are many.
 fn absorb_flips_inside_bundles(
     pairs: &[ContactPair],
     n: usize,
@@ -677,7 +682,7 @@ fn absorb_flips_inside_bundles(
     if !s.structure_pairs_are(pairs, n, sparse_solve_loops) {
         return false;
     }
-    let mut loops = s.sparse_loops.clone();
+    let mut changed_slots: Vec<u32> = Vec::new();
     for (k, (&now, &then)) in s.active.iter().zip(&s.structure_active).enumerate() {
         if now == then {
             continue;
@@ -686,25 +691,27 @@ fn absorb_flips_inside_bundles(
         if slot == u32::MAX {
             return false;
         }
-        let slot_loops = &mut loops[slot as usize];
-        if now {
-            *slot_loops += 1;
-        } else if s.is_loop[k] {
-            *slot_loops -= 1;
-        } else {
+        if !changed_slots.contains(&slot) {
+            changed_slots.push(slot);
+        }
+    }
+    let mut sets = UnionFind::<u32>::new(n);
+    for &slot in &changed_slots {
+        let slot = slot as usize;
+        let members =
+            &s.sparse_members[s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize];
+        let (mut held, mut joins) = (0u32, 0u32);
+        for &k in members.iter().filter(|&&k| s.active[k as usize]) {
+            let c = &pairs[k as usize];
+            held += 1;
+            joins += u32::from(sets.union(c.i, c.j));
+        }
+        // Whole: the held pairs join all the bundle's particles into one set.
+        if joins + 1 != s.sparse_particles[slot] || ((held - joins) as usize) < sparse_solve_loops {
             return false;
         }
     }
-    if loops.iter().any(|&l| (l as usize) < sparse_solve_loops) {
-        return false;
-    }
-    for k in 0..pairs.len() {
-        if s.active[k] != s.structure_active[k] {
-            s.is_loop[k] = s.active[k];
-            s.structure_active[k] = s.active[k];
-        }
-    }
-    s.sparse_loops = loops;
+    s.structure_active.clone_from(&s.active);
     true
 }
 
@@ -1119,9 +1126,9 @@ mod tests {
     #[test]
     fn flips_inside_a_bundle_keep_its_structure_and_give_the_loads_of_a_fresh_one() {
         // A strip of three zipped chains on the sparse solve; pairs between its particles close
-        // and then open again one at a time (what the active-set rounds in a bundle do): the
-        // structure is built once and every solve matches one from scratch. A particle cut off
-        // from the bundle needs a new structure.
+        // and then open again one at a time, then held pairs open (what the active-set rounds in
+        // a bundle do): the structure is built once and every solve matches one from scratch. A
+        // particle cut off from the bundle needs a new structure.
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(17);
         let (mobility, dt) = (0.5, 0.1);
         let centres = strip(3, 8);
@@ -1153,6 +1160,27 @@ mod tests {
             active[k] = !active[k];
             check(&active, &mut kept);
         }
+        // Held pairs open, each between particles with two other held pairs left: the strip
+        // stays whole.
+        let mut opened: Vec<u32> = Vec::new();
+        for k in 0..base.len() {
+            let c = base[k];
+            let held = |p: u32, active: &[bool]| {
+                (0..base.len())
+                    .filter(|&b| active[b] && (base[b].i == p || base[b].j == p))
+                    .count()
+            };
+            let fresh_ends = !opened.contains(&c.i) && !opened.contains(&c.j);
+            if active[k] && fresh_ends && held(c.i, &active) >= 3 && held(c.j, &active) >= 3 {
+                active[k] = false;
+                opened.extend([c.i, c.j]);
+                check(&active, &mut kept);
+            }
+            if opened.len() == 6 {
+                break;
+            }
+        }
+        assert_eq!(opened.len(), 6);
         assert_eq!(
             kept.structure_builds, 1,
             "a flip inside the bundle rebuilt the structure"

@@ -176,7 +176,7 @@ pub struct TreeScratch {
     sparse_members: Vec<u32>,
     /// The slot in `many_loops` of the component each pair is a member of (`u32::MAX`: none).
     sparse_slot_of_pair: Vec<u32>,
-    /// The particles of each slot's component.
+    /// How many particles each slot's component has.
     sparse_particles: Vec<u32>,
     loop_solver: LoopComponentSolver,
     /// Solves of each component since [`TreeScratch::reset_solve_counts`], by the component's
@@ -238,12 +238,12 @@ impl TreeScratch {
 /// negative load opens, an open pair whose approach exceeds its gap closes). That usually ends in
 /// one to three rounds but can cycle: in a bundle of 06-C05 (about 100 particles, 200 candidate
 /// pairs) the same pairs opened and closed until the rounds ran out on thousands of steps, and
-/// the Gauss-Seidel sweeps that then took over stopped at their limit unconverged (11.7 sweeps of
-/// 500 per step on average over 0.4 s of a one-thread run of seed 1). So, after Júdice and
+/// the Gauss-Seidel sweeps that then took over stopped at their limit of 500 unconverged (11.7
+/// sweeps per step on average over 0.4 s of a one-thread run of seed 1). So, after Júdice and
 /// Pires' hybrid, a round that leaves the count of infeasible pairs at or above its fewest so far
 /// uses up one of [`BLOCK_ROUNDS_WITHOUT_PROGRESS`]; when none is left, a round flips a single
-/// pair, the infeasible one with the highest index (Murty's least-index rule, which cannot cycle
-/// on the positive definite systems of contact loads), until the count falls below its fewest
+/// pair, the infeasible one with the highest index (Murty's least-index rule in reverse order,
+/// which cannot cycle on the positive definite systems of contact loads), until the count falls below its fewest
 /// again. The same run then needed 0.1 sweeps per step and took 133 s instead of 193 s. The
 /// exact loads are unique, so the rule changes no converged result.
 pub fn solve_exact(

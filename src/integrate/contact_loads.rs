@@ -205,14 +205,7 @@ impl TreeScratch {
     }
 
     /// True when the kept structure ([`build_structure`]) was built for these pairs, in this
-    /// order and with this activity, `n` particles and this sparse threshold.
-    fn structure_is_for(&self, pairs: &[ContactPair], n: usize, sparse_solve_loops: usize) -> bool {
-        self.structure_active == self.active
-            && self.structure_pairs_are(pairs, n, sparse_solve_loops)
-    }
-
-    /// True when the kept structure was built for these pairs, in this order, `n` particles and
-    /// this sparse threshold, whatever the activity.
+    /// order, `n` particles and this sparse threshold, whatever the activity.
     fn structure_pairs_are(
         &self,
         pairs: &[ContactPair],
@@ -406,9 +399,10 @@ fn solve_components(
 ) {
     let n = force_n.len();
     s.calls += 1;
-    if !s.structure_is_for(pairs, n, sparse_solve_loops)
-        && !absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, s)
-    {
+    let kept = s.structure_pairs_are(pairs, n, sparse_solve_loops)
+        && (s.structure_active == s.active
+            || absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, s));
+    if !kept {
         build_structure(pairs, n, sparse_solve_loops, s);
     }
     s.solve_counts.resize(n, 0);
@@ -661,8 +655,9 @@ fn build_structure(
     s.structure_builds += 1;
 }
 
-/// Takes into the kept structure the changes of activity since it was built that leave it valid,
-/// and returns true; returns false, changing nothing, when some change needs a new structure.
+/// Takes into the kept structure, built for these pairs, the changes of activity since it was
+/// built that leave it valid, and returns true; returns false, changing nothing, when some change
+/// needs a new structure.
 ///
 /// The changes it takes are inside the components on the sparse solve (the bundles): any pair
 /// among a bundle's members (its pairs and the open ones between its particles) may close or
@@ -679,9 +674,6 @@ fn absorb_flips_inside_bundles(
     sparse_solve_loops: usize,
     s: &mut TreeScratch,
 ) -> bool {
-    if !s.structure_pairs_are(pairs, n, sparse_solve_loops) {
-        return false;
-    }
     let mut changed_slots: Vec<u32> = Vec::new();
     for (k, (&now, &then)) in s.active.iter().zip(&s.structure_active).enumerate() {
         if now == then {

@@ -69,21 +69,16 @@ fn shards_share_the_runs_and_the_stored_report_equals_a_fresh_one() {
     assert_eq!(fresh_table.len(), 3, "{}", text(&fresh.stdout));
 
     let shared = dir.path().join("shared");
-    let first = bench(&shared, &["--shard", "0/2"]);
-    assert!(first.status.success(), "{}", text(&first.stderr));
-    assert!(
-        text(&first.stdout).contains("3 of 6 runs are there"),
-        "{}",
-        text(&first.stdout)
-    );
+    // Each shard stores its runs and says how many of them are there.
+    let run_shard = |shard: &str, there: &str| {
+        let out = bench(&shared, &["--shard", shard]);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let stdout = text(&out.stdout);
+        assert!(stdout.contains(there), "{stdout}");
+    };
+    run_shard("0/2", "3 of 6 runs are there");
     assert!(!shared.join("work_precision.csv").exists());
-    let second = bench(&shared, &["--shard", "1/2"]);
-    assert!(second.status.success(), "{}", text(&second.stderr));
-    assert!(
-        text(&second.stdout).contains("6 of 6 runs are there"),
-        "{}",
-        text(&second.stdout)
-    );
+    run_shard("1/2", "6 of 6 runs are there");
     let mut stored: Vec<String> = std::fs::read_dir(shared.join("runs"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

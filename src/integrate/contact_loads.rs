@@ -63,7 +63,10 @@ const OVER_RELAXATION: f64 = 1.6;
 const ACTIVE_SET_ROUNDS: usize = 200;
 /// Rounds of block pivoting that may leave the count of infeasible pairs above its best before
 /// single pivots take over ([`solve_exact`]).
-const BLOCK_ROUNDS_WITHOUT_PROGRESS: usize = 10;
+const BLOCK_ROUNDS_WITHOUT_PROGRESS: usize = 0;
+/// Single pivots in a row on the most infeasible pair before the index rule takes over
+/// ([`solve_exact`]).
+const LARGEST_VIOLATION_PIVOTS: usize = 25;
 
 /// Fills `velocity` with `mu F + ` the loads' contributions.
 pub fn constrained_velocities(
@@ -179,6 +182,11 @@ pub struct TreeScratch {
     /// How many particles each slot's component has.
     sparse_particles: Vec<u32>,
     loop_solver: LoopComponentSolver,
+    /// Counts the linear solves that are not a later round of an active-set solve
+    /// (`only_flipped` false): the solves of one epoch (the rounds of one [`solve_exact`])
+    /// share the pairs' geometry, drive and step, so the sparse solver may update one
+    /// factorisation between them.
+    epoch: u64,
     /// Solves of each component since [`TreeScratch::reset_solve_counts`], by the component's
     /// lowest particle (the root of its depth-first order).
     solve_counts: Vec<u16>,
@@ -234,11 +242,21 @@ impl TreeScratch {
 /// the Gauss-Seidel sweeps that then took over stopped at their limit of 500 unconverged (11.7
 /// sweeps per step on average over 0.4 s of a one-thread run of seed 1). So, after Júdice and
 /// Pires' hybrid, a round that leaves the count of infeasible pairs at or above its fewest so far
-/// uses up one of [`BLOCK_ROUNDS_WITHOUT_PROGRESS`]; when none is left, a round flips a single
-/// pair, the infeasible one with the highest index (Murty's least-index rule in reverse order,
-/// which cannot cycle on the positive definite systems of contact loads), until the count falls below its fewest
-/// again. The same run then needed 0.1 sweeps per step and took 133 s instead of 193 s. The
-/// exact loads are unique, so the rule changes no converged result.
+/// flips a single pair instead, until the count falls below its fewest again:
+///
+/// * the most infeasible pair (its violation as a speed: a negative load times the pair's
+///   diagonal `2 mu + c_b`, or the approach beyond the gap), for up to
+///   [`LARGEST_VIOLATION_PIVOTS`] single pivots in a row. On 80 hard solves recorded in the
+///   bundle phase of 06-C05's seed 3 near t = 1 s (solves that needed more than three rounds)
+///   it needed 16.1 rounds on average, where ten more block rounds and then single pivots by
+///   index (the rule before) needed 28.4, and by index alone 24.8;
+/// * then the infeasible pair with the highest index (Murty's least-index rule in reverse
+///   order), which cannot cycle on the positive definite systems of contact loads, so the
+///   method always ends: the count can fall below its fewest only finitely often.
+///
+/// The loads of held pairs are exact on their active set; the tolerance lets the rules end on
+/// different active sets whose velocities differ by about the tolerance (in a near-singular
+/// bundle the loads along its soft modes may then differ much more, without moving anything).
 pub fn solve_exact(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
@@ -277,6 +295,7 @@ fn solve_exact_pivoting(
     let mut converged = false;
     let mut fewest_infeasible = usize::MAX;
     let mut block_rounds_left = block_rounds_without_progress;
+    let mut single_pivots = 0;
     while rounds < ACTIVE_SET_ROUNDS {
         rounds += 1;
         // After the first round only the components a flipped pair touches are solved again:
@@ -286,19 +305,25 @@ fn solve_exact_pivoting(
         constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
         let mut infeasible = 0;
         let mut highest_infeasible = 0;
+        let (mut most_infeasible, mut largest_violation) = (0, 0.0);
         for (k, c) in pairs.iter().enumerate() {
-            let flip = if scratch.active[k] {
-                c.load_n < 0.0
+            // The violation as a speed, positive when the pair is infeasible.
+            let violation = if scratch.active[k] {
+                -c.load_n * (2.0 * mobility + c.compliance)
             } else {
                 let u = c
                     .normal
                     .dot(scratch.velocity[c.j as usize] - scratch.velocity[c.i as usize]);
-                u < -c.gap_m / dt - tolerance_m_per_s
+                -c.gap_m / dt - tolerance_m_per_s - u
             };
+            let flip = violation > 0.0;
             scratch.flipped[k] = flip;
             if flip {
                 infeasible += 1;
                 highest_infeasible = k;
+                if violation > largest_violation {
+                    (most_infeasible, largest_violation) = (k, violation);
+                }
             }
         }
         if infeasible == 0 {
@@ -308,11 +333,17 @@ fn solve_exact_pivoting(
         if infeasible < fewest_infeasible {
             fewest_infeasible = infeasible;
             block_rounds_left = block_rounds_without_progress;
+            single_pivots = 0;
         } else if block_rounds_left > 0 {
             block_rounds_left -= 1;
         } else {
             scratch.flipped.fill(false);
-            scratch.flipped[highest_infeasible] = true;
+            single_pivots += 1;
+            scratch.flipped[if single_pivots <= LARGEST_VIOLATION_PIVOTS {
+                most_infeasible
+            } else {
+                highest_infeasible
+            }] = true;
         }
         for (k, c) in pairs.iter_mut().enumerate() {
             if scratch.flipped[k] {
@@ -399,6 +430,9 @@ fn solve_components(
 ) {
     let n = force_n.len();
     s.calls += 1;
+    if !s.only_flipped {
+        s.epoch += 1;
+    }
     let kept = s.structure_pairs_are(pairs, n, sparse_solve_loops)
         && (s.structure_active == s.active
             || absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, s));
@@ -440,7 +474,7 @@ fn solve_components(
                 .map(|&k| k as usize)
                 .collect();
             s.loop_solver
-                .solve(pairs, &members, &s.active, force_n, mobility, dt);
+                .solve(pairs, &members, &s.active, force_n, mobility, dt, s.epoch);
             continue;
         }
         factor(pairs, mobility, s);
@@ -1274,6 +1308,76 @@ mod tests {
         }
         let [mobility, dt, tolerance] = scalars;
         (pairs, force_n, mobility, dt, tolerance)
+    }
+
+    #[test]
+    fn rounds_of_one_epoch_update_its_first_factorisation_to_the_loads_of_a_fresh_one() {
+        use super::super::loop_component::MAX_UPDATE_PAIRS;
+        let (pairs, force_n, mobility, dt, _) = cycling_bundle();
+        let members: Vec<usize> = (0..pairs.len()).collect();
+        let base: Vec<bool> = pairs.iter().map(|c| c.load_n > 0.0).collect();
+        let mut kept = LoopComponentSolver::default();
+        let mut loads = pairs.clone();
+        kept.solve(&mut loads, &members, &base, &force_n, mobility, dt, 1);
+        assert_eq!(kept.factorisations(), 1);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut largest_difference = 0.0f64;
+        // Activities 1 to MAX_UPDATE_PAIRS flips away from the first, both ways, in one epoch.
+        for round in 0..40 {
+            let flips = 1 + round % MAX_UPDATE_PAIRS;
+            let mut active = base.clone();
+            for _ in 0..flips {
+                let b = loop {
+                    let b = rng.random_range(0..pairs.len());
+                    if active[b] == base[b] {
+                        break b;
+                    }
+                };
+                active[b] = !active[b];
+            }
+            kept.solve(&mut loads, &members, &active, &force_n, mobility, dt, 1);
+            let mut fresh_loads = pairs.clone();
+            LoopComponentSolver::default().solve(
+                &mut fresh_loads,
+                &members,
+                &active,
+                &force_n,
+                mobility,
+                dt,
+                1,
+            );
+            let scale = fresh_loads
+                .iter()
+                .map(|c| c.load_n.abs())
+                .fold(0.0, f64::max);
+            for (b, (u, f)) in loads.iter().zip(&fresh_loads).enumerate() {
+                if !active[b] {
+                    assert_eq!(u.load_n, 0.0, "an open pair got a load");
+                }
+                largest_difference = largest_difference.max((u.load_n - f.load_n).abs() / scale);
+            }
+        }
+        // The activity of the base itself gives its loads back.
+        let mut again = pairs.clone();
+        kept.solve(&mut again, &members, &base, &force_n, mobility, dt, 1);
+        let mut first = pairs.clone();
+        LoopComponentSolver::default()
+            .solve(&mut first, &members, &base, &force_n, mobility, dt, 1);
+        assert!(again.iter().zip(&first).all(|(a, b)| a.load_n == b.load_n));
+        assert_eq!(kept.factorisations(), 1, "every round was an update");
+        assert!(
+            largest_difference < 1e-9,
+            "updated loads off the fresh ones by {largest_difference:e} of the largest"
+        );
+        // One flip more than the limit is factorised anew; so is a new epoch.
+        let mut active = base.clone();
+        for a in active.iter_mut().take(MAX_UPDATE_PAIRS + 1) {
+            *a = !*a;
+        }
+        kept.solve(&mut loads, &members, &active, &force_n, mobility, dt, 1);
+        assert_eq!(kept.factorisations(), 2);
+        kept.solve(&mut loads, &members, &active, &force_n, mobility, dt, 2);
+        assert_eq!(kept.factorisations(), 3);
     }
 
     #[test]

@@ -28,12 +28,24 @@
 //! inactive pair has an identity row and no load), so the weak side contacts of a bundle that
 //! open and close from step to step do not make a new symbolic factorisation: keying on the
 //! active pairs alone took 28 % more instructions over 1e-3 s from t = 0.7 s of 06-C05's seed 0
-//! and 9 % more from t = 0.9 s of seed 1 (callgrind). The numeric factorisation is redone on
-//! every call, so the loads are exact up to rounding: refining a kept factor of an earlier step's
-//! matrix instead, as the Schur complements of [`super::contact_loads`] are, took 5 % more
-//! instructions in the bundle phase of 06-C05 (the Brownian drive changes the right-hand
-//! side completely every step, so it needed several refinements, each a pair of triangular
-//! solves about as dear as the factorisation).
+//! and 9 % more from t = 0.9 s of seed 1 (callgrind). The numeric factorisation is redone for
+//! each new geometry, so the loads are exact up to rounding: refining a kept factor of an
+//! earlier step's matrix instead, as the Schur complements of [`super::contact_loads`] are, took
+//! 5 % more instructions in the bundle phase of 06-C05 (the Brownian drive changes the
+//! right-hand side completely every step, so it needed several refinements, each a pair of
+//! triangular solves about as dear as the factorisation).
+//!
+//! Within one active-set solve (an *epoch*: the same geometry, drive and step, only the activity
+//! changes from round to round) the factorisation of the epoch's first round is kept as a base,
+//! and a later round whose activity differs from it in at most [`MAX_UPDATE_PAIRS`] pairs is
+//! solved from it exactly, through the small capacitance system of those pairs
+//! ([`LoopComponentSolver::update_from_base`]): one pair of triangular solves per pair that
+//! flipped, once per epoch, instead of a factorisation per round. In a bundle phase of 06-C05
+//! (seed 3 near t = 1 s, 12.5 rounds per step on its bundles) that took 13 % fewer
+//! instructions over the whole run than a factorisation per round, with the same metrics
+//! (callgrind, 2e-3 s from a checkpoint, one thread; limits of 2, 8 and 16 pairs took 10 %,
+//! 12 % and 10 % fewer). A round beyond the limit gets a new factorisation, which becomes the
+//! base.
 //!
 //! A singular system (a self-stress: a loop whose contacts cannot all be loaded independently,
 //! e.g. a straight ring through the periodic boundary) is regularised by 1e-12 of the largest
@@ -52,12 +64,15 @@ use faer::sparse::linalg::cholesky::simplicial::{
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 use glam::DVec3;
+use nalgebra::{DMatrix, DVector};
 
 /// What is kept between solves, and the scratch of one solve.
 #[derive(Clone, Debug, Default)]
 pub struct LoopComponentSolver {
     cache: Vec<Entry>,
     calls: u64,
+    /// Numeric factorisations made so far.
+    factorisations: u64,
     /// Local index of each particle in the component being solved (`u32::MAX`: not in it).
     local: Vec<u32>,
     /// The local pairs incident on each local particle, CSR.
@@ -69,6 +84,10 @@ pub struct LoopComponentSolver {
     active: Vec<bool>,
     compliances: Vec<f64>,
     values: Vec<f64>,
+    /// The drive `t_b - mu n_b . (F_j - F_i)` of every local pair, active or not.
+    drive: Vec<f64>,
+    /// The local pairs whose activity differs from the base's.
+    flipped: Vec<u32>,
     /// The right-hand side, then the loads, in elimination order.
     rhs: Vec<f64>,
 }
@@ -94,13 +113,62 @@ struct Entry {
     symbolic: SymbolicSimplicialCholesky<u32>,
     /// The values of `L` (pattern in `symbolic`).
     factor: Vec<f64>,
+    /// The local pairs that share a particle with each (CSR by local pair), with the sign
+    /// `s_pa s_pb` of the particle they share.
+    neighbour_offsets: Vec<u32>,
+    neighbours: Vec<(u32, f64)>,
+    /// The factorisation the updates of the current epoch start from ([`Base`]).
+    base: Option<Base>,
     last_call: u64,
+}
+
+/// A factorisation made in one epoch (one active-set solve: the same geometry, drive and step)
+/// and what the updates from it have computed so far.
+#[derive(Clone, Debug)]
+struct Base {
+    epoch: u64,
+    /// The activity it was made at, by local pair.
+    active: Vec<bool>,
+    /// Its loads, in elimination order.
+    loads: Vec<f64>,
+    /// The couplings `A_ab = mu s_pa s_pb n_a . n_b` of the entry's neighbour lists (made at
+    /// the first update).
+    coupling: Vec<f64>,
+    /// The slot in `columns` of each local pair's column ([`NO_COLUMN`]: none yet).
+    column_of: Vec<u32>,
+    /// The columns `M0^-1 g_f` made so far, in elimination order.
+    columns: Vec<Vec<f64>>,
+}
+
+/// No column made yet for a local pair ([`Base::column_of`]).
+const NO_COLUMN: u32 = u32::MAX;
+
+impl Entry {
+    fn neighbours_of(&self, a: usize) -> &[(u32, f64)] {
+        &self.neighbours[self.neighbour_offsets[a] as usize..self.neighbour_offsets[a + 1] as usize]
+    }
+
+    /// Solves with the factor in place (`v` in elimination order).
+    fn solve_in_place(&self, v: &mut [f64]) {
+        let m = v.len();
+        SimplicialLltRef::new(&self.symbolic, &self.factor).solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(v, m, 1),
+            Par::Seq,
+            MemStack::new(&mut []),
+        );
+    }
 }
 
 /// Calls a kept set may go unused before it is forgotten.
 const CACHE_CALLS: u64 = 16;
 /// The first regularisation of a singular system, relative to its largest diagonal entry.
 const FIRST_SHIFT: f64 = 1e-12;
+/// Most pairs whose activity may differ from the base factorisation's for an update
+/// ([`LoopComponentSolver::update_from_base`]); beyond, a new factorisation.
+pub(super) const MAX_UPDATE_PAIRS: usize = 4;
+/// Largest residual of an updated solve's equations, relative to the largest drive.
+const UPDATE_RESIDUAL: f64 = 1e-9;
 
 impl LoopComponentSolver {
     /// Sets `pairs[b].load_n` for every pair `b` in `component` to its exact load, which may be
@@ -108,7 +176,10 @@ impl LoopComponentSolver {
     /// connected component (`active[b]`) and of the inactive pairs between its particles, which
     /// get no load: they only keep the pattern, and so the symbolic factorisation, the same
     /// while contacts of the component open and close. `force_n` holds the external force on
-    /// every particle, N.
+    /// every particle, N. Calls with the same `epoch` must have the same pairs' geometry,
+    /// compliances, forces, mobility and step (the rounds of one active-set solve); only the
+    /// activity may change between them.
+    #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &mut self,
         pairs: &mut [ContactPair],
@@ -117,6 +188,7 @@ impl LoopComponentSolver {
         force_n: &[DVec3],
         mobility: f64,
         dt: f64,
+        epoch: u64,
     ) {
         self.calls += 1;
         let keys: Vec<u64> = component
@@ -129,30 +201,202 @@ impl LoopComponentSolver {
         };
         entry.last_call = self.calls;
         self.gather(pairs, component, active);
-        self.fill_values(&entry, mobility);
-        let m = component.len();
-        self.rhs.clear();
-        self.rhs.resize(m, 0.0);
-        for (a, &b) in component.iter().enumerate() {
-            if active[b] {
-                let c = &pairs[b];
-                self.rhs[entry.position[a] as usize] = -c.gap_m / dt
-                    - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize]);
-            }
+        // The drive of every pair, active or not, in local order.
+        self.drive.clear();
+        self.drive.extend(component.iter().map(|&b| {
+            let c = &pairs[b];
+            -c.gap_m / dt - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize])
+        }));
+        let updated = entry.base.as_ref().is_some_and(|base| base.epoch == epoch)
+            && self.update_from_base(&mut entry, mobility);
+        if !updated {
+            self.factorise_and_solve(&mut entry, mobility, epoch);
         }
-        self.factorise(&mut entry);
-        SimplicialLltRef::new(&entry.symbolic, &entry.factor).solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(&mut self.rhs, m, 1),
-            Par::Seq,
-            MemStack::new(&mut []),
-        );
         for (a, &b) in component.iter().enumerate() {
-            pairs[b].load_n = self.rhs[entry.position[a] as usize];
+            pairs[b].load_n = if self.active[a] {
+                self.rhs[entry.position[a] as usize]
+            } else {
+                0.0
+            };
         }
         self.cache.push(entry);
         let calls = self.calls;
         self.cache.retain(|e| calls - e.last_call < CACHE_CALLS);
+    }
+
+    /// The loads by a new numeric factorisation at this call's activity (left in `self.rhs`, in
+    /// elimination order), which becomes the base of the updates of this epoch unless it needed
+    /// a regularising shift.
+    fn factorise_and_solve(&mut self, entry: &mut Entry, mobility: f64, epoch: u64) {
+        self.fill_values(entry, mobility);
+        let m = entry.position.len();
+        self.rhs.clear();
+        self.rhs.resize(m, 0.0);
+        for a in 0..m {
+            if self.active[a] {
+                self.rhs[entry.position[a] as usize] = self.drive[a];
+            }
+        }
+        self.factorisations += 1;
+        let shifted = self.factorise(entry);
+        entry.solve_in_place(&mut self.rhs);
+        entry.base = (!shifted).then(|| Base {
+            epoch,
+            active: self.active.clone(),
+            loads: self.rhs.clone(),
+            coupling: Vec::new(),
+            column_of: vec![NO_COLUMN; m],
+            columns: Vec::new(),
+        });
+    }
+
+    /// The loads at this call's activity from the base factorisation of the same epoch (left in
+    /// `self.rhs`, in elimination order), through the capacitance system of the pairs whose
+    /// activity differs from the base's; false, leaving the loads unset, when they are too many,
+    /// the capacitance system is singular, or the loads do not meet their equations to
+    /// [`UPDATE_RESIDUAL`].
+    ///
+    /// With the base matrix `M0` (rows of the base's active pairs from `A = mu J J^T + C`, an
+    /// inactive pair's row `2 mu e_f`) and its loads `x0 = M0^-1 r0`, the loads at the new
+    /// activity are `x = x0 + sum_f y_f z_f`, `z_f = M0^-1 g_f`, over the flipped pairs `f`:
+    /// a pair that closed gets `g_f = 2 mu e_f - sum_{i held in the base} A_if e_i` (its load
+    /// `y_f` then acts on the base's held pairs as their right-hand side would see it), a pair
+    /// that opened `g_f = e_f` (a free right-hand side on its row). The `k x k` system for `y`
+    /// asks each opened pair for `x_f = 0` and each closed pair for `(A x)_f = r_f` over the
+    /// pairs held now. Each `z_f` costs one pair of triangular solves, made once per epoch.
+    fn update_from_base(&mut self, entry: &mut Entry, mobility: f64) -> bool {
+        let Some(mut base) = entry.base.take() else {
+            return false;
+        };
+        let updated = self.update_with(entry, &mut base, mobility);
+        entry.base = Some(base);
+        updated
+    }
+
+    /// [`Self::update_from_base`] with the base taken out of its entry.
+    fn update_with(&mut self, entry: &Entry, base: &mut Base, mobility: f64) -> bool {
+        self.flipped.clear();
+        self.flipped.extend(
+            (0..self.active.len())
+                .filter(|&a| self.active[a] != base.active[a])
+                .map(|a| a as u32),
+        );
+        let k = self.flipped.len();
+        if k == 0 {
+            self.rhs.clone_from(&base.loads);
+            return true;
+        }
+        if k > MAX_UPDATE_PAIRS {
+            return false;
+        }
+        let m = self.active.len();
+        let at = |a: usize| entry.position[a] as usize;
+        if base.coupling.is_empty() {
+            base.coupling.extend(
+                (0..m)
+                    .flat_map(|a| {
+                        entry
+                            .neighbours_of(a)
+                            .iter()
+                            .map(move |&(b, sign)| (a, b, sign))
+                    })
+                    .map(|(a, b, sign)| {
+                        mobility * sign * self.normals[a].dot(self.normals[b as usize])
+                    }),
+            );
+        }
+        // The columns z_f not made yet in this epoch.
+        for &f in &self.flipped {
+            let f = f as usize;
+            if base.column_of[f] != NO_COLUMN {
+                continue;
+            }
+            let mut column = vec![0.0; m];
+            if base.active[f] {
+                column[at(f)] = 1.0;
+            } else {
+                column[at(f)] = 2.0 * mobility;
+                let first = entry.neighbour_offsets[f] as usize;
+                for (e, &(i, _)) in entry.neighbours_of(f).iter().enumerate() {
+                    let i = i as usize;
+                    if base.active[i] {
+                        column[at(i)] = -base.coupling[first + e];
+                    }
+                }
+            }
+            entry.solve_in_place(&mut column);
+            base.column_of[f] = base.columns.len() as u32;
+            base.columns.push(column);
+        }
+        let columns: Vec<&[f64]> = self
+            .flipped
+            .iter()
+            .map(|&f| base.columns[base.column_of[f as usize] as usize].as_slice())
+            .collect();
+        // (A v)_f over the pairs held now, for v in elimination order (f held).
+        let held_row = |f: usize, v: &[f64]| -> f64 {
+            let first = entry.neighbour_offsets[f] as usize;
+            let mut sum = (2.0 * mobility + self.compliances[f]) * v[at(f)];
+            for (e, &(j, _)) in entry.neighbours_of(f).iter().enumerate() {
+                let j = j as usize;
+                if self.active[j] {
+                    sum += base.coupling[first + e] * v[at(j)];
+                }
+            }
+            sum
+        };
+        // The equations of the flipped pairs: x_f = 0 for a pair that opened (as a speed,
+        // 2 mu x_f), (A x)_f = r_f for one that closed.
+        let equation = |f: usize, v: &[f64], constant: bool| -> f64 {
+            if self.active[f] {
+                held_row(f, v) - if constant { self.drive[f] } else { 0.0 }
+            } else {
+                2.0 * mobility * v[at(f)]
+            }
+        };
+        let mut capacitance = DMatrix::<f64>::zeros(k, k);
+        let mut right = DVector::<f64>::zeros(k);
+        for (r, &f) in self.flipped.iter().enumerate() {
+            let f = f as usize;
+            for (q, z) in columns.iter().enumerate() {
+                capacitance[(r, q)] = equation(f, z, false);
+            }
+            right[r] = -equation(f, &base.loads, true);
+        }
+        let Some(y) = capacitance.lu().solve(&right) else {
+            return false;
+        };
+        let mut loads = base.loads.clone();
+        for (z, &yq) in columns.iter().zip(y.iter()) {
+            for (x, zq) in loads.iter_mut().zip(z.iter()) {
+                *x += yq * zq;
+            }
+        }
+        // The other pairs meet their equations by construction, to the rounding of the
+        // triangular solves; the flipped ones meet theirs to the accuracy of the k x k solve.
+        let scale = self
+            .drive
+            .iter()
+            .zip(&self.active)
+            .filter(|(_, a)| **a)
+            .map(|(d, _)| d.abs())
+            .fold(f64::MIN_POSITIVE, f64::max);
+        let worst = self
+            .flipped
+            .iter()
+            .map(|&f| equation(f as usize, &loads, true).abs())
+            .fold(0.0, f64::max);
+        if worst > UPDATE_RESIDUAL * scale {
+            return false;
+        }
+        self.rhs = loads;
+        true
+    }
+
+    /// Numeric factorisations made so far (the rest of the calls were updates).
+    #[cfg(test)]
+    pub fn factorisations(&self) -> u64 {
+        self.factorisations
     }
 
     /// Local particle indices and the incidence lists of the component's pairs.
@@ -303,6 +547,22 @@ impl LoopComponentSolver {
         )
         .expect("a symbolic Cholesky factorisation of a small pattern");
         let factor = vec![0.0; symbolic.len_val()];
+        let mut neighbour_offsets = vec![0u32; m + 1];
+        for r in &below {
+            neighbour_offsets[r.row as usize + 1] += 1;
+            neighbour_offsets[r.col as usize + 1] += 1;
+        }
+        for a in 0..m {
+            neighbour_offsets[a + 1] += neighbour_offsets[a];
+        }
+        let mut neighbours = vec![(0u32, 0.0); neighbour_offsets[m] as usize];
+        let mut fill = neighbour_offsets[..m].to_vec();
+        for r in &below {
+            for (a, b) in [(r.row, r.col), (r.col, r.row)] {
+                neighbours[fill[a as usize] as usize] = (b, r.sign);
+                fill[a as usize] += 1;
+            }
+        }
         Entry {
             keys,
             position,
@@ -310,6 +570,9 @@ impl LoopComponentSolver {
             recipe,
             symbolic,
             factor,
+            neighbour_offsets,
+            neighbours,
+            base: None,
             last_call: self.calls,
         }
     }
@@ -345,7 +608,7 @@ impl LoopComponentSolver {
 
     /// The numeric factorisation of the current values into `entry.factor`, the diagonal shifted
     /// until it exists.
-    fn factorise(&mut self, entry: &mut Entry) {
+    fn factorise(&mut self, entry: &mut Entry) -> bool {
         // The diagonal is the last entry of each column of the upper triangle.
         let diagonal = &entry.pattern.col_ptr()[1..];
         let scale = diagonal
@@ -369,7 +632,7 @@ impl LoopComponentSolver {
             )
             .is_ok()
             {
-                return;
+                return shift > 0.0;
             }
             let add = if shift == 0.0 {
                 FIRST_SHIFT * scale

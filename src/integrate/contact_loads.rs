@@ -1402,7 +1402,9 @@ mod tests {
         let mut hybrid = pairs.clone();
         let mut scratch = TreeScratch::default();
         let rounds = solve_exact(&mut hybrid, &force_n, mobility, dt, tolerance, &mut scratch);
-        assert!(rounds < ACTIVE_SET_ROUNDS / 2, "{rounds} rounds");
+        // Single pivots on the most infeasible pair end it in 13 rounds (ten block rounds and
+        // then the index rule took 27).
+        assert!(rounds <= 20, "{rounds} rounds");
         assert!(scratch.converged_velocities().is_some());
         let mut velocity = Vec::new();
         constrained_velocities(&hybrid, &force_n, mobility, &mut velocity);

@@ -43,8 +43,8 @@
 //! flipped, once per epoch, instead of a factorisation per round. In a bundle phase of 06-C05
 //! (seed 3 near t = 1 s, 12.5 rounds per step on its bundles) that took 13 % fewer
 //! instructions over the whole run than a factorisation per round, with the same metrics
-//! (callgrind, 2e-3 s from a checkpoint, one thread; limits of 2, 8 and 16 pairs took 10 %,
-//! 12 % and 10 % fewer). A round beyond the limit gets a new factorisation, which becomes the
+//! (callgrind, 2e-3 s from a checkpoint, one thread; limits of 2 and 16 pairs took 10 %
+//! fewer). A round beyond the limit gets a new factorisation, which becomes the
 //! base.
 //!
 //! A singular system (a self-stress: a loop whose contacts cannot all be loaded independently,

@@ -1381,6 +1381,46 @@ mod tests {
     }
 
     #[test]
+    fn a_bundle_solved_on_a_kept_superset_of_its_pairs_gets_the_loads_of_its_own() {
+        let (mut pairs, force_n, mobility, dt, _) = cycling_bundle();
+        // In pair order, as the candidates of a step are.
+        pairs.sort_by_key(|c| pair_key(c.i, c.j));
+        let active: Vec<bool> = pairs.iter().map(|c| c.load_n > 0.0).collect();
+        let all: Vec<usize> = (0..pairs.len()).collect();
+        let mut kept = LoopComponentSolver::default();
+        let mut loads = pairs.clone();
+        kept.solve(&mut loads, &all, &active, &force_n, mobility, dt, 1);
+        // The same bundle with every 40th pair gone from its candidates: solved on the kept
+        // set (no new entry), with the loads of a solve of its own pairs.
+        let fewer: Vec<usize> = all.iter().copied().filter(|b| b % 40 != 7).collect();
+        assert!(fewer.len() + pairs.len() / 8 >= pairs.len());
+        for epoch in [2, 3] {
+            kept.solve(&mut loads, &fewer, &active, &force_n, mobility, dt, epoch);
+            let mut own = pairs.clone();
+            LoopComponentSolver::default()
+                .solve(&mut own, &fewer, &active, &force_n, mobility, dt, epoch);
+            let scale = own.iter().map(|c| c.load_n.abs()).fold(0.0, f64::max);
+            for &b in &fewer {
+                assert!(
+                    (loads[b].load_n - own[b].load_n).abs() <= 1e-9 * scale,
+                    "pair {b}: {:e} against {:e}",
+                    loads[b].load_n,
+                    own[b].load_n
+                );
+            }
+        }
+        assert_eq!(
+            kept.entries_built(),
+            1,
+            "the kept superset served the smaller set"
+        );
+        // Far fewer pairs make an entry of their own.
+        let half: Vec<usize> = all.iter().copied().filter(|b| b % 2 == 0).collect();
+        kept.solve(&mut loads, &half, &active, &force_n, mobility, dt, 4);
+        assert_eq!(kept.entries_built(), 2);
+    }
+
+    #[test]
     fn single_pivots_end_the_block_pivoting_cycle_of_a_bundle_at_its_exact_loads() {
         let (pairs, force_n, mobility, dt, tolerance) = cycling_bundle();
         assert_eq!((pairs.len(), force_n.len()), (197, 102));

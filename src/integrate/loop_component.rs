@@ -47,6 +47,11 @@
 //! fewer). A round beyond the limit gets a new factorisation, which becomes the
 //! base.
 //!
+//! A kept set serves a call whose pairs it holds, with at most one in [`SUPERSET_SLACK`] more
+//! (the others solved as open pairs), and sets are forgotten after [`CACHE_EPOCHS`] unused
+//! active-set solves: with exact sets forgotten after 16 unused calls, the bundle phase above
+//! made 1.7 orderings and symbolic factorisations per step, 9.7 % of its instructions more.
+//!
 //! A singular system (a self-stress: a loop whose contacts cannot all be loaded independently,
 //! e.g. a straight ring through the periodic boundary) is regularised by 1e-12 of the largest
 //! diagonal entry, growing tenfold until it factorises, which picks the smallest loads.
@@ -70,9 +75,10 @@ use nalgebra::{DMatrix, DVector};
 #[derive(Clone, Debug, Default)]
 pub struct LoopComponentSolver {
     cache: Vec<Entry>,
-    calls: u64,
     /// Numeric factorisations made so far.
     factorisations: u64,
+    /// Entries (orderings and symbolic factorisations) built so far.
+    entries_built: u64,
     /// Local index of each particle in the component being solved (`u32::MAX`: not in it).
     local: Vec<u32>,
     /// The local pairs incident on each local particle, CSR.
@@ -90,6 +96,8 @@ pub struct LoopComponentSolver {
     flipped: Vec<u32>,
     /// The right-hand side, then the loads, in elimination order.
     rhs: Vec<f64>,
+    /// The local index in the entry of each of the call's pairs.
+    slot: Vec<u32>,
 }
 
 /// One stored entry of the upper triangle: the local pairs of its row and column (equal on the
@@ -119,7 +127,8 @@ struct Entry {
     neighbours: Vec<(u32, f64)>,
     /// The factorisation the updates of the current epoch start from ([`Base`]).
     base: Option<Base>,
-    last_call: u64,
+    /// The epoch of its last use.
+    last_epoch: u64,
 }
 
 /// A factorisation made in one epoch (one active-set solve: the same geometry, drive and step)
@@ -138,6 +147,41 @@ struct Base {
     column_of: Vec<u32>,
     /// The columns `M0^-1 g_f` made so far, in elimination order.
     columns: Vec<Vec<f64>>,
+}
+
+/// The particles `[i, j]` of the pair with key `key` ([`pair_key`]).
+fn ends(key: u64) -> [u32; 2] {
+    [(key >> 32) as u32, key as u32]
+}
+
+/// How many of the sorted keys `a` are in the sorted keys `b`.
+fn shared(a: &[u64], b: &[u64]) -> usize {
+    let (mut i, mut j, mut common) = (0, 0, 0);
+    while i < a.len() && j < b.len() {
+        match a[i].cmp(&b[j]) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                common += 1;
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    common
+}
+
+/// The index in `b` of each of `a`, every one of which is in `b` (binary search when `b` is
+/// sorted, as every superset here is).
+fn slots_in<'a>(a: &'a [u64], b: &'a [u64]) -> impl Iterator<Item = u32> + 'a {
+    a.iter().map(move |k| {
+        let at = if b.is_sorted() {
+            b.binary_search(k).ok()
+        } else {
+            b.iter().position(|x| x == k)
+        };
+        at.expect("a key of the superset") as u32
+    })
 }
 
 /// No column made yet for a local pair ([`Base::column_of`]).
@@ -160,8 +204,14 @@ impl Entry {
     }
 }
 
-/// Calls a kept set may go unused before it is forgotten.
-const CACHE_CALLS: u64 = 16;
+/// Epochs (active-set solves: one or two per step and part) a kept set may go unused before it
+/// is forgotten. Counted in calls, as it was, a bundle solved only in the first round of a step
+/// was forgotten while another bundle of the same part went through its many rounds, and its
+/// ordering and symbolic factorisation made again the next step.
+const CACHE_EPOCHS: u64 = 16;
+/// A kept set may have up to one in this many more pairs than a call's and serve it
+/// ([`LoopComponentSolver::entry_for`]).
+const SUPERSET_SLACK: usize = 8;
 /// The first regularisation of a singular system, relative to its largest diagonal entry.
 const FIRST_SHIFT: f64 = 1e-12;
 /// Most pairs whose activity may differ from the base factorisation's for an update
@@ -190,29 +240,38 @@ impl LoopComponentSolver {
         dt: f64,
         epoch: u64,
     ) {
-        self.calls += 1;
         let keys: Vec<u64> = component
             .iter()
             .map(|&b| pair_key(pairs[b].i, pairs[b].j))
             .collect();
-        let mut entry = match self.cache.iter().position(|e| e.keys == keys) {
-            Some(at) => self.cache.swap_remove(at),
-            None => self.new_entry(pairs, component, keys, force_n.len()),
-        };
-        entry.last_call = self.calls;
-        self.gather(pairs, component, active);
-        // The drive of every pair, active or not, in local order.
+        let mut entry = self.entry_for(keys, force_n.len());
+        entry.last_epoch = epoch;
+        // This call's normals, activity, compliances and drive in the entry's local order; the
+        // entry's pairs that are not among this call's are open, with no drive.
+        let m = entry.keys.len();
+        self.normals.clear();
+        self.normals.resize(m, DVec3::ZERO);
+        self.active.clear();
+        self.active.resize(m, false);
+        self.compliances.clear();
+        self.compliances.resize(m, 0.0);
         self.drive.clear();
-        self.drive.extend(component.iter().map(|&b| {
-            let c = &pairs[b];
-            -c.gap_m / dt - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize])
-        }));
+        self.drive.resize(m, 0.0);
+        for (&b, &a) in component.iter().zip(&self.slot) {
+            let (c, a) = (&pairs[b], a as usize);
+            self.normals[a] = c.normal;
+            self.active[a] = active[b];
+            self.compliances[a] = c.compliance;
+            self.drive[a] = -c.gap_m / dt
+                - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize]);
+        }
         let updated = entry.base.as_ref().is_some_and(|base| base.epoch == epoch)
             && self.update_from_base(&mut entry, mobility);
         if !updated {
             self.factorise_and_solve(&mut entry, mobility, epoch);
         }
-        for (a, &b) in component.iter().enumerate() {
+        for (&b, &a) in component.iter().zip(&self.slot) {
+            let a = a as usize;
             pairs[b].load_n = if self.active[a] {
                 self.rhs[entry.position[a] as usize]
             } else {
@@ -220,8 +279,54 @@ impl LoopComponentSolver {
             };
         }
         self.cache.push(entry);
-        let calls = self.calls;
-        self.cache.retain(|e| calls - e.last_call < CACHE_CALLS);
+        self.cache
+            .retain(|e| epoch.saturating_sub(e.last_epoch) < CACHE_EPOCHS);
+    }
+
+    /// The kept entry for the pairs `keys` (taken out of the cache) with `self.slot` the local
+    /// index in it of each: one with these pairs, else one with at most [`SUPERSET_SLACK`] of
+    /// them more, else a new one, for these pairs and those of the kept entry that shares the
+    /// most with them, within the same slack. The pairs a bundle is solved on change from step
+    /// to step as candidates come and go, and each new set costs an ordering and a symbolic
+    /// factorisation; a pair that is not among a call's is solved as an open one (an identity
+    /// row), so a superset gives the same loads. Over 2e-3 s of the bundle phase of 06-C05's
+    /// seed 3 (callgrind, one thread): 240 orderings with exact sets only, 23 with supersets,
+    /// 1.9 % fewer instructions in all (after [`CACHE_EPOCHS`]; 2,215 orderings before either).
+    fn entry_for(&mut self, keys: Vec<u64>, n: usize) -> Entry {
+        self.slot.clear();
+        if let Some(at) = self.cache.iter().position(|e| e.keys == keys) {
+            self.slot.extend(0..keys.len() as u32);
+            return self.cache.swap_remove(at);
+        }
+        let sorted = keys.is_sorted();
+        let slack = keys.len() / SUPERSET_SLACK;
+        if sorted {
+            let superset = self.cache.iter().position(|e| {
+                e.keys.len() <= keys.len() + slack && shared(&keys, &e.keys) == keys.len()
+            });
+            if let Some(at) = superset {
+                let entry = self.cache.swap_remove(at);
+                self.slot.extend(slots_in(&keys, &entry.keys));
+                return entry;
+            }
+        }
+        let mut wider = keys.clone();
+        if sorted {
+            let nearest = self
+                .cache
+                .iter()
+                .map(|e| (shared(&keys, &e.keys), e))
+                .max_by_key(|(common, _)| *common);
+            if let Some((common, e)) = nearest
+                && common > 0
+                && keys.len() + e.keys.len() - common <= keys.len() + slack
+            {
+                wider.extend(e.keys.iter().filter(|k| keys.binary_search(k).is_err()));
+                wider.sort_unstable();
+            }
+        }
+        self.slot.extend(slots_in(&keys, &wider));
+        self.new_entry(wider, n)
     }
 
     /// The loads by a new numeric factorisation at this call's activity (left in `self.rhs`, in
@@ -399,15 +504,21 @@ impl LoopComponentSolver {
         self.factorisations
     }
 
-    /// Local particle indices and the incidence lists of the component's pairs.
-    fn index_particles(&mut self, pairs: &[ContactPair], component: &[usize], n: usize) {
+    /// Entries (orderings and symbolic factorisations) built so far.
+    #[cfg(test)]
+    pub fn entries_built(&self) -> u64 {
+        self.entries_built
+    }
+
+    /// Local particle indices and the incidence lists of the pairs `keys`.
+    fn index_particles(&mut self, keys: &[u64], n: usize) {
         if self.local.len() != n {
             self.local.clear();
             self.local.resize(n, u32::MAX);
         }
         self.particles.clear();
-        for &b in component {
-            for p in [pairs[b].i, pairs[b].j] {
+        for &key in keys {
+            for p in ends(key) {
                 if self.local[p as usize] == u32::MAX {
                     self.local[p as usize] = self.particles.len() as u32;
                     self.particles.push(p);
@@ -416,8 +527,8 @@ impl LoopComponentSolver {
         }
         self.incident_offsets.clear();
         self.incident_offsets.resize(self.particles.len() + 1, 0);
-        for &b in component {
-            for p in [pairs[b].i, pairs[b].j] {
+        for &key in keys {
+            for p in ends(key) {
                 self.incident_offsets[self.local[p as usize] as usize + 1] += 1;
             }
         }
@@ -428,8 +539,8 @@ impl LoopComponentSolver {
         self.incident
             .resize(self.incident_offsets[self.particles.len()] as usize, 0);
         let mut fill = self.incident_offsets[..self.particles.len()].to_vec();
-        for (a, &b) in component.iter().enumerate() {
-            for p in [pairs[b].i, pairs[b].j] {
+        for (a, &key) in keys.iter().enumerate() {
+            for p in ends(key) {
                 let q = self.local[p as usize] as usize;
                 self.incident[fill[q] as usize] = a as u32;
                 fill[q] += 1;
@@ -439,31 +550,20 @@ impl LoopComponentSolver {
 
     /// The ordering, pattern, recipe and symbolic factorisation of a new set of pairs (of `n`
     /// particles).
-    fn new_entry(
-        &mut self,
-        pairs: &[ContactPair],
-        component: &[usize],
-        keys: Vec<u64>,
-        n: usize,
-    ) -> Entry {
-        self.index_particles(pairs, component, n);
-        let m = component.len();
+    fn new_entry(&mut self, keys: Vec<u64>, n: usize) -> Entry {
+        self.entries_built += 1;
+        self.index_particles(&keys, n);
+        let m = keys.len();
         // Every pair of local pairs that share a particle, as (row, col, sign) with row > col,
         // and the lower pattern in the original order for the ordering.
         let mut below: Vec<Recipe> = Vec::new();
         let mut col_ptr = Vec::with_capacity(m + 1);
         let mut row_idx: Vec<u32> = Vec::new();
         col_ptr.push(0u32);
-        let sign_at = |a: usize, p: u32| {
-            if pairs[component[a]].j == p {
-                1.0
-            } else {
-                -1.0
-            }
-        };
-        for (a, &b) in component.iter().enumerate() {
+        let sign_at = |a: usize, p: u32| if ends(keys[a])[1] == p { 1.0 } else { -1.0 };
+        for (a, &key) in keys.iter().enumerate() {
             let first = below.len();
-            for p in [pairs[b].i, pairs[b].j] {
+            for p in ends(key) {
                 let q = self.local[p as usize] as usize;
                 let incident = &self.incident
                     [self.incident_offsets[q] as usize..self.incident_offsets[q + 1] as usize];
@@ -573,20 +673,8 @@ impl LoopComponentSolver {
             neighbour_offsets,
             neighbours,
             base: None,
-            last_call: self.calls,
+            last_epoch: 0,
         }
-    }
-
-    /// This call's normals, activity and compliances of the component's pairs.
-    fn gather(&mut self, pairs: &[ContactPair], component: &[usize], active: &[bool]) {
-        self.normals.clear();
-        self.normals
-            .extend(component.iter().map(|&b| pairs[b].normal));
-        self.active.clear();
-        self.active.extend(component.iter().map(|&b| active[b]));
-        self.compliances.clear();
-        self.compliances
-            .extend(component.iter().map(|&b| pairs[b].compliance));
     }
 
     /// The entries of `mu J J^T + C` at the current geometry, in the order of the entry's pattern;

@@ -1414,9 +1414,37 @@ mod tests {
             1,
             "the kept superset served the smaller set"
         );
+        // In one epoch, the set less one held pair, then it with two flips (an update), then the
+        // whole set with the same flips (three flips from the first call, within the update
+        // limit): the pair missing from the first call had no normal there, so the whole set is
+        // factorised anew and gets its own loads.
+        let mut flipped = active.clone();
+        for b in [3, 11] {
+            flipped[b] = !flipped[b];
+        }
+        let missing = (20..pairs.len()).find(|&b| active[b]).expect("a held pair");
+        let one_fewer: Vec<usize> = all.iter().copied().filter(|&b| b != missing).collect();
+        for (members, activity) in [
+            (&one_fewer, &active),
+            (&one_fewer, &flipped),
+            (&all, &flipped),
+        ] {
+            kept.solve(&mut loads, members, activity, &force_n, mobility, dt, 5);
+        }
+        let mut own = pairs.clone();
+        LoopComponentSolver::default().solve(&mut own, &all, &flipped, &force_n, mobility, dt, 5);
+        let scale = own.iter().map(|c| c.load_n.abs()).fold(0.0, f64::max);
+        for b in 0..pairs.len() {
+            assert!(
+                (loads[b].load_n - own[b].load_n).abs() <= 1e-9 * scale,
+                "pair {b} after the set grew within an epoch: {:e} against {:e}",
+                loads[b].load_n,
+                own[b].load_n
+            );
+        }
         // Far fewer pairs make an entry of their own.
         let half: Vec<usize> = all.iter().copied().filter(|b| b % 2 == 0).collect();
-        kept.solve(&mut loads, &half, &active, &force_n, mobility, dt, 4);
+        kept.solve(&mut loads, &half, &active, &force_n, mobility, dt, 6);
         assert_eq!(kept.entries_built(), 2);
     }
 

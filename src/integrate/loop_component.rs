@@ -129,6 +129,8 @@ struct Entry {
     base: Option<Base>,
     /// The epoch of its last use.
     last_epoch: u64,
+    /// Its keys are ascending (as a step's candidates are), so it may serve as a superset.
+    sorted: bool,
 }
 
 /// A factorisation made in one epoch (one active-set solve: the same geometry, drive and step)
@@ -136,6 +138,8 @@ struct Entry {
 #[derive(Clone, Debug)]
 struct Base {
     epoch: u64,
+    /// The local index of each of the pairs it was made for.
+    slots: Vec<u32>,
     /// The activity it was made at, by local pair.
     active: Vec<bool>,
     /// Its loads, in elimination order.
@@ -171,17 +175,10 @@ fn shared(a: &[u64], b: &[u64]) -> usize {
     common
 }
 
-/// The index in `b` of each of `a`, every one of which is in `b` (binary search when `b` is
-/// sorted, as every superset here is).
+/// The index in the sorted keys `b` of each of `a`, every one of which is in `b`.
 fn slots_in<'a>(a: &'a [u64], b: &'a [u64]) -> impl Iterator<Item = u32> + 'a {
-    a.iter().map(move |k| {
-        let at = if b.is_sorted() {
-            b.binary_search(k).ok()
-        } else {
-            b.iter().position(|x| x == k)
-        };
-        at.expect("a key of the superset") as u32
-    })
+    a.iter()
+        .map(|k| b.binary_search(k).expect("a key of the superset") as u32)
 }
 
 /// No column made yet for a local pair ([`Base::column_of`]).
@@ -265,7 +262,12 @@ impl LoopComponentSolver {
             self.drive[a] = -c.gap_m / dt
                 - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize]);
         }
-        let updated = entry.base.as_ref().is_some_and(|base| base.epoch == epoch)
+        // An update needs the base's epoch and its pairs: a kept superset may serve calls of one
+        // epoch on different pairs, and a pair absent from the base had no normal there.
+        let updated = entry
+            .base
+            .as_ref()
+            .is_some_and(|base| base.epoch == epoch && base.slots == self.slot)
             && self.update_from_base(&mut entry, mobility);
         if !updated {
             self.factorise_and_solve(&mut entry, mobility, epoch);
@@ -298,32 +300,32 @@ impl LoopComponentSolver {
             self.slot.extend(0..keys.len() as u32);
             return self.cache.swap_remove(at);
         }
-        let sorted = keys.is_sorted();
+        if !keys.is_sorted() {
+            self.slot.extend(0..keys.len() as u32);
+            return self.new_entry(keys, n);
+        }
         let slack = keys.len() / SUPERSET_SLACK;
-        if sorted {
-            let superset = self.cache.iter().position(|e| {
+        let sorted_entries = || self.cache.iter().enumerate().filter(|(_, e)| e.sorted);
+        let superset = sorted_entries()
+            .find(|(_, e)| {
                 e.keys.len() <= keys.len() + slack && shared(&keys, &e.keys) == keys.len()
-            });
-            if let Some(at) = superset {
-                let entry = self.cache.swap_remove(at);
-                self.slot.extend(slots_in(&keys, &entry.keys));
-                return entry;
-            }
+            })
+            .map(|(at, _)| at);
+        if let Some(at) = superset {
+            let entry = self.cache.swap_remove(at);
+            self.slot.extend(slots_in(&keys, &entry.keys));
+            return entry;
         }
         let mut wider = keys.clone();
-        if sorted {
-            let nearest = self
-                .cache
-                .iter()
-                .map(|e| (shared(&keys, &e.keys), e))
-                .max_by_key(|(common, _)| *common);
-            if let Some((common, e)) = nearest
-                && common > 0
-                && keys.len() + e.keys.len() - common <= keys.len() + slack
-            {
-                wider.extend(e.keys.iter().filter(|k| keys.binary_search(k).is_err()));
-                wider.sort_unstable();
-            }
+        let nearest = sorted_entries()
+            .map(|(_, e)| (shared(&keys, &e.keys), e))
+            .max_by_key(|(common, _)| *common);
+        if let Some((common, e)) = nearest
+            && common > 0
+            && e.keys.len() - common <= slack
+        {
+            wider.extend(e.keys.iter().filter(|k| keys.binary_search(k).is_err()));
+            wider.sort_unstable();
         }
         self.slot.extend(slots_in(&keys, &wider));
         self.new_entry(wider, n)
@@ -347,6 +349,7 @@ impl LoopComponentSolver {
         entry.solve_in_place(&mut self.rhs);
         entry.base = (!shifted).then(|| Base {
             epoch,
+            slots: self.slot.clone(),
             active: self.active.clone(),
             loads: self.rhs.clone(),
             coupling: Vec::new(),
@@ -397,18 +400,12 @@ impl LoopComponentSolver {
         let m = self.active.len();
         let at = |a: usize| entry.position[a] as usize;
         if base.coupling.is_empty() {
-            base.coupling.extend(
-                (0..m)
-                    .flat_map(|a| {
-                        entry
-                            .neighbours_of(a)
-                            .iter()
-                            .map(move |&(b, sign)| (a, b, sign))
-                    })
-                    .map(|(a, b, sign)| {
-                        mobility * sign * self.normals[a].dot(self.normals[b as usize])
-                    }),
-            );
+            for a in 0..m {
+                for &(b, sign) in entry.neighbours_of(a) {
+                    let coupling = mobility * sign * self.normals[a].dot(self.normals[b as usize]);
+                    base.coupling.push(coupling);
+                }
+            }
         }
         // The columns z_f not made yet in this epoch.
         for &f in &self.flipped {
@@ -663,6 +660,7 @@ impl LoopComponentSolver {
                 fill[a as usize] += 1;
             }
         }
+        let sorted = keys.is_sorted();
         Entry {
             keys,
             position,
@@ -674,6 +672,7 @@ impl LoopComponentSolver {
             neighbours,
             base: None,
             last_epoch: 0,
+            sorted,
         }
     }
 

@@ -468,8 +468,7 @@ fn solve_components(
         let count = &mut s.solve_counts[order[0] as usize];
         *count = count.saturating_add(1);
         if let Ok(slot) = s.many_loops.binary_search(&component) {
-            let members: Vec<usize> = s.sparse_members
-                [s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize]
+            let members: Vec<usize> = csr_row(&s.sparse_offsets, &s.sparse_members, slot)
                 .iter()
                 .map(|&k| k as usize)
                 .collect();
@@ -478,11 +477,7 @@ fn solve_components(
             continue;
         }
         factor(pairs, mobility, s);
-        let (first, last) = (
-            s.loop_offsets[component as usize] as usize,
-            s.loop_offsets[component as usize + 1] as usize,
-        );
-        let own: Vec<usize> = s.loop_pairs[first..last]
+        let own: Vec<usize> = csr_row(&s.loop_offsets, &s.loop_pairs, component as usize)
             .iter()
             .map(|&k| k as usize)
             .collect();
@@ -652,9 +647,7 @@ fn build_structure(
     s.sparse_slot_of_pair.clear();
     s.sparse_slot_of_pair.resize(pairs.len(), u32::MAX);
     for slot in 0..s.many_loops.len() {
-        let members =
-            &s.sparse_members[s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize];
-        for &k in members {
+        for &k in csr_row(&s.sparse_offsets, &s.sparse_members, slot) {
             s.sparse_slot_of_pair[k as usize] = slot as u32;
         }
     }
@@ -724,8 +717,7 @@ fn absorb_flips_inside_bundles(
     let mut sets = UnionFind::<u32>::new(n);
     for &slot in &changed_slots {
         let slot = slot as usize;
-        let members =
-            &s.sparse_members[s.sparse_offsets[slot] as usize..s.sparse_offsets[slot + 1] as usize];
+        let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
         let (mut held, mut joins) = (0u32, 0u32);
         for &k in members.iter().filter(|&&k| s.active[k as usize]) {
             let c = &pairs[k as usize];
@@ -741,13 +733,18 @@ fn absorb_flips_inside_bundles(
     true
 }
 
+/// Row `row` of a CSR array built by [`bucket_into`].
+fn csr_row<'a>(offsets: &[u32], entries: &'a [u32], row: usize) -> &'a [u32] {
+    &entries[offsets[row] as usize..offsets[row + 1] as usize]
+}
+
 /// A counting sort into CSR: `offsets` (one more than `buckets`) and `entries` get, bucket by
 /// bucket, the values `items` puts in each, in the order it yields them; `fill` is scratch.
-fn bucket_into(
+pub(super) fn bucket_into<T: Copy + Default>(
     buckets: usize,
-    items: impl Iterator<Item = (usize, u32)> + Clone,
+    items: impl Iterator<Item = (usize, T)> + Clone,
     offsets: &mut Vec<u32>,
-    entries: &mut Vec<u32>,
+    entries: &mut Vec<T>,
     fill: &mut Vec<u32>,
 ) {
     offsets.clear();
@@ -759,7 +756,7 @@ fn bucket_into(
         offsets[b + 1] += offsets[b];
     }
     entries.clear();
-    entries.resize(offsets[buckets] as usize, 0);
+    entries.resize(offsets[buckets] as usize, T::default());
     fill.clear();
     fill.extend_from_slice(&offsets[..buckets]);
     for (bucket, value) in items {

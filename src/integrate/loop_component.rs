@@ -58,7 +58,7 @@
 //!
 //! Units: N for loads, m/s for speeds, (m/s)/N for the mobility and compliances.
 
-use super::contact_loads::ContactPair;
+use super::contact_loads::{ContactPair, bucket_into};
 use crate::neighbours::pair_key;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -644,22 +644,19 @@ impl LoopComponentSolver {
         )
         .expect("a symbolic Cholesky factorisation of a small pattern");
         let factor = vec![0.0; symbolic.len_val()];
-        let mut neighbour_offsets = vec![0u32; m + 1];
-        for r in &below {
-            neighbour_offsets[r.row as usize + 1] += 1;
-            neighbour_offsets[r.col as usize + 1] += 1;
-        }
-        for a in 0..m {
-            neighbour_offsets[a + 1] += neighbour_offsets[a];
-        }
-        let mut neighbours = vec![(0u32, 0.0); neighbour_offsets[m] as usize];
-        let mut fill = neighbour_offsets[..m].to_vec();
-        for r in &below {
-            for (a, b) in [(r.row, r.col), (r.col, r.row)] {
-                neighbours[fill[a as usize] as usize] = (b, r.sign);
-                fill[a as usize] += 1;
-            }
-        }
+        let (mut neighbour_offsets, mut neighbours) = (Vec::new(), Vec::new());
+        bucket_into(
+            m,
+            below.iter().flat_map(|r| {
+                [
+                    (r.row as usize, (r.col, r.sign)),
+                    (r.col as usize, (r.row, r.sign)),
+                ]
+            }),
+            &mut neighbour_offsets,
+            &mut neighbours,
+            &mut Vec::new(),
+        );
         let sorted = keys.is_sorted();
         Entry {
             keys,

@@ -61,11 +61,8 @@ const OVER_RELAXATION: f64 = 1.6;
 /// Most active-set rounds before the Gauss-Seidel sweeps take over (single pivots may need many
 /// more than the few rounds of block pivoting).
 const ACTIVE_SET_ROUNDS: usize = 200;
-/// Rounds of block pivoting that may leave the count of infeasible pairs above its best before
-/// single pivots take over ([`solve_exact`]).
-const BLOCK_ROUNDS_WITHOUT_PROGRESS: usize = 0;
-/// Single pivots in a row on the most infeasible pair before the index rule takes over
-/// ([`solve_exact`]).
+/// Single pivots in a row on the most infeasible pair (open pairs first) before the index rule
+/// takes over ([`solve_exact`]).
 const LARGEST_VIOLATION_PIVOTS: usize = 25;
 
 /// Fills `velocity` with `mu F + ` the loads' contributions.
@@ -166,13 +163,29 @@ pub struct TreeScratch {
     /// How many times the structure was built.
     structure_builds: u64,
     /// Solve only the components that a pair flipped by the last active-set round touches
-    /// (`flipped`, by pair; `touched`, by particle): the others keep their loads.
+    /// (`flipped_pairs`): the others keep their loads. The pairs are those of the round before.
     only_flipped: bool,
     /// The last [`solve_exact`] ended on a round that flipped no pair: its loads are exact and
     /// `velocity` holds their constrained velocities.
     converged: bool,
-    flipped: Vec<bool>,
-    touched: Vec<bool>,
+    /// The pairs the last round flipped.
+    flipped_pairs: Vec<u32>,
+    /// Each pair's violation as a speed at the last round ([`violation_of`]).
+    violation: Vec<f64>,
+    /// Every pair by particle (CSR, pair order), for the current [`solve_exact`].
+    incident_offsets: Vec<u32>,
+    incident: Vec<u32>,
+    /// The particles of the components a later round solved again.
+    resolved: Vec<u32>,
+    /// The particles whose velocities a later round made again, and marks against repeats.
+    changed: Vec<u32>,
+    particle_marked: Vec<bool>,
+    pair_marked: Vec<bool>,
+    marked_pairs: Vec<u32>,
+    /// The index in `components` of every particle's component (`u32::MAX`: in none).
+    component_of: Vec<u32>,
+    /// The components a later round solves again, ascending.
+    touched_components: Vec<u32>,
     /// The loop-closing pairs by component root (CSR over the particles), in pair order.
     loop_offsets: Vec<u32>,
     loop_pairs: Vec<u32>,
@@ -235,24 +248,43 @@ impl TreeScratch {
 /// speed at which a kept loop factorisation counts as converged. Returns the active-set rounds
 /// used.
 ///
-/// Each round flips every infeasible pair at once (block principal pivoting: a held pair with a
-/// negative load opens, an open pair whose approach exceeds its gap closes). That usually ends in
-/// one to three rounds but can cycle: in a bundle of 06-C05 (about 100 particles, 200 candidate
-/// pairs) the same pairs opened and closed until the rounds ran out on thousands of steps, and
-/// the Gauss-Seidel sweeps that then took over stopped at their limit of 500 unconverged (11.7
-/// sweeps per step on average over 0.4 s of a one-thread run of seed 1). So, after Júdice and
-/// Pires' hybrid, a round that leaves the count of infeasible pairs at or above its fewest so far
-/// flips a single pair instead, until the count falls below its fewest again:
+/// Flipping every infeasible pair at once (block principal pivoting: a held pair with a negative
+/// load opens, an open pair whose approach exceeds its gap closes) usually ends in one to three
+/// rounds but can cycle: in a bundle of 06-C05 (about 100 particles, 200 candidate pairs) the
+/// same pairs opened and closed until the rounds ran out on thousands of steps, and the
+/// Gauss-Seidel sweeps that then took over stopped at their limit of 500 unconverged (11.7 sweeps
+/// per step on average over 0.4 s of a one-thread run of seed 1). So, after Júdice and Pires'
+/// hybrid, the rounds go by the count of infeasible pairs:
 ///
-/// * the most infeasible pair (its violation as a speed: a negative load times the pair's
-///   diagonal `2 mu + c_b`, or the approach beyond the gap), for up to
-///   [`LARGEST_VIOLATION_PIVOTS`] single pivots in a row. On 80 hard solves recorded in the
-///   bundle phase of 06-C05's seed 3 near t = 1 s (solves that needed more than three rounds)
-///   it needed 16.1 rounds on average, where ten more block rounds and then single pivots by
-///   index (the rule before) needed 28.4, and by index alone 24.8;
+/// * a round after one that brought the count below its fewest so far (and the first) flips
+///   every infeasible open pair, the closings, at once; when there is none, the most infeasible
+///   held pair alone. A bundle's near-singular system gives its held pairs' loads large swings
+///   along its soft modes, so opening every pair with a negative load at once overshoots, where
+///   closing the pairs that would overlap does not: in the bundle phase of 06-C05's seed 3 near
+///   t = 1 s (3e-3 s from a checkpoint, one thread) this took 44 % fewer numeric factorisations
+///   of the bundles than flipping every infeasible pair in these rounds (7,262 against 13,010)
+///   and 7 % fewer solves, and closing first but opening every infeasible held pair when
+///   nothing closes 19 % fewer;
+/// * a round after one that did not flips a single pair: the most infeasible open pair, or,
+///   when none is open, the most infeasible held pair (the violation as a speed: a negative load
+///   times the pair's diagonal `2 mu + c_b`, or the approach beyond the gap), for up to
+///   [`LARGEST_VIOLATION_PIVOTS`] single pivots in a row (closings first: 6,852 factorisations
+///   against 7,262, 5 % fewer solves). With the rounds of the first bullet flipping every
+///   infeasible pair, single pivots on the most infeasible pair needed 16.1 rounds on average on
+///   80 hard solves recorded there (more than three rounds each), where ten more block rounds and
+///   then single pivots by index (the rule before) needed 28.4, and by index alone 24.8;
 /// * then the infeasible pair with the highest index (Murty's least-index rule in reverse
 ///   order), which cannot cycle on the positive definite systems of contact loads, so the
 ///   method always ends: the count can fall below its fewest only finitely often.
+///
+/// Over 2e-3 s from that checkpoint (callgrind, one thread) the closings first took 4.92e9
+/// instructions where flipping every infeasible pair after progress took 6.17e9; both threads,
+/// 1.79 s against 2.28 s of wall for 1e-2 s (three alternated runs each).
+///
+/// A later round solves only the components a flipped pair touches, and remakes only the
+/// velocities of their particles and the violations of the pairs on those (the same sums in the
+/// same order as a full pass, so the same loads to the bit; the tests check every round against
+/// a full pass): 11 % fewer instructions over the 2e-3 s above, the loads and metrics unchanged.
 ///
 /// The loads of held pairs are exact on their active set; the tolerance lets the rules end on
 /// different active sets whose velocities differ by about the tolerance (in a near-singular
@@ -271,86 +303,158 @@ pub fn solve_exact(
         mobility,
         dt,
         tolerance_m_per_s,
-        BLOCK_ROUNDS_WITHOUT_PROGRESS,
+        Pivoting::Hybrid,
         scratch,
     )
 }
 
-/// [`solve_exact`] with the block rounds that may go without progress given (the tests run it
-/// with `usize::MAX`, pure block pivoting, to show the cycles single pivots end).
+/// How the rounds of [`solve_exact_pivoting`] choose the pairs they flip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Pivoting {
+    /// The rule of [`solve_exact`].
+    Hybrid,
+    /// Every infeasible pair in every round (block principal pivoting), which can cycle: the
+    /// tests show the cycles the hybrid ends.
+    #[cfg(test)]
+    Block,
+}
+
+/// [`solve_exact`] with the pivoting rule given.
 fn solve_exact_pivoting(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
     mobility: f64,
     dt: f64,
     tolerance_m_per_s: f64,
-    block_rounds_without_progress: usize,
+    pivoting: Pivoting,
     scratch: &mut TreeScratch,
 ) -> usize {
+    let n = force_n.len();
     scratch.active.clear();
     scratch.active.extend(pairs.iter().map(|c| c.load_n > 0.0));
-    scratch.flipped.clear();
-    scratch.flipped.resize(pairs.len(), false);
+    scratch.flipped_pairs.clear();
+    // Every pair by particle, in pair order: the pairs a round's changed velocities reach.
+    bucket_into(
+        n,
+        pairs
+            .iter()
+            .enumerate()
+            .flat_map(|(k, c)| [(c.i as usize, k as u32), (c.j as usize, k as u32)]),
+        &mut scratch.incident_offsets,
+        &mut scratch.incident,
+        &mut scratch.fill,
+    );
+    scratch.particle_marked.clear();
+    scratch.particle_marked.resize(n, false);
+    scratch.pair_marked.clear();
+    scratch.pair_marked.resize(pairs.len(), false);
     let mut rounds = 0;
     let mut converged = false;
+    let mut infeasible = 0;
     let mut fewest_infeasible = usize::MAX;
-    let mut block_rounds_left = block_rounds_without_progress;
     let mut single_pivots = 0;
     while rounds < ACTIVE_SET_ROUNDS {
         rounds += 1;
-        // After the first round only the components a flipped pair touches are solved again:
-        // the loads of the others depend on nothing that changed.
+        // After the first round only the components a flipped pair touches are solved again
+        // (the loads of the others depend on nothing that changed), and only the velocities and
+        // violations those can have changed are made again.
         scratch.only_flipped = rounds > 1;
         solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch);
-        constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
-        let mut infeasible = 0;
-        let mut highest_infeasible = 0;
-        let (mut most_infeasible, mut largest_violation) = (0, 0.0);
-        for (k, c) in pairs.iter().enumerate() {
-            // The violation as a speed, positive when the pair is infeasible.
-            let violation = if scratch.active[k] {
-                -c.load_n * (2.0 * mobility + c.compliance)
-            } else {
-                let u = c
-                    .normal
-                    .dot(scratch.velocity[c.j as usize] - scratch.velocity[c.i as usize]);
-                -c.gap_m / dt - tolerance_m_per_s - u
-            };
-            let flip = violation > 0.0;
-            scratch.flipped[k] = flip;
-            if flip {
-                infeasible += 1;
-                highest_infeasible = k;
-                if violation > largest_violation {
-                    (most_infeasible, largest_violation) = (k, violation);
-                }
+        if rounds == 1 {
+            constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
+            scratch.violation.clear();
+            for k in 0..pairs.len() {
+                let violation = violation_of(pairs, k, mobility, dt, tolerance_m_per_s, scratch);
+                scratch.violation.push(violation);
             }
+            infeasible = scratch.violation.iter().filter(|&&v| v > 0.0).count();
+        } else {
+            infeasible = update_round_violations(
+                pairs,
+                force_n,
+                mobility,
+                dt,
+                tolerance_m_per_s,
+                infeasible,
+                scratch,
+            );
         }
+        #[cfg(test)]
+        assert_round_matches_a_full_pass(
+            pairs,
+            force_n,
+            mobility,
+            dt,
+            tolerance_m_per_s,
+            infeasible,
+            scratch,
+        );
         if infeasible == 0 {
             converged = true;
             break;
         }
-        if infeasible < fewest_infeasible {
+        let progress = infeasible < fewest_infeasible;
+        if progress {
             fewest_infeasible = infeasible;
-            block_rounds_left = block_rounds_without_progress;
             single_pivots = 0;
-        } else if block_rounds_left > 0 {
-            block_rounds_left -= 1;
-        } else {
-            scratch.flipped.fill(false);
-            single_pivots += 1;
-            scratch.flipped[if single_pivots <= LARGEST_VIOLATION_PIVOTS {
-                most_infeasible
-            } else {
-                highest_infeasible
-            }] = true;
         }
-        for (k, c) in pairs.iter_mut().enumerate() {
-            if scratch.flipped[k] {
-                scratch.active[k] = !scratch.active[k];
+        scratch.flipped_pairs.clear();
+        let violation = &scratch.violation;
+        let active = &scratch.active;
+        let infeasible_pairs = || {
+            violation
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| **v > 0.0)
+                .map(|(k, _)| k as u32)
+        };
+        // The most infeasible of the open (`held` false) or held pairs, the lowest on a tie.
+        let most_infeasible = |held: bool| {
+            let (mut most, mut largest) = (None, 0.0);
+            for k in infeasible_pairs().filter(|&k| active[k as usize] == held) {
+                if violation[k as usize] > largest {
+                    (most, largest) = (Some(k), violation[k as usize]);
+                }
             }
-            if !scratch.active[k] {
-                c.load_n = 0.0;
+            most
+        };
+        match pivoting {
+            #[cfg(test)]
+            Pivoting::Block => scratch.flipped_pairs.extend(infeasible_pairs()),
+            Pivoting::Hybrid if progress => {
+                scratch
+                    .flipped_pairs
+                    .extend(infeasible_pairs().filter(|&k| !active[k as usize]));
+                if scratch.flipped_pairs.is_empty() {
+                    scratch.flipped_pairs.extend(most_infeasible(true));
+                }
+            }
+            Pivoting::Hybrid => {
+                single_pivots += 1;
+                let pivot = if single_pivots <= LARGEST_VIOLATION_PIVOTS {
+                    most_infeasible(false).or_else(|| most_infeasible(true))
+                } else {
+                    infeasible_pairs().next_back()
+                };
+                scratch.flipped_pairs.extend(pivot);
+            }
+        }
+        for &k in &scratch.flipped_pairs {
+            let k = k as usize;
+            scratch.active[k] = !scratch.active[k];
+        }
+        // An open pair has no load: after the first round only the pairs just opened had one.
+        if rounds == 1 {
+            for (c, &active) in pairs.iter_mut().zip(&scratch.active) {
+                if !active {
+                    c.load_n = 0.0;
+                }
+            }
+        } else {
+            for &k in &scratch.flipped_pairs {
+                if !scratch.active[k as usize] {
+                    pairs[k as usize].load_n = 0.0;
+                }
             }
         }
     }
@@ -360,6 +464,118 @@ fn solve_exact_pivoting(
         c.load_n = c.load_n.max(0.0);
     }
     rounds
+}
+
+/// How far pair `k` is from feasible, as a speed (positive: infeasible): a held pair's negative
+/// load times its diagonal `2 mu + c_b`, an open pair's approach beyond its gap and the
+/// tolerance, at the velocities in `s.velocity`.
+fn violation_of(
+    pairs: &[ContactPair],
+    k: usize,
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    s: &TreeScratch,
+) -> f64 {
+    let c = &pairs[k];
+    if s.active[k] {
+        -c.load_n * (2.0 * mobility + c.compliance)
+    } else {
+        let u = c
+            .normal
+            .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize]);
+        -c.gap_m / dt - tolerance_m_per_s - u
+    }
+}
+
+/// The tests' check of every round: the velocities, violations and infeasible count kept by
+/// [`update_round_violations`] are those a full pass over every pair makes, to the bit.
+#[cfg(test)]
+fn assert_round_matches_a_full_pass(
+    pairs: &[ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    infeasible: usize,
+    s: &TreeScratch,
+) {
+    let mut velocity = Vec::new();
+    constrained_velocities(pairs, force_n, mobility, &mut velocity);
+    assert_eq!(velocity, s.velocity, "kept velocities");
+    let mut full = s.clone();
+    full.velocity = velocity;
+    let violation: Vec<f64> = (0..pairs.len())
+        .map(|k| violation_of(pairs, k, mobility, dt, tolerance_m_per_s, &full))
+        .collect();
+    assert_eq!(violation, s.violation, "kept violations");
+    assert_eq!(
+        violation.iter().filter(|&&v| v > 0.0).count(),
+        infeasible,
+        "kept infeasible count"
+    );
+}
+
+/// After a later active-set round: the velocities of the particles whose loads may have changed
+/// (those of the components solved again, `s.resolved`, and of the pairs just flipped), made
+/// again from scratch as [`constrained_velocities`] makes them (the same sums in the same
+/// order), then the violations of every pair on those particles. Returns the count of
+/// infeasible pairs, from the last round's `infeasible`.
+fn update_round_violations(
+    pairs: &[ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    mut infeasible: usize,
+    s: &mut TreeScratch,
+) -> usize {
+    s.changed.clear();
+    let flipped_ends = s.flipped_pairs.iter().flat_map(|&k| {
+        let c = &pairs[k as usize];
+        [c.i, c.j]
+    });
+    for p in s.resolved.iter().copied().chain(flipped_ends) {
+        if !s.particle_marked[p as usize] {
+            s.particle_marked[p as usize] = true;
+            s.changed.push(p);
+        }
+    }
+    for &p in &s.changed {
+        let p = p as usize;
+        let mut v = force_n[p] * mobility;
+        for &k in csr_row(&s.incident_offsets, &s.incident, p) {
+            let c = &pairs[k as usize];
+            let dv = c.normal * (c.load_n * mobility);
+            if c.j as usize == p {
+                v += dv;
+            } else {
+                v -= dv;
+            }
+        }
+        s.velocity[p] = v;
+    }
+    for at in 0..s.changed.len() {
+        let p = s.changed[at] as usize;
+        s.particle_marked[p] = false;
+        for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
+            let k = s.incident[e as usize] as usize;
+            if s.pair_marked[k] {
+                continue;
+            }
+            s.pair_marked[k] = true;
+            s.marked_pairs.push(k as u32);
+            let violation = violation_of(pairs, k, mobility, dt, tolerance_m_per_s, s);
+            infeasible -= usize::from(s.violation[k] > 0.0);
+            infeasible += usize::from(violation > 0.0);
+            s.violation[k] = violation;
+        }
+    }
+    for &k in &s.marked_pairs {
+        s.pair_marked[k as usize] = false;
+    }
+    s.marked_pairs.clear();
+    infeasible
 }
 
 /// The exact loads of compliant pairs, no complementarity: every pair with a finite compliance
@@ -433,9 +649,24 @@ fn solve_components(
     if !s.only_flipped {
         s.epoch += 1;
     }
-    let kept = s.structure_pairs_are(pairs, n, sparse_solve_loops)
-        && (s.structure_active == s.active
-            || absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, s));
+    // A later round has the pairs of the round before, whose structure was built or checked,
+    // and its activity differs from that structure's by the pairs it flipped.
+    let kept = if s.only_flipped {
+        let flipped = std::mem::take(&mut s.flipped_pairs);
+        let kept = absorb_flips_inside_bundles(
+            pairs,
+            n,
+            sparse_solve_loops,
+            flipped.iter().map(|&k| k as usize),
+            s,
+        );
+        s.flipped_pairs = flipped;
+        kept
+    } else {
+        s.structure_pairs_are(pairs, n, sparse_solve_loops)
+            && (s.structure_active == s.active
+                || absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, 0..pairs.len(), s))
+    };
     if !kept {
         build_structure(pairs, n, sparse_solve_loops, s);
     }
@@ -443,28 +674,39 @@ fn solve_components(
     s.response_b.resize(n, DMat3::ZERO);
     s.response_a.resize(n, DVec3::ZERO);
     s.velocity.resize(n, DVec3::ZERO);
-    s.extra.clear();
+    // Each solve writes alpha and beta before it reads them, and clears the extra forces of its
+    // own particles.
     s.extra.resize(n, DVec3::ZERO);
-    s.alpha.clear();
     s.alpha.resize(pairs.len(), 0.0);
-    s.beta.clear();
     s.beta.resize(pairs.len(), 0.0);
+    s.touched_components.clear();
+    s.resolved.clear();
     if s.only_flipped {
-        s.touched.clear();
-        s.touched.resize(n, false);
-        for (c, _) in pairs.iter().zip(&s.flipped).filter(|(_, f)| **f) {
-            s.touched[c.i as usize] = true;
-            s.touched[c.j as usize] = true;
+        for &k in &s.flipped_pairs {
+            let c = &pairs[k as usize];
+            for p in [c.i, c.j] {
+                let component = s.component_of[p as usize];
+                if component != u32::MAX {
+                    s.touched_components.push(component);
+                }
+            }
         }
+        s.touched_components.sort_unstable();
+        s.touched_components.dedup();
+    } else {
+        s.touched_components.extend(0..s.components.len() as u32);
     }
-    for at in 0..s.components.len() {
-        let (first, last, component) = s.components[at];
+    for t in 0..s.touched_components.len() {
+        let (first, last, component) = s.components[s.touched_components[t] as usize];
         let order = &s.component_order[first as usize..last as usize];
-        if s.only_flipped && !order.iter().any(|&p| s.touched[p as usize]) {
-            continue;
-        }
         s.order.clear();
         s.order.extend_from_slice(order);
+        for &p in order {
+            s.extra[p as usize] = DVec3::ZERO;
+        }
+        if s.only_flipped {
+            s.resolved.extend_from_slice(order);
+        }
         let count = &mut s.solve_counts[order[0] as usize];
         *count = count.saturating_add(1);
         if let Ok(slot) = s.many_loops.binary_search(&component) {
@@ -667,6 +909,13 @@ fn build_structure(
         s.components
             .push((first, s.component_order.len() as u32, root));
     }
+    s.component_of.clear();
+    s.component_of.resize(n, u32::MAX);
+    for (at, &(first, last, _)) in s.components.iter().enumerate() {
+        for &p in &s.component_order[first as usize..last as usize] {
+            s.component_of[p as usize] = at as u32;
+        }
+    }
     s.sparse_particles.clear();
     s.sparse_particles.extend(s.many_loops.iter().map(|&root| {
         s.components
@@ -699,34 +948,41 @@ fn absorb_flips_inside_bundles(
     pairs: &[ContactPair],
     n: usize,
     sparse_solve_loops: usize,
+    candidates: impl Iterator<Item = usize>,
     s: &mut TreeScratch,
 ) -> bool {
-    let mut changed_slots: Vec<u32> = Vec::new();
-    for (k, (&now, &then)) in s.active.iter().zip(&s.structure_active).enumerate() {
-        if now == then {
+    // The bundles with a pair that opened: a bundle whose pairs only closed stays whole with at
+    // least its loops, as it was when the structure took it.
+    let mut opened_slots: Vec<u32> = Vec::new();
+    for k in candidates {
+        if s.active[k] == s.structure_active[k] {
             continue;
         }
         let slot = s.sparse_slot_of_pair[k];
         if slot == u32::MAX {
             return false;
         }
-        if !changed_slots.contains(&slot) {
-            changed_slots.push(slot);
+        if !s.active[k] && !opened_slots.contains(&slot) {
+            opened_slots.push(slot);
         }
     }
-    let mut sets = UnionFind::<u32>::new(n);
-    for &slot in &changed_slots {
-        let slot = slot as usize;
-        let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
-        let (mut held, mut joins) = (0u32, 0u32);
-        for &k in members.iter().filter(|&&k| s.active[k as usize]) {
-            let c = &pairs[k as usize];
-            held += 1;
-            joins += u32::from(sets.union(c.i, c.j));
-        }
-        // Whole: the held pairs join all the bundle's particles into one set.
-        if joins + 1 != s.sparse_particles[slot] || ((held - joins) as usize) < sparse_solve_loops {
-            return false;
+    if !opened_slots.is_empty() {
+        let mut sets = UnionFind::<u32>::new(n);
+        for &slot in &opened_slots {
+            let slot = slot as usize;
+            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
+            let (mut held, mut joins) = (0u32, 0u32);
+            for &k in members.iter().filter(|&&k| s.active[k as usize]) {
+                let c = &pairs[k as usize];
+                held += 1;
+                joins += u32::from(sets.union(c.i, c.j));
+            }
+            // Whole: the held pairs join all the bundle's particles into one set.
+            if joins + 1 != s.sparse_particles[slot]
+                || ((held - joins) as usize) < sparse_solve_loops
+            {
+                return false;
+            }
         }
     }
     s.structure_active.clone_from(&s.active);
@@ -1458,7 +1714,7 @@ mod tests {
             mobility,
             dt,
             tolerance,
-            usize::MAX,
+            Pivoting::Block,
             &mut scratch,
         );
         assert_eq!(rounds, ACTIVE_SET_ROUNDS);
@@ -1467,9 +1723,10 @@ mod tests {
         let mut hybrid = pairs.clone();
         let mut scratch = TreeScratch::default();
         let rounds = solve_exact(&mut hybrid, &force_n, mobility, dt, tolerance, &mut scratch);
-        // Single pivots on the most infeasible pair end it in 13 rounds (ten block rounds and
-        // then the index rule took 27).
-        assert!(rounds <= 20, "{rounds} rounds");
+        // Closings first and single pivots on the most infeasible pair end it in 7 rounds (13
+        // flipping every infeasible pair after progress; ten block rounds and then the index
+        // rule took 27).
+        assert!(rounds <= 10, "{rounds} rounds");
         assert!(scratch.converged_velocities().is_some());
         let mut velocity = Vec::new();
         constrained_velocities(&hybrid, &force_n, mobility, &mut velocity);

@@ -186,6 +186,11 @@ pub struct TreeScratch {
     component_of: Vec<u32>,
     /// The components a later round solves again, ascending.
     touched_components: Vec<u32>,
+    /// The search of [`held_path_joins_ends`]: the generation that marked each particle, the
+    /// current one, and the queue.
+    reach_stamp: Vec<u32>,
+    reach_generation: u32,
+    reach_queue: Vec<u32>,
     /// The loop-closing pairs by component root (CSR over the particles), in pair order.
     loop_offsets: Vec<u32>,
     loop_pairs: Vec<u32>,
@@ -469,6 +474,7 @@ fn solve_exact_pivoting(
 /// How far pair `k` is from feasible, as a speed (positive: infeasible): a held pair's negative
 /// load times its diagonal `2 mu + c_b`, an open pair's approach beyond its gap and the
 /// tolerance, at the velocities in `s.velocity`.
+#[inline]
 fn violation_of(
     pairs: &[ContactPair],
     k: usize,
@@ -953,7 +959,7 @@ fn absorb_flips_inside_bundles(
 ) -> bool {
     // The bundles with a pair that opened: a bundle whose pairs only closed stays whole with at
     // least its loops, as it was when the structure took it.
-    let mut opened_slots: Vec<u32> = Vec::new();
+    let (mut opened_slots, mut opened): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
     for k in candidates {
         if s.active[k] == s.structure_active[k] {
             continue;
@@ -962,11 +968,36 @@ fn absorb_flips_inside_bundles(
         if slot == u32::MAX {
             return false;
         }
-        if !s.active[k] && !opened_slots.contains(&slot) {
-            opened_slots.push(slot);
+        if !s.active[k] {
+            opened.push(k as u32);
+            if !opened_slots.contains(&slot) {
+                opened_slots.push(slot);
+            }
         }
     }
-    if !opened_slots.is_empty() {
+    if opened_slots.is_empty() {
+        s.structure_active.clone_from(&s.active);
+        return true;
+    }
+    if s.only_flipped {
+        // The bundle stays whole when the ends of every pair that opened are still joined by its
+        // held pairs (a path around each opened pair), found by a search from one end that
+        // usually stops a few pairs away in a bundle; the incidence lists of the current
+        // active-set solve hold these pairs.
+        for &k in &opened {
+            if !held_path_joins_ends(pairs, k as usize, s) {
+                return false;
+            }
+        }
+        for &slot in &opened_slots {
+            let slot = slot as usize;
+            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
+            let held = members.iter().filter(|&&k| s.active[k as usize]).count();
+            if held + 1 < s.sparse_particles[slot] as usize + sparse_solve_loops {
+                return false;
+            }
+        }
+    } else {
         let mut sets = UnionFind::<u32>::new(n);
         for &slot in &opened_slots {
             let slot = slot as usize;
@@ -987,6 +1018,46 @@ fn absorb_flips_inside_bundles(
     }
     s.structure_active.clone_from(&s.active);
     true
+}
+
+/// True when the held pairs of the bundle of pair `k` (an opened one) join its two particles: a
+/// breadth-first search over `s.incident` from one end (the held pairs on a bundle's particles
+/// are all its members).
+fn held_path_joins_ends(pairs: &[ContactPair], k: usize, s: &mut TreeScratch) -> bool {
+    let slot = s.sparse_slot_of_pair[k];
+    let (from, to) = (pairs[k].i as usize, pairs[k].j as usize);
+    let n = s.incident_offsets.len() - 1;
+    if s.reach_stamp.len() != n || s.reach_generation == u32::MAX {
+        s.reach_stamp.clear();
+        s.reach_stamp.resize(n, 0);
+        s.reach_generation = 0;
+    }
+    s.reach_generation += 1;
+    let generation = s.reach_generation;
+    s.reach_queue.clear();
+    s.reach_queue.push(from as u32);
+    s.reach_stamp[from] = generation;
+    let mut at = 0;
+    while at < s.reach_queue.len() {
+        let p = s.reach_queue[at] as usize;
+        at += 1;
+        for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
+            let b = s.incident[e as usize] as usize;
+            if !s.active[b] || s.sparse_slot_of_pair[b] != slot {
+                continue;
+            }
+            let c = &pairs[b];
+            let q = if c.i as usize == p { c.j } else { c.i } as usize;
+            if q == to {
+                return true;
+            }
+            if s.reach_stamp[q] != generation {
+                s.reach_stamp[q] = generation;
+                s.reach_queue.push(q as u32);
+            }
+        }
+    }
+    false
 }
 
 /// Row `row` of a CSR array built by [`bucket_into`].
@@ -1565,7 +1636,7 @@ mod tests {
 
     #[test]
     fn rounds_of_one_epoch_update_its_first_factorisation_to_the_loads_of_a_fresh_one() {
-        use super::super::loop_component::MAX_UPDATE_PAIRS;
+        use super::super::loop_component::{MAX_NEW_COLUMNS, MAX_UPDATE_PAIRS};
         let (pairs, force_n, mobility, dt, _) = cycling_bundle();
         let members: Vec<usize> = (0..pairs.len()).collect();
         let base: Vec<bool> = pairs.iter().map(|c| c.load_n > 0.0).collect();
@@ -1574,18 +1645,29 @@ mod tests {
         kept.solve(&mut loads, &members, &base, &force_n, mobility, dt, 1);
         assert_eq!(kept.factorisations(), 1);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        // MAX_UPDATE_PAIRS distinct pairs, held and open ones, flipped one, then two, ... then
+        // all of them from the first activity (as single pivots after a factorisation add one
+        // flip per round), then back, and twice more in the other order: every activity is an
+        // update in one epoch, the later ones reusing the columns made before.
+        let mut chosen: Vec<usize> = Vec::new();
+        while chosen.len() < MAX_UPDATE_PAIRS {
+            // Held and open pairs in turn.
+            let b = rng.random_range(0..pairs.len());
+            if !chosen.contains(&b) && base[b] == (chosen.len() % 2 == 0) {
+                chosen.push(b);
+            }
+        }
+        let mut counts: Vec<usize> = (1..=MAX_UPDATE_PAIRS).collect();
+        counts.extend((1..MAX_UPDATE_PAIRS).rev());
         let mut largest_difference = 0.0f64;
-        // Activities 1 to MAX_UPDATE_PAIRS flips away from the first, both ways, in one epoch.
-        for round in 0..40 {
-            let flips = 1 + round % MAX_UPDATE_PAIRS;
+        for (round, &flips) in counts.iter().cycle().take(3 * counts.len()).enumerate() {
             let mut active = base.clone();
-            for _ in 0..flips {
-                let b = loop {
-                    let b = rng.random_range(0..pairs.len());
-                    if active[b] == base[b] {
-                        break b;
-                    }
-                };
+            let order: Vec<usize> = if round < counts.len() {
+                chosen.clone()
+            } else {
+                chosen.iter().rev().copied().collect()
+            };
+            for &b in order.iter().take(flips) {
                 active[b] = !active[b];
             }
             kept.solve(&mut loads, &members, &active, &force_n, mobility, dt, 1);
@@ -1622,15 +1704,25 @@ mod tests {
             largest_difference < 1e-9,
             "updated loads off the fresh ones by {largest_difference:e} of the largest"
         );
-        // One flip more than the limit is factorised anew; so is a new epoch.
+        // Pairs beyond the limit of new columns are factorised anew, and that factorisation is
+        // the new base; so are pairs beyond the limit of flips, and a new epoch.
         let mut active = base.clone();
+        for b in (0..pairs.len())
+            .filter(|b| !chosen.contains(b))
+            .take(MAX_NEW_COLUMNS + 1)
+        {
+            active[b] = !active[b];
+        }
+        kept.solve(&mut loads, &members, &active, &force_n, mobility, dt, 1);
+        assert_eq!(kept.factorisations(), 2);
+        let rebased = active.clone();
         for a in active.iter_mut().take(MAX_UPDATE_PAIRS + 1) {
             *a = !*a;
         }
         kept.solve(&mut loads, &members, &active, &force_n, mobility, dt, 1);
-        assert_eq!(kept.factorisations(), 2);
-        kept.solve(&mut loads, &members, &active, &force_n, mobility, dt, 2);
         assert_eq!(kept.factorisations(), 3);
+        kept.solve(&mut loads, &members, &rebased, &force_n, mobility, dt, 2);
+        assert_eq!(kept.factorisations(), 4);
     }
 
     #[test]

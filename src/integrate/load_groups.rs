@@ -4,9 +4,12 @@
 //! share particles: a pair's load enters the velocities of its two particles, and through them
 //! the constraints of the pairs on those particles, nothing else. So the connected components of
 //! the candidate graph (every pair that may touch within the step, held or open) are independent
-//! linear complementarity problems, and the active-set method of [`solve_exact`] gives each the
-//! same loads whether it is solved alone or with the others: a pair that opens or closes changes
-//! only the active graph inside its own candidate component.
+//! linear complementarity problems: a pair that opens or closes changes only the active graph
+//! inside its own candidate component, and [`solve_exact`] gives each loads that meet its
+//! conditions whether it is solved alone or with the others. They are not always the same loads:
+//! the pivoting rule counts the infeasible pairs of the whole part, so the other components of a
+//! part can change the rounds a component goes through and which of the active sets within the
+//! speed tolerance it ends on (a thread count picks one realisation).
 //!
 //! The components are dealt to as many parts as the simulation has threads; each part is solved by
 //! [`solve_exact`] with a scratch of its own (its kept structure, Schur complements and sparse

@@ -44,8 +44,14 @@
 //! (seed 3 near t = 1 s, 12.5 rounds per step on its bundles) that took 13 % fewer
 //! instructions over the whole run than a factorisation per round, with the same metrics
 //! (callgrind, 2e-3 s from a checkpoint, one thread; limits of 2 and 16 pairs took 10 %
-//! fewer). A round beyond the limit gets a new factorisation, which becomes the
-//! base.
+//! fewer). A round that would need more than [`MAX_NEW_COLUMNS`] columns not made yet in the
+//! epoch gets a new factorisation instead (about the price of four columns), which becomes the
+//! base: with the closings-first pivoting of [`super::contact_loads::solve_exact`] the single
+//! pivots after a factorisation add one flip per round, and counting the columns still to make
+//! rather than the flips (limits of 2 new and 12 in all, against 4 flips) took 6.6 % fewer
+//! instructions over 2e-3 s from that checkpoint (1, 2 or 4 new and 12-24 in all: 5.8-7.0 %).
+//! An update's loads must meet the equations of its flipped pairs to [`UPDATE_RESIDUAL`] of the
+//! drive, or the round factorises anew.
 //!
 //! A kept set serves a call whose pairs it holds, with at most one in [`SUPERSET_SLACK`] more
 //! (the others solved as open pairs), and sets are forgotten after [`CACHE_EPOCHS`] unused
@@ -98,6 +104,9 @@ pub struct LoopComponentSolver {
     rhs: Vec<f64>,
     /// The local index in the entry of each of the call's pairs.
     slot: Vec<u32>,
+    /// The entry and epoch `normals`, `compliances` and `drive` were filled for, with its slots.
+    filled_for: Option<(u64, u64)>,
+    filled_slots: Vec<u32>,
 }
 
 /// One stored entry of the upper triangle: the local pairs of its row and column (equal on the
@@ -112,6 +121,8 @@ struct Recipe {
 /// The kept state of one set of pairs.
 #[derive(Clone, Debug)]
 struct Entry {
+    /// Its number among the entries built (an identity for [`LoopComponentSolver::filled_for`]).
+    id: u64,
     keys: Vec<u64>,
     /// Elimination position of every local pair (the inverse AMD permutation).
     position: Vec<u32>,
@@ -213,7 +224,10 @@ const SUPERSET_SLACK: usize = 8;
 const FIRST_SHIFT: f64 = 1e-12;
 /// Most pairs whose activity may differ from the base factorisation's for an update
 /// ([`LoopComponentSolver::update_from_base`]); beyond, a new factorisation.
-pub(super) const MAX_UPDATE_PAIRS: usize = 4;
+pub(super) const MAX_UPDATE_PAIRS: usize = 12;
+/// Most of those pairs whose column (a pair of triangular solves) the epoch has not made yet;
+/// beyond, a new factorisation.
+pub(super) const MAX_NEW_COLUMNS: usize = 2;
 /// Largest residual of an updated solve's equations, relative to the largest drive.
 const UPDATE_RESIDUAL: f64 = 1e-9;
 
@@ -246,21 +260,33 @@ impl LoopComponentSolver {
         // This call's normals, activity, compliances and drive in the entry's local order; the
         // entry's pairs that are not among this call's are open, with no drive.
         let m = entry.keys.len();
-        self.normals.clear();
-        self.normals.resize(m, DVec3::ZERO);
         self.active.clear();
         self.active.resize(m, false);
-        self.compliances.clear();
-        self.compliances.resize(m, 0.0);
-        self.drive.clear();
-        self.drive.resize(m, 0.0);
-        for (&b, &a) in component.iter().zip(&self.slot) {
-            let (c, a) = (&pairs[b], a as usize);
-            self.normals[a] = c.normal;
-            self.active[a] = active[b];
-            self.compliances[a] = c.compliance;
-            self.drive[a] = -c.gap_m / dt
-                - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize]);
+        // A later round of the same epoch on the same entry and pairs has the same geometry and
+        // drive (the rounds of one active-set solve change the activity only).
+        let same_geometry =
+            self.filled_for == Some((entry.id, epoch)) && self.filled_slots == self.slot;
+        if same_geometry {
+            for (&b, &a) in component.iter().zip(&self.slot) {
+                self.active[a as usize] = active[b];
+            }
+        } else {
+            self.normals.clear();
+            self.normals.resize(m, DVec3::ZERO);
+            self.compliances.clear();
+            self.compliances.resize(m, 0.0);
+            self.drive.clear();
+            self.drive.resize(m, 0.0);
+            for (&b, &a) in component.iter().zip(&self.slot) {
+                let (c, a) = (&pairs[b], a as usize);
+                self.normals[a] = c.normal;
+                self.active[a] = active[b];
+                self.compliances[a] = c.compliance;
+                self.drive[a] = -c.gap_m / dt
+                    - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize]);
+            }
+            self.filled_for = Some((entry.id, epoch));
+            self.filled_slots.clone_from(&self.slot);
         }
         // An update needs the base's epoch and its pairs: a kept superset may serve calls of one
         // epoch on different pairs, and a pair absent from the base had no normal there.
@@ -347,12 +373,17 @@ impl LoopComponentSolver {
         self.factorisations += 1;
         let shifted = self.factorise(entry);
         entry.solve_in_place(&mut self.rhs);
+        // The couplings depend on the geometry only: a base of the same epoch and pairs has them.
+        let coupling = match entry.base.take() {
+            Some(old) if old.epoch == epoch && old.slots == self.slot => old.coupling,
+            _ => Vec::new(),
+        };
         entry.base = (!shifted).then(|| Base {
             epoch,
             slots: self.slot.clone(),
             active: self.active.clone(),
             loads: self.rhs.clone(),
-            coupling: Vec::new(),
+            coupling,
             column_of: vec![NO_COLUMN; m],
             columns: Vec::new(),
         });
@@ -360,9 +391,9 @@ impl LoopComponentSolver {
 
     /// The loads at this call's activity from the base factorisation of the same epoch (left in
     /// `self.rhs`, in elimination order), through the capacitance system of the pairs whose
-    /// activity differs from the base's; false, leaving the loads unset, when they are too many,
-    /// the capacitance system is singular, or the loads do not meet their equations to
-    /// [`UPDATE_RESIDUAL`].
+    /// activity differs from the base's; false, leaving the loads unset, when they are more than
+    /// [`MAX_UPDATE_PAIRS`] or need more than [`MAX_NEW_COLUMNS`] new columns, the capacitance
+    /// system is singular, or the loads do not meet their equations to [`UPDATE_RESIDUAL`].
     ///
     /// With the base matrix `M0` (rows of the base's active pairs from `A = mu J J^T + C`, an
     /// inactive pair's row `2 mu e_f`) and its loads `x0 = M0^-1 r0`, the loads at the new
@@ -394,7 +425,12 @@ impl LoopComponentSolver {
             self.rhs.clone_from(&base.loads);
             return true;
         }
-        if k > MAX_UPDATE_PAIRS {
+        let new_columns = self
+            .flipped
+            .iter()
+            .filter(|&&f| base.column_of[f as usize] == NO_COLUMN)
+            .count();
+        if k > MAX_UPDATE_PAIRS || new_columns > MAX_NEW_COLUMNS {
             return false;
         }
         let m = self.active.len();
@@ -475,7 +511,9 @@ impl LoopComponentSolver {
             }
         }
         // The other pairs meet their equations by construction, to the rounding of the
-        // triangular solves; the flipped ones meet theirs to the accuracy of the k x k solve.
+        // triangular solves (checked against fresh factorisations on a near-singular bundle, up
+        // to MAX_UPDATE_PAIRS flips, in the tests); the flipped ones meet theirs to the accuracy
+        // of the k x k solve, checked here (checking every pair took 13 % more instructions).
         let scale = self
             .drive
             .iter()
@@ -659,6 +697,7 @@ impl LoopComponentSolver {
         );
         let sorted = keys.is_sorted();
         Entry {
+            id: self.entries_built,
             keys,
             position,
             pattern,

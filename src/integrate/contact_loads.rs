@@ -1653,7 +1653,7 @@ mod tests {
         while chosen.len() < MAX_UPDATE_PAIRS {
             // Held and open pairs in turn.
             let b = rng.random_range(0..pairs.len());
-            if !chosen.contains(&b) && base[b] == (chosen.len() % 2 == 0) {
+            if !chosen.contains(&b) && base[b] == chosen.len().is_multiple_of(2) {
                 chosen.push(b);
             }
         }

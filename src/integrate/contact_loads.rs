@@ -369,7 +369,14 @@ fn solve_exact_pivoting(
             constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
             scratch.violation.clear();
             for k in 0..pairs.len() {
-                let violation = violation_of(pairs, k, mobility, dt, tolerance_m_per_s, scratch);
+                let violation = violation_of(
+                    &pairs[k],
+                    scratch.active[k],
+                    &scratch.velocity,
+                    mobility,
+                    dt,
+                    tolerance_m_per_s,
+                );
                 scratch.violation.push(violation);
             }
             infeasible = scratch.violation.iter().filter(|&&v| v > 0.0).count();
@@ -471,25 +478,24 @@ fn solve_exact_pivoting(
     rounds
 }
 
-/// How far pair `k` is from feasible, as a speed (positive: infeasible): a held pair's negative
-/// load times its diagonal `2 mu + c_b`, an open pair's approach beyond its gap and the
-/// tolerance, at the velocities in `s.velocity`.
+/// How far pair `c` is from feasible, as a speed (positive: infeasible): a held (`active`) pair's
+/// negative load times its diagonal `2 mu + c_b`, an open pair's approach beyond its gap and the
+/// tolerance, at the velocities `velocity`.
 #[inline]
 fn violation_of(
-    pairs: &[ContactPair],
-    k: usize,
+    c: &ContactPair,
+    active: bool,
+    velocity: &[DVec3],
     mobility: f64,
     dt: f64,
     tolerance_m_per_s: f64,
-    s: &TreeScratch,
 ) -> f64 {
-    let c = &pairs[k];
-    if s.active[k] {
+    if active {
         -c.load_n * (2.0 * mobility + c.compliance)
     } else {
         let u = c
             .normal
-            .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize]);
+            .dot(velocity[c.j as usize] - velocity[c.i as usize]);
         -c.gap_m / dt - tolerance_m_per_s - u
     }
 }
@@ -509,10 +515,17 @@ fn assert_round_matches_a_full_pass(
     let mut velocity = Vec::new();
     constrained_velocities(pairs, force_n, mobility, &mut velocity);
     assert_eq!(velocity, s.velocity, "kept velocities");
-    let mut full = s.clone();
-    full.velocity = velocity;
     let violation: Vec<f64> = (0..pairs.len())
-        .map(|k| violation_of(pairs, k, mobility, dt, tolerance_m_per_s, &full))
+        .map(|k| {
+            violation_of(
+                &pairs[k],
+                s.active[k],
+                &velocity,
+                mobility,
+                dt,
+                tolerance_m_per_s,
+            )
+        })
         .collect();
     assert_eq!(violation, s.violation, "kept violations");
     assert_eq!(
@@ -571,7 +584,14 @@ fn update_round_violations(
             }
             s.pair_marked[k] = true;
             s.marked_pairs.push(k as u32);
-            let violation = violation_of(pairs, k, mobility, dt, tolerance_m_per_s, s);
+            let violation = violation_of(
+                &pairs[k],
+                s.active[k],
+                &s.velocity,
+                mobility,
+                dt,
+                tolerance_m_per_s,
+            );
             infeasible -= usize::from(s.violation[k] > 0.0);
             infeasible += usize::from(violation > 0.0);
             s.violation[k] = violation;

@@ -368,15 +368,9 @@ fn solve_exact_pivoting(
         if rounds == 1 {
             constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
             scratch.violation.clear();
-            for k in 0..pairs.len() {
-                let violation = violation_of(
-                    &pairs[k],
-                    scratch.active[k],
-                    &scratch.velocity,
-                    mobility,
-                    dt,
-                    tolerance_m_per_s,
-                );
+            for (c, &active) in pairs.iter().zip(&scratch.active) {
+                let v = &scratch.velocity;
+                let violation = violation_of(c, active, v, mobility, dt, tolerance_m_per_s);
                 scratch.violation.push(violation);
             }
             infeasible = scratch.violation.iter().filter(|&&v| v > 0.0).count();

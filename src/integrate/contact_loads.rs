@@ -283,8 +283,7 @@ impl TreeScratch {
 ///   method always ends: the count can fall below its fewest only finitely often.
 ///
 /// Over 2e-3 s from that checkpoint (callgrind, one thread) the closings first took 4.92e9
-/// instructions where flipping every infeasible pair after progress took 6.17e9; both threads,
-/// 1.79 s against 2.28 s of wall for 1e-2 s (three alternated runs each).
+/// instructions where flipping every infeasible pair after progress took 6.17e9.
 ///
 /// A later round solves only the components a flipped pair touches, and remakes only the
 /// velocities of their particles and the violations of the pairs on those (the same sums in the

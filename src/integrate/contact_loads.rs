@@ -172,7 +172,8 @@ pub struct TreeScratch {
     flipped_pairs: Vec<u32>,
     /// Each pair's violation as a speed at the last round ([`violation_of`]).
     violation: Vec<f64>,
-    /// Every pair by particle (CSR, pair order), for the current [`solve_exact`].
+    /// Every pair by particle (CSR, pair order), for the current [`solve_exact`] once it needs a
+    /// second round.
     incident_offsets: Vec<u32>,
     incident: Vec<u32>,
     /// The particles of the components a later round solved again.
@@ -337,21 +338,6 @@ fn solve_exact_pivoting(
     scratch.active.clear();
     scratch.active.extend(pairs.iter().map(|c| c.load_n > 0.0));
     scratch.flipped_pairs.clear();
-    // Every pair by particle, in pair order: the pairs a round's changed velocities reach.
-    bucket_into(
-        n,
-        pairs
-            .iter()
-            .enumerate()
-            .flat_map(|(k, c)| [(c.i as usize, k as u32), (c.j as usize, k as u32)]),
-        &mut scratch.incident_offsets,
-        &mut scratch.incident,
-        &mut scratch.fill,
-    );
-    scratch.particle_marked.clear();
-    scratch.particle_marked.resize(n, false);
-    scratch.pair_marked.clear();
-    scratch.pair_marked.resize(pairs.len(), false);
     let mut rounds = 0;
     let mut converged = false;
     let mut infeasible = 0;
@@ -363,6 +349,25 @@ fn solve_exact_pivoting(
         // (the loads of the others depend on nothing that changed), and only the velocities and
         // violations those can have changed are made again.
         scratch.only_flipped = rounds > 1;
+        if rounds == 2 {
+            // Every pair by particle, in pair order (the pairs a later round's changed velocities
+            // reach, and the bundle search of `absorb_flips_inside_bundles`), made only when a
+            // solve needs a later round (most converge in their first).
+            bucket_into(
+                n,
+                pairs
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(k, c)| [(c.i as usize, k as u32), (c.j as usize, k as u32)]),
+                &mut scratch.incident_offsets,
+                &mut scratch.incident,
+                &mut scratch.fill,
+            );
+            scratch.particle_marked.clear();
+            scratch.particle_marked.resize(n, false);
+            scratch.pair_marked.clear();
+            scratch.pair_marked.resize(pairs.len(), false);
+        }
         solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch);
         if rounds == 1 {
             constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);

@@ -172,6 +172,10 @@ pub struct TreeScratch {
     flipped_pairs: Vec<u32>,
     /// Each pair's violation as a speed at the last round ([`violation_of`]).
     violation: Vec<f64>,
+    /// The infeasible held pairs of a round that opens, most infeasible first, and the marks of
+    /// the particles of those it opens.
+    openings: Vec<u32>,
+    opening_marks: Vec<bool>,
     /// Every pair by particle (CSR, pair order), for the current [`solve_exact`] once it needs a
     /// second round.
     incident_offsets: Vec<u32>,
@@ -263,14 +267,20 @@ impl TreeScratch {
 /// hybrid, the rounds go by the count of infeasible pairs:
 ///
 /// * a round after one that brought the count below its fewest so far (and the first) flips
-///   every infeasible open pair, the closings, at once; when there is none, the most infeasible
-///   held pair alone. A bundle's near-singular system gives its held pairs' loads large swings
-///   along its soft modes, so opening every pair with a negative load at once overshoots, where
-///   closing the pairs that would overlap does not: in the bundle phase of 06-C05's seed 3 near
-///   t = 1 s (3e-3 s from a checkpoint, one thread) this took 44 % fewer numeric factorisations
-///   of the bundles than flipping every infeasible pair in these rounds (7,262 against 13,010)
-///   and 7 % fewer solves, and closing first but opening every infeasible held pair when
-///   nothing closes 19 % fewer;
+///   every infeasible open pair, the closings, at once; when there is none, it opens the
+///   infeasible held pairs that share no particle with a more infeasible one ([`open_apart`]).
+///   A bundle's near-singular system gives its held pairs' loads large swings along its soft
+///   modes, so opening every pair with a negative load at once overshoots, where closing the
+///   pairs that would overlap does not: in the bundle phase of 06-C05's seed 3 near t = 1 s
+///   (3e-3 s from a checkpoint, one thread) closing first took 44 % fewer numeric
+///   factorisations of the bundles than flipping every infeasible pair in these rounds (7,262
+///   against 13,010) and 7 % fewer solves. Pairs on different particles pass little load
+///   between them: over 2e-3 s from checkpoints of seed 4's bundle phase (t = 0.77 and 1 s,
+///   one thread, 280-pair bundles, about 9 openings and 9 closings per solve) opening those
+///   together took 7.6 active-set rounds per solve against 14.7 for the most infeasible pair
+///   alone, and 13-14 % fewer instructions (2.6 % fewer from seed 3's checkpoint); opening
+///   every infeasible held pair took 2-23 % more than one, and keeping particles two contacts
+///   apart as many as one apart;
 /// * a round after one that did not flips a single pair: the most infeasible open pair, or,
 ///   when none is open, the most infeasible held pair (the violation as a speed: a negative load
 ///   times the pair's diagonal `2 mu + c_b`, or the approach beyond the gap), for up to
@@ -436,7 +446,13 @@ fn solve_exact_pivoting(
                     .flipped_pairs
                     .extend(infeasible_pairs().filter(|&k| !active[k as usize]));
                 if scratch.flipped_pairs.is_empty() {
-                    scratch.flipped_pairs.extend(most_infeasible(true));
+                    scratch.openings.clear();
+                    scratch
+                        .openings
+                        .extend(infeasible_pairs().filter(|&k| active[k as usize]));
+                    let marks = &mut scratch.opening_marks;
+                    let (openings, flipped) = (&mut scratch.openings, &mut scratch.flipped_pairs);
+                    open_apart(pairs, violation, n, openings, marks, flipped);
                 }
             }
             Pivoting::Hybrid => {
@@ -474,6 +490,37 @@ fn solve_exact_pivoting(
         c.load_n = c.load_n.max(0.0);
     }
     rounds
+}
+
+/// Adds to `flipped` the pairs of `openings` (infeasible held pairs) that share no
+/// particle with a more infeasible one added before (the lower index on a tie): the openings of
+/// a round after progress with nothing to close ([`solve_exact`]). Pairs that share a particle
+/// pass much of a load between them, so opening both at once overshoots; pairs apart do so
+/// much less.
+fn open_apart(
+    pairs: &[ContactPair],
+    violation: &[f64],
+    n: usize,
+    openings: &mut [u32],
+    marks: &mut Vec<bool>,
+    flipped: &mut Vec<u32>,
+) {
+    openings.sort_by(|&a, &b| {
+        violation[b as usize]
+            .total_cmp(&violation[a as usize])
+            .then(a.cmp(&b))
+    });
+    marks.clear();
+    marks.resize(n, false);
+    for &k in openings.iter() {
+        let c = &pairs[k as usize];
+        let (i, j) = (c.i as usize, c.j as usize);
+        if !marks[i] && !marks[j] {
+            marks[i] = true;
+            marks[j] = true;
+            flipped.push(k);
+        }
+    }
 }
 
 /// How far pair `c` is from feasible, as a speed (positive: infeasible): a held (`active`) pair's
@@ -1667,11 +1714,16 @@ mod tests {
         // all of them from the first activity (as single pivots after a factorisation add one
         // flip per round), then back, and twice more in the other order: every activity is an
         // update in one epoch, the later ones reusing the columns made before.
+        let open_pairs = base.iter().filter(|held| !**held).count();
+        assert!(open_pairs >= 4, "the fixture has {open_pairs} open pairs");
+        let open_wanted = (MAX_UPDATE_PAIRS / 2).min(open_pairs);
         let mut chosen: Vec<usize> = Vec::new();
         while chosen.len() < MAX_UPDATE_PAIRS {
-            // Held and open pairs in turn.
+            // Held and open pairs in turn, held ones once the fixture's open pairs are used.
             let b = rng.random_range(0..pairs.len());
-            if !chosen.contains(&b) && base[b] == chosen.len().is_multiple_of(2) {
+            let opened = chosen.iter().filter(|&&c| !base[c]).count();
+            let held = opened >= open_wanted || chosen.len().is_multiple_of(2);
+            if !chosen.contains(&b) && base[b] == held {
                 chosen.push(b);
             }
         }
@@ -1833,9 +1885,9 @@ mod tests {
         let mut hybrid = pairs.clone();
         let mut scratch = TreeScratch::default();
         let rounds = solve_exact(&mut hybrid, &force_n, mobility, dt, tolerance, &mut scratch);
-        // Closings first and single pivots on the most infeasible pair end it in 7 rounds (13
-        // flipping every infeasible pair after progress; ten block rounds and then the index
-        // rule took 27).
+        // Closings first, openings of pairs apart and single pivots on the most infeasible pair
+        // end it in 5 rounds (7 opening one pair at a time, 13 flipping every infeasible pair
+        // after progress; ten block rounds and then the index rule took 27).
         assert!(rounds <= 10, "{rounds} rounds");
         assert!(scratch.converged_velocities().is_some());
         let mut velocity = Vec::new();

@@ -50,6 +50,13 @@
 //! pivots after a factorisation add one flip per round, and counting the columns still to make
 //! rather than the flips (limits of 2 new and 12 in all, against 4 flips) took 6.6 % fewer
 //! instructions over 2e-3 s from that checkpoint (1, 2 or 4 new and 12-24 in all: 5.8-7.0 %).
+//! Since the rounds with nothing to close open every infeasible held pair that shares no
+//! particle with a more infeasible one, a round may need several new columns; they are solved
+//! together, one pass over the factor for all of them (the same arithmetic per column as one at
+//! a time), and the limits are 8 new and 24 in all: over 2e-3 s from a checkpoint of seed 4's
+//! bundle phase (t = 1 s, one thread) 6.92e9 instructions against 8.00e9 for the single
+//! openings with the limits of 2 and 12, and 7.51e9 for these openings with columns solved one
+//! at a time (limits of 8 and 24, or 12 and 32, or 16 and 48: within 0.1 %).
 //! An update's loads must meet the equations of its flipped pairs to [`UPDATE_RESIDUAL`] of the
 //! drive, or the round factorises anew.
 //!
@@ -202,10 +209,16 @@ impl Entry {
 
     /// Solves with the factor in place (`v` in elimination order).
     fn solve_in_place(&self, v: &mut [f64]) {
-        let m = v.len();
+        self.solve_columns_in_place(v, 1);
+    }
+
+    /// Solves `columns` right-hand sides at once, in place (`v` column-major, each column in
+    /// elimination order).
+    fn solve_columns_in_place(&self, v: &mut [f64], columns: usize) {
+        let m = v.len() / columns;
         SimplicialLltRef::new(&self.symbolic, &self.factor).solve_in_place_with_conj(
             Conj::No,
-            MatMut::from_column_major_slice_mut(v, m, 1),
+            MatMut::from_column_major_slice_mut(v, m, columns),
             Par::Seq,
             MemStack::new(&mut []),
         );
@@ -224,10 +237,10 @@ const SUPERSET_SLACK: usize = 8;
 const FIRST_SHIFT: f64 = 1e-12;
 /// Most pairs whose activity may differ from the base factorisation's for an update
 /// ([`LoopComponentSolver::update_from_base`]); beyond, a new factorisation.
-pub(super) const MAX_UPDATE_PAIRS: usize = 12;
+pub(super) const MAX_UPDATE_PAIRS: usize = 24;
 /// Most of those pairs whose column (a pair of triangular solves) the epoch has not made yet;
 /// beyond, a new factorisation.
-pub(super) const MAX_NEW_COLUMNS: usize = 2;
+pub(super) const MAX_NEW_COLUMNS: usize = 8;
 /// Largest residual of an updated solve's equations, relative to the largest drive.
 const UPDATE_RESIDUAL: f64 = 1e-9;
 
@@ -443,28 +456,35 @@ impl LoopComponentSolver {
                 }
             }
         }
-        // The columns z_f not made yet in this epoch.
-        for &f in &self.flipped {
-            let f = f as usize;
-            if base.column_of[f] != NO_COLUMN {
-                continue;
-            }
-            let mut column = vec![0.0; m];
-            if base.active[f] {
-                column[at(f)] = 1.0;
-            } else {
-                column[at(f)] = 2.0 * mobility;
-                let first = entry.neighbour_offsets[f] as usize;
-                for (e, &(i, _)) in entry.neighbours_of(f).iter().enumerate() {
-                    let i = i as usize;
-                    if base.active[i] {
-                        column[at(i)] = -base.coupling[first + e];
+        // The columns z_f not made yet in this epoch, solved together (one pass over the
+        // factor for all of them).
+        let fresh: Vec<usize> = self
+            .flipped
+            .iter()
+            .map(|&f| f as usize)
+            .filter(|&f| base.column_of[f] == NO_COLUMN)
+            .collect();
+        if !fresh.is_empty() {
+            let mut block = vec![0.0; m * fresh.len()];
+            for (column, &f) in block.chunks_exact_mut(m).zip(&fresh) {
+                if base.active[f] {
+                    column[at(f)] = 1.0;
+                } else {
+                    column[at(f)] = 2.0 * mobility;
+                    let first = entry.neighbour_offsets[f] as usize;
+                    for (e, &(i, _)) in entry.neighbours_of(f).iter().enumerate() {
+                        let i = i as usize;
+                        if base.active[i] {
+                            column[at(i)] = -base.coupling[first + e];
+                        }
                     }
                 }
             }
-            entry.solve_in_place(&mut column);
-            base.column_of[f] = base.columns.len() as u32;
-            base.columns.push(column);
+            entry.solve_columns_in_place(&mut block, fresh.len());
+            for (column, &f) in block.chunks_exact(m).zip(&fresh) {
+                base.column_of[f] = base.columns.len() as u32;
+                base.columns.push(column.to_vec());
+            }
         }
         let columns: Vec<&[f64]> = self
             .flipped

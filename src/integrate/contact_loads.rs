@@ -279,8 +279,8 @@ impl TreeScratch {
 ///   one thread, 280-pair bundles, about 9 openings and 9 closings per solve) opening those
 ///   together took 7.6 active-set rounds per solve against 14.7 for the most infeasible pair
 ///   alone, and 13-14 % fewer instructions (2.6 % fewer from seed 3's checkpoint); opening
-///   every infeasible held pair took 2-23 % more than one, and keeping particles two contacts
-///   apart as many as one apart;
+///   every infeasible held pair, apart or not, took 2-23 % more instructions than opening the
+///   most infeasible one alone, and keeping the openings two contacts apart as many as one;
 /// * a round after one that did not flips a single pair: the most infeasible open pair, or,
 ///   when none is open, the most infeasible held pair (the violation as a speed: a negative load
 ///   times the pair's diagonal `2 mu + c_b`, or the approach beyond the gap), for up to

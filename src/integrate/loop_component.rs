@@ -54,9 +54,9 @@
 //! particle with a more infeasible one, a round may need several new columns; they are solved
 //! together, one pass over the factor for all of them (the same arithmetic per column as one at
 //! a time), and the limits are 8 new and 24 in all: over 2e-3 s from a checkpoint of seed 4's
-//! bundle phase (t = 1 s, one thread) 6.92e9 instructions against 8.00e9 for the single
-//! openings with the limits of 2 and 12, and 7.51e9 for these openings with columns solved one
-//! at a time (limits of 8 and 24, or 12 and 32, or 16 and 48: within 0.1 %).
+//! bundle phase (t = 1 s, one thread) 6.92e9 instructions (limits of 12 and 32, or 16 and 48:
+//! within 0.1 % of it), against 8.00e9 for the single openings with the limits of 2 and 12, and
+//! 7.51e9 for these openings with columns solved one at a time (limits of 12 and 32).
 //! An update's loads must meet the equations of its flipped pairs to [`UPDATE_RESIDUAL`] of the
 //! drive, or the round factorises anew.
 //!

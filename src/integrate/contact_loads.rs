@@ -345,6 +345,12 @@ fn solve_exact_pivoting(
     scratch: &mut TreeScratch,
 ) -> usize {
     let n = force_n.len();
+    let inputs = RoundInputs {
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+    };
     scratch.active.clear();
     scratch.active.extend(pairs.iter().map(|c| c.load_n > 0.0));
     scratch.flipped_pairs.clear();
@@ -384,31 +390,15 @@ fn solve_exact_pivoting(
             scratch.violation.clear();
             for (c, &active) in pairs.iter().zip(&scratch.active) {
                 let v = &scratch.velocity;
-                let violation = violation_of(c, active, v, mobility, dt, tolerance_m_per_s);
+                let violation = violation_of(c, active, v, &inputs);
                 scratch.violation.push(violation);
             }
             infeasible = scratch.violation.iter().filter(|&&v| v > 0.0).count();
         } else {
-            infeasible = update_round_violations(
-                pairs,
-                force_n,
-                mobility,
-                dt,
-                tolerance_m_per_s,
-                infeasible,
-                scratch,
-            );
+            infeasible = update_round_violations(pairs, &inputs, infeasible, scratch);
         }
         #[cfg(test)]
-        assert_round_matches_a_full_pass(
-            pairs,
-            force_n,
-            mobility,
-            dt,
-            tolerance_m_per_s,
-            infeasible,
-            scratch,
-        );
+        assert_round_matches_a_full_pass(pairs, &inputs, infeasible, scratch);
         if infeasible == 0 {
             converged = true;
             break;
@@ -527,22 +517,25 @@ fn open_apart(
 /// negative load times its diagonal `2 mu + c_b`, an open pair's approach beyond its gap and the
 /// tolerance, at the velocities `velocity`.
 #[inline]
-fn violation_of(
-    c: &ContactPair,
-    active: bool,
-    velocity: &[DVec3],
-    mobility: f64,
-    dt: f64,
-    tolerance_m_per_s: f64,
-) -> f64 {
+fn violation_of(c: &ContactPair, active: bool, velocity: &[DVec3], inputs: &RoundInputs) -> f64 {
     if active {
-        -c.load_n * (2.0 * mobility + c.compliance)
+        -c.load_n * (2.0 * inputs.mobility + c.compliance)
     } else {
         let u = c
             .normal
             .dot(velocity[c.j as usize] - velocity[c.i as usize]);
-        -c.gap_m / dt - tolerance_m_per_s - u
+        -c.gap_m / inputs.dt - inputs.tolerance_m_per_s - u
     }
+}
+
+/// What every round of one active-set solve ([`solve_exact_pivoting`]) is made for: the forces
+/// on the particles (N), the mobility (m/s per N), the step (s) and the speed tolerance (m/s).
+#[derive(Clone, Copy, Debug)]
+struct RoundInputs<'a> {
+    force_n: &'a [DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
 }
 
 /// The tests' check of every round: the velocities, violations and infeasible count kept by
@@ -550,27 +543,15 @@ fn violation_of(
 #[cfg(test)]
 fn assert_round_matches_a_full_pass(
     pairs: &[ContactPair],
-    force_n: &[DVec3],
-    mobility: f64,
-    dt: f64,
-    tolerance_m_per_s: f64,
+    inputs: &RoundInputs,
     infeasible: usize,
     s: &TreeScratch,
 ) {
     let mut velocity = Vec::new();
-    constrained_velocities(pairs, force_n, mobility, &mut velocity);
+    constrained_velocities(pairs, inputs.force_n, inputs.mobility, &mut velocity);
     assert_eq!(velocity, s.velocity, "kept velocities");
     let violation: Vec<f64> = (0..pairs.len())
-        .map(|k| {
-            violation_of(
-                &pairs[k],
-                s.active[k],
-                &velocity,
-                mobility,
-                dt,
-                tolerance_m_per_s,
-            )
-        })
+        .map(|k| violation_of(&pairs[k], s.active[k], &velocity, inputs))
         .collect();
     assert_eq!(violation, s.violation, "kept violations");
     assert_eq!(
@@ -587,13 +568,11 @@ fn assert_round_matches_a_full_pass(
 /// infeasible pairs, from the last round's `infeasible`.
 fn update_round_violations(
     pairs: &[ContactPair],
-    force_n: &[DVec3],
-    mobility: f64,
-    dt: f64,
-    tolerance_m_per_s: f64,
+    inputs: &RoundInputs,
     mut infeasible: usize,
     s: &mut TreeScratch,
 ) -> usize {
+    let mobility = inputs.mobility;
     s.changed.clear();
     let flipped_ends = s.flipped_pairs.iter().flat_map(|&k| {
         let c = &pairs[k as usize];
@@ -607,7 +586,7 @@ fn update_round_violations(
     }
     for &p in &s.changed {
         let p = p as usize;
-        let mut v = force_n[p] * mobility;
+        let mut v = inputs.force_n[p] * mobility;
         for &k in csr_row(&s.incident_offsets, &s.incident, p) {
             let c = &pairs[k as usize];
             let dv = c.normal * (c.load_n * mobility);
@@ -629,14 +608,7 @@ fn update_round_violations(
             }
             s.pair_marked[k] = true;
             s.marked_pairs.push(k as u32);
-            let violation = violation_of(
-                &pairs[k],
-                s.active[k],
-                &s.velocity,
-                mobility,
-                dt,
-                tolerance_m_per_s,
-            );
+            let violation = violation_of(&pairs[k], s.active[k], &s.velocity, inputs);
             infeasible -= usize::from(s.violation[k] > 0.0);
             infeasible += usize::from(violation > 0.0);
             s.violation[k] = violation;

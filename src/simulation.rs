@@ -336,7 +336,7 @@ impl Simulation {
                 &mut self.state.position_m,
                 &self.force_n,
                 &self.bx,
-                self.nlist.pairs(),
+                &self.nlist,
                 &mut self.noise,
                 horizon,
             );

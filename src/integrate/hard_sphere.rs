@@ -49,7 +49,7 @@ use crate::forces::brownian::NoiseSource;
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::forces::pair_law::PairLaw;
 use crate::model::PeriodicBox;
-use crate::neighbours::pair_key;
+use crate::neighbours::{NeighbourList, SubList, pair_key};
 use crate::workers::Workers;
 use glam::DVec3;
 
@@ -145,6 +145,8 @@ pub struct HardSphere {
     static_loads: LoadGroups,
     /// Newton scratch of the implicit pair law.
     stiff: StiffScratch,
+    /// The listed pairs near contact, of which each step's candidates are those within reach.
+    near_contact: SubList,
     last: HardSphereStats,
 }
 
@@ -160,6 +162,16 @@ pub const PREDICTED_DRIFT_OVERSHOOT: f64 = 1.5;
 pub const MAX_STEP_HALVINGS: u32 = 8;
 /// Overlaps below this (particle diameters) are left alone.
 const PROJECTION_TOLERANCE_DP: f64 = 1e-7;
+
+/// The skin of the listed pairs near contact ([`SubList`]), in contact distances. The candidates
+/// of a step are those pairs within reach (0.05 d_p in 06-C05), found among the pairs within
+/// reach plus this skin instead of among the whole Verlet list of the dipole near field (4.1
+/// d_p): the same candidates in the same order, so bitwise the same steps. Over 2e-3 s from a
+/// checkpoint of 06-C05's seed 4 at t = 1 s (one thread) that took 6.747e9 instructions against
+/// 6.921e9 (skins of 0.05 and 0.2: 6.756e9 and 6.747e9), and its 1e-2 s on two threads 2.19,
+/// 2.22, 2.24 s against 2.32, 2.36, 2.37 s (alternated): the candidates are collected on the
+/// worker while the calling thread draws the step's normals, so the whole saving is wall time.
+const NEAR_CONTACT_SKIN_OF_CONTACT: f64 = 0.1;
 
 impl HardSphere {
     /// A stepper with no loads yet, solving independent pair groups on `workers`.
@@ -178,6 +190,10 @@ impl HardSphere {
             workers,
             static_loads: LoadGroups::new(Workers::serial()),
             stiff: StiffScratch::default(),
+            near_contact: SubList::new(
+                settings.contact_distance_m + settings.reach_m,
+                NEAR_CONTACT_SKIN_OF_CONTACT * settings.contact_distance_m,
+            ),
             last: HardSphereStats {
                 dt_s: settings.max_step_s,
                 ..Default::default()
@@ -272,20 +288,22 @@ impl HardSphere {
     }
 
     /// Advances the positions by one adaptive step no longer than `horizon_s` (> 0) and returns
-    /// the step. `force_n` holds the position-dependent forces (no Hertz), `pairs` the neighbour
-    /// list (it must hold every pair within `2R + reach`). Positions may leave the box.
+    /// the step. `force_n` holds the position-dependent forces (no Hertz), `neighbours` a
+    /// Verlet list valid at `position_m` (it must hold every pair within `2R + reach`). Positions
+    /// may leave the box.
     pub fn advance(
         &mut self,
         position_m: &mut [DVec3],
         force_n: &[DVec3],
         bx: &PeriodicBox,
-        pairs: &[[u32; 2]],
+        neighbours: &NeighbourList,
         noise: &mut NoiseSource,
         horizon_s: f64,
     ) -> HardSphereStats {
         let s = self.settings;
         let mobility = 1.0 / s.friction_kg_per_s;
         let dt0 = s.max_step_s.min(horizon_s);
+        let pairs = self.near_contact.pairs(neighbours, position_m, bx);
         if s.predict_step {
             // The candidates and the step's normal draws are independent: one thread each.
             let (candidates, normals) = (&mut self.candidates, &mut self.normals);

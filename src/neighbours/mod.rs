@@ -7,6 +7,9 @@
 //! pairs. [`brute_force_pairs`] is the test oracle. Distances in m, minimum image throughout.
 
 mod cell_grid;
+mod sub_list;
+
+pub use sub_list::SubList;
 
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;

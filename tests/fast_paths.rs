@@ -229,3 +229,40 @@ fn every_force_pass_obeys_newton_three() {
         );
     }
 }
+
+#[test]
+fn held_far_field_of_the_hard_sphere_path_stays_within_1e_3_of_the_full_sum() {
+    // The adaptive hard-sphere path holds the far field until a particle has moved
+    // `dipole_far_max_drift_dp` (or 100 steps): from a random start, where singlets diffuse and
+    // the drift check decides, the held far field must stay within 1e-3 of the rms force of the
+    // full sum at every step, and a longer drift must be worse.
+    let mut worst_by_drift = Vec::new();
+    for drift_dp in [0.05, 0.1] {
+        let params = Parameters {
+            n_particles: 500,
+            dipole_far_max_drift_dp: drift_dp,
+            integrator: IntegratorKind::HardSphere,
+            threads: 1,
+            ..Parameters::default()
+        };
+        let direct = Parameters {
+            dipole_far_every_steps: 1,
+            ..params.clone()
+        };
+        let mut sim = Simulation::new(params, None).unwrap();
+        let mut worst: f64 = 0.0;
+        for _ in 0..3000 {
+            sim.step().unwrap();
+            worst = worst.max(relative_rms_error(
+                sim.forces_n(),
+                &fresh_forces(&direct, &sim),
+            ));
+        }
+        eprintln!(
+            "hard-sphere far field held to {drift_dp} d_p of drift: error {worst:e} of the rms force"
+        );
+        worst_by_drift.push(worst);
+    }
+    assert!(worst_by_drift[1] < 1e-3, "{worst_by_drift:?}");
+    assert!(worst_by_drift[0] < worst_by_drift[1], "{worst_by_drift:?}");
+}

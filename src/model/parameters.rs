@@ -192,7 +192,9 @@ pub struct Parameters {
     /// Multiple time stepping with the adaptive hard-sphere step: the far field is also
     /// recomputed once some particle has moved this far since the last update, in particle
     /// diameters (that step moves up to 0.01 d_p; fixed steps, about 1e-4 d_p, are not checked).
-    /// Default 0.05.
+    /// Default 0.1: from a random 06-C05 start, where diffusing singlets make this check decide,
+    /// the held far field then stays within 7.9e-4 of the rms force of the full sum at every step
+    /// (0.05: 5.1e-4; tests/fast_paths.rs), and the first 0.1 s takes 1.15x less wall time.
     pub dipole_far_max_drift_dp: f64,
     /// Inner radius of the near/far switch, d_p. Default 3.
     pub dipole_near_inner_dp: f64,
@@ -308,7 +310,7 @@ impl Default for Parameters {
             edl_cutoff_debye_lengths: 12.0,
             dipole_cutoff_dp: 0.0,
             dipole_far_every_steps: 100,
-            dipole_far_max_drift_dp: 0.05,
+            dipole_far_max_drift_dp: 0.1,
             dipole_near_inner_dp: 3.0,
             dipole_near_outer_dp: 4.0,
             dipole_far_sum: DipoleFarSum::Auto,

@@ -4,7 +4,9 @@
 //! valid until some particle has moved half the skin, when [`NeighbourList::update`] rebuilds it
 //! (HOOMD-blue's buffer rule). Builds use a cell grid of cells no smaller than `cutoff + skin`, so
 //! only the 27 surrounding cells are searched; a grid under 3 cells per side falls back to all
-//! pairs. [`brute_force_pairs`] is the test oracle. Distances in m, minimum image throughout.
+//! pairs. [`SubList`] keeps the pairs of such a list within a shorter distance with a skin of its
+//! own (the hard-sphere step's pairs near contact). [`brute_force_pairs`] is the test oracle.
+//! Distances in m, minimum image throughout.
 
 mod cell_grid;
 mod sub_list;

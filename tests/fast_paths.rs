@@ -105,6 +105,32 @@ fn split_dipole_sum_equals_the_direct_sum_when_fresh() {
     assert!(err < 1e-12, "{err:e}");
 }
 
+/// The largest relative rms difference between the forces of a run of `params` and the full
+/// dipole sum at the same positions (`dipole_far_every_steps` = 1, recomputed from scratch), over
+/// the steps 1..=`steps` that `sampled` picks.
+fn worst_held_far_field_error(
+    params: Parameters,
+    steps: usize,
+    sampled: impl Fn(usize) -> bool,
+) -> f64 {
+    let direct = Parameters {
+        dipole_far_every_steps: 1,
+        ..params.clone()
+    };
+    let mut sim = Simulation::new(params, None).unwrap();
+    let mut worst: f64 = 0.0;
+    for step in 1..=steps {
+        sim.step().unwrap();
+        if sampled(step) {
+            worst = worst.max(relative_rms_error(
+                sim.forces_n(),
+                &fresh_forces(&direct, &sim),
+            ));
+        }
+    }
+    worst
+}
+
 #[test]
 fn held_far_field_stays_within_1e_3_of_the_full_sum() {
     // Faithful 06-C05 dynamics with the far field recomputed every n steps (the default 100, and
@@ -118,21 +144,9 @@ fn held_far_field_stays_within_1e_3_of_the_full_sum() {
             integrator: IntegratorKind::Langevin,
             ..Parameters::default()
         };
-        let direct = Parameters {
-            dipole_far_every_steps: 1,
-            ..params.clone()
-        };
-        let mut sim = Simulation::new(params, None).unwrap();
-        let mut worst: f64 = 0.0;
-        for step in 1..=1200 {
-            sim.step().unwrap();
-            if step % every as usize == every as usize - 1 {
-                worst = worst.max(relative_rms_error(
-                    sim.forces_n(),
-                    &fresh_forces(&direct, &sim),
-                ));
-            }
-        }
+        // Just before an update: n - 1 steps stale.
+        let before_update = |step: usize| step % every as usize == every as usize - 1;
+        let worst = worst_held_far_field_error(params, 1200, before_update);
         eprintln!("far field held {every} steps: stale error {worst:e} of the rms force");
         assert!(
             worst < 1e-3,
@@ -245,19 +259,7 @@ fn held_far_field_of_the_hard_sphere_path_stays_within_1e_3_of_the_full_sum() {
             threads: 1,
             ..Parameters::default()
         };
-        let direct = Parameters {
-            dipole_far_every_steps: 1,
-            ..params.clone()
-        };
-        let mut sim = Simulation::new(params, None).unwrap();
-        let mut worst: f64 = 0.0;
-        for _ in 0..3000 {
-            sim.step().unwrap();
-            worst = worst.max(relative_rms_error(
-                sim.forces_n(),
-                &fresh_forces(&direct, &sim),
-            ));
-        }
+        let worst = worst_held_far_field_error(params, 3000, |_| true);
         eprintln!(
             "hard-sphere far field held to {drift_dp} d_p of drift: error {worst:e} of the rms force"
         );

@@ -438,12 +438,14 @@ impl LoopComponentSolver {
             self.rhs.clone_from(&base.loads);
             return true;
         }
-        let new_columns = self
+        // The flipped pairs whose column z_f this epoch has not made yet.
+        let fresh: Vec<usize> = self
             .flipped
             .iter()
-            .filter(|&&f| base.column_of[f as usize] == NO_COLUMN)
-            .count();
-        if k > MAX_UPDATE_PAIRS || new_columns > MAX_NEW_COLUMNS {
+            .map(|&f| f as usize)
+            .filter(|&f| base.column_of[f] == NO_COLUMN)
+            .collect();
+        if k > MAX_UPDATE_PAIRS || fresh.len() > MAX_NEW_COLUMNS {
             return false;
         }
         let m = self.active.len();
@@ -456,14 +458,7 @@ impl LoopComponentSolver {
                 }
             }
         }
-        // The columns z_f not made yet in this epoch, solved together (one pass over the
-        // factor for all of them).
-        let fresh: Vec<usize> = self
-            .flipped
-            .iter()
-            .map(|&f| f as usize)
-            .filter(|&f| base.column_of[f] == NO_COLUMN)
-            .collect();
+        // The new columns, solved together (one pass over the factor for all of them).
         if !fresh.is_empty() {
             let mut block = vec![0.0; m * fresh.len()];
             for (column, &f) in block.chunks_exact_mut(m).zip(&fresh) {

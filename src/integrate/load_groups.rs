@@ -30,7 +30,7 @@
 //! Units: N for loads, m/s for velocities, kg/s for friction.
 
 use super::contact_loads::{
-    ContactPair, SPARSE_SOLVE_LOOPS, TreeScratch, constrained_velocities, solve_exact,
+    ContactPair, SPARSE_SOLVE_LOOPS, TreeScratch, solve_exact,
 };
 use crate::neighbours::pair_key;
 use crate::workers::Workers;
@@ -52,8 +52,9 @@ const NO_PART: u8 = u8::MAX;
 /// One part: its pairs (copies, in pair order), where they came from, and its solver state.
 #[derive(Clone, Debug, Default)]
 struct Part {
+    /// Copies of its pairs, made by its own thread at each solve.
     pairs: Vec<ContactPair>,
-    /// Index of each of `pairs` in the full list.
+    /// Index of each of `pairs` in the full list (made at each new deal).
     origin: Vec<u32>,
     tree: TreeScratch,
     converged: bool,
@@ -125,8 +126,13 @@ impl LoadGroups {
                 None => false,
             };
         }
-        self.deal(pairs, force_n.len());
+        let n = force_n.len();
+        self.deal(pairs, n);
+        let all: &[ContactPair] = pairs;
         let solve_part = |part: &mut Part| {
+            part.pairs.clear();
+            part.pairs
+                .extend(part.origin.iter().map(|&k| all[k as usize]));
             part.converged = if part.pairs.is_empty() {
                 true
             } else {
@@ -144,14 +150,21 @@ impl LoadGroups {
             converged &= part.converged;
         }
         if converged {
-            constrained_velocities(pairs, force_n, mobility, velocity);
+            // A particle's pairs are all in its candidate component, so the part that solved
+            // them made its velocity with the same sums in the same order as a pass over every
+            // pair would ([`super::contact_loads::constrained_velocities`]); one without pairs moves with its force.
+            velocity.clear();
+            velocity.extend((0..n).map(|p| match self.last_part[p] {
+                NO_PART => force_n[p] * mobility,
+                at => self.parts[usize::from(at)].tree.velocity_of(p),
+            }));
         }
         converged
     }
 
-    /// Deals the candidate components of `pairs` (on `n` particles) to the parts and copies each
-    /// part's pairs into it. The same candidate pairs as at the last deal keep their parts
-    /// unless it is time to rebalance.
+    /// Deals the candidate components of `pairs` (on `n` particles) to the parts: each part's
+    /// `origin` lists the pairs it solves, which it copies itself on its thread. The same
+    /// candidate pairs as at the last deal keep their parts unless it is time to rebalance.
     fn deal(&mut self, pairs: &[ContactPair], n: usize) {
         self.deals_since_rebalance += 1;
         let rebalance = self.deals_since_rebalance >= REBALANCE_DEALS;
@@ -167,20 +180,19 @@ impl LoadGroups {
             self.dealt_keys
                 .extend(pairs.iter().map(|c| pair_key(c.i, c.j)));
         }
+        if rebalance || !same_pairs {
+            for part in &mut self.parts {
+                part.origin.clear();
+            }
+            for (k, &at) in self.pair_part.iter().enumerate() {
+                self.parts[usize::from(at)].origin.push(k as u32);
+            }
+        }
         if rebalance {
             self.deals_since_rebalance = 0;
             for part in &mut self.parts {
                 part.tree.reset_solve_counts();
             }
-        }
-        for part in &mut self.parts {
-            part.pairs.clear();
-            part.origin.clear();
-        }
-        for (k, (c, &at)) in pairs.iter().zip(&self.pair_part).enumerate() {
-            let part = &mut self.parts[usize::from(at)];
-            part.pairs.push(*c);
-            part.origin.push(k as u32);
         }
     }
 
@@ -324,6 +336,7 @@ fn balance(components: &mut [Component], parts: usize, rebalance: bool) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrate::contact_loads::constrained_velocities;
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -357,6 +370,8 @@ mod tests {
         place(DVec3::new(0.0, 5.0, 0.0), &strip);
         place(DVec3::new(-4.0, 0.0, 0.0), &chain[..5]);
         place(DVec3::new(-4.0, -4.0, 0.0), &chain);
+        // A particle with no candidate pair: it moves with its own force.
+        place(DVec3::new(8.0, 8.0, 0.0), &[DVec3::ZERO]);
         let mut pairs = Vec::new();
         for i in 0..centres.len() {
             for j in (i + 1)..centres.len() {
@@ -454,6 +469,13 @@ mod tests {
                         "trial {trial}, {name}: {a} vs {b}"
                     );
                 }
+                // The velocities gathered from the parts are those of a pass over every pair at
+                // the grouped loads, to the bit.
+                let mut loaded = pairs.clone();
+                loaded.iter_mut().zip(&got).for_each(|(c, l)| c.load_n = *l);
+                let mut full_pass = Vec::new();
+                constrained_velocities(&loaded, &force, 0.5, &mut full_pass);
+                assert_eq!(got_v, full_pass, "trial {trial}, {name}: gathered velocities");
             }
             // Every part got work: the split is real.
             for part in &three.parts {

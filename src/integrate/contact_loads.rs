@@ -16,12 +16,18 @@
 //!   Schur complement (one more tree solve per loop to build it). The Cholesky factor of that
 //!   complement is kept between calls and refined against the exact residual while it converges
 //!   (the geometry moves little per step), and rebuilt when it does not, when the loop pairs
-//!   change, or after 200 uses. A component with 8 loops or more (chains zipped into a bundle,
+//!   change, or after 200 uses. A component with 2 loops or more (chains zipped into a bundle,
 //!   where the `k x k` complement of `k` loops makes a solve O(k^2)) is solved instead by the
 //!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]): when it
-//!   was introduced, 2.0x fewer instructions per step than the Schur path in a bundle phase of
-//!   06-C05 (callgrind, 1e-3 s from t = 0.7 s of seed 0), about the same where the loop
-//!   components are still small (from 0.5 s), the same loads to 1e-9.
+//!   was introduced (from 8 loops), 2.0x fewer instructions per step than the Schur path in a
+//!   bundle phase of 06-C05 (callgrind, 1e-3 s from t = 0.7 s of seed 0), about the same where
+//!   the loop components are still small (from 0.5 s), the same loads to 1e-9. Once the sparse
+//!   solve kept its structures and updated its factorisations within a step, the threshold of 2
+//!   took 2.2 % and 2.3 % fewer instructions than 8 over 2e-3 s from seed 1's checkpoints at
+//!   t = 0.6 and 0.85 s, 0.5 % fewer from seed 3's, the same from seed 4's at t = 1 s (callgrind,
+//!   one thread; 3 and 4 loops: 1.9-2.2 %, 0-0.5 %; 1 loop: 1.9 %, 2.0 %, 0.5 %, 0), and
+//!   1.12-1.16 s against 1.15-1.26 s on seed 1's 1e-2 s from t = 0.85 s (both threads,
+//!   alternated 4x).
 //!
 //!   The structure of a solve (spanning forest, adjacency, depth-first orders, loop pairs) depends
 //!   only on the pairs and their activity; it is kept and reused while both stay the same, as they
@@ -1147,7 +1153,7 @@ struct SchurEntry {
 
 /// Loops from which a component is solved by the sparse factorisation of its pair-space system
 /// ([`LoopComponentSolver`]) instead of its spanning tree and loop Schur complement.
-pub(super) const SPARSE_SOLVE_LOOPS: usize = 8;
+pub(super) const SPARSE_SOLVE_LOOPS: usize = 2;
 /// Refinements of a kept factorisation before it is rebuilt.
 const SCHUR_REFINEMENTS: usize = 6;
 /// Uses of a kept factorisation before it is rebuilt anyway.

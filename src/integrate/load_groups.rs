@@ -29,9 +29,7 @@
 //!
 //! Units: N for loads, m/s for velocities, kg/s for friction.
 
-use super::contact_loads::{
-    ContactPair, SPARSE_SOLVE_LOOPS, TreeScratch, solve_exact,
-};
+use super::contact_loads::{ContactPair, SPARSE_SOLVE_LOOPS, TreeScratch, solve_exact};
 use crate::neighbours::pair_key;
 use crate::workers::Workers;
 use glam::DVec3;
@@ -280,9 +278,9 @@ impl LoadGroups {
 /// The estimated cost of solving a held component of `particles` particles with `loops`
 /// loop-closing pairs, in tenths of the cost of a particle of a tree (about 85 ns here). Fitted to
 /// the first-round solve times of 2,973 components in 06-C05 from t = 0.5 to 0.9 s (seeds 0 and
-/// 1): trees 80-90 ns per particle; Schur complements (1 to 7 loops) 200-240; the sparse
-/// factorisation 130 ns per particle at half a loop per particle to 370 at one, about
-/// `p + 3 l` tree particles.
+/// 1; when components of 1 to 7 loops still took the Schur complement): trees 80-90 ns per
+/// particle; Schur complements 200-240; the sparse factorisation 130 ns per particle at half a
+/// loop per particle to 370 at one, about `p + 3 l` tree particles.
 fn held_component_cost(particles: usize, loops: usize) -> usize {
     match loops {
         0 => 10 * particles,
@@ -475,7 +473,10 @@ mod tests {
                 loaded.iter_mut().zip(&got).for_each(|(c, l)| c.load_n = *l);
                 let mut full_pass = Vec::new();
                 constrained_velocities(&loaded, &force, 0.5, &mut full_pass);
-                assert_eq!(got_v, full_pass, "trial {trial}, {name}: gathered velocities");
+                assert_eq!(
+                    got_v, full_pass,
+                    "trial {trial}, {name}: gathered velocities"
+                );
             }
             // Every part got work: the split is real.
             for part in &three.parts {

@@ -396,7 +396,7 @@ fn solve_exact_pivoting(
             scratch.pair_marked.clear();
             scratch.pair_marked.resize(pairs.len(), false);
         }
-        solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch);
+        solve_trees(pairs, &inputs, scratch);
         if rounds == 1 {
             constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
             scratch.violation.clear();
@@ -540,8 +540,9 @@ fn violation_of(c: &ContactPair, active: bool, velocity: &[DVec3], inputs: &Roun
     }
 }
 
-/// What every round of one active-set solve ([`solve_exact_pivoting`]) is made for: the forces
-/// on the particles (N), the mobility (m/s per N), the step (s) and the speed tolerance (m/s).
+/// What every round of one active-set solve ([`solve_exact_pivoting`]) and every linear solve
+/// ([`solve_trees`]) is made for: the forces on the particles (N), the mobility (m/s per N), the
+/// step (s) and the speed tolerance (m/s).
 #[derive(Clone, Copy, Debug)]
 struct RoundInputs<'a> {
     force_n: &'a [DVec3],
@@ -654,29 +655,20 @@ pub fn solve_linear(
     for c in pairs.iter_mut().filter(|c| !c.compliance.is_finite()) {
         c.load_n = 0.0;
     }
-    solve_trees(pairs, force_n, mobility, dt, tolerance_m_per_s, scratch);
+    let inputs = RoundInputs {
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+    };
+    solve_trees(pairs, &inputs, scratch);
     constrained_velocities(pairs, force_n, mobility, velocity);
 }
 
 /// One linear solve: every active component gets its exact loads (which may be negative); the
 /// sparse factorisation takes the components with [`SPARSE_SOLVE_LOOPS`] loops or more.
-fn solve_trees(
-    pairs: &mut [ContactPair],
-    force_n: &[DVec3],
-    mobility: f64,
-    dt: f64,
-    tolerance_m_per_s: f64,
-    s: &mut TreeScratch,
-) {
-    solve_components(
-        pairs,
-        force_n,
-        mobility,
-        dt,
-        tolerance_m_per_s,
-        SPARSE_SOLVE_LOOPS,
-        s,
-    );
+fn solve_trees(pairs: &mut [ContactPair], inputs: &RoundInputs, s: &mut TreeScratch) {
+    solve_components(pairs, inputs, SPARSE_SOLVE_LOOPS, s);
 }
 
 /// [`solve_trees`] with the loop count from which a component goes to the sparse
@@ -692,13 +684,16 @@ fn solve_trees(
 /// system ([`LoopComponentSolver`]), whose cost grows with its size, not with its loops squared.
 fn solve_components(
     pairs: &mut [ContactPair],
-    force_n: &[DVec3],
-    mobility: f64,
-    dt: f64,
-    tolerance_m_per_s: f64,
+    inputs: &RoundInputs,
     sparse_solve_loops: usize,
     s: &mut TreeScratch,
 ) {
+    let RoundInputs {
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+    } = *inputs;
     let n = force_n.len();
     s.calls += 1;
     if !s.only_flipped {
@@ -1472,15 +1467,13 @@ mod tests {
             c.load_n = if *on { *load } else { 0.0 };
         }
         scratch.active = active.to_vec();
-        solve_components(
-            &mut pairs,
-            force,
+        let inputs = RoundInputs {
+            force_n: force,
             mobility,
             dt,
-            1e-13,
-            sparse_solve_loops,
-            scratch,
-        );
+            tolerance_m_per_s: 1e-13,
+        };
+        solve_components(&mut pairs, &inputs, sparse_solve_loops, scratch);
         pairs.iter().map(|c| c.load_n).collect()
     }
 

@@ -241,12 +241,6 @@ impl TreeScratch {
         self.converged.then_some(self.velocity.as_slice())
     }
 
-    /// The velocity of particle `p` made by the last [`solve_exact`] (the constrained velocity
-    /// when it converged), m/s.
-    pub fn velocity_of(&self, p: usize) -> DVec3 {
-        self.velocity[p]
-    }
-
     /// True when the kept structure ([`build_structure`]) was built for these pairs, in this
     /// order, `n` particles and this sparse threshold, whatever the activity.
     fn structure_pairs_are(

@@ -150,11 +150,18 @@ impl LoadGroups {
         if converged {
             // A particle's pairs are all in its candidate component, so the part that solved
             // them made its velocity with the same sums in the same order as a pass over every
-            // pair would ([`super::contact_loads::constrained_velocities`]); one without pairs moves with its force.
+            // pair would ([`super::contact_loads::constrained_velocities`]); one without pairs
+            // moves with its force. (A part without pairs solved nothing, and no particle is
+            // in it.)
+            let by_part: Vec<&[DVec3]> = self
+                .parts
+                .iter()
+                .map(|part| part.tree.converged_velocities().unwrap_or_default())
+                .collect();
             velocity.clear();
             velocity.extend((0..n).map(|p| match self.last_part[p] {
                 NO_PART => force_n[p] * mobility,
-                at => self.parts[usize::from(at)].tree.velocity_of(p),
+                at => by_part[usize::from(at)][p],
             }));
         }
         converged
@@ -177,8 +184,6 @@ impl LoadGroups {
             self.dealt_keys.clear();
             self.dealt_keys
                 .extend(pairs.iter().map(|c| pair_key(c.i, c.j)));
-        }
-        if rebalance || !same_pairs {
             for part in &mut self.parts {
                 part.origin.clear();
             }

@@ -178,17 +178,16 @@ pub struct TreeScratch {
     flipped_pairs: Vec<u32>,
     /// Each pair's violation as a speed at the last round ([`violation_of`]).
     violation: Vec<f64>,
-    /// The infeasible held pairs of a round that opens, most infeasible first, and the marks of
-    /// the particles of those it opens.
+    /// The infeasible held pairs of a round that opens, most infeasible first.
     openings: Vec<u32>,
-    opening_marks: Vec<bool>,
     /// Every pair by particle (CSR, pair order), for the current [`solve_exact`] once it needs a
     /// second round.
     incident_offsets: Vec<u32>,
     incident: Vec<u32>,
     /// The particles of the components a later round solved again.
     resolved: Vec<u32>,
-    /// The particles whose velocities a later round made again, and marks against repeats.
+    /// The particles whose velocities a later round made again, and marks against repeats (also
+    /// those of the particles of the pairs a round opens, [`open_apart`]); all false between uses.
     changed: Vec<u32>,
     particle_marked: Vec<bool>,
     pair_marked: Vec<bool>,
@@ -446,7 +445,7 @@ fn solve_exact_pivoting(
                     scratch
                         .openings
                         .extend(infeasible_pairs().filter(|&k| active[k as usize]));
-                    let marks = &mut scratch.opening_marks;
+                    let marks = &mut scratch.particle_marked;
                     let (openings, flipped) = (&mut scratch.openings, &mut scratch.flipped_pairs);
                     open_apart(pairs, violation, n, openings, marks, flipped);
                 }
@@ -492,7 +491,7 @@ fn solve_exact_pivoting(
 /// particle with a more infeasible one added before (the lower index on a tie): the openings of
 /// a round after progress with nothing to close ([`solve_exact`]). Pairs that share a particle
 /// pass much of a load between them, so opening both at once overshoots; pairs apart do so
-/// much less.
+/// much less. `marks` has a mark per particle, all false, and is left so.
 fn open_apart(
     pairs: &[ContactPair],
     violation: &[f64],
@@ -506,8 +505,10 @@ fn open_apart(
             .total_cmp(&violation[a as usize])
             .then(a.cmp(&b))
     });
-    marks.clear();
-    marks.resize(n, false);
+    if marks.len() < n {
+        marks.resize(n, false);
+    }
+    let first = flipped.len();
     for &k in openings.iter() {
         let c = &pairs[k as usize];
         let (i, j) = (c.i as usize, c.j as usize);
@@ -516,6 +517,11 @@ fn open_apart(
             marks[j] = true;
             flipped.push(k);
         }
+    }
+    for &k in &flipped[first..] {
+        let c = &pairs[k as usize];
+        marks[c.i as usize] = false;
+        marks[c.j as usize] = false;
     }
 }
 

@@ -98,22 +98,34 @@ pub struct LoopComponentSolver {
     incident_offsets: Vec<u32>,
     incident: Vec<u32>,
     particles: Vec<u32>,
-    /// This call's normals, activity and compliances of the local pairs.
-    normals: Vec<DVec3>,
+    /// This call's normals, compliances and drive of the local pairs (the entry's, lent to the
+    /// call).
+    geometry: Geometry,
+    /// This call's activity of the local pairs.
     active: Vec<bool>,
-    compliances: Vec<f64>,
     values: Vec<f64>,
-    /// The drive `t_b - mu n_b . (F_j - F_i)` of every local pair, active or not.
-    drive: Vec<f64>,
     /// The local pairs whose activity differs from the base's.
     flipped: Vec<u32>,
     /// The right-hand side, then the loads, in elimination order.
     rhs: Vec<f64>,
     /// The local index in the entry of each of the call's pairs.
     slot: Vec<u32>,
-    /// The entry and epoch `normals`, `compliances` and `drive` were filled for, with its slots.
-    filled_for: Option<(u64, u64)>,
-    filled_slots: Vec<u32>,
+}
+
+/// The geometry and drive of an entry's local pairs in one epoch, kept with the entry: the
+/// rounds of an active-set solve change only the activity, and a part's bundles take turns in
+/// each round, so a geometry kept in the solver alone was that of the bundle solved last and was
+/// filled again for nearly every call (23,611 of 27,309 calls over 2e-3 s of seed 15's bundle
+/// phase, with two to four bundles per part).
+#[derive(Clone, Debug, Default)]
+struct Geometry {
+    /// The epoch and the call's slots it was filled for (None: never filled).
+    filled_for: Option<u64>,
+    slots: Vec<u32>,
+    normals: Vec<DVec3>,
+    compliances: Vec<f64>,
+    /// The drive `t_b - mu n_b . (F_j - F_i)` of every local pair, active or not.
+    drive: Vec<f64>,
 }
 
 /// One stored entry of the upper triangle: the local pairs of its row and column (equal on the
@@ -128,8 +140,6 @@ struct Recipe {
 /// The kept state of one set of pairs.
 #[derive(Clone, Debug)]
 struct Entry {
-    /// Its number among the entries built (an identity for [`LoopComponentSolver::filled_for`]).
-    id: u64,
     keys: Vec<u64>,
     /// Elimination position of every local pair (the inverse AMD permutation).
     position: Vec<u32>,
@@ -145,6 +155,8 @@ struct Entry {
     neighbours: Vec<(u32, f64)>,
     /// The factorisation the updates of the current epoch start from ([`Base`]).
     base: Option<Base>,
+    /// The geometry of the epoch of its last use.
+    geometry: Geometry,
     /// The epoch of its last use.
     last_epoch: u64,
     /// Its keys are ascending (as a step's candidates are), so it may serve as a superset.
@@ -277,29 +289,29 @@ impl LoopComponentSolver {
         self.active.resize(m, false);
         // A later round of the same epoch on the same entry and pairs has the same geometry and
         // drive (the rounds of one active-set solve change the activity only).
-        let same_geometry =
-            self.filled_for == Some((entry.id, epoch)) && self.filled_slots == self.slot;
-        if same_geometry {
+        std::mem::swap(&mut self.geometry, &mut entry.geometry);
+        let g = &mut self.geometry;
+        if g.filled_for == Some(epoch) && g.slots == self.slot {
             for (&b, &a) in component.iter().zip(&self.slot) {
                 self.active[a as usize] = active[b];
             }
         } else {
-            self.normals.clear();
-            self.normals.resize(m, DVec3::ZERO);
-            self.compliances.clear();
-            self.compliances.resize(m, 0.0);
-            self.drive.clear();
-            self.drive.resize(m, 0.0);
+            g.normals.clear();
+            g.normals.resize(m, DVec3::ZERO);
+            g.compliances.clear();
+            g.compliances.resize(m, 0.0);
+            g.drive.clear();
+            g.drive.resize(m, 0.0);
             for (&b, &a) in component.iter().zip(&self.slot) {
                 let (c, a) = (&pairs[b], a as usize);
-                self.normals[a] = c.normal;
+                g.normals[a] = c.normal;
                 self.active[a] = active[b];
-                self.compliances[a] = c.compliance;
-                self.drive[a] = -c.gap_m / dt
+                g.compliances[a] = c.compliance;
+                g.drive[a] = -c.gap_m / dt
                     - mobility * c.normal.dot(force_n[c.j as usize] - force_n[c.i as usize]);
             }
-            self.filled_for = Some((entry.id, epoch));
-            self.filled_slots.clone_from(&self.slot);
+            g.filled_for = Some(epoch);
+            g.slots.clone_from(&self.slot);
         }
         // An update needs the base's epoch and its pairs: a kept superset may serve calls of one
         // epoch on different pairs, and a pair absent from the base had no normal there.
@@ -319,6 +331,7 @@ impl LoopComponentSolver {
                 0.0
             };
         }
+        std::mem::swap(&mut self.geometry, &mut entry.geometry);
         self.cache.push(entry);
         self.cache
             .retain(|e| epoch.saturating_sub(e.last_epoch) < CACHE_EPOCHS);
@@ -380,7 +393,7 @@ impl LoopComponentSolver {
         self.rhs.resize(m, 0.0);
         for a in 0..m {
             if self.active[a] {
-                self.rhs[entry.position[a] as usize] = self.drive[a];
+                self.rhs[entry.position[a] as usize] = self.geometry.drive[a];
             }
         }
         self.factorisations += 1;
@@ -453,7 +466,8 @@ impl LoopComponentSolver {
         if base.coupling.is_empty() {
             for a in 0..m {
                 for &(b, sign) in entry.neighbours_of(a) {
-                    let coupling = mobility * sign * self.normals[a].dot(self.normals[b as usize]);
+                    let normals = &self.geometry.normals;
+                    let coupling = mobility * sign * normals[a].dot(normals[b as usize]);
                     base.coupling.push(coupling);
                 }
             }
@@ -489,7 +503,7 @@ impl LoopComponentSolver {
         // (A v)_f over the pairs held now, for v in elimination order (f held).
         let held_row = |f: usize, v: &[f64]| -> f64 {
             let first = entry.neighbour_offsets[f] as usize;
-            let mut sum = (2.0 * mobility + self.compliances[f]) * v[at(f)];
+            let mut sum = (2.0 * mobility + self.geometry.compliances[f]) * v[at(f)];
             for (e, &(j, _)) in entry.neighbours_of(f).iter().enumerate() {
                 let j = j as usize;
                 if self.active[j] {
@@ -502,7 +516,12 @@ impl LoopComponentSolver {
         // 2 mu x_f), (A x)_f = r_f for one that closed.
         let equation = |f: usize, v: &[f64], constant: bool| -> f64 {
             if self.active[f] {
-                held_row(f, v) - if constant { self.drive[f] } else { 0.0 }
+                held_row(f, v)
+                    - if constant {
+                        self.geometry.drive[f]
+                    } else {
+                        0.0
+                    }
             } else {
                 2.0 * mobility * v[at(f)]
             }
@@ -530,6 +549,7 @@ impl LoopComponentSolver {
         // to MAX_UPDATE_PAIRS flips, in the tests); the flipped ones meet theirs to the accuracy
         // of the k x k solve, checked here (checking every pair took 13 % more instructions).
         let scale = self
+            .geometry
             .drive
             .iter()
             .zip(&self.active)
@@ -712,7 +732,6 @@ impl LoopComponentSolver {
         );
         let sorted = keys.is_sorted();
         Entry {
-            id: self.entries_built,
             keys,
             position,
             pattern,
@@ -722,6 +741,7 @@ impl LoopComponentSolver {
             neighbour_offsets,
             neighbours,
             base: None,
+            geometry: Geometry::default(),
             last_epoch: 0,
             sorted,
         }
@@ -730,7 +750,8 @@ impl LoopComponentSolver {
     /// The entries of `mu J J^T + C` at the current geometry, in the order of the entry's pattern;
     /// an inactive pair's row and column are those of the identity, scaled by `2 mu`.
     fn fill_values(&mut self, entry: &Entry, mobility: f64) {
-        let (normals, active, compliances) = (&self.normals, &self.active, &self.compliances);
+        let (normals, compliances) = (&self.geometry.normals, &self.geometry.compliances);
+        let active = &self.active;
         self.values.clear();
         self.values.extend(entry.recipe.iter().map(|r| {
             let (row, col) = (r.row as usize, r.col as usize);

@@ -75,10 +75,10 @@ use super::contact_loads::{ContactPair, bucket_into};
 use crate::neighbours::pair_key;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::amd;
 use faer::sparse::linalg::cholesky::simplicial::{
     self, SimplicialLltRef, SymbolicSimplicialCholesky,
 };
+use faer::sparse::linalg::{amd, triangular_solve};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 use glam::DVec3;
@@ -233,6 +233,37 @@ impl Entry {
             MatMut::from_column_major_slice_mut(v, m, columns),
             Par::Seq,
             MemStack::new(&mut []),
+        );
+    }
+
+    /// [`Self::solve_columns_in_place`] for right-hand sides with few nonzeros (the columns of
+    /// an update): the forward solve `L y = g` of each column skips the columns of `L` where `y`
+    /// is zero, so it visits only the elimination-tree ancestors of the column's nonzeros, and
+    /// the backward solve `L^T z = y` is faer's. faer's forward solve visits every column of `L`
+    /// whatever the right-hand side; this one takes the same products in the same order where
+    /// `y` is nonzero, so the results are the same to the bit.
+    fn solve_sparse_columns_in_place(&self, v: &mut [f64], columns: usize) {
+        let m = v.len() / columns;
+        let l = SparseColMatRef::<'_, u32, f64>::new(self.symbolic.factor(), &self.factor);
+        for column in v.chunks_exact_mut(m) {
+            for j in 0..m {
+                if column[j] == 0.0 {
+                    continue;
+                }
+                let (rows, values) = (l.row_idx_of_col_raw(j), l.val_of_col(j));
+                // The diagonal is the first entry of each column of `L`.
+                let yj = column[j] * values[0].recip();
+                column[j] = yj;
+                for (&i, &lij) in rows[1..].iter().zip(&values[1..]) {
+                    column[i as usize] -= lij * yj;
+                }
+            }
+        }
+        triangular_solve::solve_lower_triangular_transpose_in_place(
+            l,
+            Conj::Yes,
+            MatMut::from_column_major_slice_mut(v, m, columns),
+            Par::Seq,
         );
     }
 }
@@ -489,7 +520,7 @@ impl LoopComponentSolver {
                     }
                 }
             }
-            entry.solve_columns_in_place(&mut block, fresh.len());
+            entry.solve_sparse_columns_in_place(&mut block, fresh.len());
             for (column, &f) in block.chunks_exact(m).zip(&fresh) {
                 base.column_of[f] = base.columns.len() as u32;
                 base.columns.push(column.to_vec());
@@ -802,6 +833,81 @@ impl LoopComponentSolver {
                 self.values[end as usize - 1] += add;
             }
             shift += add;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A strip of `rows` zipped chains of `length` touching unit spheres in the plane (a bundle
+    /// with about as many loops as particles), with normals tilted a little so that no entry of
+    /// the system is special.
+    fn bundle(rows: usize, length: usize) -> Vec<ContactPair> {
+        let centres: Vec<DVec3> = (0..rows * length)
+            .map(|k| {
+                let (row, column) = (k / length, k % length);
+                let x = column as f64 + 0.5 * (row % 2) as f64;
+                DVec3::new(x, row as f64 * 0.866_025_403_784_438_6, 0.0)
+            })
+            .collect();
+        let mut pairs = Vec::new();
+        for i in 0..centres.len() {
+            for j in (i + 1)..centres.len() {
+                let r = centres[j] - centres[i];
+                if r.length() < 1.0001 {
+                    let tilt = DVec3::new(0.0, 0.0, 1e-3 * ((i * 7 + j * 3) % 11) as f64);
+                    pairs.push(ContactPair {
+                        i: i as u32,
+                        j: j as u32,
+                        normal: (r + tilt).normalize(),
+                        gap_m: 0.0,
+                        load_n: 0.0,
+                        compliance: 0.0,
+                    });
+                }
+            }
+        }
+        pairs
+    }
+
+    #[test]
+    fn sparse_right_hand_sides_solve_to_the_bits_of_faers_solve() {
+        let mut pairs = bundle(4, 12);
+        let n = 48;
+        let force: Vec<DVec3> = (0..n)
+            .map(|p| DVec3::new((p % 5) as f64 - 2.0, (p % 3) as f64 - 1.0, 0.5))
+            .collect();
+        let component: Vec<usize> = (0..pairs.len()).collect();
+        let active = vec![true; pairs.len()];
+        let mut solver = LoopComponentSolver::default();
+        solver.solve(&mut pairs, &component, &active, &force, 1.0, 1.0, 1);
+        let entry = &solver.cache[0];
+        let m = entry.position.len();
+        assert_eq!(m, pairs.len());
+        // Blocks of one to five columns with one to four nonzeros each, at positions spread over
+        // the elimination order (the first nonzero late, early, or both).
+        for columns in 1..=5 {
+            let mut block = vec![0.0; m * columns];
+            for (c, column) in block.chunks_exact_mut(m).enumerate() {
+                for nz in 0..=c.min(3) {
+                    let at = (c * 37 + nz * 53 + 11) % m;
+                    column[at] = 1.0 + 0.25 * nz as f64 - 0.5 * c as f64;
+                }
+            }
+            let mut by_faer = block.clone();
+            entry.solve_columns_in_place(&mut by_faer, columns);
+            entry.solve_sparse_columns_in_place(&mut block, columns);
+            assert!(by_faer.iter().any(|x| *x != 0.0));
+            for (a, b) in block.iter().zip(&by_faer) {
+                assert_eq!(
+                    a.to_bits() & !(1 << 63),
+                    b.to_bits() & !(1 << 63),
+                    "{a} {b}"
+                );
+                assert!(*a == *b);
+            }
         }
     }
 }

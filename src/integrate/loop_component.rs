@@ -119,8 +119,9 @@ pub struct LoopComponentSolver {
 /// phase, with two to four bundles per part).
 #[derive(Clone, Debug, Default)]
 struct Geometry {
-    /// The epoch and the call's slots it was filled for (None: never filled).
+    /// The epoch it was filled for (None: never filled).
     filled_for: Option<u64>,
+    /// The local index of each of the pairs of the call it was filled for.
     slots: Vec<u32>,
     normals: Vec<DVec3>,
     compliances: Vec<f64>,
@@ -495,9 +496,9 @@ impl LoopComponentSolver {
         let m = self.active.len();
         let at = |a: usize| entry.position[a] as usize;
         if base.coupling.is_empty() {
+            let normals = &self.geometry.normals;
             for a in 0..m {
                 for &(b, sign) in entry.neighbours_of(a) {
-                    let normals = &self.geometry.normals;
                     let coupling = mobility * sign * normals[a].dot(normals[b as usize]);
                     base.coupling.push(coupling);
                 }
@@ -547,12 +548,12 @@ impl LoopComponentSolver {
         // 2 mu x_f), (A x)_f = r_f for one that closed.
         let equation = |f: usize, v: &[f64], constant: bool| -> f64 {
             if self.active[f] {
-                held_row(f, v)
-                    - if constant {
-                        self.geometry.drive[f]
-                    } else {
-                        0.0
-                    }
+                let drive = if constant {
+                    self.geometry.drive[f]
+                } else {
+                    0.0
+                };
+                held_row(f, v) - drive
             } else {
                 2.0 * mobility * v[at(f)]
             }
@@ -900,13 +901,13 @@ mod tests {
             entry.solve_columns_in_place(&mut by_faer, columns);
             entry.solve_sparse_columns_in_place(&mut block, columns);
             assert!(by_faer.iter().any(|x| *x != 0.0));
+            // The same bits up to the sign of a zero (faer makes the zeros the sparse solve
+            // skips as 0 times a factor entry).
             for (a, b) in block.iter().zip(&by_faer) {
-                assert_eq!(
-                    a.to_bits() & !(1 << 63),
-                    b.to_bits() & !(1 << 63),
+                assert!(
+                    a.to_bits() == b.to_bits() || (*a == 0.0 && *b == 0.0),
                     "{a} {b}"
                 );
-                assert!(*a == *b);
             }
         }
     }

@@ -190,8 +190,10 @@ pub struct TreeScratch {
     /// those of the particles of the pairs a round opens, [`open_apart`]); all false between uses.
     changed: Vec<u32>,
     particle_marked: Vec<bool>,
-    pair_marked: Vec<bool>,
-    marked_pairs: Vec<u32>,
+    /// The pairs whose violation a later round made again: the round's generation marks a pair
+    /// it made (no pass to clear the marks, nor a list of the pairs marked).
+    pair_stamp: Vec<u32>,
+    pair_generation: u32,
     /// The index in `components` of every particle's component (`u32::MAX`: in none).
     component_of: Vec<u32>,
     /// The components a later round solves again, ascending.
@@ -386,8 +388,9 @@ fn solve_exact_pivoting(
             );
             scratch.particle_marked.clear();
             scratch.particle_marked.resize(n, false);
-            scratch.pair_marked.clear();
-            scratch.pair_marked.resize(pairs.len(), false);
+            scratch.pair_stamp.clear();
+            scratch.pair_stamp.resize(pairs.len(), 0);
+            scratch.pair_generation = 0;
         }
         solve_trees(pairs, &inputs, scratch);
         if rounds == 1 {
@@ -611,26 +614,25 @@ fn update_round_violations(
         }
         s.velocity[p] = v;
     }
+    // One generation per later round; the second round of each solve restarts them, so they
+    // stay below ACTIVE_SET_ROUNDS.
+    s.pair_generation += 1;
+    let generation = s.pair_generation;
     for at in 0..s.changed.len() {
         let p = s.changed[at] as usize;
         s.particle_marked[p] = false;
         for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
             let k = s.incident[e as usize] as usize;
-            if s.pair_marked[k] {
+            if s.pair_stamp[k] == generation {
                 continue;
             }
-            s.pair_marked[k] = true;
-            s.marked_pairs.push(k as u32);
+            s.pair_stamp[k] = generation;
             let violation = violation_of(&pairs[k], s.active[k], &s.velocity, inputs);
             infeasible -= usize::from(s.violation[k] > 0.0);
             infeasible += usize::from(violation > 0.0);
             s.violation[k] = violation;
         }
     }
-    for &k in &s.marked_pairs {
-        s.pair_marked[k as usize] = false;
-    }
-    s.marked_pairs.clear();
     infeasible
 }
 

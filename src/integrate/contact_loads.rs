@@ -131,6 +131,34 @@ pub fn gauss_seidel(
     (sweeps, largest_change)
 }
 
+/// Marks on a set of items that are all cleared at once: each use is a new generation, and an
+/// item is marked in the current use when its stamp is the current generation (no pass to clear
+/// the marks, nor a list of the items marked).
+#[derive(Clone, Debug, Default)]
+struct GenerationMarks {
+    stamp: Vec<u32>,
+    generation: u32,
+}
+
+impl GenerationMarks {
+    /// Starts a use on `len` items, none marked.
+    fn clear_all(&mut self, len: usize) {
+        if self.stamp.len() != len || self.generation == u32::MAX {
+            self.stamp.clear();
+            self.stamp.resize(len, 0);
+            self.generation = 0;
+        }
+        self.generation += 1;
+    }
+
+    /// Marks item `k`; false when this use had marked it already.
+    fn mark(&mut self, k: usize) -> bool {
+        let fresh = self.stamp[k] != self.generation;
+        self.stamp[k] = self.generation;
+        fresh
+    }
+}
+
 /// Scratch space of [`solve_exact`], kept between calls.
 #[derive(Clone, Debug, Default)]
 pub struct TreeScratch {
@@ -190,18 +218,14 @@ pub struct TreeScratch {
     /// those of the particles of the pairs a round opens, [`open_apart`]); all false between uses.
     changed: Vec<u32>,
     particle_marked: Vec<bool>,
-    /// The pairs whose violation a later round made again: the round's generation marks a pair
-    /// it made (no pass to clear the marks, nor a list of the pairs marked).
-    pair_stamp: Vec<u32>,
-    pair_generation: u32,
+    /// The pairs whose violation a later round made again.
+    pair_marks: GenerationMarks,
     /// The index in `components` of every particle's component (`u32::MAX`: in none).
     component_of: Vec<u32>,
     /// The components a later round solves again, ascending.
     touched_components: Vec<u32>,
-    /// The search of [`held_path_joins_ends`]: the generation that marked each particle, the
-    /// current one, and the queue.
-    reach_stamp: Vec<u32>,
-    reach_generation: u32,
+    /// The search of [`held_path_joins_ends`]: the particles it reached, and its queue.
+    reach_marks: GenerationMarks,
     reach_queue: Vec<u32>,
     /// The loop-closing pairs by component root (CSR over the particles), in pair order.
     loop_offsets: Vec<u32>,
@@ -388,9 +412,6 @@ fn solve_exact_pivoting(
             );
             scratch.particle_marked.clear();
             scratch.particle_marked.resize(n, false);
-            scratch.pair_stamp.clear();
-            scratch.pair_stamp.resize(pairs.len(), 0);
-            scratch.pair_generation = 0;
         }
         solve_trees(pairs, &inputs, scratch);
         if rounds == 1 {
@@ -614,19 +635,15 @@ fn update_round_violations(
         }
         s.velocity[p] = v;
     }
-    // One generation per later round; the second round of each solve restarts them, so they
-    // stay below ACTIVE_SET_ROUNDS.
-    s.pair_generation += 1;
-    let generation = s.pair_generation;
+    s.pair_marks.clear_all(pairs.len());
     for at in 0..s.changed.len() {
         let p = s.changed[at] as usize;
         s.particle_marked[p] = false;
         for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
             let k = s.incident[e as usize] as usize;
-            if s.pair_stamp[k] == generation {
+            if !s.pair_marks.mark(k) {
                 continue;
             }
-            s.pair_stamp[k] = generation;
             let violation = violation_of(&pairs[k], s.active[k], &s.velocity, inputs);
             infeasible -= usize::from(s.violation[k] > 0.0);
             infeasible += usize::from(violation > 0.0);
@@ -1072,17 +1089,10 @@ fn absorb_flips_inside_bundles(
 fn held_path_joins_ends(pairs: &[ContactPair], k: usize, s: &mut TreeScratch) -> bool {
     let slot = s.sparse_slot_of_pair[k];
     let (from, to) = (pairs[k].i as usize, pairs[k].j as usize);
-    let n = s.incident_offsets.len() - 1;
-    if s.reach_stamp.len() != n || s.reach_generation == u32::MAX {
-        s.reach_stamp.clear();
-        s.reach_stamp.resize(n, 0);
-        s.reach_generation = 0;
-    }
-    s.reach_generation += 1;
-    let generation = s.reach_generation;
+    s.reach_marks.clear_all(s.incident_offsets.len() - 1);
     s.reach_queue.clear();
     s.reach_queue.push(from as u32);
-    s.reach_stamp[from] = generation;
+    s.reach_marks.mark(from);
     let mut at = 0;
     while at < s.reach_queue.len() {
         let p = s.reach_queue[at] as usize;
@@ -1097,8 +1107,7 @@ fn held_path_joins_ends(pairs: &[ContactPair], k: usize, s: &mut TreeScratch) ->
             if q == to {
                 return true;
             }
-            if s.reach_stamp[q] != generation {
-                s.reach_stamp[q] = generation;
+            if s.reach_marks.mark(q) {
                 s.reach_queue.push(q as u32);
             }
         }

@@ -151,6 +151,11 @@ impl GenerationMarks {
         self.generation += 1;
     }
 
+    /// Whether this use has marked item `k`.
+    fn is_marked(&self, k: usize) -> bool {
+        self.stamp[k] == self.generation
+    }
+
     /// Marks item `k`; false when this use had marked it already.
     fn mark(&mut self, k: usize) -> bool {
         let fresh = self.stamp[k] != self.generation;
@@ -215,9 +220,9 @@ pub struct TreeScratch {
     /// The particles of the components a later round solved again.
     resolved: Vec<u32>,
     /// The particles whose velocities a later round made again, and marks against repeats (also
-    /// those of the particles of the pairs a round opens, [`open_apart`]); all false between uses.
+    /// those of the particles of the pairs a round opens, [`open_apart`]).
     changed: Vec<u32>,
-    particle_marked: Vec<bool>,
+    particle_marks: GenerationMarks,
     /// The pairs whose violation a later round made again.
     pair_marks: GenerationMarks,
     /// The index in `components` of every particle's component (`u32::MAX`: in none).
@@ -410,8 +415,6 @@ fn solve_exact_pivoting(
                 &mut scratch.incident,
                 &mut scratch.fill,
             );
-            scratch.particle_marked.clear();
-            scratch.particle_marked.resize(n, false);
         }
         solve_trees(pairs, &inputs, scratch);
         if rounds == 1 {
@@ -469,7 +472,7 @@ fn solve_exact_pivoting(
                     scratch
                         .openings
                         .extend(infeasible_pairs().filter(|&k| active[k as usize]));
-                    let marks = &mut scratch.particle_marked;
+                    let marks = &mut scratch.particle_marks;
                     let (openings, flipped) = (&mut scratch.openings, &mut scratch.flipped_pairs);
                     open_apart(pairs, violation, n, openings, marks, flipped);
                 }
@@ -515,13 +518,13 @@ fn solve_exact_pivoting(
 /// particle with a more infeasible one added before (the lower index on a tie): the openings of
 /// a round after progress with nothing to close ([`solve_exact`]). Pairs that share a particle
 /// pass much of a load between them, so opening both at once overshoots; pairs apart do so
-/// much less. `marks` has a mark per particle, all false, and is left so.
+/// much less. `marks` marks the particles of the pairs it adds (`n` particles).
 fn open_apart(
     pairs: &[ContactPair],
     violation: &[f64],
     n: usize,
     openings: &mut [u32],
-    marks: &mut Vec<bool>,
+    marks: &mut GenerationMarks,
     flipped: &mut Vec<u32>,
 ) {
     openings.sort_by(|&a, &b| {
@@ -529,23 +532,15 @@ fn open_apart(
             .total_cmp(&violation[a as usize])
             .then(a.cmp(&b))
     });
-    if marks.len() < n {
-        marks.resize(n, false);
-    }
-    let first = flipped.len();
+    marks.clear_all(n);
     for &k in openings.iter() {
         let c = &pairs[k as usize];
         let (i, j) = (c.i as usize, c.j as usize);
-        if !marks[i] && !marks[j] {
-            marks[i] = true;
-            marks[j] = true;
+        if !marks.is_marked(i) && !marks.is_marked(j) {
+            marks.mark(i);
+            marks.mark(j);
             flipped.push(k);
         }
-    }
-    for &k in &flipped[first..] {
-        let c = &pairs[k as usize];
-        marks[c.i as usize] = false;
-        marks[c.j as usize] = false;
     }
 }
 
@@ -615,9 +610,9 @@ fn update_round_violations(
         let c = &pairs[k as usize];
         [c.i, c.j]
     });
+    s.particle_marks.clear_all(inputs.force_n.len());
     for p in s.resolved.iter().copied().chain(flipped_ends) {
-        if !s.particle_marked[p as usize] {
-            s.particle_marked[p as usize] = true;
+        if s.particle_marks.mark(p as usize) {
             s.changed.push(p);
         }
     }
@@ -638,7 +633,6 @@ fn update_round_violations(
     s.pair_marks.clear_all(pairs.len());
     for at in 0..s.changed.len() {
         let p = s.changed[at] as usize;
-        s.particle_marked[p] = false;
         for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
             let k = s.incident[e as usize] as usize;
             if !s.pair_marks.mark(k) {

@@ -773,12 +773,9 @@ fn solve_components(
         let count = &mut s.solve_counts[order[0] as usize];
         *count = count.saturating_add(1);
         if let Ok(slot) = s.many_loops.binary_search(&component) {
-            let members: Vec<usize> = csr_row(&s.sparse_offsets, &s.sparse_members, slot)
-                .iter()
-                .map(|&k| k as usize)
-                .collect();
+            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
             s.loop_solver
-                .solve(pairs, &members, &s.active, force_n, mobility, dt, s.epoch);
+                .solve(pairs, members, &s.active, force_n, mobility, dt, s.epoch);
             continue;
         }
         factor(pairs, mobility, s);
@@ -1685,7 +1682,7 @@ mod tests {
     fn rounds_of_one_epoch_update_its_first_factorisation_to_the_loads_of_a_fresh_one() {
         use super::super::loop_component::{MAX_NEW_COLUMNS, MAX_UPDATE_PAIRS};
         let (pairs, force_n, mobility, dt, _) = cycling_bundle();
-        let members: Vec<usize> = (0..pairs.len()).collect();
+        let members: Vec<u32> = (0..pairs.len() as u32).collect();
         let base: Vec<bool> = pairs.iter().map(|c| c.load_n > 0.0).collect();
         let mut kept = LoopComponentSolver::default();
         let mut loads = pairs.clone();
@@ -1783,13 +1780,13 @@ mod tests {
         // In pair order, as the candidates of a step are.
         pairs.sort_by_key(|c| pair_key(c.i, c.j));
         let active: Vec<bool> = pairs.iter().map(|c| c.load_n > 0.0).collect();
-        let all: Vec<usize> = (0..pairs.len()).collect();
+        let all: Vec<u32> = (0..pairs.len() as u32).collect();
         let mut kept = LoopComponentSolver::default();
         let mut loads = pairs.clone();
         kept.solve(&mut loads, &all, &active, &force_n, mobility, dt, 1);
         // The same bundle with every 40th pair gone from its candidates: solved on the kept
         // set (no new entry), with the loads of a solve of its own pairs.
-        let fewer: Vec<usize> = all.iter().copied().filter(|b| b % 40 != 7).collect();
+        let fewer: Vec<u32> = all.iter().copied().filter(|b| b % 40 != 7).collect();
         assert!(fewer.len() + pairs.len() / 8 >= pairs.len());
         for epoch in [2, 3] {
             kept.solve(&mut loads, &fewer, &active, &force_n, mobility, dt, epoch);
@@ -1797,7 +1794,7 @@ mod tests {
             LoopComponentSolver::default()
                 .solve(&mut own, &fewer, &active, &force_n, mobility, dt, epoch);
             let scale = own.iter().map(|c| c.load_n.abs()).fold(0.0, f64::max);
-            for &b in &fewer {
+            for b in fewer.iter().map(|&b| b as usize) {
                 assert!(
                     (loads[b].load_n - own[b].load_n).abs() <= 1e-9 * scale,
                     "pair {b}: {:e} against {:e}",
@@ -1820,7 +1817,11 @@ mod tests {
             flipped[b] = !flipped[b];
         }
         let missing = (20..pairs.len()).find(|&b| active[b]).expect("a held pair");
-        let one_fewer: Vec<usize> = all.iter().copied().filter(|&b| b != missing).collect();
+        let one_fewer: Vec<u32> = all
+            .iter()
+            .copied()
+            .filter(|&b| b as usize != missing)
+            .collect();
         for (members, activity) in [
             (&one_fewer, &active),
             (&one_fewer, &flipped),
@@ -1840,7 +1841,7 @@ mod tests {
             );
         }
         // Far fewer pairs make an entry of their own.
-        let half: Vec<usize> = all.iter().copied().filter(|b| b % 2 == 0).collect();
+        let half: Vec<u32> = all.iter().copied().filter(|b| b % 2 == 0).collect();
         kept.solve(&mut loads, &half, &active, &force_n, mobility, dt, 6);
         assert_eq!(kept.entries_built(), 2);
     }

@@ -110,6 +110,12 @@ pub struct LoopComponentSolver {
     rhs: Vec<f64>,
     /// The local index in the entry of each of the call's pairs.
     slot: Vec<u32>,
+    /// The call's pair keys, in the call's order.
+    keys: Vec<u64>,
+    /// The flipped pairs whose column an update still has to make.
+    fresh: Vec<u32>,
+    /// An update's loads, in elimination order (swapped into `rhs` when they are kept).
+    update_loads: Vec<f64>,
 }
 
 /// The geometry and drive of an entry's local pairs in one epoch, kept with the entry: the
@@ -165,8 +171,9 @@ struct Entry {
 }
 
 /// A factorisation made in one epoch (one active-set solve: the same geometry, drive and step)
-/// and what the updates from it have computed so far.
-#[derive(Clone, Debug)]
+/// and what the updates from it have computed so far. Its buffers are reused by the next epoch's
+/// base of the same entry.
+#[derive(Clone, Debug, Default)]
 struct Base {
     epoch: u64,
     /// The local index of each of the pairs it was made for.
@@ -180,8 +187,9 @@ struct Base {
     coupling: Vec<f64>,
     /// The slot in `columns` of each local pair's column ([`NO_COLUMN`]: none yet).
     column_of: Vec<u32>,
-    /// The columns `M0^-1 g_f` made so far, in elimination order.
-    columns: Vec<Vec<f64>>,
+    /// The columns `M0^-1 g_f` made so far, in elimination order, one after the other (each as
+    /// long as the entry has pairs).
+    columns: Vec<f64>,
 }
 
 /// The particles `[i, j]` of the pair with key `key` ([`pair_key`]).
@@ -301,18 +309,22 @@ impl LoopComponentSolver {
     pub fn solve(
         &mut self,
         pairs: &mut [ContactPair],
-        component: &[usize],
+        component: &[u32],
         active: &[bool],
         force_n: &[DVec3],
         mobility: f64,
         dt: f64,
         epoch: u64,
     ) {
-        let keys: Vec<u64> = component
-            .iter()
-            .map(|&b| pair_key(pairs[b].i, pairs[b].j))
-            .collect();
-        let mut entry = self.entry_for(keys, force_n.len());
+        let mut keys = std::mem::take(&mut self.keys);
+        keys.clear();
+        keys.extend(
+            component
+                .iter()
+                .map(|&b| pair_key(pairs[b as usize].i, pairs[b as usize].j)),
+        );
+        let mut entry = self.entry_for(&keys, force_n.len());
+        self.keys = keys;
         entry.last_epoch = epoch;
         // This call's normals, activity, compliances and drive in the entry's local order; the
         // entry's pairs that are not among this call's are open, with no drive.
@@ -325,7 +337,7 @@ impl LoopComponentSolver {
         let g = &mut self.geometry;
         if g.filled_for == Some(epoch) && g.slots == self.slot {
             for (&b, &a) in component.iter().zip(&self.slot) {
-                self.active[a as usize] = active[b];
+                self.active[a as usize] = active[b as usize];
             }
         } else {
             g.normals.clear();
@@ -335,7 +347,8 @@ impl LoopComponentSolver {
             g.drive.clear();
             g.drive.resize(m, 0.0);
             for (&b, &a) in component.iter().zip(&self.slot) {
-                let (c, a) = (&pairs[b], a as usize);
+                let (b, a) = (b as usize, a as usize);
+                let c = &pairs[b];
                 g.normals[a] = c.normal;
                 self.active[a] = active[b];
                 g.compliances[a] = c.compliance;
@@ -357,7 +370,7 @@ impl LoopComponentSolver {
         }
         for (&b, &a) in component.iter().zip(&self.slot) {
             let a = a as usize;
-            pairs[b].load_n = if self.active[a] {
+            pairs[b as usize].load_n = if self.active[a] {
                 self.rhs[entry.position[a] as usize]
             } else {
                 0.0
@@ -378,7 +391,7 @@ impl LoopComponentSolver {
     /// row), so a superset gives the same loads. Over 2e-3 s of the bundle phase of 06-C05's
     /// seed 3 (callgrind, one thread): 240 orderings with exact sets only, 23 with supersets,
     /// 1.9 % fewer instructions in all (after [`CACHE_EPOCHS`]; 2,215 orderings before either).
-    fn entry_for(&mut self, keys: Vec<u64>, n: usize) -> Entry {
+    fn entry_for(&mut self, keys: &[u64], n: usize) -> Entry {
         self.slot.clear();
         if let Some(at) = self.cache.iter().position(|e| e.keys == keys) {
             self.slot.extend(0..keys.len() as u32);
@@ -386,23 +399,23 @@ impl LoopComponentSolver {
         }
         if !keys.is_sorted() {
             self.slot.extend(0..keys.len() as u32);
-            return self.new_entry(keys, n);
+            return self.new_entry(keys.to_vec(), n);
         }
         let slack = keys.len() / SUPERSET_SLACK;
         let sorted_entries = || self.cache.iter().enumerate().filter(|(_, e)| e.sorted);
         let superset = sorted_entries()
             .find(|(_, e)| {
-                e.keys.len() <= keys.len() + slack && shared(&keys, &e.keys) == keys.len()
+                e.keys.len() <= keys.len() + slack && shared(keys, &e.keys) == keys.len()
             })
             .map(|(at, _)| at);
         if let Some(at) = superset {
             let entry = self.cache.swap_remove(at);
-            self.slot.extend(slots_in(&keys, &entry.keys));
+            self.slot.extend(slots_in(keys, &entry.keys));
             return entry;
         }
-        let mut wider = keys.clone();
+        let mut wider = keys.to_vec();
         let nearest = sorted_entries()
-            .map(|(_, e)| (shared(&keys, &e.keys), e))
+            .map(|(_, e)| (shared(keys, &e.keys), e))
             .max_by_key(|(common, _)| *common);
         if let Some((common, e)) = nearest
             && common > 0
@@ -411,7 +424,7 @@ impl LoopComponentSolver {
             wider.extend(e.keys.iter().filter(|k| keys.binary_search(k).is_err()));
             wider.sort_unstable();
         }
-        self.slot.extend(slots_in(&keys, &wider));
+        self.slot.extend(slots_in(keys, &wider));
         self.new_entry(wider, n)
     }
 
@@ -431,20 +444,27 @@ impl LoopComponentSolver {
         self.factorisations += 1;
         let shifted = self.factorise(entry);
         entry.solve_in_place(&mut self.rhs);
+        if shifted {
+            entry.base = None;
+            return;
+        }
         // The couplings depend on the geometry only: a base of the same epoch and pairs has them.
-        let coupling = match entry.base.take() {
-            Some(old) if old.epoch == epoch && old.slots == self.slot => old.coupling,
-            _ => Vec::new(),
-        };
-        entry.base = (!shifted).then(|| Base {
-            epoch,
-            slots: self.slot.clone(),
-            active: self.active.clone(),
-            loads: self.rhs.clone(),
-            coupling,
-            column_of: vec![NO_COLUMN; m],
-            columns: Vec::new(),
-        });
+        let old = entry.base.take();
+        let same_geometry = old
+            .as_ref()
+            .is_some_and(|old| old.epoch == epoch && old.slots == self.slot);
+        let mut base = old.unwrap_or_default();
+        if !same_geometry {
+            base.coupling.clear();
+        }
+        base.epoch = epoch;
+        base.slots.clone_from(&self.slot);
+        base.active.clone_from(&self.active);
+        base.loads.clone_from(&self.rhs);
+        base.column_of.clear();
+        base.column_of.resize(m, NO_COLUMN);
+        base.columns.clear();
+        entry.base = Some(base);
     }
 
     /// The loads at this call's activity from the base factorisation of the same epoch (left in
@@ -484,12 +504,13 @@ impl LoopComponentSolver {
             return true;
         }
         // The flipped pairs whose column z_f this epoch has not made yet.
-        let fresh: Vec<usize> = self
-            .flipped
-            .iter()
-            .map(|&f| f as usize)
-            .filter(|&f| base.column_of[f] == NO_COLUMN)
-            .collect();
+        self.fresh.clear();
+        self.fresh.extend(
+            self.flipped
+                .iter()
+                .filter(|&&f| base.column_of[f as usize] == NO_COLUMN),
+        );
+        let fresh = &self.fresh;
         if k > MAX_UPDATE_PAIRS || fresh.len() > MAX_NEW_COLUMNS {
             return false;
         }
@@ -504,10 +525,14 @@ impl LoopComponentSolver {
                 }
             }
         }
-        // The new columns, solved together (one pass over the factor for all of them).
+        // The new columns, solved together (one pass over the factor for all of them), where
+        // they are kept.
         if !fresh.is_empty() {
-            let mut block = vec![0.0; m * fresh.len()];
-            for (column, &f) in block.chunks_exact_mut(m).zip(&fresh) {
+            let made = base.columns.len() / m;
+            base.columns.resize((made + fresh.len()) * m, 0.0);
+            let block = &mut base.columns[made * m..];
+            for (column, &f) in block.chunks_exact_mut(m).zip(fresh) {
+                let f = f as usize;
                 if base.active[f] {
                     column[at(f)] = 1.0;
                 } else {
@@ -521,17 +546,16 @@ impl LoopComponentSolver {
                     }
                 }
             }
-            entry.solve_sparse_columns_in_place(&mut block, fresh.len());
-            for (column, &f) in block.chunks_exact(m).zip(&fresh) {
-                base.column_of[f] = base.columns.len() as u32;
-                base.columns.push(column.to_vec());
+            entry.solve_sparse_columns_in_place(block, fresh.len());
+            for (q, &f) in fresh.iter().enumerate() {
+                base.column_of[f as usize] = (made + q) as u32;
             }
         }
-        let columns: Vec<&[f64]> = self
-            .flipped
-            .iter()
-            .map(|&f| base.columns[base.column_of[f as usize] as usize].as_slice())
-            .collect();
+        let base = &*base;
+        let column = |f: u32| {
+            let at = base.column_of[f as usize] as usize * m;
+            &base.columns[at..at + m]
+        };
         // (A v)_f over the pairs held now, for v in elimination order (f held).
         let held_row = |f: usize, v: &[f64]| -> f64 {
             let first = entry.neighbour_offsets[f] as usize;
@@ -561,18 +585,18 @@ impl LoopComponentSolver {
         let mut capacitance = DMatrix::<f64>::zeros(k, k);
         let mut right = DVector::<f64>::zeros(k);
         for (r, &f) in self.flipped.iter().enumerate() {
-            let f = f as usize;
-            for (q, z) in columns.iter().enumerate() {
-                capacitance[(r, q)] = equation(f, z, false);
+            for (q, &g) in self.flipped.iter().enumerate() {
+                capacitance[(r, q)] = equation(f as usize, column(g), false);
             }
-            right[r] = -equation(f, &base.loads, true);
+            right[r] = -equation(f as usize, &base.loads, true);
         }
         let Some(y) = capacitance.lu().solve(&right) else {
             return false;
         };
-        let mut loads = base.loads.clone();
-        for (z, &yq) in columns.iter().zip(y.iter()) {
-            for (x, zq) in loads.iter_mut().zip(z.iter()) {
+        let loads = &mut self.update_loads;
+        loads.clone_from(&base.loads);
+        for (&g, &yq) in self.flipped.iter().zip(y.iter()) {
+            for (x, zq) in loads.iter_mut().zip(column(g)) {
                 *x += yq * zq;
             }
         }
@@ -591,12 +615,12 @@ impl LoopComponentSolver {
         let worst = self
             .flipped
             .iter()
-            .map(|&f| equation(f as usize, &loads, true).abs())
+            .map(|&f| equation(f as usize, loads, true).abs())
             .fold(0.0, f64::max);
         if worst > UPDATE_RESIDUAL * scale {
             return false;
         }
-        self.rhs = loads;
+        std::mem::swap(&mut self.rhs, &mut self.update_loads);
         true
     }
 
@@ -880,7 +904,7 @@ mod tests {
         let force: Vec<DVec3> = (0..n)
             .map(|p| DVec3::new((p % 5) as f64 - 2.0, (p % 3) as f64 - 1.0, 0.5))
             .collect();
-        let component: Vec<usize> = (0..pairs.len()).collect();
+        let component: Vec<u32> = (0..pairs.len() as u32).collect();
         let active = vec![true; pairs.len()];
         let mut solver = LoopComponentSolver::default();
         solver.solve(&mut pairs, &component, &active, &force, 1.0, 1.0, 1);

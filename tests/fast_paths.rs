@@ -89,6 +89,69 @@ fn the_near_pair_pass_split_between_threads_gives_the_serial_forces() {
 }
 
 #[test]
+fn the_near_dipole_pass_four_pairs_at_a_time_gives_the_scalar_forces_to_the_bit() {
+    // The hard-sphere path's pass: near dipoles alone (its contacts are in the load solve), on
+    // chains (pairs within the inner radius), random particles (across the switching shell and
+    // beyond it) and a pair exactly on each radius, through the periodic boundary. (A machine
+    // without AVX2 runs the scalar pass both times.)
+    let params = Parameters {
+        n_particles: 700,
+        integrator: IntegratorKind::HardSphere,
+        ..Parameters::default()
+    };
+    let mut sim = chained_sim(params.clone());
+    let d = params.particle_diameter_m;
+    let bx = *sim.periodic_box();
+    let origin = sim.state().position_m[0];
+    for (k, offset) in [
+        DVec3::new(params.dipole_near_inner_dp * d, 0.0, 0.0),
+        DVec3::new(0.0, 0.0, params.dipole_near_outer_dp * d),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        sim.state_mut().position_m[601 + k] = bx.wrap(origin + offset).0;
+    }
+    sim.refresh();
+    let s = Species::from_parameters(&params);
+    let vector = ForceField::new(&params, &s);
+    assert!(vector.vector_pairs && !vector.contact && !vector.edl && vector.magnetic);
+    let scalar = ForceField {
+        vector_pairs: false,
+        ..vector.clone()
+    };
+    let mut nlist = NeighbourList::new(vector.short_range_m(), 0.1 * d);
+    nlist.rebuild(&sim.state().position_m, &bx);
+    let forces = |field: &ForceField, workers: &Workers| {
+        let mut out = vec![DVec3::ZERO; sim.state().len()];
+        field.compute_on(
+            &sim.state().position_m,
+            &bx,
+            &nlist,
+            &mut FarFieldCache::default(),
+            &mut out,
+            workers,
+        );
+        out
+    };
+    for workers in [Workers::serial(), Workers::new(2)] {
+        let (a, b) = (forces(&scalar, &workers), forces(&vector, &workers));
+        assert!(common::rms(&a) > 0.0);
+        for (p, (a, b)) in a.iter().zip(&b).enumerate() {
+            for k in 0..3 {
+                assert_eq!(
+                    a[k].to_bits(),
+                    b[k].to_bits(),
+                    "particle {p}, component {k}: {:e} against {:e}",
+                    a[k],
+                    b[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn split_dipole_sum_equals_the_direct_sum_when_fresh() {
     let direct = Parameters {
         n_particles: 400,

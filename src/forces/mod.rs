@@ -15,6 +15,7 @@ pub mod drag;
 pub mod edl;
 pub mod ewald;
 pub mod magnetic;
+pub mod near_dipole_x4;
 pub mod pair_law;
 pub mod pair_sum;
 
@@ -114,6 +115,10 @@ pub struct ForceField {
     pub dipole: DipoleSum,
     /// Parts the all-pairs sums are split into (the run's thread count; it fixes the result).
     pub threads: usize,
+    /// The pass over the Verlet list takes four pairs at a time where it can
+    /// ([`near_dipole_x4`]: near dipoles alone, on a machine with AVX2); the same bits as one
+    /// at a time, which `false` forces (the reference of the tests).
+    pub vector_pairs: bool,
 }
 
 /// What the force pass saw, for the stability guard.
@@ -139,6 +144,7 @@ impl ForceField {
             stiff_pairs_implicit: kind == IntegratorKind::OverdampedImplicit,
             magnetic: p.magnetic_on() && s.moment_a_m2 > 0.0,
             threads: p.resolved_threads(),
+            vector_pairs: true,
             // The Ewald far field needs the split even when it is updated every step.
             dipole: if p.dipole_far_every_steps > 1 || ewald {
                 DipoleSum::Split {
@@ -382,6 +388,18 @@ impl ForceField {
         let half = 0.5 * bx.length_m;
         let l = bx.length_m;
         let mut report = ForceReport::default();
+        // Near dipoles alone (whose reach is the switch's outer radius): four pairs at a time
+        // first, where the machine allows, and the rest here.
+        let mut pairs = pairs;
+        if self.vector_pairs && !CONTACT && !EDL && NEAR_DIPOLE && outer2 >= d * d {
+            let pass = near_dipole_x4::NearDipolePass {
+                prefactor: c.dipole_prefactor,
+                switch,
+                box_length_m: l,
+            };
+            let done = pass.add_prefix(position_m, pairs, force_n);
+            pairs = &pairs[done..];
+        }
         // The list is ordered by `i`, so the force on `i` is summed in a register over its run of
         // pairs and stored once (the same additions in the same order as adding to `force_n[i]`
         // pair by pair, without a store and reload between them).

@@ -809,14 +809,18 @@ impl LoopComponentSolver {
         let (normals, compliances) = (&self.geometry.normals, &self.geometry.compliances);
         let active = &self.active;
         self.values.clear();
+        // Branch-free on the activity (an open pair's entries are +0.0 by a mask on the bits):
+        // which pairs are open changes from pair to pair, and the branches were mispredicted.
+        let kept_if = |held: bool, value: f64| {
+            f64::from_bits(value.to_bits() & 0u64.wrapping_sub(u64::from(held)))
+        };
         self.values.extend(entry.recipe.iter().map(|r| {
             let (row, col) = (r.row as usize, r.col as usize);
             if row == col {
-                2.0 * mobility + if active[col] { compliances[col] } else { 0.0 }
-            } else if active[row] && active[col] {
-                mobility * r.sign * normals[row].dot(normals[col])
+                2.0 * mobility + kept_if(active[col], compliances[col])
             } else {
-                0.0
+                let coupling = mobility * r.sign * normals[row].dot(normals[col]);
+                kept_if(active[row] & active[col], coupling)
             }
         }));
     }

@@ -89,8 +89,9 @@ fn the_near_pair_pass_split_between_threads_gives_the_serial_forces() {
 }
 
 #[test]
-fn the_near_dipole_pass_four_pairs_at_a_time_gives_the_scalar_forces_to_the_bit() {
-    // The hard-sphere path's pass: near dipoles alone (its contacts are in the load solve), on
+fn the_dipole_sums_four_pairs_at_a_time_give_the_scalar_forces_to_the_bit() {
+    // The hard-sphere path's passes: near dipoles alone over the Verlet list (its contacts are
+    // in the load solve) and the minimum-image far field (a fresh cache computes it), on
     // chains (pairs within the inner radius), random particles (across the switching shell and
     // beyond it) and a pair exactly on each radius, through the periodic boundary. (A machine
     // without AVX2 runs the scalar pass both times.)

@@ -48,16 +48,32 @@ pub fn add_far_forces(
     switch: &Switch,
     workers: &Workers,
     force_n: &mut [DVec3],
+    vector: bool,
 ) {
     let outer2 = switch.outer_m * switch.outer_m;
-    let kernel = |r: DVec3| {
-        let r2 = r.length_squared();
-        let f = parallel_dipole_force_on_j(prefactor, r);
-        if r2 < outer2 {
-            f * (1.0 - switch.near_weight(r2.sqrt()))
-        } else {
-            f
+    let lanes = super::dipole_x4::DipoleLanes {
+        prefactor,
+        switch: *switch,
+        box_length_m: bx.length_m,
+    };
+    let rows = |rows: std::ops::Range<usize>, buffer: &mut [DVec3]| {
+        if !(vector && lanes.add_far_rows(position_m, rows.clone(), buffer)) {
+            let kernel = |r: DVec3| far_force_on_j(prefactor, switch, outer2, r);
+            super::pair_sum::accumulate_rows(position_m, bx, rows, &kernel, buffer);
         }
     };
-    super::pair_sum::add_pair_forces(position_m, bx, workers, kernel, force_n);
+    super::pair_sum::add_rows(position_m.len(), workers, rows, force_n);
+}
+
+/// The far part `(1 - S) F` of the force on j of a pair at `r = x_j - x_i` (`outer2` the
+/// switch's outer radius squared).
+#[inline(always)]
+pub fn far_force_on_j(prefactor: f64, switch: &Switch, outer2: f64, r: DVec3) -> DVec3 {
+    let r2 = r.length_squared();
+    let f = parallel_dipole_force_on_j(prefactor, r);
+    if r2 < outer2 {
+        f * (1.0 - switch.near_weight(r2.sqrt()))
+    } else {
+        f
+    }
 }

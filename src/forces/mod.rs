@@ -11,11 +11,11 @@
 pub mod brownian;
 pub mod contact;
 pub mod dipole_split;
+pub mod dipole_x4;
 pub mod drag;
 pub mod edl;
 pub mod ewald;
 pub mod magnetic;
-pub mod near_dipole_x4;
 pub mod pair_law;
 pub mod pair_sum;
 
@@ -115,9 +115,10 @@ pub struct ForceField {
     pub dipole: DipoleSum,
     /// Parts the all-pairs sums are split into (the run's thread count; it fixes the result).
     pub threads: usize,
-    /// The pass over the Verlet list takes four pairs at a time where it can
-    /// ([`near_dipole_x4`]: near dipoles alone, on a machine with AVX2); the same bits as one
-    /// at a time, which `false` forces (the reference of the tests).
+    /// The dipole pair sums take four pairs at a time where they can ([`dipole_x4`], on a
+    /// machine with AVX2: the near pass over the Verlet list when it carries near dipoles alone,
+    /// and the minimum-image far field); the same bits as one at a time, which `false` forces
+    /// (the reference of the tests).
     pub vector_pairs: bool,
 }
 
@@ -289,6 +290,7 @@ impl ForceField {
                             &switch,
                             workers,
                             &mut far.force_n,
+                            self.vector_pairs,
                         ),
                         FarSum::Ewald { diameter_m } => far.ewald.add_far_forces(
                             self.pair.dipole_prefactor,
@@ -392,12 +394,12 @@ impl ForceField {
         // first, where the machine allows, and the rest here.
         let mut pairs = pairs;
         if self.vector_pairs && !CONTACT && !EDL && NEAR_DIPOLE && outer2 >= d * d {
-            let pass = near_dipole_x4::NearDipolePass {
+            let lanes = dipole_x4::DipoleLanes {
                 prefactor: c.dipole_prefactor,
                 switch,
                 box_length_m: l,
             };
-            let done = pass.add_prefix(position_m, pairs, force_n);
+            let done = lanes.add_near_prefix(position_m, pairs, force_n);
             pairs = &pairs[done..];
         }
         // The list is ordered by `i`, so the force on `i` is summed in a register over its run of

@@ -27,10 +27,22 @@ pub fn add_pair_forces<F>(
 ) where
     F: Fn(DVec3) -> DVec3 + Sync,
 {
-    let n = position_m.len();
+    let rows = |rows: std::ops::Range<usize>, buffer: &mut [DVec3]| {
+        accumulate_rows(position_m, bx, rows, &force_on_j, buffer);
+    };
+    add_rows(position_m.len(), workers, rows, force_n);
+}
+
+/// [`add_pair_forces`] with the rows' sum given: `add_rows_to(rows, buffer)` must add the forces
+/// of the pairs of `rows` (every `j > i`) to `buffer` as [`accumulate_rows`] does (a faster
+/// equivalent, [`super::dipole_x4`]).
+pub fn add_rows<R>(n: usize, workers: &Workers, add_rows_to: R, force_n: &mut [DVec3])
+where
+    R: Fn(std::ops::Range<usize>, &mut [DVec3]) + Sync,
+{
     let parts = workers.threads().clamp(1, n.max(1));
     if parts == 1 {
-        accumulate_rows(position_m, bx, 0..n, &force_on_j, force_n);
+        add_rows_to(0..n, force_n);
         return;
     }
     let bounds = balanced_row_bounds(n, parts);
@@ -41,7 +53,7 @@ pub fn add_pair_forces<F>(
         std::ops::Range<usize>,
         Vec<DVec3>,
     )| {
-        accumulate_rows(position_m, bx, rows.clone(), &force_on_j, buffer);
+        add_rows_to(rows.clone(), buffer);
     });
     for (_, buffer) in &partial {
         for (f, b) in force_n.iter_mut().zip(buffer) {
@@ -50,7 +62,9 @@ pub fn add_pair_forces<F>(
     }
 }
 
-fn accumulate_rows<F>(
+/// Adds `force_on_j(r)` of the pairs of `rows` (every `j > i`) to `force_n`, row by row, the
+/// force on `i` summed over its row in a register.
+pub fn accumulate_rows<F>(
     position_m: &[DVec3],
     bx: &PeriodicBox,
     rows: std::ops::Range<usize>,

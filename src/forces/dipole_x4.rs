@@ -1,0 +1,290 @@
+//! The dipole pair forces four pairs at a time: the near pass over the Verlet list when it
+//! carries no contact or double-layer force (the hard-sphere path: its contacts are in the load
+//! solve), and the rows of the all-pairs far field of the multiple-time-step split.
+//!
+//! A pair `r = x_j - x_i` adds `w F(r)` to particle `j` and subtracts it from `i`, with `F` the
+//! force on `j` of two identical moments along +z ([`super::magnetic::parallel_dipole_force_on_j`])
+//! and `w` the near weight `S(r)` or the far weight `1 - S(r)` of the split
+//! ([`super::dipole_split::Switch`]). The four pairs' separations, weights and forces are
+//! computed in the lanes of 256-bit vectors (AVX2, chosen at run time; other machines take the
+//! scalar passes) with the same IEEE operations in the same order as the scalar passes: no fused
+//! multiply-adds, the same divisions and square roots, the weight's branches as lane selects.
+//! The forces are then added to the particles lane by lane in pair order, so the result equals
+//! the scalar pass to the bit (`tests/fast_paths.rs` checks both passes against
+//! [`super::ForceField::vector_pairs`] off, on chains and random suspensions with pairs in every
+//! regime of the switch). Units: SI.
+
+use super::dipole_split::Switch;
+use glam::DVec3;
+
+/// The constants of the passes.
+#[derive(Clone, Copy, Debug)]
+pub struct DipoleLanes {
+    /// `mu0 m^2 / (4 pi)`, N m^4.
+    pub prefactor: f64,
+    /// The near/far switch.
+    pub switch: Switch,
+    /// Box length, m.
+    pub box_length_m: f64,
+}
+
+impl DipoleLanes {
+    /// Adds the near forces `S F` of the longest prefix of `pairs` (ordered by their first
+    /// particle) that is a multiple of four pairs to `force_n`, and returns its length: 0 on a
+    /// machine without AVX2. The scalar pass ([`super::ForceField`]'s pass over the list) does
+    /// the rest.
+    pub fn add_near_prefix(
+        &self,
+        position_m: &[DVec3],
+        pairs: &[[u32; 2]],
+        force_n: &mut [DVec3],
+    ) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            let whole = pairs.len() / 4 * 4;
+            simd.vectorize(|| self.near_x4(simd, position_m, &pairs[..whole], force_n));
+            return whole;
+        }
+        0
+    }
+
+    /// Adds the far forces `(1 - S) F` of the pair rows `rows` (every `j > i`) to `force_n`, as
+    /// [`super::pair_sum`]'s scalar rows do, and returns true; false, adding nothing, on a
+    /// machine without AVX2.
+    pub fn add_far_rows(
+        &self,
+        position_m: &[DVec3],
+        rows: std::ops::Range<usize>,
+        force_n: &mut [DVec3],
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            simd.vectorize(|| self.far_rows_x4(simd, position_m, rows, force_n));
+            return true;
+        }
+        false
+    }
+
+    /// Four pairs at a time (`pairs.len()` a multiple of four).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn near_x4(
+        &self,
+        simd: pulp::x86::V3,
+        position_m: &[DVec3],
+        pairs: &[[u32; 2]],
+        force_n: &mut [DVec3],
+    ) {
+        let k = Kernel::new(simd, self);
+        let outer2 = self.switch.outer_m * self.switch.outer_m;
+        let mut current = usize::MAX;
+        let mut force_on_current = DVec3::ZERO;
+        for four in pairs.chunks_exact(4) {
+            let d = |q: usize| position_m[four[q][1] as usize] - position_m[four[q][0] as usize];
+            let (x, y, z, r2) = k.separation([d(0), d(1), d(2), d(3)]);
+            // The near weight as the scalar pass takes it: 1 within the inner radius by r^2,
+            // else `Switch::near_weight(sqrt(r^2))`.
+            let weight = simd.select_f64x4(
+                simd.cmp_le_f64x4(r2, k.inner2),
+                k.one,
+                k.near_weight(simd.sqrt_f64x4(r2)),
+            );
+            let (fx, fy, fz) = k.dipole_force(x, y, z, r2);
+            // `DVec3::ZERO + weight * F`, as the scalar pass adds it.
+            let weighted = |f| lanes(simd.add_f64x4(k.zero, simd.mul_f64x4(weight, f)));
+            let (fx, fy, fz) = (weighted(fx), weighted(fy), weighted(fz));
+            let r2 = lanes(r2);
+            for (q, &[i, j]) in four.iter().enumerate() {
+                let (i, j) = (i as usize, j as usize);
+                if i != current {
+                    if current != usize::MAX {
+                        force_n[current] = force_on_current;
+                    }
+                    current = i;
+                    force_on_current = force_n[i];
+                }
+                if r2[q] >= outer2 {
+                    continue;
+                }
+                let fv = DVec3::new(fx[q], fy[q], fz[q]);
+                force_n[j] += fv;
+                force_on_current -= fv;
+            }
+        }
+        if current != usize::MAX {
+            force_n[current] = force_on_current;
+        }
+    }
+
+    /// The far rows, four partners `j` at a time and the last few one at a time.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn far_rows_x4(
+        &self,
+        simd: pulp::x86::V3,
+        position_m: &[DVec3],
+        rows: std::ops::Range<usize>,
+        force_n: &mut [DVec3],
+    ) {
+        let k = Kernel::new(simd, self);
+        let n = position_m.len();
+        for i in rows {
+            let xi = position_m[i];
+            let mut fi = DVec3::ZERO;
+            let mut j = i + 1;
+            while j + 4 <= n {
+                let p = &position_m[j..j + 4];
+                let (x, y, z, r2) = k.separation([p[0] - xi, p[1] - xi, p[2] - xi, p[3] - xi]);
+                // `F * (1 - S(sqrt(r^2)))` within the outer radius, `F` beyond (times 1).
+                let weight = simd.select_f64x4(
+                    simd.cmp_lt_f64x4(r2, k.outer2),
+                    simd.sub_f64x4(k.one, k.near_weight(simd.sqrt_f64x4(r2))),
+                    k.one,
+                );
+                let (fx, fy, fz) = k.dipole_force(x, y, z, r2);
+                let weighted = |f| lanes(simd.mul_f64x4(f, weight));
+                let (fx, fy, fz) = (weighted(fx), weighted(fy), weighted(fz));
+                for q in 0..4 {
+                    let f = DVec3::new(fx[q], fy[q], fz[q]);
+                    fi -= f;
+                    force_n[j + q] += f;
+                }
+                j += 4;
+            }
+            let half = 0.5 * self.box_length_m;
+            let outer2 = self.switch.outer_m * self.switch.outer_m;
+            for j in j..n {
+                let r = super::magnetic::wrapped_minimum_image(
+                    position_m[j] - xi,
+                    half,
+                    self.box_length_m,
+                );
+                let f =
+                    super::dipole_split::far_force_on_j(self.prefactor, &self.switch, outer2, r);
+                fi -= f;
+                force_n[j] += f;
+            }
+            force_n[i] += fi;
+        }
+    }
+}
+
+/// The four lanes of a vector, in order.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn lanes(v: pulp::f64x4) -> [f64; 4] {
+    [v.0, v.1, v.2, v.3]
+}
+
+/// The splatted constants of the lane kernels.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Kernel {
+    simd: pulp::x86::V3,
+    zero: pulp::f64x4,
+    one: pulp::f64x4,
+    two: pulp::f64x4,
+    three: pulp::f64x4,
+    five: pulp::f64x4,
+    half: pulp::f64x4,
+    minus_half: pulp::f64x4,
+    length: pulp::f64x4,
+    inner: pulp::f64x4,
+    outer: pulp::f64x4,
+    width: pulp::f64x4,
+    inner2: pulp::f64x4,
+    outer2: pulp::f64x4,
+    three_prefactor: pulp::f64x4,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Kernel {
+    #[inline(always)]
+    fn new(simd: pulp::x86::V3, c: &DipoleLanes) -> Self {
+        let splat = |v: f64| simd.splat_f64x4(v);
+        let (l, s) = (c.box_length_m, c.switch);
+        Self {
+            simd,
+            zero: splat(0.0),
+            one: splat(1.0),
+            two: splat(2.0),
+            three: splat(3.0),
+            five: splat(5.0),
+            half: splat(0.5 * l),
+            minus_half: splat(-(0.5 * l)),
+            length: splat(l),
+            inner: splat(s.inner_m),
+            outer: splat(s.outer_m),
+            width: splat(s.outer_m - s.inner_m),
+            inner2: splat(s.inner_m * s.inner_m),
+            outer2: splat(s.outer_m * s.outer_m),
+            three_prefactor: splat(3.0 * c.prefactor),
+        }
+    }
+
+    /// The minimum images of four separations (the scalar fold `c - up + down`, `up = l` above
+    /// `half`, `down = l` below `-half`) and their squared lengths `(x x + y y) + z z`.
+    #[inline(always)]
+    fn separation(&self, d: [DVec3; 4]) -> (pulp::f64x4, pulp::f64x4, pulp::f64x4, pulp::f64x4) {
+        let simd = self.simd;
+        let fold = |c: pulp::f64x4| {
+            let up = simd.select_f64x4(simd.cmp_gt_f64x4(c, self.half), self.length, self.zero);
+            let down = simd.select_f64x4(
+                simd.cmp_lt_f64x4(c, self.minus_half),
+                self.length,
+                self.zero,
+            );
+            simd.add_f64x4(simd.sub_f64x4(c, up), down)
+        };
+        let x = fold(pulp::f64x4(d[0].x, d[1].x, d[2].x, d[3].x));
+        let y = fold(pulp::f64x4(d[0].y, d[1].y, d[2].y, d[3].y));
+        let z = fold(pulp::f64x4(d[0].z, d[1].z, d[2].z, d[3].z));
+        let r2 = simd.add_f64x4(
+            simd.add_f64x4(simd.mul_f64x4(x, x), simd.mul_f64x4(y, y)),
+            simd.mul_f64x4(z, z),
+        );
+        (x, y, z, r2)
+    }
+
+    /// `Switch::near_weight(r)`: 1 to the inner radius, 0 from the outer one, the smoothstep
+    /// `1 - t t (3 - 2 t)` between.
+    #[inline(always)]
+    fn near_weight(&self, r: pulp::f64x4) -> pulp::f64x4 {
+        let simd = self.simd;
+        let t = simd.div_f64x4(simd.sub_f64x4(r, self.inner), self.width);
+        let cubic = simd.mul_f64x4(
+            simd.mul_f64x4(t, t),
+            simd.sub_f64x4(self.three, simd.mul_f64x4(self.two, t)),
+        );
+        let smooth = simd.sub_f64x4(self.one, cubic);
+        let weight = simd.select_f64x4(simd.cmp_ge_f64x4(r, self.outer), self.zero, smooth);
+        simd.select_f64x4(simd.cmp_le_f64x4(r, self.inner), self.one, weight)
+    }
+
+    /// `parallel_dipole_force_on_j` of four separations.
+    #[inline(always)]
+    fn dipole_force(
+        &self,
+        x: pulp::f64x4,
+        y: pulp::f64x4,
+        z: pulp::f64x4,
+        r2: pulp::f64x4,
+    ) -> (pulp::f64x4, pulp::f64x4, pulp::f64x4) {
+        let simd = self.simd;
+        let (mul, add, sub) = (
+            |a, b| simd.mul_f64x4(a, b),
+            |a, b| simd.add_f64x4(a, b),
+            |a, b| simd.sub_f64x4(a, b),
+        );
+        let inv_r2 = simd.div_f64x4(self.one, r2);
+        let inv_r5 = mul(mul(inv_r2, inv_r2), simd.sqrt_f64x4(inv_r2));
+        let radial = sub(self.one, mul(mul(mul(self.five, z), z), inv_r2));
+        let scale = mul(self.three_prefactor, inv_r5);
+        let scale_radial = mul(scale, radial);
+        (
+            mul(scale_radial, x),
+            mul(scale_radial, y),
+            mul(scale, add(mul(radial, z), mul(self.two, z))),
+        )
+    }
+}

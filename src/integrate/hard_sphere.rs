@@ -386,14 +386,18 @@ impl HardSphere {
     }
 
     /// Keeps this step's loads to warm-start the next (candidates are in pair order).
+    ///
+    /// Only held pairs (load > 0) are kept, without a branch: every candidate is written and the
+    /// length advances by the test (whether a pair is held changes from pair to pair, so a
+    /// filter's branch is hard to predict).
     fn keep_warm_loads(&mut self) {
-        self.warm_loads.clear();
-        self.warm_loads.extend(
-            self.candidates
-                .iter()
-                .filter(|c| c.load_n > 0.0)
-                .map(|c| (pair_key(c.i, c.j), c.load_n)),
-        );
+        self.warm_loads.resize(self.candidates.len(), (0, 0.0));
+        let mut kept = 0;
+        for c in &self.candidates {
+            self.warm_loads[kept] = (pair_key(c.i, c.j), c.load_n);
+            kept += usize::from(c.load_n > 0.0);
+        }
+        self.warm_loads.truncate(kept);
     }
 
     /// Moves the particles with the constrained velocities of the last solve and removes what

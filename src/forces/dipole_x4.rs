@@ -77,8 +77,7 @@ impl DipoleLanes {
     ) {
         let k = Kernel::new(simd, self);
         let outer2 = self.switch.outer_m * self.switch.outer_m;
-        let mut current = usize::MAX;
-        let mut force_on_current = DVec3::ZERO;
+        let mut run = super::pair_sum::RunSum::new();
         for four in pairs.chunks_exact(4) {
             let d = |q: usize| position_m[four[q][1] as usize] - position_m[four[q][0] as usize];
             let (x, y, z, r2) = k.separation([d(0), d(1), d(2), d(3)]);
@@ -96,24 +95,16 @@ impl DipoleLanes {
             let r2 = lanes(r2);
             for (q, &[i, j]) in four.iter().enumerate() {
                 let (i, j) = (i as usize, j as usize);
-                if i != current {
-                    if current != usize::MAX {
-                        force_n[current] = force_on_current;
-                    }
-                    current = i;
-                    force_on_current = force_n[i];
-                }
+                run.enter(i, force_n);
                 if r2[q] >= outer2 {
                     continue;
                 }
                 let fv = DVec3::new(fx[q], fy[q], fz[q]);
                 force_n[j] += fv;
-                force_on_current -= fv;
+                run.subtract(fv);
             }
         }
-        if current != usize::MAX {
-            force_n[current] = force_on_current;
-        }
+        run.store(force_n);
     }
 
     /// The far rows, four partners `j` at a time and the last few one at a time.

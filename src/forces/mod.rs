@@ -402,20 +402,11 @@ impl ForceField {
             let done = lanes.add_near_prefix(position_m, pairs, force_n);
             pairs = &pairs[done..];
         }
-        // The list is ordered by `i`, so the force on `i` is summed in a register over its run of
-        // pairs and stored once (the same additions in the same order as adding to `force_n[i]`
-        // pair by pair, without a store and reload between them).
-        let mut current = usize::MAX;
-        let mut force_on_current = DVec3::ZERO;
+        // The list is ordered by `i`: the force on `i` is summed over its run of pairs.
+        let mut run = pair_sum::RunSum::new();
         for &[i, j] in pairs {
             let (i, j) = (i as usize, j as usize);
-            if i != current {
-                if current != usize::MAX {
-                    force_n[current] = force_on_current;
-                }
-                current = i;
-                force_on_current = force_n[i];
-            }
+            run.enter(i, force_n);
             let r_vec = magnetic::wrapped_minimum_image(position_m[j] - position_m[i], half, l);
             let r2 = r_vec.length_squared();
             if r2 >= reach2 {
@@ -452,11 +443,9 @@ impl ForceField {
                 fv += weight * magnetic::parallel_dipole_force_on_j(c.dipole_prefactor, r_vec);
             }
             force_n[j] += fv;
-            force_on_current -= fv;
+            run.subtract(fv);
         }
-        if current != usize::MAX {
-            force_n[current] = force_on_current;
-        }
+        run.store(force_n);
         report
     }
 }

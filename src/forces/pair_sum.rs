@@ -16,6 +16,58 @@ use crate::model::PeriodicBox;
 use crate::workers::Workers;
 use glam::DVec3;
 
+/// The force on the first particle of a run of pairs that share it (a Verlet list is ordered by
+/// its first particle `i`), summed in a register and stored once at the end of the run: the same
+/// additions in the same order as adding to `force_n[i]` pair by pair, without a store and a
+/// reload between them.
+#[derive(Clone, Copy, Debug)]
+pub struct RunSum {
+    /// The run's particle (`usize::MAX` before the first pair).
+    particle: usize,
+    /// Its force so far, N.
+    force_n: DVec3,
+}
+
+impl RunSum {
+    /// Before the first pair.
+    pub const fn new() -> Self {
+        Self {
+            particle: usize::MAX,
+            force_n: DVec3::ZERO,
+        }
+    }
+
+    /// Goes on with the run of particle `i`, storing the last run's sum if `i` starts a new one.
+    #[inline(always)]
+    pub fn enter(&mut self, i: usize, force_n: &mut [DVec3]) {
+        if i != self.particle {
+            self.store(force_n);
+            self.particle = i;
+            self.force_n = force_n[i];
+        }
+    }
+
+    /// Subtracts a pair's force on its second particle from the run's particle.
+    #[inline(always)]
+    pub fn subtract(&mut self, force_on_j: DVec3) {
+        self.force_n -= force_on_j;
+    }
+
+    /// Stores the run's sum (after the last pair).
+    #[inline(always)]
+    pub fn store(&self, force_n: &mut [DVec3]) {
+        if self.particle != usize::MAX {
+            force_n[self.particle] = self.force_n;
+        }
+    }
+}
+
+impl Default for RunSum {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Adds `force_on_j(r)` for every pair (`r = x_j - x_i`, minimum image; `-force` on i) to
 /// `force_n`, in a part per thread of `workers`. Positions must be wrapped into the box.
 pub fn add_pair_forces<F>(

@@ -119,6 +119,10 @@ impl DipoleLanes {
     ) {
         let k = Kernel::new(simd, self);
         let n = position_m.len();
+        // The last few partners of a row, one at a time as the scalar rows take them.
+        let outer2 = self.switch.outer_m * self.switch.outer_m;
+        let tail =
+            |r: DVec3| super::dipole_split::far_force_on_j(self.prefactor, &self.switch, outer2, r);
         for i in rows {
             let xi = position_m[i];
             let mut fi = DVec3::ZERO;
@@ -142,19 +146,8 @@ impl DipoleLanes {
                 }
                 j += 4;
             }
-            let half = 0.5 * self.box_length_m;
-            let outer2 = self.switch.outer_m * self.switch.outer_m;
-            for j in j..n {
-                let r = super::magnetic::wrapped_minimum_image(
-                    position_m[j] - xi,
-                    half,
-                    self.box_length_m,
-                );
-                let f =
-                    super::dipole_split::far_force_on_j(self.prefactor, &self.switch, outer2, r);
-                fi -= f;
-                force_n[j] += f;
-            }
+            let l = self.box_length_m;
+            super::pair_sum::accumulate_partners(position_m, l, i, j..n, &tail, &mut fi, force_n);
             force_n[i] += fi;
         }
     }

@@ -125,17 +125,47 @@ pub fn accumulate_rows<F>(
 ) where
     F: Fn(DVec3) -> DVec3,
 {
-    let half = 0.5 * bx.length_m;
-    let l = bx.length_m;
     for i in rows {
-        let xi = position_m[i];
         let mut fi = DVec3::ZERO;
-        for j in (i + 1)..position_m.len() {
-            let f = force_on_j(wrapped_minimum_image(position_m[j] - xi, half, l));
-            fi -= f;
-            force_n[j] += f;
-        }
+        let partners = (i + 1)..position_m.len();
+        accumulate_partners(
+            position_m,
+            bx.length_m,
+            i,
+            partners,
+            force_on_j,
+            &mut fi,
+            force_n,
+        );
         force_n[i] += fi;
+    }
+}
+
+/// The pairs `(i, j)` for `j` in `partners` (minimum image in a box of side `box_length_m`):
+/// adds `force_on_j(r)` to `force_n[j]` and subtracts it from `fi`, the force on `i` that the
+/// caller sums over its row.
+#[inline(always)]
+pub fn accumulate_partners<F>(
+    position_m: &[DVec3],
+    box_length_m: f64,
+    i: usize,
+    partners: std::ops::Range<usize>,
+    force_on_j: &F,
+    fi: &mut DVec3,
+    force_n: &mut [DVec3],
+) where
+    F: Fn(DVec3) -> DVec3,
+{
+    let half = 0.5 * box_length_m;
+    let xi = position_m[i];
+    for j in partners {
+        let f = force_on_j(wrapped_minimum_image(
+            position_m[j] - xi,
+            half,
+            box_length_m,
+        ));
+        *fi -= f;
+        force_n[j] += f;
     }
 }
 

@@ -19,11 +19,12 @@
 //! quasi one-dimensional contact graphs.
 //!
 //! Kept per set of pairs: an approximate-minimum-degree ordering (faer's AMD), the upper
-//! triangle of the matrix in that order with the recipe of every entry, its symbolic simplicial
-//! factorisation (elimination tree and the pattern of `L`) and the storage of `L`; each call only
-//! fills the values and runs faer's numeric up-looking factorisation and the two triangular
-//! solves, in the kept order (faer's high-level `Llt` re-permutes the matrix on every call,
-//! 7 % of a bundle-phase step of 06-C05). The
+//! triangle of the matrix in that order with the recipe of every entry, and the pattern of `L`
+//! from faer's symbolic simplicial factorisation with the elimination-tree reach of each of its
+//! columns ([`super::kept_cholesky`]); each call only fills the values and runs the numeric
+//! up-looking factorisation and the two triangular solves, in the kept order (faer's high-level
+//! `Llt` re-permutes the matrix on every call, 7 % of a bundle-phase step of 06-C05), with faer's
+//! operations in faer's order, so faer's bits. The
 //! set is that of every candidate pair between the component's particles, active or not (an
 //! inactive pair has an identity row and no load), so the weak side contacts of a bundle that
 //! open and close from step to step do not make a new symbolic factorisation: keying on the
@@ -72,15 +73,12 @@
 //! Units: N for loads, m/s for speeds, (m/s)/N for the mobility and compliances.
 
 use super::contact_loads::{ContactPair, bucket_into};
+use super::kept_cholesky::KeptCholesky;
 use crate::neighbours::pair_key;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::simplicial::{
-    self, SimplicialLltRef, SymbolicSimplicialCholesky,
-};
-use faer::sparse::linalg::{amd, triangular_solve};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{Conj, MatMut, Par};
+use faer::sparse::SymbolicSparseColMat;
+use faer::sparse::linalg::amd;
+use faer::sparse::linalg::cholesky::simplicial::{self, SymbolicSimplicialCholesky};
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
@@ -153,9 +151,8 @@ struct Entry {
     /// Upper triangle of the permuted system, by column, rows ascending (the diagonal last).
     pattern: SymbolicSparseColMat<u32>,
     recipe: Vec<Recipe>,
-    symbolic: SymbolicSimplicialCholesky<u32>,
-    /// The values of `L` (pattern in `symbolic`).
-    factor: Vec<f64>,
+    /// The factor `L` of the pattern, with the reach of each of its columns.
+    cholesky: KeptCholesky,
     /// The local pairs that share a particle with each (CSR by local pair), with the sign
     /// `s_pa s_pb` of the particle they share.
     neighbour_offsets: Vec<u32>,
@@ -226,54 +223,6 @@ const NO_COLUMN: u32 = u32::MAX;
 impl Entry {
     fn neighbours_of(&self, a: usize) -> &[(u32, f64)] {
         &self.neighbours[self.neighbour_offsets[a] as usize..self.neighbour_offsets[a + 1] as usize]
-    }
-
-    /// Solves with the factor in place (`v` in elimination order).
-    fn solve_in_place(&self, v: &mut [f64]) {
-        self.solve_columns_in_place(v, 1);
-    }
-
-    /// Solves `columns` right-hand sides at once, in place (`v` column-major, each column in
-    /// elimination order).
-    fn solve_columns_in_place(&self, v: &mut [f64], columns: usize) {
-        let m = v.len() / columns;
-        SimplicialLltRef::new(&self.symbolic, &self.factor).solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(v, m, columns),
-            Par::Seq,
-            MemStack::new(&mut []),
-        );
-    }
-
-    /// [`Self::solve_columns_in_place`] for right-hand sides with few nonzeros (the columns of
-    /// an update): the forward solve `L y = g` of each column skips the columns of `L` where `y`
-    /// is zero, so it visits only the elimination-tree ancestors of the column's nonzeros, and
-    /// the backward solve `L^T z = y` is faer's. faer's forward solve visits every column of `L`
-    /// whatever the right-hand side; this one takes the same products in the same order where
-    /// `y` is nonzero, so the results are the same to the bit.
-    fn solve_sparse_columns_in_place(&self, v: &mut [f64], columns: usize) {
-        let m = v.len() / columns;
-        let l = SparseColMatRef::<'_, u32, f64>::new(self.symbolic.factor(), &self.factor);
-        for column in v.chunks_exact_mut(m) {
-            for j in 0..m {
-                if column[j] == 0.0 {
-                    continue;
-                }
-                let (rows, values) = (l.row_idx_of_col_raw(j), l.val_of_col(j));
-                // The diagonal is the first entry of each column of `L`.
-                let yj = column[j] * values[0].recip();
-                column[j] = yj;
-                for (&i, &lij) in rows[1..].iter().zip(&values[1..]) {
-                    column[i as usize] -= lij * yj;
-                }
-            }
-        }
-        triangular_solve::solve_lower_triangular_transpose_in_place(
-            l,
-            Conj::Yes,
-            MatMut::from_column_major_slice_mut(v, m, columns),
-            Par::Seq,
-        );
     }
 }
 
@@ -443,7 +392,7 @@ impl LoopComponentSolver {
         }
         self.factorisations += 1;
         let shifted = self.factorise(entry);
-        entry.solve_in_place(&mut self.rhs);
+        entry.cholesky.solve_in_place(&mut self.rhs);
         if shifted {
             entry.base = None;
             return;
@@ -546,7 +495,9 @@ impl LoopComponentSolver {
                     }
                 }
             }
-            entry.solve_sparse_columns_in_place(block, fresh.len());
+            entry
+                .cholesky
+                .solve_sparse_columns_in_place(block, fresh.len());
             for (q, &f) in fresh.iter().enumerate() {
                 base.column_of[f as usize] = (made + q) as u32;
             }
@@ -753,26 +704,8 @@ impl LoopComponentSolver {
         let row_idx: Vec<u32> = upper.iter().map(|&(_, row, _)| row).collect();
         let recipe: Vec<Recipe> = upper.iter().map(|&(_, _, r)| r).collect();
         let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
-        let mut etree = vec![0i32; m];
-        let mut col_counts = vec![0u32; m];
-        let etree = simplicial::prefactorize_symbolic_cholesky(
-            &mut etree,
-            &mut col_counts,
-            pattern.as_ref(),
-            MemStack::new(&mut MemBuffer::new(
-                simplicial::prefactorize_symbolic_cholesky_scratch::<u32>(m, pattern.compute_nnz()),
-            )),
-        );
-        let symbolic = simplicial::factorize_simplicial_symbolic_cholesky(
-            pattern.as_ref(),
-            etree,
-            &col_counts,
-            MemStack::new(&mut MemBuffer::new(
-                simplicial::factorize_simplicial_symbolic_cholesky_scratch::<u32>(m),
-            )),
-        )
-        .expect("a symbolic Cholesky factorisation of a small pattern");
-        let factor = vec![0.0; symbolic.len_val()];
+        let (symbolic, parent) = symbolic_factorisation(pattern.as_ref());
+        let cholesky = KeptCholesky::new(pattern.as_ref(), &symbolic, &parent);
         let (mut neighbour_offsets, mut neighbours) = (Vec::new(), Vec::new());
         bucket_into(
             m,
@@ -792,8 +725,7 @@ impl LoopComponentSolver {
             position,
             pattern,
             recipe,
-            symbolic,
-            factor,
+            cholesky,
             neighbour_offsets,
             neighbours,
             base: None,
@@ -825,8 +757,8 @@ impl LoopComponentSolver {
         }));
     }
 
-    /// The numeric factorisation of the current values into `entry.factor`, the diagonal shifted
-    /// until it exists.
+    /// The numeric factorisation of the current values into `entry.cholesky`, the diagonal
+    /// shifted until it exists; true when it was shifted.
     fn factorise(&mut self, entry: &mut Entry) -> bool {
         // The diagonal is the last entry of each column of the upper triangle.
         let diagonal = &entry.pattern.col_ptr()[1..];
@@ -834,25 +766,11 @@ impl LoopComponentSolver {
             .iter()
             .map(|&end| self.values[end as usize - 1])
             .fold(f64::MIN_POSITIVE, f64::max);
-        let m = entry.pattern.ncols();
-        let mut scratch = MemBuffer::new(simplicial::factorize_simplicial_numeric_llt_scratch::<
-            u32,
-            f64,
-        >(m));
         let mut shift = 0.0;
-        loop {
-            let matrix = SparseColMatRef::new(entry.pattern.as_ref(), &self.values);
-            if simplicial::factorize_simplicial_numeric_llt(
-                &mut entry.factor,
-                matrix,
-                LltRegularization::default(),
-                &entry.symbolic,
-                MemStack::new(&mut scratch),
-            )
-            .is_ok()
-            {
-                return shift > 0.0;
-            }
+        while !entry
+            .cholesky
+            .factorise(entry.pattern.as_ref(), &self.values)
+        {
             let add = if shift == 0.0 {
                 FIRST_SHIFT * scale
             } else {
@@ -863,12 +781,46 @@ impl LoopComponentSolver {
             }
             shift += add;
         }
+        shift > 0.0
     }
+}
+
+/// faer's symbolic simplicial factorisation of the upper triangle `upper` (by column, rows
+/// ascending, the diagonal last) and its elimination tree (the parent of each column, `-1` at a
+/// root).
+fn symbolic_factorisation(
+    upper: faer::sparse::SymbolicSparseColMatRef<'_, u32>,
+) -> (SymbolicSimplicialCholesky<u32>, Vec<i32>) {
+    let m = upper.ncols();
+    let mut parent = vec![0i32; m];
+    let mut col_counts = vec![0u32; m];
+    let etree = simplicial::prefactorize_symbolic_cholesky(
+        &mut parent,
+        &mut col_counts,
+        upper,
+        MemStack::new(&mut MemBuffer::new(
+            simplicial::prefactorize_symbolic_cholesky_scratch::<u32>(m, upper.compute_nnz()),
+        )),
+    );
+    let symbolic = simplicial::factorize_simplicial_symbolic_cholesky(
+        upper,
+        etree,
+        &col_counts,
+        MemStack::new(&mut MemBuffer::new(
+            simplicial::factorize_simplicial_symbolic_cholesky_scratch::<u32>(m),
+        )),
+    )
+    .expect("a symbolic Cholesky factorisation of a small pattern");
+    (symbolic, parent)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::linalg::cholesky::llt::factor::LltRegularization;
+    use faer::sparse::SparseColMatRef;
+    use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
+    use faer::{Conj, MatMut, Par};
 
     /// A strip of `rows` zipped chains of `length` touching unit spheres in the plane (a bundle
     /// with about as many loops as particles), with normals tilted a little so that no entry of
@@ -901,42 +853,107 @@ mod tests {
         pairs
     }
 
-    #[test]
-    fn sparse_right_hand_sides_solve_to_the_bits_of_faers_solve() {
-        let mut pairs = bundle(4, 12);
-        let n = 48;
+    /// The bits of two results, equal up to the sign of a zero (faer makes the zeros a sparse
+    /// solve skips as 0 times a factor entry).
+    fn assert_same_bits(ours: &[f64], faers: &[f64]) {
+        assert_eq!(ours.len(), faers.len());
+        assert!(faers.iter().any(|x| *x != 0.0));
+        for (a, b) in ours.iter().zip(faers) {
+            assert!(
+                a.to_bits() == b.to_bits() || (*a == 0.0 && *b == 0.0),
+                "{a} {b}"
+            );
+        }
+    }
+
+    /// A solver that has solved the bundle of `rows` zipped chains of `length` once (with every
+    /// pair held, or every third one open), so its one entry holds that bundle's values.
+    fn solved_bundle(rows: usize, length: usize, every_third_open: bool) -> LoopComponentSolver {
+        let mut pairs = bundle(rows, length);
+        let n = rows * length;
         let force: Vec<DVec3> = (0..n)
             .map(|p| DVec3::new((p % 5) as f64 - 2.0, (p % 3) as f64 - 1.0, 0.5))
             .collect();
         let component: Vec<u32> = (0..pairs.len() as u32).collect();
-        let active = vec![true; pairs.len()];
+        let active: Vec<bool> = (0..pairs.len())
+            .map(|b| !(every_third_open && b % 3 == 0))
+            .collect();
         let mut solver = LoopComponentSolver::default();
-        solver.solve(&mut pairs, &component, &active, &force, 1.0, 1.0, 1);
-        let entry = &solver.cache[0];
-        let m = entry.position.len();
-        assert_eq!(m, pairs.len());
-        // Blocks of one to five columns with one to four nonzeros each, at positions spread over
-        // the elimination order (the first nonzero late, early, or both).
-        for columns in 1..=5 {
-            let mut block = vec![0.0; m * columns];
-            for (c, column) in block.chunks_exact_mut(m).enumerate() {
-                for nz in 0..=c.min(3) {
-                    let at = (c * 37 + nz * 53 + 11) % m;
-                    column[at] = 1.0 + 0.25 * nz as f64 - 0.5 * c as f64;
-                }
-            }
-            let mut by_faer = block.clone();
-            entry.solve_columns_in_place(&mut by_faer, columns);
-            entry.solve_sparse_columns_in_place(&mut block, columns);
-            assert!(by_faer.iter().any(|x| *x != 0.0));
-            // The same bits up to the sign of a zero (faer makes the zeros the sparse solve
-            // skips as 0 times a factor entry).
-            for (a, b) in block.iter().zip(&by_faer) {
-                assert!(
-                    a.to_bits() == b.to_bits() || (*a == 0.0 && *b == 0.0),
-                    "{a} {b}"
+        solver.solve(&mut pairs, &component, &active, &force, 1.0, 1e-3, 1);
+        assert_eq!(solver.cache.len(), 1);
+        solver
+    }
+
+    #[test]
+    fn the_kept_factorisation_and_its_solves_give_the_bits_of_faers() {
+        for (rows, length, every_third_open) in [(4, 12, false), (4, 12, true), (3, 30, true)] {
+            let solver = solved_bundle(rows, length, every_third_open);
+            let entry = &solver.cache[0];
+            let m = entry.position.len();
+            // faer's numeric factorisation of the same values on the same pattern.
+            let (symbolic, _) = symbolic_factorisation(entry.pattern.as_ref());
+            let mut faers = vec![0.0; symbolic.len_val()];
+            simplicial::factorize_simplicial_numeric_llt(
+                &mut faers,
+                SparseColMatRef::new(entry.pattern.as_ref(), &solver.values),
+                LltRegularization::default(),
+                &symbolic,
+                MemStack::new(&mut MemBuffer::new(
+                    simplicial::factorize_simplicial_numeric_llt_scratch::<u32, f64>(m),
+                )),
+            )
+            .expect("a positive definite bundle");
+            assert_same_bits(entry.cholesky.values(), &faers);
+            let by_faer = |block: &mut [f64], columns: usize| {
+                SimplicialLltRef::new(&symbolic, &faers).solve_in_place_with_conj(
+                    Conj::No,
+                    MatMut::from_column_major_slice_mut(block, m, columns),
+                    Par::Seq,
+                    MemStack::new(&mut []),
                 );
+            };
+            // A dense right-hand side.
+            let dense: Vec<f64> = (0..m).map(|a| ((a * 7) % 13) as f64 - 6.0).collect();
+            let (mut ours, mut theirs) = (dense.clone(), dense);
+            entry.cholesky.solve_in_place(&mut ours);
+            by_faer(&mut theirs, 1);
+            assert_same_bits(&ours, &theirs);
+            // Blocks of one to nine columns (every remainder of the blocks of four) with one to
+            // four nonzeros each, at positions spread over the elimination order (the first
+            // nonzero late, early, or both).
+            for columns in 1..=9 {
+                let mut block = vec![0.0; m * columns];
+                for (c, column) in block.chunks_exact_mut(m).enumerate() {
+                    for nz in 0..=c.min(3) {
+                        let at = (c * 37 + nz * 53 + 11) % m;
+                        column[at] = 1.0 + 0.25 * nz as f64 - 0.5 * c as f64;
+                    }
+                }
+                let mut theirs = block.clone();
+                by_faer(&mut theirs, columns);
+                entry
+                    .cholesky
+                    .solve_sparse_columns_in_place(&mut block, columns);
+                assert_same_bits(&block, &theirs);
             }
         }
+    }
+
+    #[test]
+    fn a_factorisation_after_a_failed_one_gives_the_bits_of_a_first_one() {
+        let mut solver = solved_bundle(4, 12, false);
+        let mut entry = solver.cache.pop().expect("the bundle's entry");
+        let good = entry.cholesky.values().to_vec();
+        // A negative diagonal fails at its column, halfway through the factor.
+        let mut bad = solver.values.clone();
+        let middle = entry.pattern.ncols() / 2;
+        bad[entry.pattern.col_ptr()[middle + 1] as usize - 1] = -1.0;
+        assert!(!entry.cholesky.factorise(entry.pattern.as_ref(), &bad));
+        assert!(
+            entry
+                .cholesky
+                .factorise(entry.pattern.as_ref(), &solver.values)
+        );
+        assert_same_bits(entry.cholesky.values(), &good);
     }
 }

@@ -1,6 +1,7 @@
 //! Criterion benches: neighbour rebuild, force pass and a full step per preset, and the cost per
 //! particle-step as N grows from 500 to 50,000 at the paper's volume fraction, with either
-//! dipole far sum; and the logger's chain tracking per frame.
+//! dipole far sum; the logger's chain tracking per frame; and a fork-join of the simulation's
+//! workers.
 //!
 //! `cargo bench --bench engine` (all), `cargo bench --bench engine -- scaling` (one group).
 //! Speed targets live here and in `coreshell-view bench work-precision`, never in timed tests.
@@ -11,6 +12,7 @@ use coreshell_view::neighbours::NeighbourList;
 use coreshell_view::presets;
 use coreshell_view::simulation::Simulation;
 use coreshell_view::viewer::ChainTracker;
+use coreshell_view::workers::Workers;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
 use std::hint::black_box;
@@ -169,12 +171,50 @@ fn chain_tracking(c: &mut Criterion) {
     g.finish();
 }
 
+/// A chain of `n` dependent multiply-adds (a few microseconds of work that cannot be split).
+fn dependent_work(n: usize) -> f64 {
+    let mut x = black_box(1.0f64);
+    for _ in 0..n {
+        x = x.mul_add(black_box(0.999_999), 1e-9);
+    }
+    x
+}
+
+/// What one fork-join of the simulation's workers costs: two empty halves, and two halves of a
+/// few microseconds each on two threads against the same halves in turn on one (the join's
+/// overhead is the two-thread time less half the serial one). A step of the fast path makes
+/// about three such joins.
+fn fork_join(c: &mut Criterion) {
+    let mut g = c.benchmark_group("fork_join");
+    let pooled = Workers::new(2);
+    let serial = Workers::serial();
+    g.bench_function("empty/2-threads", |b| {
+        b.iter(|| pooled.join(|| black_box(()), || black_box(())))
+    });
+    for (name, workers) in [("2-threads", &pooled), ("serial", &serial)] {
+        g.bench_function(format!("halves-of-2000-madds/{name}"), |b| {
+            b.iter(|| {
+                workers.join(
+                    || {
+                        black_box(dependent_work(2000));
+                    },
+                    || {
+                        black_box(dependent_work(2000));
+                    },
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
     neighbour_rebuild,
     force_pass,
     full_step,
     scaling,
-    chain_tracking
+    chain_tracking,
+    fork_join
 );
 criterion_main!(benches);

@@ -136,8 +136,6 @@ pub struct HardSphere {
     normals: Vec<DVec3>,
     /// The step the last drift speed allows, s (predicted steps).
     predicted_step_s: f64,
-    /// The simulation's threads.
-    workers: Workers,
     /// The load solve, in independent pair groups on the simulation's threads.
     loads: LoadGroups,
     /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
@@ -186,8 +184,7 @@ impl HardSphere {
             entry_loads: Vec::new(),
             normals: Vec::new(),
             predicted_step_s: f64::INFINITY,
-            loads: LoadGroups::new(workers.clone()),
-            workers,
+            loads: LoadGroups::new(workers),
             static_loads: LoadGroups::new(Workers::serial()),
             stiff: StiffScratch::default(),
             near_contact: SubList::new(
@@ -305,13 +302,13 @@ impl HardSphere {
         let dt0 = s.max_step_s.min(horizon_s);
         let pairs = self.near_contact.pairs(neighbours, position_m, bx);
         if s.predict_step {
-            // The candidates and the step's normal draws are independent: one thread each.
-            let (candidates, normals) = (&mut self.candidates, &mut self.normals);
+            // Both on the calling thread: the two are independent, but on two threads they took
+            // as long as in turn (a fork-join costs about 2 us here, and the worker's normal
+            // draws had then to cross to the calling thread), and in turn the step was 1-3 %
+            // shorter.
             let warm_loads = &self.warm_loads;
-            self.workers.join(
-                || collect_candidates(candidates, warm_loads, &s, position_m, bx, pairs),
-                || draw_normals(normals, &s, force_n.len(), noise),
-            );
+            collect_candidates(&mut self.candidates, warm_loads, &s, position_m, bx, pairs);
+            draw_normals(&mut self.normals, &s, force_n.len(), noise);
             return self.advance_predicted(position_m, force_n, bx, dt0);
         }
         collect_candidates(

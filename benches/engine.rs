@@ -183,7 +183,7 @@ fn dependent_work(n: usize) -> f64 {
 /// What one fork-join of the simulation's workers costs: two empty halves, and two halves of a
 /// few microseconds each on two threads against the same halves in turn on one (the join's
 /// overhead is the two-thread time less half the serial one). A step of the fast path makes
-/// about three such joins.
+/// two such joins (the force pass and the load solve).
 fn fork_join(c: &mut Criterion) {
     let mut g = c.benchmark_group("fork_join");
     let pooled = Workers::new(2);

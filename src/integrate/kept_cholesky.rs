@@ -163,15 +163,22 @@ impl KeptCholesky {
         (&self.row_idx[start..end], &self.values[start..end])
     }
 
+    /// Column `j` of the forward solve `L y = g` in place: `y_j = g_j (1/L_jj)`, then
+    /// `g_i -= L_ij y_j` over the rows below it.
+    #[inline]
+    fn forward_column(&self, j: usize, v: &mut [f64]) {
+        let yj = v[j] * self.recip_diagonal[j];
+        v[j] = yj;
+        let (rows, values) = self.below_diagonal(j);
+        for (&i, &lij) in rows.iter().zip(values) {
+            v[i as usize] -= lij * yj;
+        }
+    }
+
     /// Solves `L L^T z = g` in place (`v` holds `g`, in the factor's order).
     pub fn solve_in_place(&self, v: &mut [f64]) {
         for j in 0..v.len() {
-            let yj = v[j] * self.recip_diagonal[j];
-            v[j] = yj;
-            let (rows, values) = self.below_diagonal(j);
-            for (&i, &lij) in rows.iter().zip(values) {
-                v[i as usize] -= lij * yj;
-            }
+            self.forward_column(j, v);
         }
         self.solve_transpose_block::<1>(v);
     }
@@ -186,14 +193,8 @@ impl KeptCholesky {
         let m = v.len() / columns;
         for column in v.chunks_exact_mut(m) {
             for j in 0..m {
-                if column[j] == 0.0 {
-                    continue;
-                }
-                let yj = column[j] * self.recip_diagonal[j];
-                column[j] = yj;
-                let (rows, values) = self.below_diagonal(j);
-                for (&i, &lij) in rows.iter().zip(values) {
-                    column[i as usize] -= lij * yj;
+                if column[j] != 0.0 {
+                    self.forward_column(j, column);
                 }
             }
         }

@@ -301,16 +301,6 @@ impl HardSphere {
         let mobility = 1.0 / s.friction_kg_per_s;
         let dt0 = s.max_step_s.min(horizon_s);
         let pairs = self.near_contact.pairs(neighbours, position_m, bx);
-        if s.predict_step {
-            // Both on the calling thread: the two are independent, but on two threads they took
-            // as long as in turn (a fork-join costs about 2 us here, and the worker's normal
-            // draws had then to cross to the calling thread), and in turn the step was 1-3 %
-            // shorter.
-            let warm_loads = &self.warm_loads;
-            collect_candidates(&mut self.candidates, warm_loads, &s, position_m, bx, pairs);
-            draw_normals(&mut self.normals, &s, force_n.len(), noise);
-            return self.advance_predicted(position_m, force_n, bx, dt0);
-        }
         collect_candidates(
             &mut self.candidates,
             &self.warm_loads,
@@ -319,6 +309,13 @@ impl HardSphere {
             bx,
             pairs,
         );
+        if s.predict_step {
+            // The candidates and the normal draws are independent, but on two threads they took
+            // as long as in turn (a fork-join costs about 2 us here, and the worker's draws had
+            // then to cross to the calling thread): in turn the step was 1-3 % shorter.
+            draw_normals(&mut self.normals, &s, force_n.len(), noise);
+            return self.advance_predicted(position_m, force_n, bx, dt0);
+        }
         // A deterministic solve at the longest step gives the speeds that set the step; the
         // step is then taken with a solve at that step that includes the Brownian displacement.
         let (mut sweeps, _) = self.solve_loads(force_n, mobility, dt0);

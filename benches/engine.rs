@@ -41,10 +41,14 @@ fn neighbour_rebuild(c: &mut Criterion) {
     let mut g = c.benchmark_group("neighbour_rebuild");
     for name in PRESETS {
         let sim = warmed(name, &[FAITHFUL], 0);
-        let mut list = NeighbourList::new(sim.neighbours().cutoff_m(), sim.neighbours().skin_m());
-        g.bench_function(name, |b| {
-            b.iter(|| list.rebuild(black_box(&sim.state().position_m), sim.periodic_box()))
-        });
+        for threads in [1, 2] {
+            let mut list =
+                NeighbourList::new(sim.neighbours().cutoff_m(), sim.neighbours().skin_m())
+                    .with_workers(Workers::new(threads));
+            g.bench_function(format!("{name}/{threads}-threads"), |b| {
+                b.iter(|| list.rebuild(black_box(&sim.state().position_m), sim.periodic_box()))
+            });
+        }
     }
     g.finish();
 }

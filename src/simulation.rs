@@ -254,7 +254,7 @@ impl Simulation {
             // Every pair that can enter the law's range within a step is a candidate.
             cutoff = cutoff.max(d + law.range_m() + closable_m);
         }
-        self.nlist = NeighbourList::new(cutoff, skin_m);
+        self.nlist = NeighbourList::new(cutoff, skin_m).with_workers(self.workers.clone());
         self.hard_sphere = kind.is_adaptive().then(|| {
             let settings = HardSphereSettings {
                 contact_distance_m: d,

@@ -39,6 +39,29 @@ fn cell_grid_pairs_equal_brute_force_pairs() {
     assert!(!list.pairs().is_empty());
 }
 
+/// Grids of 5 to 9 cells per side (every cell of a particle's 5 x 5 x 5 wraps somewhere, and at
+/// 5 the search covers the whole box) and a box too small for a grid, on one, two and three
+/// threads: the brute-force pairs every time.
+#[test]
+fn cell_grid_pairs_equal_brute_force_pairs_on_small_grids_and_any_thread_count() {
+    let bx = PeriodicBox { length_m: 10.0 };
+    for (k, distance) in [4.0, 3.9, 3.3, 2.9, 2.5, 2.2, 4.5].into_iter().enumerate() {
+        let pos = random_box(300, 10.0, 20 + k as u64);
+        let want = brute_force_pairs(&pos, &bx, distance);
+        assert!(!want.is_empty());
+        for threads in [1, 2, 3] {
+            let mut list =
+                NeighbourList::new(distance - 0.1, 0.1).with_workers(Workers::new(threads));
+            list.rebuild(&pos, &bx);
+            assert_eq!(
+                list.pairs(),
+                want.as_slice(),
+                "distance {distance}, {threads} threads"
+            );
+        }
+    }
+}
+
 #[test]
 fn pairs_across_the_periodic_boundary_are_found() {
     let bx = PeriodicBox { length_m: 10.0 };

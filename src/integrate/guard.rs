@@ -105,28 +105,25 @@ impl Guard {
         };
         // One sum tells whether anything is non-finite (NaN and infinities propagate; the
         // magnitudes here cannot overflow); only then is the culprit looked for.
-        let sum: f64 = state
-            .position_m
-            .iter()
-            .chain(&state.velocity_m_per_s)
-            .chain(force_n)
-            .map(|v| v.element_sum())
-            .sum();
-        let per_particle = state
-            .position_m
-            .iter()
-            .zip(&state.velocity_m_per_s)
-            .zip(force_n)
-            .take(if sum.is_finite() { 0 } else { usize::MAX });
-        for (i, ((x, v), f)) in per_particle.enumerate() {
-            let checks = [
-                ("position", *x, "m"),
-                ("velocity", *v, "m/s"),
-                ("force", *f, "N"),
-            ];
-            for (name, value, unit) in checks {
-                if !value.is_finite() {
-                    return Err(fail(i, format!("{name} is not finite ({value} {unit})")));
+        let sum = finiteness_sum(&state.position_m)
+            + finiteness_sum(&state.velocity_m_per_s)
+            + finiteness_sum(force_n);
+        if !sum.is_finite() {
+            let per_particle = state
+                .position_m
+                .iter()
+                .zip(&state.velocity_m_per_s)
+                .zip(force_n);
+            for (i, ((x, v), f)) in per_particle.enumerate() {
+                let checks = [
+                    ("position", *x, "m"),
+                    ("velocity", *v, "m/s"),
+                    ("force", *f, "N"),
+                ];
+                for (name, value, unit) in checks {
+                    if !value.is_finite() {
+                        return Err(fail(i, format!("{name} is not finite ({value} {unit})")));
+                    }
                 }
             }
         }
@@ -164,6 +161,25 @@ impl Guard {
     }
 }
 
+/// Independent running sums of the finiteness check: a single sum over 1,500 vectors is one
+/// chain of dependent additions (about 3 us per step here); four chains overlap.
+const LANES: usize = 4;
+
+/// The sum of every component of `v`: finite exactly when every component is (the magnitudes of
+/// positions, velocities and forces cannot overflow it).
+fn finiteness_sum(v: &[DVec3]) -> f64 {
+    let mut lanes = [DVec3::ZERO; LANES];
+    let chunks = v.chunks_exact(LANES);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, x) in lanes.iter_mut().zip(chunk) {
+            *lane += *x;
+        }
+    }
+    let rest: DVec3 = rest.iter().copied().sum();
+    (lanes.iter().copied().sum::<DVec3>() + rest).element_sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -189,5 +205,23 @@ mod tests {
             w.contains("0.0300 R") && w.contains("particle 7") && w.contains("0.0500 R"),
             "{w}"
         );
+    }
+
+    #[test]
+    fn the_finiteness_sum_catches_a_bad_component_in_every_lane_and_in_the_rest() {
+        let v: Vec<DVec3> = (0..11)
+            .map(|k| DVec3::new(k as f64, -2.0 * k as f64, 1e-6))
+            .collect();
+        assert!(finiteness_sum(&v).is_finite());
+        for k in 0..v.len() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut w = v.clone();
+                w[k].z = bad;
+                assert!(
+                    !finiteness_sum(&w).is_finite(),
+                    "component z of {k} = {bad}"
+                );
+            }
+        }
     }
 }

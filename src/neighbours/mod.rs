@@ -2,9 +2,9 @@
 //!
 //! A Verlet list holds every pair closer than `cutoff + skin` at the time it was built; it stays
 //! valid until some particle has moved half the skin, when [`NeighbourList::update`] rebuilds it
-//! (HOOMD-blue's buffer rule). Builds use a cell grid of cells no smaller than `cutoff + skin`, so
-//! only the 27 surrounding cells are searched; a grid under 3 cells per side falls back to all
-//! pairs. [`SubList`] keeps the pairs of such a list within a shorter distance with a skin of its
+//! (HOOMD-blue's buffer rule). Builds use a cell grid ([`cell_grid`]: cells of half the list
+//! distance, 5 x 5 x 5 searched, where the box holds 5 per side; else of the whole distance,
+//! 3 x 3 x 3; else all pairs), their rows split over the simulation's threads. [`SubList`] keeps the pairs of such a list within a shorter distance with a skin of its
 //! own (the hard-sphere step's pairs near contact). [`brute_force_pairs`] is the test oracle.
 //! Distances in m, minimum image throughout.
 
@@ -15,6 +15,8 @@ pub use sub_list::SubList;
 
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::workers::Workers;
+use cell_grid::CellGrid;
 use glam::DVec3;
 
 /// A Verlet neighbour list with a skin.
@@ -25,6 +27,8 @@ pub struct NeighbourList {
     pairs: Vec<[u32; 2]>,
     reference_position_m: Vec<DVec3>,
     builds: u64,
+    grid: CellGrid,
+    workers: Workers,
 }
 
 impl NeighbourList {
@@ -36,7 +40,15 @@ impl NeighbourList {
             pairs: Vec::new(),
             reference_position_m: Vec::new(),
             builds: 0,
+            grid: CellGrid::default(),
+            workers: Workers::serial(),
         }
+    }
+
+    /// The same list, its builds split over `workers` (the same pairs on any thread count).
+    pub fn with_workers(mut self, workers: Workers) -> Self {
+        self.workers = workers;
+        self
     }
 
     /// The pairs `[i, j]`, `i < j`, closer than cutoff + skin at the last build.
@@ -74,7 +86,13 @@ impl NeighbourList {
     /// Builds the list from scratch.
     pub fn rebuild(&mut self, position_m: &[DVec3], bx: &PeriodicBox) {
         let list_distance = self.cutoff_m + self.skin_m;
-        cell_grid::pairs_within(position_m, bx, list_distance, &mut self.pairs);
+        self.grid.pairs_within(
+            position_m,
+            bx,
+            list_distance,
+            &self.workers,
+            &mut self.pairs,
+        );
         self.reference_position_m.clear();
         self.reference_position_m.extend_from_slice(position_m);
         self.builds += 1;

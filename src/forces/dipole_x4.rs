@@ -107,7 +107,8 @@ impl DipoleLanes {
         run.store(force_n);
     }
 
-    /// The far rows, four partners `j` at a time and the last few one at a time.
+    /// The far rows, eight partners `j` at a time (two fours), then four, and the last few one
+    /// at a time.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn far_rows_x4(
@@ -127,20 +128,23 @@ impl DipoleLanes {
             let xi = position_m[i];
             let mut fi = DVec3::ZERO;
             let mut j = i + 1;
+            // Two fours computed before either is added: their divisions and square roots
+            // overlap (the sums still take the pairs in order).
+            while j + 8 <= n {
+                let a = k.far_four(xi, &position_m[j..j + 4]);
+                let b = k.far_four(xi, &position_m[j + 4..j + 8]);
+                for (q, f) in a.into_iter().chain(b).enumerate() {
+                    fi -= f;
+                    force_n[j + q] += f;
+                }
+                j += 8;
+            }
             while j + 4 <= n {
-                let p = &position_m[j..j + 4];
-                let (x, y, z, r2) = k.separation([p[0] - xi, p[1] - xi, p[2] - xi, p[3] - xi]);
-                // `F * (1 - S(sqrt(r^2)))` within the outer radius, `F` beyond (times 1).
-                let weight = simd.select_f64x4(
-                    simd.cmp_lt_f64x4(r2, k.outer2),
-                    simd.sub_f64x4(k.one, k.near_weight(simd.sqrt_f64x4(r2))),
-                    k.one,
-                );
-                let (fx, fy, fz) = k.dipole_force(x, y, z, r2);
-                let weighted = |f| lanes(simd.mul_f64x4(f, weight));
-                let (fx, fy, fz) = (weighted(fx), weighted(fy), weighted(fz));
-                for q in 0..4 {
-                    let f = DVec3::new(fx[q], fy[q], fz[q]);
+                for (q, f) in k
+                    .far_four(xi, &position_m[j..j + 4])
+                    .into_iter()
+                    .enumerate()
+                {
                     fi -= f;
                     force_n[j + q] += f;
                 }
@@ -228,6 +232,30 @@ impl Kernel {
             simd.mul_f64x4(z, z),
         );
         (x, y, z, r2)
+    }
+
+    /// The far forces `(1 - S) F` on the four partners `p` of a particle at `xi`.
+    #[inline(always)]
+    fn far_four(&self, xi: DVec3, p: &[DVec3]) -> [DVec3; 4] {
+        let simd = self.simd;
+        let (x, y, z, r2) = self.separation([p[0] - xi, p[1] - xi, p[2] - xi, p[3] - xi]);
+        let (fx, fy, fz) = self.dipole_force(x, y, z, r2);
+        // `F * (1 - S(sqrt(r^2)))` within the outer radius, `F` beyond (times 1). Most fours
+        // lie wholly beyond it (all but 3 % in 06-C05), and `F * 1` is `F` to the bit, so only a
+        // four with a lane inside computes the weight.
+        let outer2 = self.outer2.0;
+        let (fx, fy, fz) = if lanes(r2).iter().any(|&r2| r2 < outer2) {
+            let weight = simd.select_f64x4(
+                simd.cmp_lt_f64x4(r2, self.outer2),
+                simd.sub_f64x4(self.one, self.near_weight(simd.sqrt_f64x4(r2))),
+                self.one,
+            );
+            let weighted = |f| lanes(simd.mul_f64x4(f, weight));
+            (weighted(fx), weighted(fy), weighted(fz))
+        } else {
+            (lanes(fx), lanes(fy), lanes(fz))
+        };
+        [0, 1, 2, 3].map(|q| DVec3::new(fx[q], fy[q], fz[q]))
     }
 
     /// `Switch::near_weight(r)`: 1 to the inner radius, 0 from the outer one, the smoothstep

@@ -9,6 +9,7 @@
 //! computed in the lanes of 256-bit vectors (AVX2, chosen at run time; other machines take the
 //! scalar passes) with the same IEEE operations in the same order as the scalar passes: no fused
 //! multiply-adds, the same divisions and square roots, the weight's branches as lane selects.
+//! Two fours are computed before either is added, so their divisions and square roots overlap.
 //! The forces are then added to the particles lane by lane in pair order, so the result equals
 //! the scalar pass to the bit (`tests/fast_paths.rs` checks both passes against
 //! [`super::ForceField::vector_pairs`] off, on chains and random suspensions with pairs in every
@@ -42,7 +43,13 @@ impl DipoleLanes {
         #[cfg(target_arch = "x86_64")]
         if let Some(simd) = pulp::x86::V3::try_new() {
             let whole = pairs.len() / 4 * 4;
-            simd.vectorize(|| self.near_x4(simd, position_m, &pairs[..whole], force_n));
+            simd.vectorize(Pass {
+                lanes: self,
+                simd,
+                position_m,
+                force_n,
+                work: Work::Near(&pairs[..whole]),
+            });
             return whole;
         }
         0
@@ -59,7 +66,13 @@ impl DipoleLanes {
     ) -> bool {
         #[cfg(target_arch = "x86_64")]
         if let Some(simd) = pulp::x86::V3::try_new() {
-            simd.vectorize(|| self.far_rows_x4(simd, position_m, rows, force_n));
+            simd.vectorize(Pass {
+                lanes: self,
+                simd,
+                position_m,
+                force_n,
+                work: Work::FarRows(rows),
+            });
             return true;
         }
         false
@@ -78,31 +91,18 @@ impl DipoleLanes {
         let k = Kernel::new(simd, self);
         let outer2 = self.switch.outer_m * self.switch.outer_m;
         let mut run = super::pair_sum::RunSum::new();
-        for four in pairs.chunks_exact(4) {
-            let d = |q: usize| position_m[four[q][1] as usize] - position_m[four[q][0] as usize];
-            let (x, y, z, r2) = k.separation([d(0), d(1), d(2), d(3)]);
-            // The near weight as the scalar pass takes it: 1 within the inner radius by r^2,
-            // else `Switch::near_weight(sqrt(r^2))`.
-            let weight = simd.select_f64x4(
-                simd.cmp_le_f64x4(r2, k.inner2),
-                k.one,
-                k.near_weight(simd.sqrt_f64x4(r2)),
-            );
-            let (fx, fy, fz) = k.dipole_force(x, y, z, r2);
-            // `DVec3::ZERO + weight * F`, as the scalar pass adds it.
-            let weighted = |f| lanes(simd.add_f64x4(k.zero, simd.mul_f64x4(weight, f)));
-            let (fx, fy, fz) = (weighted(fx), weighted(fy), weighted(fz));
-            let r2 = lanes(r2);
-            for (q, &[i, j]) in four.iter().enumerate() {
-                let (i, j) = (i as usize, j as usize);
-                run.enter(i, force_n);
-                if r2[q] >= outer2 {
-                    continue;
-                }
-                let fv = DVec3::new(fx[q], fy[q], fz[q]);
-                force_n[j] += fv;
-                run.subtract(fv);
-            }
+        // Two fours computed before either is added: their divisions and square roots overlap
+        // (the sums still take the pairs in order).
+        let mut eights = pairs.chunks_exact(8);
+        for eight in &mut eights {
+            let (a, b) = eight.split_at(4);
+            let (fa, fb) = (k.near_four(position_m, a), k.near_four(position_m, b));
+            add_near_four(a, fa, outer2, &mut run, force_n);
+            add_near_four(b, fb, outer2, &mut run, force_n);
+        }
+        for four in eights.remainder().chunks_exact(4) {
+            let f = k.near_four(position_m, four);
+            add_near_four(four, f, outer2, &mut run, force_n);
         }
         run.store(force_n);
     }
@@ -153,6 +153,68 @@ impl DipoleLanes {
             let l = self.box_length_m;
             super::pair_sum::accumulate_partners(position_m, l, i, j..n, &tail, &mut fi, force_n);
             force_n[i] += fi;
+        }
+    }
+}
+
+/// A pass run inside [`pulp::x86::V3::vectorize`], where AVX2 is enabled. Its `call` is inlined
+/// there by force: a closure is inlined only at the compiler's discretion, and one that was not
+/// (the near pass once it took two fours at a time) ran every lane operation as a call, 12x
+/// slower.
+#[cfg(target_arch = "x86_64")]
+struct Pass<'a> {
+    lanes: &'a DipoleLanes,
+    simd: pulp::x86::V3,
+    position_m: &'a [DVec3],
+    force_n: &'a mut [DVec3],
+    work: Work<'a>,
+}
+
+/// The pairs of a [`Pass`].
+#[cfg(target_arch = "x86_64")]
+enum Work<'a> {
+    /// Listed pairs, a multiple of four.
+    Near(&'a [[u32; 2]]),
+    /// Rows of the pair triangle.
+    FarRows(std::ops::Range<usize>),
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Pass<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn call(self) {
+        let Pass {
+            lanes,
+            simd,
+            position_m,
+            force_n,
+            work,
+        } = self;
+        match work {
+            Work::Near(pairs) => lanes.near_x4(simd, position_m, pairs, force_n),
+            Work::FarRows(rows) => lanes.far_rows_x4(simd, position_m, rows, force_n),
+        }
+    }
+}
+
+/// Adds the near forces `f` of four listed pairs (squared separations `r2`) in pair order: to
+/// the second particle, and from the first through the run sum; pairs beyond `outer2` add
+/// nothing.
+#[inline(always)]
+fn add_near_four(
+    four: &[[u32; 2]],
+    (f, r2): ([DVec3; 4], [f64; 4]),
+    outer2: f64,
+    run: &mut super::pair_sum::RunSum,
+    force_n: &mut [DVec3],
+) {
+    for (q, &[i, j]) in four.iter().enumerate() {
+        run.enter(i as usize, force_n);
+        if r2[q] < outer2 {
+            force_n[j as usize] += f[q];
+            run.subtract(f[q]);
         }
     }
 }
@@ -232,6 +294,35 @@ impl Kernel {
             simd.mul_f64x4(z, z),
         );
         (x, y, z, r2)
+    }
+
+    /// The near forces `S F` on the second particles of four listed pairs, and the pairs'
+    /// squared separations.
+    #[inline(always)]
+    fn near_four(&self, position_m: &[DVec3], four: &[[u32; 2]]) -> ([DVec3; 4], [f64; 4]) {
+        let simd = self.simd;
+        let d = |q: usize| position_m[four[q][1] as usize] - position_m[four[q][0] as usize];
+        let (x, y, z, r2) = self.separation([d(0), d(1), d(2), d(3)]);
+        // The near weight as the scalar pass takes it: 1 within the inner radius by r^2, else
+        // `Switch::near_weight(sqrt(r^2))` (not computed when every lane is inside).
+        let inner2 = self.inner2.0;
+        let weight = if lanes(r2).iter().all(|&r2| r2 <= inner2) {
+            self.one
+        } else {
+            simd.select_f64x4(
+                simd.cmp_le_f64x4(r2, self.inner2),
+                self.one,
+                self.near_weight(simd.sqrt_f64x4(r2)),
+            )
+        };
+        let (fx, fy, fz) = self.dipole_force(x, y, z, r2);
+        // `DVec3::ZERO + weight * F`, as the scalar pass adds it.
+        let weighted = |f| lanes(simd.add_f64x4(self.zero, simd.mul_f64x4(weight, f)));
+        let (fx, fy, fz) = (weighted(fx), weighted(fy), weighted(fz));
+        (
+            [0, 1, 2, 3].map(|q| DVec3::new(fx[q], fy[q], fz[q])),
+            lanes(r2),
+        )
     }
 
     /// The far forces `(1 - S) F` on the four partners `p` of a particle at `xi`.

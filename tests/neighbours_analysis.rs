@@ -40,13 +40,25 @@ fn cell_grid_pairs_equal_brute_force_pairs() {
 }
 
 /// Grids of 5 to 9 cells per side (every cell of a particle's 5 x 5 x 5 wraps somewhere, and at
-/// 5 the search covers the whole box) and a box too small for a grid, on one, two and three
-/// threads: the brute-force pairs every time.
+/// 5 the search covers the whole box), dilute boxes whose grid is coarser than the distance
+/// allows, and a box too small for a grid, on one, two and three threads: the brute-force pairs
+/// every time.
 #[test]
 fn cell_grid_pairs_equal_brute_force_pairs_on_small_grids_and_any_thread_count() {
     let bx = PeriodicBox { length_m: 10.0 };
-    for (k, distance) in [4.0, 3.9, 3.3, 2.9, 2.5, 2.2, 4.5].into_iter().enumerate() {
-        let pos = random_box(300, 10.0, 20 + k as u64);
+    let cases = [
+        (300, 4.0),
+        (300, 3.9),
+        (300, 3.3),
+        (300, 2.9),
+        (300, 2.5),
+        (300, 2.2),
+        (300, 4.5),
+        (60, 1.5),
+        (60, 1.0),
+    ];
+    for (k, (n, distance)) in cases.into_iter().enumerate() {
+        let pos = random_box(n, 10.0, 20 + k as u64);
         let want = brute_force_pairs(&pos, &bx, distance);
         assert!(!want.is_empty());
         for threads in [1, 2, 3] {
@@ -56,7 +68,7 @@ fn cell_grid_pairs_equal_brute_force_pairs_on_small_grids_and_any_thread_count()
             assert_eq!(
                 list.pairs(),
                 want.as_slice(),
-                "distance {distance}, {threads} threads"
+                "{n} particles, distance {distance}, {threads} threads"
             );
         }
     }

@@ -161,8 +161,8 @@ impl Guard {
     }
 }
 
-/// Independent running sums of the finiteness check: a single sum over 1,500 vectors is one
-/// chain of dependent additions (about 3 us per step here); four chains overlap.
+/// Independent running sums of the finiteness check: a single sum over the 1,500 vectors of a
+/// 500-particle step is one chain of dependent additions; four chains overlap.
 const LANES: usize = 4;
 
 /// The sum of every component of `v`: finite exactly when every component is (the magnitudes of

@@ -2,7 +2,8 @@
 //! particle's pairs searched in the cells within [`REACH`] cells of its own.
 //!
 //! The cells are at least half the list distance, so the 5 x 5 x 5 cells around a particle's
-//! hold all its pairs; a box of fewer than 5 such cells per side takes all pairs. For 06-C05 (a
+//! hold all its pairs; a box of fewer than 5 such cells per side takes all pairs, and a dilute
+//! one larger cells (at most [`CELLS_PER_PARTICLE`] cells per particle). For 06-C05 (a
 //! list distance of 4.1 d_p in a box of 40.6 d_p: 19 cells per side) that searches 1.8 % of the
 //! box around a particle, where cells of the whole distance (3 x 3 x 3 of 9 per side) searched
 //! 3.7 %. A row of cells along z is one run of the sorted particles, split in two where it wraps,
@@ -24,6 +25,9 @@ use glam::DVec3;
 /// Cells searched on each side of a particle's cell along each axis.
 const REACH: usize = 2;
 
+/// The most cells per particle a grid takes (06-C05's 500 particles have 13.7).
+const CELLS_PER_PARTICLE: usize = 16;
+
 /// The grid of one build and each thread's rows, kept between builds for their buffers.
 #[derive(Clone, Debug, Default)]
 pub struct CellGrid {
@@ -33,6 +37,8 @@ pub struct CellGrid {
     start: Vec<u32>,
     /// Particle indices sorted by cell, ascending within a cell.
     members: Vec<u32>,
+    /// The next free place of each cell in `members` during the sort.
+    fill: Vec<u32>,
     /// The rows of each thread.
     parts: Vec<Rows>,
 }
@@ -67,11 +73,15 @@ impl CellGrid {
         out.clear();
         let l = bx.length_m;
         let width = 2 * REACH + 1;
-        let nc = (REACH as f64 * l / distance_m).floor() as usize;
-        if nc < width {
+        let finest = (REACH as f64 * l / distance_m).floor() as usize;
+        if finest < width {
             *out = brute_force_pairs(position_m, bx, distance_m);
             return;
         }
+        // Cells larger than half the distance find the same pairs; a dilute box keeps to about
+        // CELLS_PER_PARTICLE cells per particle instead of a grid mostly empty.
+        let sparse = ((CELLS_PER_PARTICLE * position_m.len()) as f64).cbrt() as usize;
+        let nc = finest.min(sparse.max(width));
         self.sort_into_cells(position_m, l / nc as f64, nc);
         // Per axis: where each cell's offsets land, `width` entries per cell.
         let steps: Vec<Step> = (0..nc)
@@ -135,9 +145,9 @@ impl CellGrid {
         }
         self.members.clear();
         self.members.resize(position_m.len(), 0);
-        let mut fill = self.start.clone();
+        self.fill.clone_from(&self.start);
         for (i, c) in self.cell_xyz.iter().enumerate() {
-            let slot = &mut fill[flat(*c)];
+            let slot = &mut self.fill[flat(*c)];
             self.members[*slot as usize] = i as u32;
             *slot += 1;
         }

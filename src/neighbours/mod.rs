@@ -2,10 +2,11 @@
 //!
 //! A Verlet list holds every pair closer than `cutoff + skin` at the time it was built; it stays
 //! valid until some particle has moved half the skin, when [`NeighbourList::update`] rebuilds it
-//! (HOOMD-blue's buffer rule). Builds use a cell grid (`cell_grid.rs`: cells of half the list
-//! distance, 5 x 5 x 5 searched, where the box holds 5 per side; else of the whole distance,
-//! 3 x 3 x 3; else all pairs), their rows split over the simulation's threads. [`SubList`] keeps the pairs of such a list within a shorter distance with a skin of its
-//! own (the hard-sphere step's pairs near contact). [`brute_force_pairs`] is the test oracle.
+//! (HOOMD-blue's buffer rule). Builds use a cell grid (`cell_grid.rs`: cells of at least half
+//! the list distance, the 5 x 5 x 5 around a particle searched; a box of fewer than 5 such cells
+//! per side takes all pairs), their rows split over the simulation's threads. [`SubList`] keeps
+//! the pairs of such a list within a shorter distance with a skin of its own (the hard-sphere
+//! step's pairs near contact). [`brute_force_pairs`] is the test oracle.
 //! Distances in m, minimum image throughout.
 
 mod cell_grid;

@@ -332,8 +332,8 @@ impl Kernel {
         let (x, y, z, r2) = self.separation([p[0] - xi, p[1] - xi, p[2] - xi, p[3] - xi]);
         let (fx, fy, fz) = self.dipole_force(x, y, z, r2);
         // `F * (1 - S(sqrt(r^2)))` within the outer radius, `F` beyond (times 1). Most fours
-        // lie wholly beyond it (all but 3 % in 06-C05), and `F * 1` is `F` to the bit, so only a
-        // four with a lane inside computes the weight.
+        // of a row lie wholly beyond it, and `F * 1` is `F` to the bit, so only a four with a
+        // lane inside computes the weight.
         let outer2 = self.outer2.0;
         let (fx, fy, fz) = if lanes(r2).iter().any(|&r2| r2 < outer2) {
             let weight = simd.select_f64x4(

@@ -305,6 +305,15 @@ impl Simulation {
         self.hard_sphere.as_ref().map(|(h, _)| h.last_step())
     }
 
+    /// The largest overlap `2R - r` of the last step's candidate pairs at the current positions
+    /// and a particle of that pair, m, as the stability guard sees it ((0, 0): none overlaps;
+    /// None for integrators without a contact solve).
+    pub fn contact_overlap(&self) -> Option<(f64, usize)> {
+        self.hard_sphere
+            .as_ref()
+            .map(|(hs, _)| hs.largest_overlap(&self.state.position_m, &self.bx))
+    }
+
     /// The hard-sphere bonds at the current positions with their static loads (empty for other
     /// integrators).
     pub fn hard_sphere_bonds(&mut self) -> Vec<Bond> {

@@ -337,3 +337,68 @@ fn the_same_seed_gives_the_same_fast_run() {
         "a seed and thread count must reproduce the run exactly"
     );
 }
+
+/// The overlap the guard reads after a hard-sphere step comes from the projection's last sweep,
+/// measured before the periodic wrap; after an implicit step it is measured on its own. Either
+/// must be the closest pair's overlap over all pairs at the wrapped positions, to round-off, or
+/// (0, 0) when no pair overlaps.
+#[test]
+fn the_guard_sees_the_closest_pairs_overlap_after_every_step() {
+    // 25 touching chains of 10 along the field, one grid of them in x and y, starting across
+    // the periodic boundary in z (the box is 32.3 d_p), so contacts and wraps are there from the
+    // first step.
+    let start: Vec<DVec3> = (0..250)
+        .map(|k| {
+            let (chain, link) = (k / 10, k % 10);
+            let (a, b) = ((chain % 5) as f64, (chain / 5) as f64);
+            DVec3::new(1.0 + 6.0 * a, 1.0 + 6.0 * b, 27.0 + link as f64)
+        })
+        .collect();
+    let scenes = [
+        IntegratorKind::HardSphere,
+        IntegratorKind::OverdampedImplicit,
+    ];
+    for params in scenes.map(|integrator| scene(3, integrator)) {
+        let integrator = params.integrator;
+        let mut sim = Simulation::new(params, Some(&start)).expect("set up");
+        let d = sim.params().particle_diameter_m;
+        let mut overlapping_steps = 0;
+        for step in 0..400 {
+            sim.step().expect("stable");
+            let p = &sim.state().position_m;
+            let mut closest = (d, None);
+            for i in 0..p.len() {
+                for j in (i + 1)..p.len() {
+                    let r = sim.periodic_box().minimum_image(p[j] - p[i]).length();
+                    if r < closest.0 {
+                        closest = (r, Some(i));
+                    }
+                }
+            }
+            let (overlap, particle) = sim.contact_overlap().expect("a contact solve");
+            match closest {
+                (r, Some(i)) => {
+                    overlapping_steps += 1;
+                    let expected = d - r;
+                    assert!(
+                        (overlap - expected).abs() <= 1e-9 * expected + 1e-15 * d,
+                        "{integrator:?} step {step}: overlap {overlap:e} m, closest pair {expected:e} m"
+                    );
+                    assert_eq!(particle, i, "{integrator:?} step {step}");
+                }
+                (_, None) => {
+                    assert_eq!((overlap, particle), (0.0, 0), "{integrator:?} step {step}")
+                }
+            }
+        }
+        // Hard spheres leave no overlap here (held pairs end at contact; the unit tests of
+        // `hard_sphere` compare the projection's overlaps with measured ones); the implicit
+        // law's loaded pairs overlap by their Hertz compression.
+        if integrator == IntegratorKind::OverdampedImplicit {
+            assert!(
+                overlapping_steps > 0,
+                "{integrator:?}: no step left an overlap, so nothing was compared"
+            );
+        }
+    }
+}

@@ -56,6 +56,8 @@ struct Part {
     origin: Vec<u32>,
     tree: TreeScratch,
     converged: bool,
+    /// The loads of `pairs` after the part's solve.
+    loads: Vec<f64>,
 }
 
 /// A candidate component at a deal.
@@ -138,12 +140,16 @@ impl LoadGroups {
                 solve_exact(p, force_n, mobility, dt, tolerance_m_per_s, &mut part.tree);
                 part.tree.converged_velocities().is_some()
             };
+            // The loads alone, on the part's thread: the calling thread then reads 8 bytes per
+            // pair from the other threads' caches, not the 56 of a pair.
+            part.loads.clear();
+            part.loads.extend(part.pairs.iter().map(|c| c.load_n));
         };
         self.workers.for_each(&mut self.parts, &solve_part);
         let mut converged = true;
         for part in &self.parts {
-            for (c, &k) in part.pairs.iter().zip(&part.origin) {
-                pairs[k as usize].load_n = c.load_n;
+            for (&load, &k) in part.loads.iter().zip(&part.origin) {
+                pairs[k as usize].load_n = load;
             }
             converged &= part.converged;
         }

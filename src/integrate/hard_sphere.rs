@@ -588,8 +588,8 @@ impl HardSphere {
     /// few Gauss-Seidel sweeps (Heyes & Melrose 1993). Returns the largest overlap at the final
     /// positions and a particle of its pair ([`Self::largest_overlap`]), from the sweep that
     /// moved nothing; None when the last sweep still moved a pair. Taking it from that sweep
-    /// saves the guard's own pass over the candidates (3 us of a 250 us bundle-phase step of
-    /// 06-C05).
+    /// saves the guard's own pass over the candidates (about 3 us of a 250 us bundle-phase step
+    /// of 06-C05, by its share of `perf` samples).
     fn project(&self, position_m: &mut [DVec3], bx: &PeriodicBox) -> Option<(f64, usize)> {
         let d = self.settings.contact_distance_m;
         let half = 0.5 * bx.length_m;

@@ -816,14 +816,13 @@ mod tests {
     #[test]
     fn a_projection_that_runs_out_of_sweeps_leaves_the_overlap_to_be_measured() {
         let bx = PeriodicBox { length_m: 10.0 };
-        // A close-packed line of 40 spheres at 0.9 contact distances: each sweep pushes the
-        // overlap along the line, and eight sweeps do not clear it.
-        let position0: Vec<DVec3> = (0..40)
+        // A line of 40 spheres 0.2 contact distances apart in a box of 10: each sweep pushes the
+        // overlaps along the line, which has no room to clear them, so the sweeps run out.
+        let mut position: Vec<DVec3> = (0..40)
             .map(|k| DVec3::new(0.0, 0.0, 0.2 * k as f64))
             .collect();
         let pairs: Vec<[u32; 2]> = (0..39).map(|k| [k, k + 1]).collect();
         let mut hs = stepper(&pairs);
-        let mut position = position0.clone();
         assert_eq!(hs.project(&mut position, &bx), None);
         hs.overlap_after_step = None;
         let measured = hs.measured_overlap(&position, &bx);

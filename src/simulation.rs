@@ -367,14 +367,13 @@ impl Simulation {
         self.compute_forces();
         let t3 = Instant::now();
         // Timed with the integration stage, which it checks.
-        if let Some((hs, _)) = &self.hard_sphere {
-            // The adaptive integrators hold contacts in their solve: the guard checks the
-            // overlaps that solve left.
-            let (overlap_m, particle) = hs.largest_overlap(&self.state.position_m, &self.bx);
-            if overlap_m > self.report.max_overlap_m {
-                self.report.max_overlap_m = overlap_m;
-                self.report.max_overlap_particle = particle;
-            }
+        // The adaptive integrators hold contacts in their solve: the guard checks the overlaps
+        // that solve left.
+        if let Some((overlap_m, particle)) = self.contact_overlap()
+            && overlap_m > self.report.max_overlap_m
+        {
+            self.report.max_overlap_m = overlap_m;
+            self.report.max_overlap_particle = particle;
         }
         self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;

@@ -41,6 +41,8 @@ pub struct CellGrid {
     fill: Vec<u32>,
     /// The rows of each thread.
     parts: Vec<Rows>,
+    /// Where each cell's offsets land along an axis, `2 REACH + 1` per cell.
+    steps: Vec<Step>,
 }
 
 /// The rows of a range of particles.
@@ -84,24 +86,24 @@ impl CellGrid {
         let nc = finest.min(sparse.max(width));
         self.sort_into_cells(position_m, l / nc as f64, nc);
         // Per axis: where each cell's offsets land, `width` entries per cell.
-        let steps: Vec<Step> = (0..nc)
-            .flat_map(|c| {
-                (0..width).map(move |k| {
-                    let to = c as isize + k as isize - REACH as isize;
-                    let (cell, shift_m) = if to < 0 {
-                        (to + nc as isize, -l)
-                    } else if to >= nc as isize {
-                        (to - nc as isize, l)
-                    } else {
-                        (to, 0.0)
-                    };
-                    Step {
-                        cell: cell as usize,
-                        shift_m,
-                    }
-                })
+        let mut steps = std::mem::take(&mut self.steps);
+        steps.clear();
+        steps.extend((0..nc).flat_map(|c| {
+            (0..width).map(move |k| {
+                let to = c as isize + k as isize - REACH as isize;
+                let (cell, shift_m) = if to < 0 {
+                    (to + nc as isize, -l)
+                } else if to >= nc as isize {
+                    (to - nc as isize, l)
+                } else {
+                    (to, 0.0)
+                };
+                Step {
+                    cell: cell as usize,
+                    shift_m,
+                }
             })
-            .collect();
+        }));
         let mut parts = std::mem::take(&mut self.parts);
         let search = Search {
             position_m,
@@ -123,6 +125,7 @@ impl CellGrid {
             out.extend_from_slice(&part.pairs);
         }
         self.parts = parts;
+        self.steps = steps;
     }
 
     /// The counting sort of the particles into `nc^3` cells of side `cell_m`.

@@ -485,6 +485,9 @@ impl Simulation {
     }
     /// Recomputes forces and neighbours after the state was edited through [`Self::state_mut`].
     pub fn refresh(&mut self) {
+        if let Some((hs, _)) = &mut self.hard_sphere {
+            hs.forget_step_overlap();
+        }
         self.nlist.rebuild(&self.state.position_m, &self.bx);
         self.far_field.invalidate();
         self.compute_forces();

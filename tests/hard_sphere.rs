@@ -402,3 +402,57 @@ fn the_guard_sees_the_closest_pairs_overlap_after_every_step() {
         }
     }
 }
+
+/// After the state is edited between steps ([`Simulation::state_mut`], then
+/// [`Simulation::refresh`]), the guard's overlap is that of the edited positions, not the one the
+/// last step's projection found.
+#[test]
+fn the_guard_measures_positions_edited_after_a_step() {
+    // One chain of 10 touching particles along z; the rest far from it.
+    let start: Vec<DVec3> = (0..250)
+        .map(|k| {
+            if k < 10 {
+                DVec3::new(1.0, 1.0, 5.0 + k as f64)
+            } else {
+                let m = k - 10;
+                DVec3::new(
+                    5.0 + 3.0 * (m % 8) as f64,
+                    5.0 + 3.0 * ((m / 8) % 8) as f64,
+                    2.0 + 3.0 * (m / 64) as f64,
+                )
+            }
+        })
+        .collect();
+    let mut sim =
+        Simulation::new(scene(5, IntegratorKind::HardSphere), Some(&start)).expect("set up");
+    sim.step().expect("stable");
+    let d = sim.params().particle_diameter_m;
+    let before = sim.contact_overlap().expect("a contact solve");
+    assert!(before.0 < 1e-3 * d, "the step left {before:?}");
+    // Push particle 5 into particle 4 (a pair of the step's candidates, held in contact).
+    let toward = sim
+        .periodic_box()
+        .minimum_image(sim.state().position_m[4] - sim.state().position_m[5]);
+    let push = 0.01 * d;
+    let moved = sim
+        .periodic_box()
+        .wrap(sim.state().position_m[5] + toward.normalize() * push)
+        .0;
+    sim.state_mut().position_m[5] = moved;
+    sim.refresh();
+    let (overlap, particle) = sim.contact_overlap().expect("a contact solve");
+    let r = sim
+        .periodic_box()
+        .minimum_image(sim.state().position_m[5] - sim.state().position_m[4])
+        .length();
+    assert!(
+        (overlap - (d - r)).abs() <= 1e-9 * d,
+        "overlap {overlap:e} m after the edit, the pushed pair {:e} m",
+        d - r
+    );
+    assert!(
+        overlap > 0.5 * push,
+        "overlap {overlap:e} m, pushed {push:e} m"
+    );
+    assert_eq!(particle, 4);
+}

@@ -569,6 +569,12 @@ impl HardSphere {
             .unwrap_or_else(|| self.measured_overlap(position_m, bx))
     }
 
+    /// Forgets the overlap the last step's projection found: the positions were edited since,
+    /// so [`Self::largest_overlap`] measures them.
+    pub fn forget_step_overlap(&mut self) {
+        self.overlap_after_step = None;
+    }
+
     /// [`Self::largest_overlap`] measured at `position_m`, pair by pair.
     fn measured_overlap(&self, position_m: &[DVec3], bx: &PeriodicBox) -> (f64, usize) {
         let d = self.settings.contact_distance_m;

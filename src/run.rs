@@ -6,6 +6,12 @@
 //! one of them is due. Frames go through a bounded channel with `try_send`: a slow viewer loses
 //! frames (counted), never rows.
 //!
+//! An adaptive step ends on the next sample time ([`SampleTimes`]), schedule entry or the end of
+//! the run, never on a frame time: a frame is the first step end at or after its time. So the
+//! trajectory of a seed does not depend on what the run shows or saves (`--headless`, `--save`,
+//! `--frame-every`, the live frame rate), and the work-precision benchmark, which lands on the
+//! same sample times ([`crate::bench::ensemble::run_one`]), reproduces it.
+//!
 //! With live controls ([`run_with_controls`]) the loop reads one atomic flag per step; pending
 //! commands are applied between two steps (parameters, frame cadence, pause, snapshot, quit).
 //! While paused it takes no step and sleeps on the controls, still answering commands and the
@@ -185,6 +191,44 @@ impl RunSummary {
     }
 }
 
+/// How close to a due time (a sample, frame, schedule entry or the end) the run counts as
+/// there, s: fixed steps reach it within half a step, adaptive steps land on it (to round-off).
+pub fn due_tolerance_s(sim: &Simulation) -> f64 {
+    if sim.hard_sphere_step().is_some() {
+        1e-9 * sim.dt_s()
+    } else {
+        0.5 * sim.dt_s()
+    }
+}
+
+/// The metric sample times of a run, s: 0, then every sample interval, as running sums (the
+/// times adaptive steps land on; shared by the run loop and the benchmark so both land on the
+/// same floating-point times).
+/// The first sample is at t = 0 ([`Default`]); [`Self::pass`] takes the interval in force.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SampleTimes {
+    next_s: f64,
+}
+
+impl SampleTimes {
+    /// The next sample time, s.
+    pub fn next_s(&self) -> f64 {
+        self.next_s
+    }
+
+    /// Whether a sample is due at `t_s`, within `tolerance_s` ([`due_tolerance_s`]).
+    pub fn is_due(&self, t_s: f64, tolerance_s: f64) -> bool {
+        t_s + tolerance_s >= self.next_s
+    }
+
+    /// Moves past every sample time due at `t_s`, `interval_s` apart.
+    pub fn pass(&mut self, t_s: f64, tolerance_s: f64, interval_s: f64) {
+        while self.next_s <= t_s + tolerance_s {
+            self.next_s += interval_s;
+        }
+    }
+}
+
 /// The default frame interval: about 200 frames over the run.
 pub fn default_frame_interval_s(duration_s: f64) -> f64 {
     duration_s / 200.0
@@ -215,7 +259,7 @@ pub fn run_with_controls(
     let progress = progress_bar(cfg.progress, duration);
     let start = Instant::now();
     let mut schedule = cfg.schedule.into_iter().peekable();
-    let mut next_sample = 0.0;
+    let mut samples = SampleTimes::default();
     let mut next_frame = 0.0;
     let mut events: Vec<Event> = Vec::new();
     let mut pending_metrics: Option<MetricsSample> = None;
@@ -229,12 +273,7 @@ pub fn run_with_controls(
     let end;
     loop {
         let t = sim.time_s();
-        // Fixed steps reach a due time within half a step; adaptive steps land on it.
-        let half_dt = if sim.hard_sphere_step().is_some() {
-            1e-9 * sim.dt_s()
-        } else {
-            0.5 * sim.dt_s()
-        };
+        let half_dt = due_tolerance_s(sim);
         while let Some(entry) = schedule.next_if(|e| e.time_s <= t + half_dt) {
             let sigma_before = sim.params().surface_charge_c_per_m2;
             let dt_before = sim.dt_s();
@@ -256,7 +295,7 @@ pub fn run_with_controls(
                 c.record_values(sim, frame_interval_s);
             }
         }
-        let sample_due = t + half_dt >= next_sample;
+        let sample_due = samples.is_due(t, half_dt);
         let frame_due = cfg.frames.is_some() && t + half_dt >= next_frame;
         let finished = t + half_dt >= duration;
         if sample_due || frame_due || finished {
@@ -301,9 +340,7 @@ pub fn run_with_controls(
                 }
                 pending_metrics = Some(metrics_sample(&m, sim.dt_s(), steps_per_s));
                 last_metrics = Some(m);
-                while next_sample <= t + half_dt {
-                    next_sample += sim.params().sample_interval();
-                }
+                samples.pass(t, half_dt, sim.params().sample_interval());
                 progress.set_position((t / duration * 1000.0) as u64);
             }
             if let Some(tx) = cfg.frames.as_ref().filter(|_| frame_due || finished) {
@@ -373,11 +410,9 @@ pub fn run_with_controls(
             end = RunEnd::Signal(signal);
             break;
         }
-        // An adaptive step ends on the next sample, frame, schedule entry or the end.
-        let mut horizon = next_sample.min(duration);
-        if cfg.frames.is_some() {
-            horizon = horizon.min(next_frame);
-        }
+        // An adaptive step ends on the next sample, schedule entry or the end (not on a frame:
+        // what the run shows leaves its trajectory alone).
+        let mut horizon = samples.next_s().min(duration);
         if let Some(entry) = schedule.peek() {
             horizon = horizon.min(entry.time_s);
         }

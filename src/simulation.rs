@@ -44,8 +44,8 @@ use crate::model::{IntegratorKind, Parameters, Particles, PeriodicBox, Species};
 use crate::neighbours::{NeighbourList, pair_key};
 use crate::workers::Workers;
 use glam::DVec3;
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
+use rand::{RngCore, SeedableRng};
+use rand_xoshiro::{SplitMix64, Xoshiro256PlusPlus};
 use std::time::{Duration, Instant};
 
 /// The thermal states an adaptive step damps, drawn at each analysis.
@@ -92,8 +92,10 @@ pub struct Simulation {
     workers: Workers,
     /// The adaptive stepper and the statistics of what it damps (adaptive integrators only).
     hard_sphere: Option<(HardSphere, DampedStates)>,
-    /// Draws of the bonds' Hertz states (a stream of its own, so sampling never alters the run).
-    bond_rng: Xoshiro256PlusPlus,
+    /// Seed of the draws of the damped thermal states: each analysis draws from a stream of its
+    /// own, seeded by this and the step ([`analysis_stream`]), so sampling never alters the run
+    /// and an analysis never depends on how many came before it (frames, checkpoints).
+    bond_seed: u64,
     /// Steps of an adaptive integrator end no later than this time, s.
     horizon_s: f64,
     step: u64,
@@ -154,7 +156,7 @@ impl Simulation {
             report: ForceReport::default(),
             workers,
             hard_sphere: None,
-            bond_rng: Xoshiro256PlusPlus::seed_from_u64(bond_seed),
+            bond_seed,
             horizon_s: f64::INFINITY,
             step: 0,
             time_s: 0.0,
@@ -417,7 +419,7 @@ impl Simulation {
             Some((hs, states)) => {
                 // The damped thermal states, drawn: hard-sphere bonds' Hertz separations, or
                 // implicit pairs' gaps in their wells.
-                let rng = &mut self.bond_rng;
+                let rng = &mut analysis_stream(self.bond_seed, self.step);
                 let (separations, unlisted): (BondSeparations, _) = match states {
                     DampedStates::Hertz(bond) => (
                         hs.bonds(&self.state.position_m, &self.force_n, &self.bx)
@@ -526,6 +528,24 @@ impl Simulation {
     pub fn criteria(&self) -> &AnalysisCriteria {
         &self.criteria
     }
+}
+
+/// The stream of the analysis at `step`: its state interleaves two SplitMix64 streams, one
+/// seeded by the run's seed and one by the step, so every (seed, step) has a stream of its own
+/// (SplitMix64's first output is a bijection of its seed) that no other analysis consumes.
+fn analysis_stream(seed: u64, step: u64) -> Xoshiro256PlusPlus {
+    let mut of_seed = SplitMix64::seed_from_u64(seed);
+    let mut of_step = SplitMix64::seed_from_u64(step);
+    let mut state = [0u8; 32];
+    for (k, word) in state.chunks_exact_mut(8).enumerate() {
+        let next = if k % 2 == 0 {
+            of_seed.next_u64()
+        } else {
+            of_step.next_u64()
+        };
+        word.copy_from_slice(&next.to_le_bytes());
+    }
+    Xoshiro256PlusPlus::from_seed(state)
 }
 
 fn criteria_of(p: &Parameters, s: &Species) -> AnalysisCriteria {

@@ -152,3 +152,109 @@ fn the_scene_default_is_the_fast_path_where_inertia_is_negligible() {
         "{line}"
     );
 }
+
+/// Two touching chains side by side (a ladder: a contact component with loops) and 234
+/// particles on a grid away from them, in diameters.
+fn ladder_and_grid() -> Vec<glam::DVec3> {
+    (0..250)
+        .map(|k| {
+            if k < 16 {
+                glam::DVec3::new(1.0 + (k / 8) as f64, 1.0, 5.0 + (k % 8) as f64)
+            } else {
+                let m = k - 16;
+                glam::DVec3::new(
+                    5.0 + 3.0 * (m % 8) as f64,
+                    5.0 + 3.0 * ((m / 8) % 8) as f64,
+                    2.0 + 3.0 * (m / 64) as f64,
+                )
+            }
+        })
+        .collect()
+}
+
+/// The CSV's rows without their last column (the wall time).
+fn rows_without_wall_time(path: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|line| line.rsplit_once(',').unwrap().0.to_owned())
+        .collect()
+}
+
+/// The same seed gives the same trajectory and the same metrics whatever the run shows or
+/// saves: frames do not shorten the adaptive steps, and each analysis draws the bonds' thermal
+/// states from a stream of its own with a solver state of its own. The work-precision
+/// benchmark's run of the seed, which lands on the same sample times, is the same run too.
+#[test]
+fn frames_and_checkpoints_leave_the_trajectory_and_its_metrics_alone() {
+    use coreshell_view::bench::ensemble::run_one;
+    use coreshell_view::model::IntegratorKind;
+    let mut preset = presets::load("06-C05").unwrap();
+    presets::apply_set(&mut preset, "n_particles=250").unwrap();
+    presets::apply_duration(&mut preset, "2e-3", "--duration").unwrap();
+    let params = preset.params.clone();
+    assert_eq!(params.integrator_in_use(), IntegratorKind::HardSphere);
+    let start = ladder_and_grid();
+    let dir = tempfile::tempdir().unwrap();
+    let run_with = |frame_interval_s: Option<f64>, csv: &std::path::Path| {
+        let mut sim = Simulation::new(params.clone(), Some(&start)).unwrap();
+        let (tx, rx) = frame_channel(64);
+        let drain = std::thread::spawn(move || rx.iter().count());
+        let summary = run(
+            &mut sim,
+            RunConfig {
+                schedule: Vec::new(),
+                metrics_path: Some(csv.to_owned()),
+                frames: frame_interval_s.map(|_| tx),
+                frame_interval_s: frame_interval_s.unwrap_or(1.0),
+                progress: false,
+                stop_signal: Arc::new(AtomicUsize::new(0)),
+            },
+        )
+        .unwrap();
+        let frames = drain.join().unwrap();
+        assert_eq!(summary.end, RunEnd::Completed);
+        (sim, summary, frames)
+    };
+    let (headless, headless_summary, _) = run_with(None, &dir.path().join("headless.csv"));
+    // Frames 3.7 us apart: between the samples (20 us apart), never on them.
+    let (shown, shown_summary, frames) = run_with(Some(3.7e-6), &dir.path().join("shown.csv"));
+    assert!(frames > 500, "{frames} frames");
+    assert_eq!(shown_summary.steps, headless_summary.steps);
+    assert_eq!(shown.state().position_m, headless.state().position_m);
+    let rows = rows_without_wall_time(&dir.path().join("headless.csv"));
+    assert_eq!(rows.len(), 102, "a header and 101 samples");
+    let shown_rows = rows_without_wall_time(&dir.path().join("shown.csv"));
+    assert_eq!(shown_rows.len(), rows.len());
+    for (a, b) in rows.iter().zip(&shown_rows) {
+        assert_eq!(a, b, "a sample row headless and with frames");
+    }
+    // The scene has bonds to draw: the ladder holds.
+    let last = headless_summary.last_metrics.unwrap();
+    assert!(last.n_contacts >= 20, "{last:?}");
+
+    // The benchmark's run: checkpoints on sample times (to round-off, as k/4 of the duration).
+    let checkpoints: Vec<f64> = (1..=4).map(|k| 2e-3 * k as f64 / 4.0).collect();
+    let bench = run_one(&params, Some(&start), params.seed, &checkpoints, |_, _| ()).unwrap();
+    assert_eq!(bench.steps, headless_summary.steps);
+    assert_eq!(bench.final_positions_m, headless.state().position_m);
+    for (t, m) in checkpoints.iter().zip(&bench.metrics) {
+        let row = rows[1..]
+            .iter()
+            .map(|r| r.split(',').collect::<Vec<_>>())
+            .find(|r| (r[0].parse::<f64>().unwrap() - t).abs() < 1e-12 * t)
+            .unwrap_or_else(|| panic!("no sample at {t:e} s"));
+        let value = |column: usize| row[column].parse::<f64>().unwrap();
+        assert_eq!(
+            [value(3), value(4), value(5), value(6), value(7)],
+            [
+                m.singlet_ratio,
+                m.coordination_number,
+                m.largest_fragment_ratio,
+                m.min_surface_gap_m,
+                m.n_contacts as f64
+            ],
+            "the metrics at {t:e} s"
+        );
+    }
+}

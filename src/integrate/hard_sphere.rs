@@ -139,7 +139,8 @@ pub struct HardSphere {
     /// The load solve, in independent pair groups on the simulation's threads.
     loads: LoadGroups,
     /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
-    /// factorisations decide how a solve converges, to round-off).
+    /// factorisations decide how a solve converges, to round-off); started afresh by every
+    /// [`HardSphere::bonds`], so neither do earlier analyses change a later one.
     static_loads: LoadGroups,
     /// Newton scratch of the implicit pair law.
     stiff: StiffScratch,
@@ -239,6 +240,9 @@ impl HardSphere {
             })
             .collect();
         let mobility = 1.0 / s.friction_kg_per_s;
+        // A solver state of its own, fresh: the bonds at a sample time are the same whether or
+        // not frames were analysed before it.
+        self.static_loads = LoadGroups::new(Workers::serial());
         solve(
             &mut closed,
             force_n,

@@ -204,7 +204,9 @@ pub fn due_tolerance_s(sim: &Simulation) -> f64 {
 /// The metric sample times of a run, s: 0, then every sample interval, as running sums (the
 /// times adaptive steps land on; shared by the run loop and the benchmark so both land on the
 /// same floating-point times).
-/// The first sample is at t = 0 ([`Default`]); [`Self::pass`] takes the interval in force.
+///
+/// The first sample is at t = 0 ([`Default`]); [`Self::pass`] takes the interval in force, which
+/// a schedule entry may change.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct SampleTimes {
     next_s: f64,

@@ -20,11 +20,12 @@
 //! Each step takes two solves. A deterministic one at the longest allowed step gives the speeds
 //! that set the step; the largest speed counts only the loads of pairs already within the drift
 //! limit of contact, so a pair that lands from further away is still limited by its free approach.
-//! The step is then `min(longest, max_drift / v_max)`, never past the next sample, frame or
-//! schedule time (the horizon). The second solve at that step includes the Brownian displacement
-//! `sqrt(2 kT dt/gamma) xi` as the force `gamma sqrt(2 kT dt/gamma) xi / dt`, so the step taken
-//! never overlaps two particles and opens a bond only where the noise beats its load (a bond of
-//! 06-C05 is held by about 300 kT per Brownian displacement). What overlap round-off leaves is
+//! The step is then `min(longest, max_drift / v_max)`, never past the horizon the run loop sets
+//! (the next sample or schedule time, or the end; [`crate::run`]). The second solve at that step
+//! includes the Brownian displacement `sqrt(2 kT dt/gamma) xi` as the force
+//! `gamma sqrt(2 kT dt/gamma) xi / dt`, so the step taken never overlaps two particles and opens a
+//! bond only where the noise beats its load (a bond of 06-C05 is held by about 300 kT per
+//! Brownian displacement). What overlap round-off leaves is
 //! removed by moving the pair apart (Heyes & Melrose 1993). The longest step is set by the
 //! Brownian displacement (`hard_sphere_max_noise_dp`, `integrate::timestep`).
 //!

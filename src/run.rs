@@ -213,9 +213,10 @@ pub struct SampleTimes {
 }
 
 impl SampleTimes {
-    /// The next sample time, s.
-    pub fn next_s(&self) -> f64 {
-        self.next_s
+    /// The next sample time, or the end of a run of `duration_s` if sooner, s: where the next
+    /// adaptive step ends at the latest (the run loop also ends steps on schedule entries).
+    pub fn landing_s(&self, duration_s: f64) -> f64 {
+        self.next_s.min(duration_s)
     }
 
     /// Whether a sample is due at `t_s`, within `tolerance_s` ([`due_tolerance_s`]).
@@ -414,7 +415,7 @@ pub fn run_with_controls(
         }
         // An adaptive step ends on the next sample, schedule entry or the end (not on a frame:
         // what the run shows leaves its trajectory alone).
-        let mut horizon = samples.next_s().min(duration);
+        let mut horizon = samples.landing_s(duration);
         if let Some(entry) = schedule.peek() {
             horizon = horizon.min(entry.time_s);
         }

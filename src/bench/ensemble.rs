@@ -57,7 +57,7 @@ pub fn run_one(
                 break;
             }
             // A checkpoint that falls on the next sample time (to round-off) is taken there.
-            let next_sample = samples.next_s().min(sim.params().duration_s);
+            let next_sample = samples.landing_s(sim.params().duration_s);
             sim.set_horizon_s(if t < next_sample - tolerance {
                 t
             } else {

@@ -139,10 +139,6 @@ pub struct HardSphere {
     predicted_step_s: f64,
     /// The load solve, in independent pair groups on the simulation's threads.
     loads: LoadGroups,
-    /// The analysis' own solver state, so sampling never changes the dynamics (the kept loop
-    /// factorisations decide how a solve converges, to round-off); started afresh by every
-    /// [`HardSphere::bonds`], so neither do earlier analyses change a later one.
-    static_loads: LoadGroups,
     /// Newton scratch of the implicit pair law.
     stiff: StiffScratch,
     /// The listed pairs near contact, of which each step's candidates are those within reach.
@@ -191,7 +187,6 @@ impl HardSphere {
             normals: Vec::new(),
             predicted_step_s: f64::INFINITY,
             loads: LoadGroups::new(workers),
-            static_loads: LoadGroups::new(Workers::serial()),
             stiff: StiffScratch::default(),
             near_contact: SubList::new(
                 settings.contact_distance_m + settings.reach_m,
@@ -241,16 +236,16 @@ impl HardSphere {
             })
             .collect();
         let mobility = 1.0 / s.friction_kg_per_s;
-        // A solver state of its own, fresh: the bonds at a sample time are the same whether or
-        // not frames were analysed before it.
-        self.static_loads = LoadGroups::new(Workers::serial());
+        // A fresh solver state of its own: sampling never changes the dynamics (the kept loop
+        // factorisations decide how a solve converges, to round-off), and the bonds at a sample
+        // time are the same whether or not frames were analysed before it.
         solve(
             &mut closed,
             force_n,
             mobility,
             1.0,
             &s,
-            &mut self.static_loads,
+            &mut LoadGroups::new(Workers::serial()),
             &mut self.scratch,
         );
         closed

@@ -409,20 +409,10 @@ fn the_guard_sees_the_closest_pairs_overlap_after_every_step() {
 #[test]
 fn the_guard_measures_positions_edited_after_a_step() {
     // One chain of 10 touching particles along z; the rest far from it.
-    let start: Vec<DVec3> = (0..250)
-        .map(|k| {
-            if k < 10 {
-                DVec3::new(1.0, 1.0, 5.0 + k as f64)
-            } else {
-                let m = k - 10;
-                DVec3::new(
-                    5.0 + 3.0 * (m % 8) as f64,
-                    5.0 + 3.0 * ((m / 8) % 8) as f64,
-                    2.0 + 3.0 * (m / 64) as f64,
-                )
-            }
-        })
+    let chain: Vec<DVec3> = (0..10)
+        .map(|k| DVec3::new(1.0, 1.0, 5.0 + k as f64))
         .collect();
+    let start = common::cluster_and_grid(&chain, 250);
     let mut sim =
         Simulation::new(scene(5, IntegratorKind::HardSphere), Some(&start)).expect("set up");
     sim.step().expect("stable");

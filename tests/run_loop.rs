@@ -1,5 +1,8 @@
 //! The simulation loop against a logger that cannot keep up: frames are dropped, but no event
-//! and no row is lost, and the simulation never waits.
+//! and no row is lost, and the simulation never waits. Its cadences, its choice of integrator,
+//! and a seed's run being the same whatever the loop shows or saves.
+
+mod common;
 
 use coreshell_view::presets;
 use coreshell_view::run::{RunConfig, RunEnd, run};
@@ -156,20 +159,10 @@ fn the_scene_default_is_the_fast_path_where_inertia_is_negligible() {
 /// Two touching chains side by side (a ladder: a contact component with loops) and 234
 /// particles on a grid away from them, in diameters.
 fn ladder_and_grid() -> Vec<glam::DVec3> {
-    (0..250)
-        .map(|k| {
-            if k < 16 {
-                glam::DVec3::new(1.0 + (k / 8) as f64, 1.0, 5.0 + (k % 8) as f64)
-            } else {
-                let m = k - 16;
-                glam::DVec3::new(
-                    5.0 + 3.0 * (m % 8) as f64,
-                    5.0 + 3.0 * ((m / 8) % 8) as f64,
-                    2.0 + 3.0 * (m / 64) as f64,
-                )
-            }
-        })
-        .collect()
+    let ladder: Vec<glam::DVec3> = (0..16)
+        .map(|k| glam::DVec3::new(1.0 + (k / 8) as f64, 1.0, 5.0 + (k % 8) as f64))
+        .collect();
+    common::cluster_and_grid(&ladder, 250)
 }
 
 /// The CSV's rows without their last column (the wall time).

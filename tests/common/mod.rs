@@ -1,5 +1,5 @@
-//! Helpers shared by the integration tests: the real Rerun CLI for recordings, and the
-//! Boltzmann oracle of a loaded bond ([`boltzmann`]).
+//! Helpers shared by the integration tests: the real Rerun CLI for recordings, the Boltzmann
+//! oracle of a loaded bond ([`boltzmann`]), and start positions.
 #![allow(dead_code)]
 
 pub mod boltzmann;
@@ -79,4 +79,17 @@ pub fn relative_rms_error(a: &[DVec3], b: &[DVec3]) -> f64 {
         .map(|(x, y)| (*x - *y).length_squared())
         .sum();
     (num / a.len() as f64).sqrt() / rms(b)
+}
+
+/// A start of `n` particles, in diameters: the `cluster` first, then the rest on a grid 3
+/// diameters apart from (5, 5, 2), 8 x 8 per layer, away from a cluster placed at x, y < 4.
+pub fn cluster_and_grid(cluster: &[DVec3], n: usize) -> Vec<DVec3> {
+    let grid = (0..n - cluster.len()).map(|m| {
+        DVec3::new(
+            5.0 + 3.0 * (m % 8) as f64,
+            5.0 + 3.0 * ((m / 8) % 8) as f64,
+            2.0 + 3.0 * (m / 64) as f64,
+        )
+    });
+    cluster.iter().copied().chain(grid).collect()
 }

@@ -655,3 +655,43 @@ fn hsv([r, g, b]: [u8; 3]) -> (f64, f64, f64) {
 fn hue(rgb: [u8; 3]) -> f64 {
     hsv(rgb).0
 }
+
+/// `bench save-cost` runs headless, `--save` with one frame and `--save` at the default cadence,
+/// and splits the difference into the fixed cost and the cost per frame: the one-frame run must
+/// really record only the first and the last frame, and the default run about 200, or the split
+/// measures something else.
+#[test]
+fn the_save_cost_bench_splits_the_fixed_cost_from_the_frames() {
+    use coreshell_view::bench::save_cost::{SaveCostArgs, measure};
+    let m = measure(&SaveCostArgs {
+        preset: "06-C05".to_owned(),
+        duration: 2e-5,
+        repeats: 1,
+    })
+    .expect("the bench runs");
+    let c = m.cost;
+    assert_eq!(c.one_frame_frames, 2, "{}", m.report);
+    assert!((190..=210).contains(&c.save_frames), "{}", m.report);
+    for wall in [c.headless_s, c.one_frame_s, c.save_s] {
+        assert!(wall.is_finite() && wall > 0.0, "{}", m.report);
+    }
+    let parts = c.fixed_s() + c.per_frame_s() * (c.save_frames - c.one_frame_frames) as f64;
+    assert!(
+        (parts - (c.save_s - c.headless_s)).abs() < 1e-9,
+        "{}",
+        m.report
+    );
+    // One counted round (round 0 warms up and is not reported).
+    assert_eq!(m.report.matches("run 1:").count(), 3, "{}", m.report);
+    assert!(
+        !m.report.contains("run 0:") && !m.report.contains("run 2:"),
+        "{}",
+        m.report
+    );
+    assert!(
+        m.report
+            .contains("fixed (opening and closing the recording)"),
+        "{}",
+        m.report
+    );
+}

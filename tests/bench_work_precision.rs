@@ -184,3 +184,42 @@ fn check_reference_runs_the_reference_at_half_its_step_and_says_if_it_is_converg
         "{capped_report}"
     );
 }
+
+/// The figure leaves out the configuration the others are compared with, whatever its name, and
+/// names it in its caption; `--replot` redraws the same figure from the CSV alone.
+#[test]
+fn the_figure_leaves_out_the_reference_it_names_and_replot_redraws_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("wp");
+    let configs =
+        "tight:integrator=hard-sphere;hard_sphere_max_drift_dp=0.005,loose:integrator=hard-sphere";
+    let first = bench_configs(&out, configs, "2e-6", &["--reference", "tight"]);
+    assert!(first.status.success(), "{}", text(&first.stderr));
+    let svg = std::fs::read_to_string(out.join("work_precision.svg")).unwrap();
+    assert!(
+        svg.contains("largest error against tight vs wall time"),
+        "{svg}"
+    );
+    // The caption names the reference; no point is labelled with it, and the candidate's is.
+    assert_eq!(svg.matches("tight").count(), 1, "{svg}");
+    assert!(svg.contains("\nloose\n</text>"), "{svg}");
+    assert!(
+        std::fs::metadata(out.join("work_precision.png"))
+            .unwrap()
+            .len()
+            > 10_000
+    );
+
+    std::fs::remove_file(out.join("work_precision.svg")).unwrap();
+    std::fs::remove_file(out.join("work_precision.png")).unwrap();
+    let replot = bench_configs(&out, configs, "2e-6", &["--reference", "tight", "--replot"]);
+    assert!(replot.status.success(), "{}", text(&replot.stderr));
+    assert!(
+        text(&replot.stdout).contains("from 2 rows"),
+        "{}",
+        text(&replot.stdout)
+    );
+    let again = std::fs::read_to_string(out.join("work_precision.svg")).unwrap();
+    assert_eq!(again, svg, "the replot draws the same figure");
+    assert!(out.join("work_precision.png").exists());
+}

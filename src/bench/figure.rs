@@ -8,12 +8,12 @@ use std::path::Path;
 
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
-/// Draws `work_precision.png` and `work_precision.svg` into `dir`.
-/// The reference itself (zero error by definition) is left out of the figure.
-pub fn draw(dir: &Path, preset: &str, rows: &[Row]) -> Result<(), String> {
+/// Draws `work_precision.png` and `work_precision.svg` into `dir`. The configuration named
+/// `reference` (zero error by definition) is left out of the points and named in the caption.
+pub fn draw(dir: &Path, preset: &str, reference: &str, rows: &[Row]) -> Result<(), String> {
     let rows: Vec<Row> = rows
         .iter()
-        .filter(|r| r.name != super::configs::REFERENCE)
+        .filter(|r| r.name != reference)
         .cloned()
         .collect();
     let rows = rows.as_slice();
@@ -24,12 +24,14 @@ pub fn draw(dir: &Path, preset: &str, rows: &[Row]) -> Result<(), String> {
     plot(
         BitMapBackend::new(&png, (1000, 650)).into_drawing_area(),
         preset,
+        reference,
         rows,
     )
     .map_err(|e| format!("{}: {e}", png.display()))?;
     plot(
         SVGBackend::new(&svg, (1000, 650)).into_drawing_area(),
         preset,
+        reference,
         rows,
     )
     .map_err(|e| format!("{}: {e}", svg.display()))?;
@@ -39,6 +41,7 @@ pub fn draw(dir: &Path, preset: &str, rows: &[Row]) -> Result<(), String> {
 fn plot<DB: DrawingBackend>(
     area: DrawingArea<DB, plotters::coord::Shift>,
     preset: &str,
+    reference: &str,
     rows: &[Row],
 ) -> Result<(), Box<dyn std::error::Error + 'static>>
 where
@@ -59,7 +62,7 @@ where
     let z_max = rows.iter().flat_map(|r| r.max_z).fold(2.0, f64::max) * 2.0;
     let mut chart = ChartBuilder::on(&area)
         .caption(
-            format!("work-precision, {preset}: largest error against the reference vs wall time"),
+            format!("work-precision, {preset}: largest error against {reference} vs wall time"),
             ("sans-serif", 22),
         )
         .margin(15)
@@ -74,6 +77,9 @@ where
         .x_desc("wall time over all seeds (s)")
         .y_desc("max |mean - reference mean| / SE of the difference")
         .label_style(("sans-serif", 15))
+        // Whole seconds, and few enough labels that a span under a decade does not crowd them.
+        .x_labels(6)
+        .x_label_formatter(&|x| format!("{x:.0}"))
         .draw()?;
     chart
         .draw_series(LineSeries::new(

@@ -197,7 +197,8 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     let mut preset = presets::load(&args.preset)?;
     if args.replot {
         let rows = read_csv(&args.out.join("work_precision.csv"))?;
-        figure::draw(&args.out, &preset.name, &rows).map_err(WorkPrecisionError::Output)?;
+        figure::draw(&args.out, &preset.name, &args.reference, &rows)
+            .map_err(WorkPrecisionError::Output)?;
         return Ok(format!(
             "redrew {}/work_precision.{{png,svg}} from {} rows\n",
             args.out.display(),
@@ -342,7 +343,8 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
             report.push_str(&convergence_line(half, full));
         }
         write_csv(&args.out.join("work_precision.csv"), &rows)?;
-        figure::draw(&args.out, &preset.name, &rows).map_err(WorkPrecisionError::Output)?;
+        figure::draw(&args.out, &preset.name, &args.reference, &rows)
+            .map_err(WorkPrecisionError::Output)?;
         let _ = writeln!(
             report,
             "wrote {}/work_precision.{{csv,png,svg}}",

@@ -77,8 +77,8 @@ where
         .x_desc("wall time over all seeds (s)")
         .y_desc("max |mean - reference mean| / SE of the difference")
         .label_style(("sans-serif", 15))
-        // Whole seconds, and few enough labels that a span under a decade does not crowd them.
-        .x_labels(6)
+        // Whole seconds: "5000.0" beside "6000.0" ran into each other across a decade.
+        .x_labels(10)
         .x_label_formatter(&|x| format!("{x:.0}"))
         .draw()?;
     chart

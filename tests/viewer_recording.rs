@@ -5,6 +5,8 @@
 //! timelines and events. The CLI is found through `RERUN_BIN`, then
 //! `$HOME/.cache/rerun-venv/bin/rerun`, then `rerun` on `PATH`; without it these tests fail
 //! (they never pass silently). Install it with `pip install rerun-sdk==0.36.3`.
+//!
+//! The last test runs `bench save-cost` itself, the recording's cost against headless runs.
 
 mod common;
 

@@ -1,6 +1,6 @@
-//! What recording costs: the same run headless, with `--save` recording one frame, and with
-//! `--save` at the default cadence, alternated so that machine noise hits all three alike, compared
-//! through the median wall times measured in one process.
+//! What recording costs: the same run headless, with `--save` recording only its first and last
+//! frame ("one frame" below), and with `--save` at the default cadence, alternated so that machine
+//! noise hits all three alike, compared through the median wall times measured in one process.
 //!
 //! The difference splits in two parts, reported apart because they scale differently:
 //!

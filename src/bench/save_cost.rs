@@ -166,12 +166,13 @@ pub fn measure(args: &SaveCostArgs) -> Result<Measurement, InputError> {
     let size = std::fs::metadata(&path).map_or(0, |m| m.len());
     let _ = std::fs::remove_dir_all(&dir);
     let [h, s1, s] = walls.map(|mut w| median(&mut w));
+    let [_, one_frame_frames, save_frames] = frames;
     let cost = SaveCost {
         headless_s: h,
         one_frame_s: s1,
         save_s: s,
-        one_frame_frames: frames[1],
-        save_frames: frames[2],
+        one_frame_frames,
+        save_frames,
     };
     let _ = writeln!(
         report,

@@ -118,10 +118,13 @@ impl RunSummary {
         };
         let kind = sim.params().integrator_in_use();
         let path = if sim.hard_sphere_step().is_some() {
+            let reach = sim.params().hard_sphere_bond_reach_dp;
             let pairs = if kind == IntegratorKind::OverdampedImplicit {
-                "Hertz and double layer implicit per pair, well states sampled"
+                "Hertz and double layer implicit per pair, well states sampled".to_string()
+            } else if reach > 0.0 {
+                format!("hard spheres, bond states sampled within {reach} d_p of contact")
             } else {
-                "hard spheres, bond states sampled"
+                "hard spheres, bond states sampled".to_string()
             };
             format!(
                 "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p); \

@@ -236,6 +236,11 @@ impl Simulation {
         };
         let d = 2.0 * self.species.radius_m;
         let max_drift_m = p.hard_sphere_max_drift_dp * p.particle_diameter_m;
+        let bond_reach_m = if p.hard_sphere_bond_reach_dp > 0.0 {
+            p.hard_sphere_bond_reach_dp * p.particle_diameter_m
+        } else {
+            max_drift_m
+        };
         let kt = if p.brownian_on() {
             p.thermal_energy_j()
         } else {
@@ -263,9 +268,13 @@ impl Simulation {
                 friction_kg_per_s: self.species.friction_kg_per_s,
                 thermal_energy_j: kt,
                 max_drift_m,
+                bond_reach_m,
                 max_step_s: dt_s,
-                // Every pair the step could close (into the law's range), within the list.
-                reach_m: (law.map_or(0.0, |l| l.range_m()) + closable_m).min(cutoff - d),
+                // Every pair the step could close (into the law's range) and every pair the
+                // analysis can count as a bond, within the list.
+                reach_m: (law.map_or(0.0, |l| l.range_m()) + closable_m)
+                    .max(bond_reach_m)
+                    .min(cutoff - d),
                 load_tolerance_n: 1e-6 * pull,
                 // Gauss-Seidel only finishes what the active-set rounds left in a degenerate
                 // rigid loop (exact loads need no sweep); the bound keeps such steps

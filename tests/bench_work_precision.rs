@@ -131,6 +131,42 @@ fn a_run_stored_under_other_settings_is_rerun() {
 }
 
 #[test]
+fn first_seed_runs_fresh_seeds_whose_runs_a_longer_ensemble_reuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("wp");
+    let fresh = bench(&out, &["--first-seed", "3"]);
+    assert!(fresh.status.success(), "{}", text(&fresh.stderr));
+    assert!(
+        text(&fresh.stdout).contains("2 seed(s) (3-4)"),
+        "{}",
+        text(&fresh.stdout)
+    );
+    for config in ["reference", "faithful", "hard-sphere"] {
+        assert!(!out.join(format!("runs/{config}-seed1.toml")).exists());
+        assert!(!out.join(format!("runs/{config}-seed2.toml")).exists());
+        assert!(out.join(format!("runs/{config}-seed3.toml")).exists());
+        assert!(out.join(format!("runs/{config}-seed4.toml")).exists());
+    }
+    // A run is its seed's, whatever seed the ensemble starts from: seeds 2-3 run only seed 2.
+    let shifted = bench(&out, &["--first-seed", "2"]);
+    assert!(shifted.status.success(), "{}", text(&shifted.stderr));
+    let report = text(&shifted.stdout);
+    assert!(report.contains("2 seed(s) (2-3)"), "{report}");
+    assert!(
+        report.contains("3 of 6 runs were stored by an earlier"),
+        "{report}"
+    );
+    assert!(out.join("runs/hard-sphere-seed2.toml").exists());
+    // Seed 0 and a seed past u32 are refused by the argument parser (exit code 2).
+    for bad in ["0", "4294967296"] {
+        let refused = bench(&dir.path().join("bad"), &["--first-seed", bad]);
+        assert_eq!(refused.status.code(), Some(2), "{}", text(&refused.stderr));
+        assert!(text(&refused.stderr).contains("--first-seed"));
+        assert!(!dir.path().join("bad").exists());
+    }
+}
+
+#[test]
 fn a_shard_outside_its_range_is_refused_before_anything_runs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("wp");

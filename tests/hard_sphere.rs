@@ -446,3 +446,74 @@ fn the_guard_measures_positions_edited_after_a_step() {
     );
     assert_eq!(particle, 4);
 }
+
+/// `hard_sphere_bond_reach_dp` moves the analysis' bond reach away from the drift limit without
+/// touching the dynamics: the same seed gives the same positions, bit for bit, and each run's
+/// bonds lie within its own reach. On 06-C05 the pressed pairs sit within picometres of contact or
+/// well away from it, so the bonds are the same for reaches of half and twice the drift limit;
+/// a noise-free pair held just out of reach shows that the reach is read.
+#[test]
+fn the_bond_reach_changes_the_analysis_and_not_the_dynamics() {
+    let drift_dp = Parameters::default().hard_sphere_max_drift_dp;
+    let run = |reach_dp: f64| {
+        let params = Parameters {
+            hard_sphere_bond_reach_dp: reach_dp,
+            ..scene(2, IntegratorKind::HardSphere)
+        };
+        let mut sim = Simulation::new(params, None).expect("set up");
+        let t = 5e-5;
+        sim.set_horizon_s(t);
+        while sim.time_s() < t {
+            sim.step().expect("stable");
+        }
+        let p = sim.state().position_m.clone();
+        let gaps = bond_gaps_dp(&mut sim);
+        (p, gaps)
+    };
+    let (at_drift, drift_gaps) = run(0.0);
+    assert!(!drift_gaps.is_empty());
+    assert!(drift_gaps.iter().all(|g| *g < drift_dp), "{drift_gaps:?}");
+    for reach_dp in [0.5 * drift_dp, 2.0 * drift_dp] {
+        let (positions, gaps) = run(reach_dp);
+        assert_eq!(
+            positions, at_drift,
+            "reach {reach_dp} d_p changed the trajectory"
+        );
+        assert!(
+            gaps.iter().all(|g| *g < reach_dp),
+            "a bond beyond the reach {reach_dp} d_p: {gaps:?}"
+        );
+    }
+
+    // Two noise-free particles head to tail at a gap of 0.009 d_p, with a drift limit of
+    // 0.002 d_p: a step moves each by at most 0.002 d_p, so the pair is still 0.005 d_p or more
+    // apart, a bond for a reach of 0.01 d_p and none for the drift limit, on the same positions.
+    let pair = |reach_dp: f64| {
+        let params = Parameters {
+            hard_sphere_bond_reach_dp: reach_dp,
+            ..isolated(2, 0.002)
+        };
+        let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, 1.009)];
+        let mut sim = Simulation::new(params, Some(&start)).expect("set up");
+        sim.step().expect("stable");
+        let p = sim.state().position_m.clone();
+        (p, bond_gaps_dp(&mut sim))
+    };
+    let (near, none) = pair(0.0);
+    let (far, one) = pair(0.01);
+    assert_eq!(near, far, "the reach changed the step");
+    assert!(none.is_empty(), "{none:?}");
+    assert_eq!(one.len(), 1, "{one:?}");
+    assert!((0.0049..0.009).contains(&one[0]), "{one:?}");
+}
+
+/// The surface gaps of the hard-sphere bonds at the current positions, particle diameters.
+fn bond_gaps_dp(sim: &mut Simulation) -> Vec<f64> {
+    let d = sim.params().particle_diameter_m;
+    let p = sim.state().position_m.clone();
+    let bx = *sim.periodic_box();
+    sim.hard_sphere_bonds()
+        .iter()
+        .map(|b| bx.minimum_image(p[b.j as usize] - p[b.i as usize]).length() / d - 1.0)
+        .collect()
+}

@@ -49,6 +49,10 @@ pub struct WorkPrecisionArgs {
     /// Seeds per configuration.
     #[arg(long, default_value_t = 4)]
     pub seeds: u64,
+    /// The first seed: the runs take seeds `first-seed` to `first-seed + seeds - 1`, so a
+    /// benchmark on fresh seeds replicates an earlier one independently.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=u64::from(u32::MAX)))]
+    pub first_seed: u64,
     /// Checkpoints per run.
     #[arg(long, default_value_t = 10)]
     pub checkpoints: usize,
@@ -264,7 +268,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     let seeds: Vec<u64> = if args.deterministic {
         vec![preset.params.seed]
     } else {
-        (1..=args.seeds.max(2)).collect()
+        (args.first_seed..args.first_seed.saturating_add(args.seeds.max(2))).collect()
     };
     let store = RunStore::open(args.out.join("runs"))
         .map_err(|e| WorkPrecisionError::Output(format!("{}/runs: {e}", args.out.display())))?;
@@ -300,9 +304,11 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     let mut report = String::new();
     let _ = writeln!(
         report,
-        "work-precision: preset {}, {} seed(s), {duration:e} s per run, {} checkpoints",
+        "work-precision: preset {}, {} seed(s) ({}-{}), {duration:e} s per run, {} checkpoints",
         preset.name,
         seeds.len(),
+        seeds[0],
+        seeds[seeds.len() - 1],
         checkpoints.len()
     );
     if !args.deterministic {

@@ -29,7 +29,8 @@
 //! removed by moving the pair apart (Heyes & Melrose 1993). The longest step is set by the
 //! Brownian displacement (`hard_sphere_max_noise_dp`, `integrate::timestep`).
 //!
-//! A *bond*, for the analysis, is a pair within the drift limit of contact that the forces press
+//! A *bond*, for the analysis, is a pair within the drift limit of contact (or the reach
+//! `hard_sphere_bond_reach_dp` sets; the dynamics never read it) that the forces press
 //! together: [`HardSphere::bonds`] solves for its static load (every such pair at contact), and
 //! its real Hertz state, picometres from contact, is drawn from the Boltzmann weight of that load
 //! ([`crate::analysis::thermal_bond`]) when the paper's contact metrics are computed.
@@ -65,6 +66,9 @@ pub struct HardSphereSettings {
     pub thermal_energy_j: f64,
     /// Largest constrained drift in one step, m.
     pub max_drift_m: f64,
+    /// The analysis counts a pair within this gap of contact as a possible bond
+    /// ([`HardSphere::bonds`]), m; at most `reach_m`.
+    pub bond_reach_m: f64,
     /// Largest step, s (the Brownian limit and any user cap).
     pub max_step_s: f64,
     /// Pairs with a surface gap below this are contact candidates, m.
@@ -205,8 +209,9 @@ impl HardSphere {
         self.last
     }
 
-    /// The bonds at the current positions: the candidate pairs within the drift limit of contact
-    /// (closer than that, the discrete dynamics cannot tell them from touching) that the forces
+    /// The bonds at the current positions: the candidate pairs within the bond reach of contact
+    /// (by default the drift limit: closer than that, the discrete dynamics cannot tell them from
+    /// touching; `hard_sphere_bond_reach_dp` sets it apart from the dynamics) that the forces
     /// `force_n` press together, with the static load that holds them (the load solve with every
     /// such pair at contact, `u_b >= 0`; it does not depend on the step). Call after a step,
     /// with the forces at the new positions.
@@ -228,7 +233,7 @@ impl HardSphere {
                     bx.length_m,
                 );
                 let r = r_vec.length();
-                (r - s.contact_distance_m < s.max_drift_m).then_some(ContactPair {
+                (r - s.contact_distance_m < s.bond_reach_m).then_some(ContactPair {
                     normal: r_vec / r,
                     gap_m: 0.0,
                     ..*c
@@ -753,6 +758,7 @@ mod tests {
             friction_kg_per_s: 1.0,
             thermal_energy_j: 0.0,
             max_drift_m: 0.01,
+            bond_reach_m: 0.01,
             max_step_s: 1.0,
             reach_m: 0.05,
             load_tolerance_n: 1e-9,

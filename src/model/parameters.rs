@@ -227,6 +227,12 @@ pub struct Parameters {
     /// Adaptive integrators (hard-sphere, overdamped-implicit): largest drift of a particle in
     /// one adaptive step, in particle diameters. Default 0.01.
     pub hard_sphere_max_drift_dp: f64,
+    /// Hard-sphere stepper: the analysis counts a pair within this gap of contact, in particle
+    /// diameters, as a possible bond (its Hertz state is then drawn from its load); 0: the drift
+    /// limit `hard_sphere_max_drift_dp`, the gap below which the discrete dynamics cannot tell a
+    /// pair from touching. The dynamics never read it, so two runs that differ only here have
+    /// the same trajectory and differ only in their contact metrics. Default 0.
+    pub hard_sphere_bond_reach_dp: f64,
     /// Adaptive integrators: rms Brownian displacement per component in the longest step, in
     /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.5e-6 s for 06-C05). Default 0.0025:
     /// twice that made the run slower (more bonds opening and closing per step, 1.46x the wall
@@ -320,6 +326,7 @@ impl Default for Parameters {
             dt_fraction_of_momentum_time: 0.1,
             dt_fraction_of_overdamped_limit: 0.1,
             hard_sphere_max_drift_dp: 0.01,
+            hard_sphere_bond_reach_dp: 0.0,
             hard_sphere_max_noise_dp: 0.0025,
             hard_sphere_predict_step: true,
             hard_sphere_max_step_s: 0.0,

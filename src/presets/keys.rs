@@ -508,6 +508,15 @@ pub static KEYS: &[Key] = &[
         1.0
     ),
     real_key!(
+        "hard_sphere_bond_reach_dp",
+        "",
+        "hard-sphere stepper: the analysis counts a pair within this gap of contact as a possible bond, particle diameters (0: the drift limit)",
+        non_negative(0.05),
+        false,
+        hard_sphere_bond_reach_dp,
+        1.0
+    ),
+    real_key!(
         "hard_sphere_max_noise_dp",
         "",
         "adaptive integrators: rms Brownian displacement per component in the longest step, particle diameters",

@@ -127,9 +127,10 @@ impl RunSummary {
                 "hard spheres, bond states sampled".to_string()
             };
             format!(
-                "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p); \
+                "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p, {} noise); \
                  dipole far field ({far_sum}) every {far} steps or {} d_p of drift",
                 sim.params().hard_sphere_max_drift_dp,
+                sim.params().hard_sphere_noise.name(),
                 sim.params().dipole_far_max_drift_dp
             )
         } else if far > 1 {

@@ -281,6 +281,7 @@ impl Simulation {
                 // cheap (what it leaves, the next step and the projection absorb).
                 max_sweeps: 500,
                 predict_step: p.hard_sphere_predict_step,
+                noise: p.hard_sphere_noise,
                 law: law.map(|law| {
                     let stiff = StiffSettings {
                         tolerance_n: p.implicit_load_tolerance * pull,

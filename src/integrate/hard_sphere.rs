@@ -50,7 +50,7 @@ use super::stiff_pairs::{StiffScratch, StiffSettings, solve_stiff};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::forces::pair_law::PairLaw;
-use crate::model::PeriodicBox;
+use crate::model::{NoiseIncrement, PeriodicBox};
 use crate::neighbours::{NeighbourList, SubList, pair_key};
 use crate::workers::Workers;
 use glam::DVec3;
@@ -79,6 +79,9 @@ pub struct HardSphereSettings {
     pub max_sweeps: u32,
     /// Predict the step from the last step's drift and take it with one solve.
     pub predict_step: bool,
+    /// The Brownian displacement: a fresh draw per step, or the mean of this step's and the
+    /// next step's draws (Leimkuhler-Matthews).
+    pub noise: NoiseIncrement,
     /// The stiff pair forces, solved implicitly per pair instead of the hard contact
     /// (`overdamped-implicit`; [`super::stiff_pairs`]), and how. None: hard spheres.
     pub law: Option<(PairLaw, StiffSettings)>,
@@ -137,8 +140,11 @@ pub struct HardSphere {
     noisy_force: Vec<DVec3>,
     /// The candidates' loads on entry to a step (the warm start a shortened step solves from).
     entry_loads: Vec<f64>,
-    /// This step's standard normal draws of the Brownian displacement (predicted steps).
+    /// This step's standard normal draws of the Brownian displacement (predicted steps); with
+    /// Leimkuhler-Matthews noise, the mean of the carried and the new draws.
     normals: Vec<DVec3>,
+    /// Leimkuhler-Matthews noise: the draws of the next step, made in this one.
+    carried_normals: Vec<DVec3>,
     /// The step the last drift speed allows, s (predicted steps).
     predicted_step_s: f64,
     /// The load solve, in independent pair groups on the simulation's threads.
@@ -189,6 +195,7 @@ impl HardSphere {
             noisy_force: Vec::new(),
             entry_loads: Vec::new(),
             normals: Vec::new(),
+            carried_normals: Vec::new(),
             predicted_step_s: f64::INFINITY,
             loads: LoadGroups::new(workers),
             stiff: StiffScratch::default(),
@@ -323,7 +330,13 @@ impl HardSphere {
             // The candidates and the normal draws are independent, but on two threads they took
             // as long as in turn (a fork-join costs about 2 us here, and the worker's draws had
             // then to cross to the calling thread): in turn the step was 1-3 % shorter.
-            draw_normals(&mut self.normals, &s, force_n.len(), noise);
+            draw_normals(
+                &mut self.normals,
+                &mut self.carried_normals,
+                &s,
+                force_n.len(),
+                noise,
+            );
             return self.advance_predicted(position_m, force_n, bx, dt0);
         }
         // A deterministic solve at the longest step gives the speeds that set the step; the
@@ -338,7 +351,13 @@ impl HardSphere {
         // The deterministic loads warm-start the next step.
         self.keep_warm_loads();
         if s.thermal_energy_j > 0.0 || dt < dt0 {
-            draw_normals(&mut self.normals, &s, force_n.len(), noise);
+            draw_normals(
+                &mut self.normals,
+                &mut self.carried_normals,
+                &s,
+                force_n.len(),
+                noise,
+            );
             let (more, shortened, halvings) = self.solve_shortening(force_n, mobility, dt);
             sweeps += more;
             return self.take_step(position_m, bx, shortened, sweeps, halvings);
@@ -708,13 +727,30 @@ fn collect_candidates(
 /// without the Brownian force).
 fn draw_normals(
     normals: &mut Vec<DVec3>,
+    carried: &mut Vec<DVec3>,
     settings: &HardSphereSettings,
     n: usize,
     noise: &mut NoiseSource,
 ) {
     normals.clear();
-    if settings.thermal_energy_j > 0.0 {
-        normals.extend((0..n).map(|_| noise.standard_normal()));
+    if settings.thermal_energy_j <= 0.0 {
+        return;
+    }
+    match settings.noise {
+        NoiseIncrement::Euler => normals.extend((0..n).map(|_| noise.standard_normal())),
+        NoiseIncrement::LeimkuhlerMatthews => {
+            // The first step draws its own first half.
+            if carried.len() != n {
+                carried.clear();
+                carried.extend((0..n).map(|_| noise.standard_normal()));
+            }
+            normals.extend(carried.iter_mut().map(|xi| {
+                let next = noise.standard_normal();
+                let mean = 0.5 * (*xi + next);
+                *xi = next;
+                mean
+            }));
+        }
     }
 }
 
@@ -764,6 +800,7 @@ mod tests {
             load_tolerance_n: 1e-9,
             max_sweeps: 10,
             predict_step: true,
+            noise: NoiseIncrement::Euler,
             law: None,
         };
         let mut hs = HardSphere::new(settings, Workers::serial());

@@ -6,7 +6,7 @@ pub mod particles;
 pub mod periodic_box;
 pub mod species;
 
-pub use parameters::{DipoleFarSum, IntegratorKind, Parameters};
+pub use parameters::{DipoleFarSum, IntegratorKind, NoiseIncrement, Parameters};
 pub use particles::Particles;
 pub use periodic_box::PeriodicBox;
 pub use species::{PairConstants, Species};

@@ -86,6 +86,38 @@ impl IntegratorKind {
     }
 }
 
+/// The Brownian displacement of an adaptive overdamped step (hard-sphere, overdamped-implicit).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NoiseIncrement {
+    /// Euler-Maruyama: `sqrt(2 kT dt / gamma) xi_n`, a fresh draw per step. For a harmonic mode
+    /// of stiffness `k` it samples the variance `kT / (k (1 - a/2))`, `a = k dt / gamma`: the
+    /// stiff bending and rolling modes of bonded clusters are hot at long steps.
+    Euler,
+    /// Leimkuhler-Matthews (the high-friction limit of BAOAB; Leimkuhler & Matthews 2013):
+    /// `sqrt(2 kT dt / gamma) (xi_n + xi_{n+1}) / 2`, each draw shared by two steps. It samples
+    /// a harmonic mode's variance `kT / k` exactly at any stable step and configurational
+    /// averages at second order; free diffusion keeps its mean-square displacement.
+    LeimkuhlerMatthews,
+}
+
+impl NoiseIncrement {
+    /// All choices, in the order shown to users.
+    pub const ALL: [NoiseIncrement; 2] = [Self::Euler, Self::LeimkuhlerMatthews];
+
+    /// The name used in presets and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Euler => "euler",
+            Self::LeimkuhlerMatthews => "leimkuhler-matthews",
+        }
+    }
+
+    /// Parses a user-facing name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
 /// How the far part of the split dipole sum is evaluated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DipoleFarSum {
@@ -233,6 +265,9 @@ pub struct Parameters {
     /// pair from touching. The dynamics never read it, so two runs that differ only here have
     /// the same trajectory and differ only in their contact metrics. Default 0.
     pub hard_sphere_bond_reach_dp: f64,
+    /// Adaptive integrators: the Brownian displacement of a step ([`NoiseIncrement`]). Default
+    /// euler.
+    pub hard_sphere_noise: NoiseIncrement,
     /// Adaptive integrators: rms Brownian displacement per component in the longest step, in
     /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.5e-6 s for 06-C05). Default 0.0025:
     /// twice that made the run slower (more bonds opening and closing per step, 1.46x the wall
@@ -327,6 +362,7 @@ impl Default for Parameters {
             dt_fraction_of_overdamped_limit: 0.1,
             hard_sphere_max_drift_dp: 0.01,
             hard_sphere_bond_reach_dp: 0.0,
+            hard_sphere_noise: NoiseIncrement::Euler,
             hard_sphere_max_noise_dp: 0.0025,
             hard_sphere_predict_step: true,
             hard_sphere_max_step_s: 0.0,

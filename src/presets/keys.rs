@@ -2,7 +2,7 @@
 //! SI [`Parameters`]. Preset files and `--set key=value` both go through this table, so a value is
 //! checked the same way wherever it comes from.
 
-use crate::model::{DipoleFarSum, IntegratorKind, Parameters};
+use crate::model::{DipoleFarSum, IntegratorKind, NoiseIncrement, Parameters};
 use std::fmt;
 
 /// A value as written by the user.
@@ -425,6 +425,19 @@ pub static KEYS: &[Key] = &[
         dipole_near_outer_dp,
         1.0
     ),
+    Key {
+        name: "hard_sphere_noise",
+        unit: "",
+        help: "adaptive integrators: Brownian displacement, euler (a fresh draw per step) or leimkuhler-matthews (the mean of this step's and the next step's draws: stiff modes sampled exactly)",
+        kind: Kind::Choice(&["euler", "leimkuhler-matthews"]),
+        schedulable: false,
+        get: |p| Value::Text(p.hard_sphere_noise.name().to_string()),
+        set: |p, v| {
+            if let Value::Text(t) = v {
+                p.hard_sphere_noise = NoiseIncrement::from_name(t).expect("checked by Kind::check");
+            }
+        },
+    },
     Key {
         name: "dipole_far_sum",
         unit: "",

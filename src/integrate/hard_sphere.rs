@@ -29,6 +29,12 @@
 //! removed by moving the pair apart (Heyes & Melrose 1993). The longest step is set by the
 //! Brownian displacement (`hard_sphere_max_noise_dp`, `integrate::timestep`).
 //!
+//! The normal draws `xi` are fresh each step (Euler-Maruyama), or with
+//! `hard_sphere_noise = "leimkuhler-matthews"` the mean `(xi_n + xi_{n+1}) / 2` of this step's
+//! and the next step's draws, which samples the stiff rolling and bending modes of bonded
+//! clusters with their Boltzmann variance at any stable step (Euler's is `1 / (1 - a/2)` times
+//! too large, `a = k dt / gamma`; [`crate::model::NoiseIncrement`]).
+//!
 //! A *bond*, for the analysis, is a pair within the drift limit of contact (or the reach
 //! `hard_sphere_bond_reach_dp` sets; the dynamics never read it) that the forces press
 //! together: [`HardSphere::bonds`] solves for its static load (every such pair at contact), and

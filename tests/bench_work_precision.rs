@@ -107,6 +107,28 @@ fn shards_share_the_runs_and_the_stored_report_equals_a_fresh_one() {
     assert!(stdout.contains("6 of 6 runs were stored"), "{stdout}");
     assert_eq!(table_without_wall(&stdout), fresh_table);
     assert!(shared.join("work_precision.csv").exists());
+    // The permutation p of each configuration, from the runs alone: the same from stored runs.
+    let p_lines = |report: &str| -> Vec<String> {
+        report
+            .lines()
+            .skip_while(|l| !l.starts_with("permutation p of the worst z"))
+            .skip(1)
+            .take_while(|l| l.starts_with("  "))
+            .map(str::to_string)
+            .collect()
+    };
+    let fresh_p = p_lines(&text(&fresh.stdout));
+    assert_eq!(fresh_p.len(), 2, "{}", text(&fresh.stdout));
+    for (line, name) in fresh_p.iter().zip(["faithful", "hard-sphere"]) {
+        let p: f64 = line
+            .trim()
+            .strip_prefix(name)
+            .and_then(|rest| rest.trim().strip_prefix("p = "))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{line}"));
+        assert!((1.0 / 1001.0..=1.0).contains(&p), "{line}");
+    }
+    assert_eq!(p_lines(&stdout), fresh_p);
 }
 
 #[test]

@@ -138,6 +138,11 @@ fn mean_sd(xs: &[f64]) -> (f64, f64) {
 
 /// Mean and standard error per checkpoint and metric.
 fn ensemble_stats(runs: &[Trajectory]) -> Vec<[(f64, f64); 4]> {
+    stats_of(&runs.iter().collect::<Vec<_>>())
+}
+
+/// [`ensemble_stats`] of borrowed runs (a relabelled group of the permutation test).
+fn stats_of(runs: &[&Trajectory]) -> Vec<[(f64, f64); 4]> {
     let k = runs.len() as f64;
     (0..runs[0].metrics.len())
         .map(|c| {
@@ -160,9 +165,30 @@ pub fn compare(
     reference: &[[(f64, f64); 4]],
     n_particles: usize,
 ) -> Row {
-    let stats = ensemble_stats(runs);
+    let (max_z, max_gap_diff_m) =
+        largest_z(&ensemble_stats(runs), reference, runs.len(), n_particles);
+    Row {
+        name: name.to_string(),
+        wall_s: runs.iter().map(|r| r.wall.as_secs_f64()).sum(),
+        steps: runs.iter().map(|r| r.steps).sum(),
+        mean_dt_s: runs.iter().map(|r| r.mean_dt_s).sum::<f64>() / runs.len() as f64,
+        max_z,
+        max_gap_diff_m,
+    }
+}
+
+/// The largest z per metric over the checkpoints of `stats` against `reference`, and the largest
+/// difference of the minimum gap's means, m. The standard errors have the floors of a count
+/// metric's resolution, `1/(N sqrt K)` (2 for the coordination number) and 1 pm, with K the
+/// compared ensemble's runs.
+fn largest_z(
+    stats: &[[(f64, f64); 4]],
+    reference: &[[(f64, f64); 4]],
+    k: usize,
+    n_particles: usize,
+) -> ([f64; 4], f64) {
     let n = n_particles as f64;
-    let root_k = (runs.len() as f64).sqrt();
+    let root_k = (k as f64).sqrt();
     let floor = [
         1.0 / (n * root_k),
         2.0 / (n * root_k),
@@ -179,14 +205,71 @@ pub fn compare(
         }
         max_gap_diff_m = max_gap_diff_m.max((s[3].0 - r[3].0).abs());
     }
-    Row {
-        name: name.to_string(),
-        wall_s: runs.iter().map(|r| r.wall.as_secs_f64()).sum(),
-        steps: runs.iter().map(|r| r.steps).sum(),
-        mean_dt_s: runs.iter().map(|r| r.mean_dt_s).sum::<f64>() / runs.len() as f64,
-        max_z,
-        max_gap_diff_m,
+    (max_z, max_gap_diff_m)
+}
+
+/// Relabellings of the permutation test.
+pub const PERMUTATIONS: usize = 1000;
+
+/// How often a configuration no different from the reference would do as badly: the
+/// permutation p of the worst z over every checkpoint and metric. The runs of both are pooled
+/// and split at random into groups of the two sizes [`PERMUTATIONS`] times (a seeded generator:
+/// the same runs give the same p), and p = (1 + splits whose worst z is at least the observed
+/// one) / (1 + PERMUTATIONS). With 40 correlated z values the worst passes 2 for most
+/// configurations equal to their reference (README, "An independent replication"), so p, not
+/// the worst z against 2, says whether a difference is real. None with fewer than 2 runs a side.
+pub fn permutation_p(
+    runs: &[Trajectory],
+    reference: &[Trajectory],
+    n_particles: usize,
+) -> Option<f64> {
+    use rand::SeedableRng;
+    use rand::seq::SliceRandom;
+    if runs.len() < 2 || reference.len() < 2 {
+        return None;
     }
+    let worst = |group: &[&Trajectory], against: &[&Trajectory]| {
+        let (z, _) = largest_z(
+            &stats_of(group),
+            &stats_of(against),
+            group.len(),
+            n_particles,
+        );
+        z.into_iter().fold(0.0f64, f64::max)
+    };
+    let mut pooled: Vec<&Trajectory> = runs.iter().chain(reference).collect();
+    let observed = worst(&pooled[..runs.len()], &pooled[runs.len()..]);
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
+    let mut as_bad = 0usize;
+    for _ in 0..PERMUTATIONS {
+        pooled.shuffle(&mut rng);
+        let (group, against) = pooled.split_at(runs.len());
+        as_bad += usize::from(worst(group, against) >= observed);
+    }
+    Some((1 + as_bad) as f64 / (1 + PERMUTATIONS) as f64)
+}
+
+/// The report's lines of permutation p, one per configuration other than the reference.
+fn permutation_lines(
+    results: &[(String, Vec<Trajectory>)],
+    reference: &str,
+    n_particles: usize,
+) -> String {
+    let Some((_, reference_runs)) = results.iter().find(|(n, _)| n == reference) else {
+        return String::new();
+    };
+    let mut out = format!(
+        "permutation p of the worst z ({PERMUTATIONS} relabellings of each configuration's and the \
+         reference's runs; small p: a real difference):\n"
+    );
+    let mut any = false;
+    for (name, runs) in results.iter().filter(|(n, _)| n != reference) {
+        if let Some(p) = permutation_p(runs, reference_runs, n_particles) {
+            let _ = writeln!(out, "  {name:<20} p = {p:.3}");
+            any = true;
+        }
+    }
+    if any { out } else { String::new() }
 }
 
 /// Runs the benchmark; returns the printed report.
@@ -356,6 +439,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
             "wrote {}/work_precision.{{csv,png,svg}}",
             args.out.display()
         );
+        report.push_str(&permutation_lines(&results, &args.reference, n));
     }
     Ok(report)
 }
@@ -748,6 +832,30 @@ mod tests {
             row.max_z
         );
         assert_eq!(row.steps, 40);
+    }
+
+    #[test]
+    fn the_permutation_p_is_large_for_the_same_law_and_smallest_for_a_clear_shift() {
+        // Two ensembles from the same spread of values, and one shifted far beyond it.
+        let values = [0.40, 0.47, 0.52, 0.55, 0.45, 0.60, 0.50, 0.43];
+        let ensemble = |offset: f64, values: &[f64]| -> Vec<Trajectory> {
+            values
+                .iter()
+                .enumerate()
+                .map(|(k, &s)| traj(k as u64, &[1.0, s + offset]))
+                .collect()
+        };
+        let reference = ensemble(0.0, &values[..4]);
+        let same_law = ensemble(0.0, &values[4..]);
+        let p = permutation_p(&same_law, &reference, 1_000_000).unwrap();
+        assert!(p > 0.2, "p = {p} for runs of the same law");
+        let shifted = ensemble(1.0, &values[4..]);
+        let p = permutation_p(&shifted, &reference, 1_000_000).unwrap();
+        // Only the observed split (and its mirror) is as bad: 2 of C(8, 4) = 70 splits.
+        assert!(p < 0.06, "p = {p} for a shift of ten spreads");
+        // The same runs give the same p.
+        assert_eq!(permutation_p(&shifted, &reference, 1_000_000), Some(p));
+        assert_eq!(permutation_p(&shifted[..1], &reference, 1_000_000), None);
     }
 
     #[test]

@@ -336,13 +336,7 @@ impl HardSphere {
             // The candidates and the normal draws are independent, but on two threads they took
             // as long as in turn (a fork-join costs about 2 us here, and the worker's draws had
             // then to cross to the calling thread): in turn the step was 1-3 % shorter.
-            draw_normals(
-                &mut self.normals,
-                &mut self.carried_normals,
-                &s,
-                force_n.len(),
-                noise,
-            );
+            self.draw_normals(force_n.len(), noise);
             return self.advance_predicted(position_m, force_n, bx, dt0);
         }
         // A deterministic solve at the longest step gives the speeds that set the step; the
@@ -357,13 +351,7 @@ impl HardSphere {
         // The deterministic loads warm-start the next step.
         self.keep_warm_loads();
         if s.thermal_energy_j > 0.0 || dt < dt0 {
-            draw_normals(
-                &mut self.normals,
-                &mut self.carried_normals,
-                &s,
-                force_n.len(),
-                noise,
-            );
+            self.draw_normals(force_n.len(), noise);
             let (more, shortened, halvings) = self.solve_shortening(force_n, mobility, dt);
             sweeps += more;
             return self.take_step(position_m, bx, shortened, sweeps, halvings);
@@ -412,6 +400,34 @@ impl HardSphere {
         }
         self.keep_warm_loads();
         self.take_step(position_m, bx, dt, sweeps, halvings)
+    }
+
+    /// Draws this step's standard normals of the Brownian displacement into `normals` (none
+    /// without noise): fresh ones (Euler), or the mean of the carried draws and this step's,
+    /// which are carried to the next step (Leimkuhler-Matthews; the first step draws its own
+    /// first half).
+    fn draw_normals(&mut self, n: usize, noise: &mut NoiseSource) {
+        self.normals.clear();
+        if self.settings.thermal_energy_j <= 0.0 {
+            return;
+        }
+        match self.settings.noise {
+            NoiseIncrement::Euler => self.normals.extend((0..n).map(|_| noise.standard_normal())),
+            NoiseIncrement::LeimkuhlerMatthews => {
+                if self.carried_normals.len() != n {
+                    self.carried_normals.clear();
+                    self.carried_normals
+                        .extend((0..n).map(|_| noise.standard_normal()));
+                }
+                self.normals
+                    .extend(self.carried_normals.iter_mut().map(|xi| {
+                        let next = noise.standard_normal();
+                        let mean = 0.5 * (*xi + next);
+                        *xi = next;
+                        mean
+                    }));
+            }
+        }
     }
 
     /// Keeps this step's loads to warm-start the next (candidates are in pair order).
@@ -726,37 +742,6 @@ fn collect_candidates(
             load_n,
             compliance: 0.0,
         });
-    }
-}
-
-/// This step's standard normal numbers of the Brownian displacement, in particle order (none
-/// without the Brownian force).
-fn draw_normals(
-    normals: &mut Vec<DVec3>,
-    carried: &mut Vec<DVec3>,
-    settings: &HardSphereSettings,
-    n: usize,
-    noise: &mut NoiseSource,
-) {
-    normals.clear();
-    if settings.thermal_energy_j <= 0.0 {
-        return;
-    }
-    match settings.noise {
-        NoiseIncrement::Euler => normals.extend((0..n).map(|_| noise.standard_normal())),
-        NoiseIncrement::LeimkuhlerMatthews => {
-            // The first step draws its own first half.
-            if carried.len() != n {
-                carried.clear();
-                carried.extend((0..n).map(|_| noise.standard_normal()));
-            }
-            normals.extend(carried.iter_mut().map(|xi| {
-                let next = noise.standard_normal();
-                let mean = 0.5 * (*xi + next);
-                *xi = next;
-                mean
-            }));
-        }
     }
 }
 

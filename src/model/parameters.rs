@@ -262,8 +262,11 @@ pub struct Parameters {
     /// Hard-sphere stepper: the analysis counts a pair within this gap of contact, in particle
     /// diameters, as a possible bond (its Hertz state is then drawn from its load); 0: the drift
     /// limit `hard_sphere_max_drift_dp`, the gap below which the discrete dynamics cannot tell a
-    /// pair from touching. The dynamics never read it, so two runs that differ only here have
-    /// the same trajectory and differ only in their contact metrics. Default 0.
+    /// pair from touching. The dynamics never read it: two runs that differ only here have the
+    /// same trajectory and differ only in their contact metrics, as long as it is within the
+    /// step's candidate reach (three drift limits plus an 8-sigma Brownian step, about 0.05 d_p
+    /// in 06-C05); beyond that the candidates widen to it, which can change the loads' round-off.
+    /// Default 0.
     pub hard_sphere_bond_reach_dp: f64,
     /// Adaptive integrators: the Brownian displacement of a step ([`NoiseIncrement`]). Default
     /// euler.

@@ -14,6 +14,9 @@
 //! `sigma (xi_0 / 2 + xi_1 + ... + xi_{n-1} + xi_n / 2)`, so its mean square is
 //! `6 D dt (n - 1/2)` (the diffusion coefficient is exact; half a step is lost at the start).
 
+mod common;
+
+use common::REL_SD_SQUARED_DISPLACEMENT;
 use coreshell_view::model::{IntegratorKind, NoiseIncrement, Parameters, Species};
 use coreshell_view::simulation::Simulation;
 use glam::DVec3;
@@ -100,9 +103,6 @@ fn a_dimer_rolls_with_the_boltzmann_variance_under_leimkuhler_matthews_noise() {
         "Euler {euler} +- {euler_se} against {euler_expected}"
     );
 }
-
-/// Relative standard deviation of one 3-D squared Gaussian displacement, sqrt(6)/3.
-const REL_SD_SQUARED_DISPLACEMENT: f64 = 0.816_496_580_927_726;
 
 #[test]
 fn free_diffusion_with_leimkuhler_matthews_noise_has_the_exact_diffusion_coefficient() {

@@ -15,6 +15,9 @@
 //!
 //! Run with `cargo test --release --test statistics -- --nocapture` to see the measured values.
 
+mod common;
+
+use common::REL_SD_SQUARED_DISPLACEMENT;
 use coreshell_view::forces::brownian::NoiseSource;
 use coreshell_view::integrate::{Integrator, IntegratorInputs};
 use coreshell_view::model::{IntegratorKind, Parameters, Particles};
@@ -154,10 +157,6 @@ fn unwrapped(sim: &Simulation) -> Vec<DVec3> {
     let st = sim.state();
     (0..st.len()).map(|i| st.unwrapped_m(i, l)).collect()
 }
-
-/// Relative standard deviation of a single 3-D squared displacement |dr|^2 of a Gaussian
-/// displacement with isotropic variance: Var(|dr|^2) = 3 * 2 s^4, mean 3 s^2, so sqrt(6)/3.
-const REL_SD_SQUARED_DISPLACEMENT: f64 = 0.816_496_580_927_726;
 
 #[test]
 fn constants_of_05_c05_match_the_notes() {

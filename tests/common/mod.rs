@@ -66,6 +66,10 @@ pub const BLOW_UP_SCENE: &[&str] = &[
     "sample_interval_s=2e-7",
 ];
 
+/// Relative standard deviation of one 3-D squared displacement `|dr|^2` of an isotropic Gaussian
+/// displacement: `Var(|dr|^2) = 3 * 2 s^4` against the mean `3 s^2`, so `sqrt(6) / 3`.
+pub const REL_SD_SQUARED_DISPLACEMENT: f64 = 0.816_496_580_927_726;
+
 /// The rms length of a set of vectors.
 pub fn rms(a: &[DVec3]) -> f64 {
     (a.iter().map(|x| x.length_squared()).sum::<f64>() / a.len() as f64).sqrt()

@@ -130,7 +130,7 @@ impl RunSummary {
                 "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p, {} noise); \
                  dipole far field ({far_sum}) every {far} steps or {} d_p of drift",
                 sim.params().hard_sphere_max_drift_dp,
-                sim.params().hard_sphere_noise.name(),
+                sim.params().hard_sphere_noise.for_integrator(kind).name(),
                 sim.params().dipole_far_max_drift_dp
             )
         } else if far > 1 {

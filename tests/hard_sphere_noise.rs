@@ -13,10 +13,19 @@
 //! Free diffusion with Leimkuhler-Matthews noise: the displacement over `n` steps is
 //! `sigma (xi_0 / 2 + xi_1 + ... + xi_{n-1} + xi_n / 2)`, so its mean square is
 //! `6 D dt (n - 1/2)` (the diffusion coefficient is exact; half a step is lost at the start).
+//!
+//! On the overdamped-implicit path the double-layer well of a head-to-tail pair is a mode whose
+//! repulsion (stiffness `k_i`) is taken at the end of the step and whose dipole attraction
+//! (softening `k_m`) at its start. With `mu = 2 / gamma`, `a = k_i mu dt`, `b = k_m mu dt` and
+//! `c = (1 + b) / (1 + a)`, the gap follows `x' = c x + sqrt(2 kT mu dt) eta / (1 + a)`; Euler's
+//! fresh `eta` gives the stationary variance `s^2 / (1 - c^2)`, Leimkuhler-Matthews' shared
+//! one `s^2 / (2 (1 - c))` (`s^2 = 2 kT mu dt / (1 + a)^2`), against Boltzmann's
+//! `kT / (k_i - k_m)`: there Euler is the closer, which is why `auto` picks it.
 
 mod common;
 
 use common::REL_SD_SQUARED_DISPLACEMENT;
+use coreshell_view::forces::pair_law::PairLaw;
 use coreshell_view::model::{IntegratorKind, NoiseIncrement, Parameters, Species};
 use coreshell_view::simulation::Simulation;
 use glam::DVec3;
@@ -181,4 +190,142 @@ fn free_diffusion_with_leimkuhler_matthews_noise_has_the_exact_diffusion_coeffic
         (step_ratio - 0.5).abs() < 4.0 * step_sigma,
         "one-step ratio {step_ratio}"
     );
+}
+
+/// A 06-C05 pair at 15 mC/m^2 head to tail near its double-layer balance, on the implicit path
+/// with the longest step `max_step_s`.
+fn well_pair(noise: NoiseIncrement, max_step_s: f64, seed: u64) -> Simulation {
+    let params = Parameters {
+        n_particles: 2,
+        volume_fraction: 1e-6,
+        surface_charge_c_per_m2: 15e-3,
+        integrator: IntegratorKind::OverdampedImplicit,
+        hard_sphere_noise: noise,
+        hard_sphere_max_step_s: max_step_s,
+        dipole_far_every_steps: 1,
+        sample_interval_s: 1.0,
+        duration_s: 1.0,
+        threads: 1,
+        seed,
+        ..Parameters::default()
+    };
+    let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, 1.005)];
+    Simulation::new(params, Some(&start)).expect("set up")
+}
+
+/// The gap of the pair's balance, its implicit stiffness `k_i` and its dipole softening `k_m`.
+fn well_balance(sim: &Simulation) -> (f64, f64, f64) {
+    let c = sim.field().pair;
+    let d = sim.params().particle_diameter_m;
+    let law = PairLaw::new(&c, true, true);
+    // The head-to-tail pull 6 P / r^4 (energy -2 P / r^3).
+    let pull = |h: f64| 6.0 * c.dipole_prefactor / (d + h).powi(4);
+    let (mut lo, mut hi) = (0.0, 30e-9);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if law.force_n(mid) > pull(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let h = 0.5 * (lo + hi);
+    (h, law.stiffness_n_per_m(h), 4.0 * pull(h) / (d + h))
+}
+
+/// The variance of the pair's gap over `steps` steps after `burn`, with its standard error from
+/// 40 batch means, and the mean step.
+fn gap_variance(sim: &mut Simulation, burn: usize, steps: usize) -> (f64, f64, f64) {
+    let gap = |sim: &Simulation| {
+        let x = &sim.state().position_m;
+        sim.periodic_box().minimum_image(x[1] - x[0]).length() - sim.params().particle_diameter_m
+    };
+    sim.set_horizon_s(1.0);
+    for _ in 0..burn {
+        sim.step().expect("stable");
+    }
+    let batches = 40;
+    let per = steps / batches;
+    let (mut gaps, mut dt_sum) = (Vec::with_capacity(steps), 0.0);
+    for _ in 0..batches * per {
+        sim.step().expect("stable");
+        dt_sum += sim.dt_s();
+        gaps.push(gap(sim));
+    }
+    let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
+    let means: Vec<f64> = gaps
+        .chunks(per)
+        .map(|b| b.iter().map(|g| (g - mean).powi(2)).sum::<f64>() / per as f64)
+        .collect();
+    let var = means.iter().sum::<f64>() / batches as f64;
+    let spread = means.iter().map(|m| (m - var).powi(2)).sum::<f64>() / (batches - 1) as f64;
+    (var, (spread / batches as f64).sqrt(), dt_sum / gaps.len() as f64)
+}
+
+#[test]
+fn on_the_implicit_path_euler_noise_is_closer_to_the_boltzmann_well_than_leimkuhler_matthews() {
+    let probe = well_pair(NoiseIncrement::Euler, 0.0, 1);
+    let (h, k_i, k_m) = well_balance(&probe);
+    let p = probe.params().clone();
+    let mu = 2.0 / Species::from_parameters(&p).friction_kg_per_s;
+    let kt = p.thermal_energy_j();
+    // A step with a = 2, where the two noises part clearly and the pair's sideways wander (its
+    // second-order change of the distance) is a thousandth of the sampled spread.
+    let dt = 2.0 / (k_i * mu);
+    let boltzmann = kt / (k_i - k_m);
+    let mut measured = Vec::new();
+    for noise in [NoiseIncrement::Euler, NoiseIncrement::LeimkuhlerMatthews] {
+        let mut sim = well_pair(noise, dt, 2);
+        let (var, se, mean_dt) = gap_variance(&mut sim, 2_000, 40_000);
+        assert!(
+            (mean_dt / dt - 1.0).abs() < 1e-9,
+            "the steps are the cap: {mean_dt:e} against {dt:e}"
+        );
+        let (a, b) = (k_i * mu * dt, k_m * mu * dt);
+        let c = (1.0 + b) / (1.0 + a);
+        let s2 = 2.0 * kt * mu * dt / (1.0 + a).powi(2);
+        let expected = match noise {
+            NoiseIncrement::Euler => s2 / (1.0 - c * c),
+            _ => s2 / (2.0 * (1.0 - c)),
+        };
+        eprintln!(
+            "{}: gap variance / Boltzmann {:.4} +- {:.4}, recursion {:.4} (balance {h:e} m, a = {a:.3}, b = {b:.4})",
+            noise.name(),
+            var / boltzmann,
+            se / boltzmann,
+            expected / boltzmann
+        );
+        assert!(
+            (var - expected).abs() < 4.0 * se + 0.02 * expected,
+            "{}: {var:e} +- {se:e} against {expected:e}",
+            noise.name()
+        );
+        measured.push(var);
+    }
+    assert!(
+        (measured[0] - boltzmann).abs() < (measured[1] - boltzmann).abs(),
+        "Euler {:e} closer to {boltzmann:e} than Leimkuhler-Matthews {:e}",
+        measured[0],
+        measured[1]
+    );
+}
+
+#[test]
+fn the_default_noise_is_leimkuhler_matthews_on_hard_spheres_and_euler_on_the_implicit_path() {
+    assert_eq!(Parameters::default().hard_sphere_noise, NoiseIncrement::Auto);
+    let final_positions = |mut sim: Simulation| {
+        sim.set_horizon_s(1.0);
+        for _ in 0..50 {
+            sim.step().expect("stable");
+        }
+        sim.state().position_m.clone()
+    };
+    let hard = |noise| final_positions(dimer(noise, 4));
+    let auto = hard(NoiseIncrement::Auto);
+    assert_eq!(auto, hard(NoiseIncrement::LeimkuhlerMatthews));
+    assert_ne!(auto, hard(NoiseIncrement::Euler));
+    let implicit = |noise| final_positions(well_pair(noise, 0.0, 4));
+    let auto = implicit(NoiseIncrement::Auto);
+    assert_eq!(auto, implicit(NoiseIncrement::Euler));
+    assert_ne!(auto, implicit(NoiseIncrement::LeimkuhlerMatthews));
 }

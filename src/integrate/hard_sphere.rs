@@ -29,11 +29,12 @@
 //! removed by moving the pair apart (Heyes & Melrose 1993). The longest step is set by the
 //! Brownian displacement (`hard_sphere_max_noise_dp`, `integrate::timestep`).
 //!
-//! The normal draws `xi` are fresh each step (Euler-Maruyama), or with
-//! `hard_sphere_noise = "leimkuhler-matthews"` the mean `(xi_n + xi_{n+1}) / 2` of this step's
-//! and the next step's draws, which samples the stiff rolling and bending modes of bonded
-//! clusters with their Boltzmann variance at any stable step (Euler's is `1 / (1 - a/2)` times
-//! too large, `a = k dt / gamma`; [`crate::model::NoiseIncrement`]).
+//! The normal draws `xi` are, on hard spheres by default (`hard_sphere_noise = "auto"`), the
+//! mean `(xi_n + xi_{n+1}) / 2` of this step's and the next step's draws (Leimkuhler-Matthews),
+//! which samples the stiff rolling and bending modes of bonded clusters with their Boltzmann
+//! variance at any stable step; fresh each step (Euler-Maruyama, `"euler"`) that variance is
+//! `1 / (1 - a/2)` times too large, `a = k dt / gamma`. With a stiff pair law the default is
+//! Euler, closer than Leimkuhler-Matthews for implicit modes ([`crate::model::NoiseIncrement`]).
 //!
 //! A *bond*, for the analysis, is a pair within the drift limit of contact (or the reach
 //! `hard_sphere_bond_reach_dp` sets; the dynamics never read it) that the forces press
@@ -56,7 +57,7 @@ use super::stiff_pairs::{StiffScratch, StiffSettings, solve_stiff};
 use crate::forces::brownian::NoiseSource;
 use crate::forces::magnetic::wrapped_minimum_image;
 use crate::forces::pair_law::PairLaw;
-use crate::model::{NoiseIncrement, PeriodicBox};
+use crate::model::{IntegratorKind, NoiseIncrement, PeriodicBox};
 use crate::neighbours::{NeighbourList, SubList, pair_key};
 use crate::workers::Workers;
 use glam::DVec3;
@@ -86,7 +87,8 @@ pub struct HardSphereSettings {
     /// Predict the step from the last step's drift and take it with one solve.
     pub predict_step: bool,
     /// The Brownian displacement: a fresh draw per step, or the mean of this step's and the
-    /// next step's draws (Leimkuhler-Matthews).
+    /// next step's draws (Leimkuhler-Matthews); `Auto` is resolved by whether a stiff `law` is
+    /// set ([`NoiseIncrement::for_integrator`]).
     pub noise: NoiseIncrement,
     /// The stiff pair forces, solved implicitly per pair instead of the hard contact
     /// (`overdamped-implicit`; [`super::stiff_pairs`]), and how. None: hard spheres.
@@ -411,8 +413,12 @@ impl HardSphere {
         if self.settings.thermal_energy_j <= 0.0 {
             return;
         }
-        match self.settings.noise {
-            NoiseIncrement::Euler => self.normals.extend((0..n).map(|_| noise.standard_normal())),
+        let integrator = if self.settings.law.is_some() {
+            IntegratorKind::OverdampedImplicit
+        } else {
+            IntegratorKind::HardSphere
+        };
+        match self.settings.noise.for_integrator(integrator) {
             NoiseIncrement::LeimkuhlerMatthews => {
                 if self.carried_normals.len() != n {
                     self.carried_normals.clear();
@@ -427,6 +433,8 @@ impl HardSphere {
                         mean
                     }));
             }
+            // Euler (Auto is never returned resolved).
+            _ => self.normals.extend((0..n).map(|_| noise.standard_normal())),
         }
     }
 

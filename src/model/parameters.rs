@@ -87,34 +87,55 @@ impl IntegratorKind {
 }
 
 /// The Brownian displacement of an adaptive overdamped step (hard-sphere, overdamped-implicit).
+///
+/// For a harmonic mode of stiffness `k` and `a = k dt / gamma` (`kT / k` = 1 below): where the
+/// mode's force is explicit (the hard-sphere step: the magnetic rolling and bending modes of
+/// bonded clusters) Euler samples the variance `1 / (1 - a/2)` and Leimkuhler-Matthews exactly 1.
+/// Where it is implicit (backward Euler, the overdamped-implicit step's Hertz and EDL pairs),
+/// Euler samples `1 / (1 + a/2)` and Leimkuhler-Matthews `1 / (1 + a)`, further from 1: its
+/// draw shared with the next step is damped by the implicit solve before it is added again.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NoiseIncrement {
-    /// Euler-Maruyama: `sqrt(2 kT dt / gamma) xi_n`, a fresh draw per step. For a harmonic mode
-    /// of stiffness `k` it samples the variance `kT / (k (1 - a/2))`, `a = k dt / gamma`: the
-    /// stiff bending and rolling modes of bonded clusters are hot at long steps.
+    /// Euler-Maruyama: `sqrt(2 kT dt / gamma) xi_n`, a fresh draw per step. The stiff bending
+    /// and rolling modes of bonded clusters are hot at long steps of the hard-sphere path.
     Euler,
     /// Leimkuhler-Matthews (the high-friction limit of BAOAB; Leimkuhler & Matthews 2013):
-    /// `sqrt(2 kT dt / gamma) (xi_n + xi_{n+1}) / 2`, each draw shared by two steps. It samples
-    /// a harmonic mode's variance `kT / k` exactly at any stable step and configurational
-    /// averages at second order; free diffusion keeps its mean-square displacement.
+    /// `sqrt(2 kT dt / gamma) (xi_n + xi_{n+1}) / 2`, each draw shared by two steps. With an
+    /// explicit drift it samples a harmonic mode's variance `kT / k` exactly at any stable step
+    /// and configurational averages at second order; free diffusion keeps its mean-square
+    /// displacement.
     LeimkuhlerMatthews,
+    /// Leimkuhler-Matthews on the hard-sphere path, Euler on the overdamped-implicit path: the
+    /// exact choice for each ([`NoiseIncrement::for_integrator`]).
+    Auto,
 }
 
 impl NoiseIncrement {
     /// All choices, in the order shown to users.
-    pub const ALL: [NoiseIncrement; 2] = [Self::Euler, Self::LeimkuhlerMatthews];
+    pub const ALL: [NoiseIncrement; 3] = [Self::Euler, Self::LeimkuhlerMatthews, Self::Auto];
 
     /// The name used in presets and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Self::Euler => "euler",
             Self::LeimkuhlerMatthews => "leimkuhler-matthews",
+            Self::Auto => "auto",
         }
     }
 
     /// Parses a user-facing name.
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The increment `integrator` draws (`Auto` resolved; other integrators draw no increment
+    /// of this kind, and get Euler's name).
+    pub fn for_integrator(self, integrator: IntegratorKind) -> NoiseIncrement {
+        match self {
+            Self::Auto if integrator == IntegratorKind::HardSphere => Self::LeimkuhlerMatthews,
+            Self::Auto => Self::Euler,
+            chosen => chosen,
+        }
     }
 }
 
@@ -269,7 +290,7 @@ pub struct Parameters {
     /// Default 0.
     pub hard_sphere_bond_reach_dp: f64,
     /// Adaptive integrators: the Brownian displacement of a step ([`NoiseIncrement`]). Default
-    /// euler.
+    /// auto: Leimkuhler-Matthews on the hard-sphere path, Euler on the implicit one.
     pub hard_sphere_noise: NoiseIncrement,
     /// Adaptive integrators: rms Brownian displacement per component in the longest step, in
     /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.5e-6 s for 06-C05). Default 0.0025:
@@ -365,7 +386,7 @@ impl Default for Parameters {
             dt_fraction_of_overdamped_limit: 0.1,
             hard_sphere_max_drift_dp: 0.01,
             hard_sphere_bond_reach_dp: 0.0,
-            hard_sphere_noise: NoiseIncrement::Euler,
+            hard_sphere_noise: NoiseIncrement::Auto,
             hard_sphere_max_noise_dp: 0.0025,
             hard_sphere_predict_step: true,
             hard_sphere_max_step_s: 0.0,

@@ -428,8 +428,8 @@ pub static KEYS: &[Key] = &[
     Key {
         name: "hard_sphere_noise",
         unit: "",
-        help: "adaptive integrators: Brownian displacement, euler (a fresh draw per step) or leimkuhler-matthews (the mean of this step's and the next step's draws: stiff modes sampled exactly)",
-        kind: Kind::Choice(&["euler", "leimkuhler-matthews"]),
+        help: "adaptive integrators: Brownian displacement, euler (a fresh draw per step), leimkuhler-matthews (the mean of this step's and the next step's draws: stiff explicit modes sampled exactly) or auto (leimkuhler-matthews on hard-sphere, euler on overdamped-implicit)",
+        kind: Kind::Choice(&["euler", "leimkuhler-matthews", "auto"]),
         schedulable: false,
         get: |p| Value::Text(p.hard_sphere_noise.name().to_string()),
         set: |p, v| {

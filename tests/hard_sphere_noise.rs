@@ -218,19 +218,10 @@ fn well_balance(sim: &Simulation) -> (f64, f64, f64) {
     let c = sim.field().pair;
     let d = sim.params().particle_diameter_m;
     let law = PairLaw::new(&c, true, true);
-    // The head-to-tail pull 6 P / r^4 (energy -2 P / r^3).
-    let pull = |h: f64| 6.0 * c.dipole_prefactor / (d + h).powi(4);
-    let (mut lo, mut hi) = (0.0, 30e-9);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if law.force_n(mid) > pull(mid) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let h = 0.5 * (lo + hi);
-    (h, law.stiffness_n_per_m(h), 4.0 * pull(h) / (d + h))
+    let h = common::head_to_tail_balance_gap_m(&law, c.dipole_prefactor, d);
+    // The pull 6 P / r^4 softens by its derivative, 4 pull / r.
+    let pull = 6.0 * c.dipole_prefactor / (d + h).powi(4);
+    (h, law.stiffness_n_per_m(h), 4.0 * pull / (d + h))
 }
 
 /// The variance of the pair's gap over `steps` steps after `burn`, with its standard error from

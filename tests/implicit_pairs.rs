@@ -214,22 +214,16 @@ fn a_head_to_tail_pair_settles_where_the_double_layer_balances_the_dipoles() {
         sim.set_horizon_s(5e-3);
         sim.step().expect("stable");
     }
-    // F_EDL(h) = 6 mu0 m^2 / (4 pi (d + h)^4), by bisection.
-    let pull = |h: f64| {
-        parallel_dipole_force_on_j(c.dipole_prefactor, DVec3::Z * (d + h))
-            .z
-            .abs()
-    };
-    let (mut lo, mut hi) = (0.0, 30e-9);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if law.force_n(mid) > pull(mid) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let balance = 0.5 * (lo + hi);
+    // F_EDL(h) = 6 mu0 m^2 / (4 pi (d + h)^4), by bisection; the pull is the library's force
+    // on a head-to-tail pair.
+    let balance = common::head_to_tail_balance_gap_m(&law, c.dipole_prefactor, d);
+    let pull = parallel_dipole_force_on_j(c.dipole_prefactor, DVec3::Z * (d + balance))
+        .z
+        .abs();
+    assert!(
+        (pull / (6.0 * c.dipole_prefactor / (d + balance).powi(4)) - 1.0).abs() < 1e-12,
+        "the head-to-tail pull is 6 P / r^4"
+    );
     let gap = gap_of(&sim);
     assert!(
         (3.0e-9..3.2e-9).contains(&balance),

@@ -97,3 +97,24 @@ pub fn cluster_and_grid(cluster: &[DVec3], n: usize) -> Vec<DVec3> {
     });
     cluster.iter().copied().chain(grid).collect()
 }
+
+/// The surface gap, m, at which the repulsion `law` of a head-to-tail pair of contact distance
+/// `d` balances its dipole pull `6 P / (d + h)^4` (energy `-2 P / r^3`, `P` the dipole
+/// prefactor), by bisection on (0, 30 nm).
+pub fn head_to_tail_balance_gap_m(
+    law: &coreshell_view::forces::pair_law::PairLaw,
+    dipole_prefactor: f64,
+    d: f64,
+) -> f64 {
+    let pull = |h: f64| 6.0 * dipole_prefactor / (d + h).powi(4);
+    let (mut lo, mut hi) = (0.0, 30e-9);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if law.force_n(mid) > pull(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}

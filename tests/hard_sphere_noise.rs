@@ -250,7 +250,11 @@ fn gap_variance(sim: &mut Simulation, burn: usize, steps: usize) -> (f64, f64, f
         .collect();
     let var = means.iter().sum::<f64>() / batches as f64;
     let spread = means.iter().map(|m| (m - var).powi(2)).sum::<f64>() / (batches - 1) as f64;
-    (var, (spread / batches as f64).sqrt(), dt_sum / gaps.len() as f64)
+    (
+        var,
+        (spread / batches as f64).sqrt(),
+        dt_sum / gaps.len() as f64,
+    )
 }
 
 #[test]
@@ -303,7 +307,10 @@ fn on_the_implicit_path_euler_noise_is_closer_to_the_boltzmann_well_than_leimkuh
 
 #[test]
 fn the_default_noise_is_leimkuhler_matthews_on_hard_spheres_and_euler_on_the_implicit_path() {
-    assert_eq!(Parameters::default().hard_sphere_noise, NoiseIncrement::Auto);
+    assert_eq!(
+        Parameters::default().hard_sphere_noise,
+        NoiseIncrement::Auto
+    );
     let final_positions = |mut sim: Simulation| {
         sim.set_horizon_s(1.0);
         for _ in 0..50 {

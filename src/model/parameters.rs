@@ -105,8 +105,8 @@ pub enum NoiseIncrement {
     /// and configurational averages at second order; free diffusion keeps its mean-square
     /// displacement.
     LeimkuhlerMatthews,
-    /// Leimkuhler-Matthews on the hard-sphere path, Euler on the overdamped-implicit path: the
-    /// exact choice for each ([`NoiseIncrement::for_integrator`]).
+    /// Leimkuhler-Matthews on the hard-sphere path (exact there), Euler on the
+    /// overdamped-implicit path (the closer of the two there; [`NoiseIncrement::for_integrator`]).
     Auto,
 }
 
@@ -128,8 +128,8 @@ impl NoiseIncrement {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// The increment `integrator` draws (`Auto` resolved; other integrators draw no increment
-    /// of this kind, and get Euler's name).
+    /// The increment `integrator` draws, `Auto` resolved (the inertial and plain overdamped
+    /// integrators draw no such increment; for them `Auto` reads as Euler).
     pub fn for_integrator(self, integrator: IntegratorKind) -> NoiseIncrement {
         match self {
             Self::Auto if integrator == IntegratorKind::HardSphere => Self::LeimkuhlerMatthews,

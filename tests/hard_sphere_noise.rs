@@ -30,12 +30,13 @@ use coreshell_view::model::{IntegratorKind, NoiseIncrement, Parameters, Species}
 use coreshell_view::simulation::Simulation;
 use glam::DVec3;
 
-/// A 06-C05 dimer at contact along the field in a box so large that images play no role.
-fn dimer(noise: NoiseIncrement, seed: u64) -> Simulation {
-    let params = Parameters {
+/// Two 06-C05 particles in a box so large that images play no role, on `integrator` with
+/// `noise`, one thread, the full dipole sum every step and one sample a second.
+fn isolated_pair(integrator: IntegratorKind, noise: NoiseIncrement, seed: u64) -> Parameters {
+    Parameters {
         n_particles: 2,
         volume_fraction: 1e-6,
-        integrator: IntegratorKind::HardSphere,
+        integrator,
         hard_sphere_noise: noise,
         dipole_far_every_steps: 1,
         sample_interval_s: 1.0,
@@ -43,7 +44,12 @@ fn dimer(noise: NoiseIncrement, seed: u64) -> Simulation {
         threads: 1,
         seed,
         ..Parameters::default()
-    };
+    }
+}
+
+/// A 06-C05 dimer at contact along the field.
+fn dimer(noise: NoiseIncrement, seed: u64) -> Simulation {
+    let params = isolated_pair(IntegratorKind::HardSphere, noise, seed);
     let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0)];
     Simulation::new(params, Some(&start)).expect("set up")
 }
@@ -196,18 +202,9 @@ fn free_diffusion_with_leimkuhler_matthews_noise_has_the_exact_diffusion_coeffic
 /// with the longest step `max_step_s`.
 fn well_pair(noise: NoiseIncrement, max_step_s: f64, seed: u64) -> Simulation {
     let params = Parameters {
-        n_particles: 2,
-        volume_fraction: 1e-6,
         surface_charge_c_per_m2: 15e-3,
-        integrator: IntegratorKind::OverdampedImplicit,
-        hard_sphere_noise: noise,
         hard_sphere_max_step_s: max_step_s,
-        dipole_far_every_steps: 1,
-        sample_interval_s: 1.0,
-        duration_s: 1.0,
-        threads: 1,
-        seed,
-        ..Parameters::default()
+        ..isolated_pair(IntegratorKind::OverdampedImplicit, noise, seed)
     };
     let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, 1.005)];
     Simulation::new(params, Some(&start)).expect("set up")

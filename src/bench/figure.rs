@@ -3,6 +3,7 @@
 //! log-log, one point per configuration and metric. PNG and SVG, DejaVu Sans from `assets/`.
 
 use super::work_precision::{METRICS, Row};
+use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -38,6 +39,34 @@ pub fn draw(dir: &Path, preset: &str, reference: &str, rows: &[Row]) -> Result<(
     Ok(())
 }
 
+/// The values 1, 2 and 5 times a power of ten within `[low, high]` (`0 < low < high`).
+fn one_two_five(low: f64, high: f64) -> Vec<f64> {
+    let first = low.log10().floor() as i32;
+    let last = high.log10().ceil() as i32;
+    (first..=last)
+        // Dividing by an exact power of ten rounds once: 0.005, not 0.005000000000000001.
+        .flat_map(|e| {
+            [1.0, 2.0, 5.0].map(|m| {
+                if e < 0 {
+                    m / 10f64.powi(-e)
+                } else {
+                    m * 10f64.powi(e)
+                }
+            })
+        })
+        .filter(|x| (low..=high).contains(x))
+        .collect()
+}
+
+/// A tick's label: whole seconds from 1 s, the value as it prints below.
+fn tick_label(x: f64) -> String {
+    if x >= 1.0 {
+        format!("{x:.0}")
+    } else {
+        format!("{x}")
+    }
+}
+
 fn plot<DB: DrawingBackend>(
     area: DrawingArea<DB, plotters::coord::Shift>,
     preset: &str,
@@ -59,6 +88,12 @@ where
         .map(|r| r.wall_s)
         .fold(0.0, f64::max)
         .max(wall_min * 2.0);
+    // From a tick below the points, so that one is labelled to their left.
+    let x_low = one_two_five(wall_min / 20.0, wall_min / 1.5)
+        .last()
+        .copied()
+        .unwrap_or(wall_min / 1.5);
+    let x_high = wall_max * 4.0;
     let z_max = rows.iter().flat_map(|r| r.max_z).fold(2.0, f64::max) * 2.0;
     let mut chart = ChartBuilder::on(&area)
         .caption(
@@ -69,7 +104,9 @@ where
         .x_label_area_size(45)
         .y_label_area_size(70)
         .build_cartesian_2d(
-            (wall_min / 1.5..wall_max * 4.0).log_scale(),
+            (x_low..x_high)
+                .log_scale()
+                .with_key_points(one_two_five(x_low, x_high)),
             (floor..z_max).log_scale(),
         )?;
     chart
@@ -77,13 +114,13 @@ where
         .x_desc("wall time over all seeds (s)")
         .y_desc("max |mean - reference mean| / SE of the difference")
         .label_style(("sans-serif", 15))
-        // Whole seconds: "5000.0" beside "6000.0" ran into each other across a decade.
-        .x_labels(10)
-        .x_label_formatter(&|x| format!("{x:.0}"))
+        // At 1, 2 and 5 of every decade: the log axis's own labels are its decades only, and
+        // the benchmark's points often lie within one decade (1,500-3,300 s on 24 Dec).
+        .x_label_formatter(&|x| tick_label(*x))
         .draw()?;
     chart
         .draw_series(LineSeries::new(
-            [(wall_min / 1.5, 2.0), (wall_max * 4.0, 2.0)],
+            [(x_low, 2.0), (x_high, 2.0)],
             BLACK.mix(0.4),
         ))?
         .label("2 standard errors")
@@ -118,4 +155,24 @@ where
         .draw()?;
     area.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wall_axis_has_ticks_at_one_two_and_five_of_each_decade_it_spans() {
+        assert_eq!(
+            one_two_five(1_000.0, 13_200.0),
+            [1_000.0, 2_000.0, 5_000.0, 10_000.0]
+        );
+        assert_eq!(one_two_five(1.1, 4.0), [2.0]);
+        assert_eq!(
+            one_two_five(0.003, 0.3),
+            [0.005, 0.01, 0.02, 0.05, 0.1, 0.2]
+        );
+        assert_eq!(tick_label(2_000.0), "2000");
+        assert_eq!(tick_label(0.05), "0.05");
+    }
 }

@@ -96,6 +96,9 @@ pub struct WorkPrecisionArgs {
 pub struct Row {
     /// Configuration name.
     pub name: String,
+    /// Threads of each run (its seeds run side by side, one per core, each on these threads);
+    /// None for a row read from a CSV written before the column.
+    pub threads: Option<usize>,
     /// Total wall time over the seeds, s.
     pub wall_s: f64,
     /// Total steps over the seeds.
@@ -161,6 +164,7 @@ fn stats_of(runs: &[&Trajectory]) -> Vec<[(f64, f64); 4]> {
 /// Compares a configuration's runs with the reference statistics (see the module docs for z).
 pub fn compare(
     name: &str,
+    threads: usize,
     runs: &[Trajectory],
     reference: &[[(f64, f64); 4]],
     n_particles: usize,
@@ -169,6 +173,7 @@ pub fn compare(
         largest_z(&ensemble_stats(runs), reference, runs.len(), n_particles);
     Row {
         name: name.to_string(),
+        threads: Some(threads),
         wall_s: runs.iter().map(|r| r.wall.as_secs_f64()).sum(),
         steps: runs.iter().map(|r| r.steps).sum(),
         mean_dt_s: runs.iter().map(|r| r.mean_dt_s).sum::<f64>() / runs.len() as f64,
@@ -394,6 +399,11 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         seeds[seeds.len() - 1],
         checkpoints.len()
     );
+    let _ = writeln!(
+        report,
+        "runs: up to {} at a time, each on its configuration's threads (the table's column)",
+        rayon::current_num_threads()
+    );
     if !args.deterministic {
         let what = configs::NAMED
             .iter()
@@ -419,8 +429,9 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
             .expect("reference present")
             .1;
         let ref_stats = ensemble_stats(reference_runs);
-        for (name, runs) in &results {
-            rows.push(compare(name, runs, &ref_stats, n));
+        for ((name, runs), (_, p)) in results.iter().zip(&prepared) {
+            let threads = p.params.resolved_threads();
+            rows.push(compare(name, threads, runs, &ref_stats, n));
         }
         report.push_str(&table(&rows));
         let half_of_reference = rows.iter().find(|r| {
@@ -631,8 +642,9 @@ fn convergence_line(half: &Row, reference: &Row) -> String {
 
 fn table(rows: &[Row]) -> String {
     let mut out = format!(
-        "{:<20} {:>10} {:>12} {:>11} {:>8} {:>8} {:>8} {:>8} {:>12}\n",
+        "{:<20} {:>7} {:>10} {:>12} {:>11} {:>8} {:>8} {:>8} {:>8} {:>12}\n",
         "config",
+        "threads",
         "wall_s",
         "steps",
         "mean_dt_s",
@@ -645,8 +657,9 @@ fn table(rows: &[Row]) -> String {
     for r in rows {
         let _ = writeln!(
             out,
-            "{:<20} {:>10.2} {:>12} {:>11.3e} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>12.4}",
+            "{:<20} {:>7} {:>10.2} {:>12} {:>11.3e} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>12.4}",
             r.name,
+            r.threads.map_or_else(|| "-".to_string(), |t| t.to_string()),
             r.wall_s,
             r.steps,
             r.mean_dt_s,
@@ -672,6 +685,7 @@ fn write_csv(path: &std::path::Path, rows: &[Row]) -> Result<(), WorkPrecisionEr
     ];
     header.extend(METRICS.iter().map(|m| format!("max_z_{m}")));
     header.push("max_gap_diff_m".into());
+    header.push("threads".into());
     w.write_record(&header).map_err(|e| io(e.into()))?;
     for r in rows {
         let mut rec = vec![
@@ -682,6 +696,7 @@ fn write_csv(path: &std::path::Path, rows: &[Row]) -> Result<(), WorkPrecisionEr
         ];
         rec.extend(r.max_z.iter().map(|z| format!("{z}")));
         rec.push(format!("{:e}", r.max_gap_diff_m));
+        rec.push(r.threads.map_or_else(String::new, |t| t.to_string()));
         w.write_record(&rec).map_err(|e| io(e.into()))?;
     }
     w.flush().map_err(io)
@@ -700,6 +715,8 @@ fn read_csv(path: &std::path::Path) -> Result<Vec<Row>, WorkPrecisionError> {
         };
         rows.push(Row {
             name: r.get(0).unwrap_or_default().to_string(),
+            // The last column, absent from CSVs written before it.
+            threads: r.get(9).and_then(|v| v.parse().ok()),
             wall_s: num(1)?,
             steps: num(2)? as u64,
             mean_dt_s: num(3)?,
@@ -817,14 +834,14 @@ mod tests {
             .map(|(k, &s)| traj(k as u64, &[1.0, s]))
             .collect();
         let stats = ensemble_stats(&reference);
-        let same = compare("same", &reference, &stats, 1_000_000);
+        let same = compare("same", 1, &reference, &stats, 1_000_000);
         assert_eq!(same.max_z, [0.0; 4]);
         // Shift every run by 0.1: sd = 0.0816, SE = 0.0408 for both, z = 0.1 / (0.0408 sqrt 2) = 1.73.
         let shifted: Vec<Trajectory> = reference
             .iter()
             .map(|t| traj(t.seed, &[1.0, t.metrics[1].singlet_ratio + 0.1]))
             .collect();
-        let row = compare("shifted", &shifted, &stats, 1_000_000);
+        let row = compare("shifted", 1, &shifted, &stats, 1_000_000);
         let se = (0.02f64 / 3.0).sqrt() / 2.0;
         assert!(
             (row.max_z[0] - 0.1 / (se * 2f64.sqrt())).abs() < 1e-9,

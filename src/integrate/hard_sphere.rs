@@ -87,8 +87,8 @@ pub struct HardSphereSettings {
     /// Predict the step from the last step's drift and take it with one solve.
     pub predict_step: bool,
     /// The Brownian displacement: a fresh draw per step, or the mean of this step's and the
-    /// next step's draws (Leimkuhler-Matthews); `Auto` is resolved by whether a stiff `law` is
-    /// set ([`NoiseIncrement::for_integrator`]).
+    /// next step's draws (Leimkuhler-Matthews); [`HardSphere::new`] resolves `Auto` from
+    /// whether a stiff `law` is set ([`NoiseIncrement::for_integrator`]).
     pub noise: NoiseIncrement,
     /// The stiff pair forces, solved implicitly per pair instead of the hard contact
     /// (`overdamped-implicit`; [`super::stiff_pairs`]), and how. None: hard spheres.
@@ -194,6 +194,16 @@ const NEAR_CONTACT_SKIN_OF_CONTACT: f64 = 0.1;
 impl HardSphere {
     /// A stepper with no loads yet, solving independent pair groups on `workers`.
     pub fn new(settings: HardSphereSettings, workers: Workers) -> Self {
+        // `auto` resolved once: with a stiff pair law this is the overdamped-implicit path.
+        let integrator = if settings.law.is_some() {
+            IntegratorKind::OverdampedImplicit
+        } else {
+            IntegratorKind::HardSphere
+        };
+        let settings = HardSphereSettings {
+            noise: settings.noise.for_integrator(integrator),
+            ..settings
+        };
         Self {
             settings,
             candidates: Vec::new(),
@@ -413,12 +423,7 @@ impl HardSphere {
         if self.settings.thermal_energy_j <= 0.0 {
             return;
         }
-        let integrator = if self.settings.law.is_some() {
-            IntegratorKind::OverdampedImplicit
-        } else {
-            IntegratorKind::HardSphere
-        };
-        match self.settings.noise.for_integrator(integrator) {
+        match self.settings.noise {
             NoiseIncrement::LeimkuhlerMatthews => {
                 if self.carried_normals.len() != n {
                     self.carried_normals.clear();
@@ -433,7 +438,7 @@ impl HardSphere {
                         mean
                     }));
             }
-            // Euler (Auto is never returned resolved).
+            // Euler (`auto` was resolved in `new`).
             _ => self.normals.extend((0..n).map(|_| noise.standard_normal())),
         }
     }

@@ -43,21 +43,79 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
-/// The table's rows without the wall-time column (config, steps, mean dt, the z values and the
-/// gap difference), which are the same whenever the runs are.
+/// The table's rows without the wall-time column (config, threads, steps, mean dt, the z values
+/// and the gap difference), which are the same whenever the runs are.
 fn table_without_wall(report: &str) -> Vec<String> {
-    report
-        .lines()
-        .skip_while(|l| !l.starts_with("config "))
-        .skip(1)
+    let mut lines = report.lines().skip_while(|l| !l.starts_with("config "));
+    let header = lines.next().expect("the report's table");
+    let wall = header
+        .split_whitespace()
+        .position(|c| c == "wall_s")
+        .expect("a wall_s column");
+    lines
         .take_while(|l| !l.starts_with("wrote "))
         .map(|l| {
             let cols: Vec<&str> = l.split_whitespace().collect();
-            let mut kept = vec![cols[0]];
-            kept.extend_from_slice(&cols[2..]);
+            let kept: Vec<&str> = (0..cols.len())
+                .filter(|&k| k != wall)
+                .map(|k| cols[k])
+                .collect();
             kept.join(" ")
         })
         .collect()
+}
+
+/// The value of column `name` in every row of the report's table, by configuration.
+fn table_column(report: &str, name: &str) -> Vec<(String, String)> {
+    let mut lines = report.lines().skip_while(|l| !l.starts_with("config "));
+    let header = lines.next().expect("the report's table");
+    let at = header
+        .split_whitespace()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no column {name}: {header}"));
+    lines
+        .take_while(|l| !l.starts_with("wrote ") && !l.starts_with("reference converged"))
+        .map(|l| {
+            let cols: Vec<&str> = l.split_whitespace().collect();
+            (cols[0].to_string(), cols[at].to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn the_report_and_its_csv_give_each_configurations_threads_per_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bench_configs(
+        dir.path(),
+        "faithful,hard-sphere-2t:integrator=hard-sphere;threads=2",
+        "2e-6",
+        &[],
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report = text(&out.stdout);
+    // The benchmark's own default is one thread per run; a configuration may ask for more.
+    let expected = [
+        ("reference", "1"),
+        ("faithful", "1"),
+        ("hard-sphere-2t", "2"),
+    ]
+    .map(|(c, t)| (c.to_string(), t.to_string()));
+    assert_eq!(table_column(&report, "threads"), expected, "{report}");
+    assert!(report.contains("runs: up to "), "{report}");
+    let csv = std::fs::read_to_string(dir.path().join("work_precision.csv")).unwrap();
+    let mut rows = csv.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let at = header
+        .iter()
+        .position(|&c| c == "threads")
+        .unwrap_or_else(|| panic!("no threads column: {csv}"));
+    let threads: Vec<(String, String)> = rows
+        .map(|r| {
+            let cells: Vec<&str> = r.split(',').collect();
+            (cells[0].to_string(), cells[at].to_string())
+        })
+        .collect();
+    assert_eq!(threads, expected, "{csv}");
 }
 
 #[test]
@@ -213,12 +271,13 @@ fn check_reference_runs_the_reference_at_half_its_step_and_says_if_it_is_converg
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
     let report = text(&o.stdout);
+    let steps_by_config = table_column(&report, "steps");
     let steps = |name: &str| -> f64 {
-        let row = report
-            .lines()
-            .find(|l| l.split_whitespace().next() == Some(name))
+        let (_, steps) = steps_by_config
+            .iter()
+            .find(|(config, _)| config == name)
             .unwrap_or_else(|| panic!("no row {name}: {report}"));
-        row.split_whitespace().nth(2).unwrap().parse().unwrap()
+        steps.parse().unwrap()
     };
     let ratio = steps("hard-sphere-half-step") / steps("hard-sphere");
     assert!((1.8..=2.5).contains(&ratio), "{ratio}: {report}");

@@ -39,6 +39,19 @@ pub fn draw(dir: &Path, preset: &str, reference: &str, rows: &[Row]) -> Result<(
     Ok(())
 }
 
+/// The smallest and largest wall time of `rows`, s: at least 1 ms, the largest at least twice the
+/// smallest, and 1 to 10 s when no row has a positive finite one (only the reference was run).
+fn wall_range(rows: &[Row]) -> (f64, f64) {
+    let walls = || {
+        rows.iter()
+            .map(|r| r.wall_s)
+            .filter(|w| w.is_finite() && *w > 0.0)
+    };
+    let low = walls().reduce(f64::min).unwrap_or(1.0).max(1e-3);
+    let high = walls().reduce(f64::max).unwrap_or(10.0).max(low * 2.0);
+    (low, high)
+}
+
 /// The values 1, 2 and 5 times a power of ten within `[low, high]` (`0 < low < high`).
 fn one_two_five(low: f64, high: f64) -> Vec<f64> {
     let first = low.log10().floor() as i32;
@@ -78,16 +91,7 @@ where
 {
     area.fill(&WHITE)?;
     let floor = 1e-2;
-    let wall_min = rows
-        .iter()
-        .map(|r| r.wall_s)
-        .fold(f64::INFINITY, f64::min)
-        .max(1e-3);
-    let wall_max = rows
-        .iter()
-        .map(|r| r.wall_s)
-        .fold(0.0, f64::max)
-        .max(wall_min * 2.0);
+    let (wall_min, wall_max) = wall_range(rows);
     // From a tick below the points, so that one is labelled to their left.
     let x_low = one_two_five(wall_min / 20.0, wall_min / 1.5)
         .last()
@@ -174,5 +178,25 @@ mod tests {
         );
         assert_eq!(tick_label(2_000.0), "2000");
         assert_eq!(tick_label(0.05), "0.05");
+    }
+
+    #[test]
+    fn the_wall_range_is_finite_without_candidate_rows() {
+        let row = |wall_s: f64| Row {
+            name: "c".into(),
+            threads: Some(1),
+            wall_s,
+            steps: 1,
+            mean_dt_s: 1e-9,
+            max_z: [0.0; 4],
+            max_gap_diff_m: 0.0,
+        };
+        assert_eq!(wall_range(&[]), (1.0, 10.0));
+        assert_eq!(wall_range(&[row(f64::NAN)]), (1.0, 10.0));
+        assert_eq!(
+            wall_range(&[row(1_516.4), row(1_551.8)]),
+            (1_516.4, 3_032.8)
+        );
+        assert_eq!(wall_range(&[row(0.0), row(5.0)]), (5.0, 10.0));
     }
 }

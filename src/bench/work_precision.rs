@@ -96,7 +96,7 @@ pub struct WorkPrecisionArgs {
 pub struct Row {
     /// Configuration name.
     pub name: String,
-    /// Threads of each run (its seeds run side by side, one per core, each on these threads);
+    /// Threads of each of its runs (the benchmark runs as many runs at a time as it has cores);
     /// None for a row read from a CSV written before the column.
     pub threads: Option<usize>,
     /// Total wall time over the seeds, s.

@@ -43,22 +43,40 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// The report's table: its column names and its rows, split at whitespace (the rows end at the
+/// first line with another number of words, such as the convergence line or `wrote ...`).
+fn table_cells(report: &str) -> (Vec<&str>, Vec<Vec<&str>>) {
+    let mut lines = report.lines().skip_while(|l| !l.starts_with("config "));
+    let header: Vec<&str> = lines
+        .next()
+        .expect("the report's table")
+        .split_whitespace()
+        .collect();
+    let rows = lines
+        .map(|l| l.split_whitespace().collect::<Vec<_>>())
+        .take_while(|cells| cells.len() == header.len())
+        .collect();
+    (header, rows)
+}
+
+/// Where column `name` is in `header`.
+fn column(header: &[&str], name: &str) -> usize {
+    header
+        .iter()
+        .position(|&c| c == name)
+        .unwrap_or_else(|| panic!("no column {name}: {header:?}"))
+}
+
 /// The table's rows without the wall-time column (config, threads, steps, mean dt, the z values
 /// and the gap difference), which are the same whenever the runs are.
 fn table_without_wall(report: &str) -> Vec<String> {
-    let mut lines = report.lines().skip_while(|l| !l.starts_with("config "));
-    let header = lines.next().expect("the report's table");
-    let wall = header
-        .split_whitespace()
-        .position(|c| c == "wall_s")
-        .expect("a wall_s column");
-    lines
-        .take_while(|l| !l.starts_with("wrote "))
-        .map(|l| {
-            let cols: Vec<&str> = l.split_whitespace().collect();
-            let kept: Vec<&str> = (0..cols.len())
+    let (header, rows) = table_cells(report);
+    let wall = column(&header, "wall_s");
+    rows.iter()
+        .map(|cells| {
+            let kept: Vec<&str> = (0..cells.len())
                 .filter(|&k| k != wall)
-                .map(|k| cols[k])
+                .map(|k| cells[k])
                 .collect();
             kept.join(" ")
         })
@@ -67,18 +85,10 @@ fn table_without_wall(report: &str) -> Vec<String> {
 
 /// The value of column `name` in every row of the report's table, by configuration.
 fn table_column(report: &str, name: &str) -> Vec<(String, String)> {
-    let mut lines = report.lines().skip_while(|l| !l.starts_with("config "));
-    let header = lines.next().expect("the report's table");
-    let at = header
-        .split_whitespace()
-        .position(|c| c == name)
-        .unwrap_or_else(|| panic!("no column {name}: {header}"));
-    lines
-        .take_while(|l| !l.starts_with("wrote ") && !l.starts_with("reference converged"))
-        .map(|l| {
-            let cols: Vec<&str> = l.split_whitespace().collect();
-            (cols[0].to_string(), cols[at].to_string())
-        })
+    let (header, rows) = table_cells(report);
+    let at = column(&header, name);
+    rows.iter()
+        .map(|cells| (cells[0].to_string(), cells[at].to_string()))
         .collect()
 }
 
@@ -102,20 +112,19 @@ fn the_report_and_its_csv_give_each_configurations_threads_per_run() {
     .map(|(c, t)| (c.to_string(), t.to_string()));
     assert_eq!(table_column(&report, "threads"), expected, "{report}");
     assert!(report.contains("runs: up to "), "{report}");
-    let csv = std::fs::read_to_string(dir.path().join("work_precision.csv")).unwrap();
-    let mut rows = csv.lines();
-    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
-    let at = header
-        .iter()
-        .position(|&c| c == "threads")
-        .unwrap_or_else(|| panic!("no threads column: {csv}"));
-    let threads: Vec<(String, String)> = rows
+    let mut csv = csv::Reader::from_path(dir.path().join("work_precision.csv")).unwrap();
+    let at = column(
+        &csv.headers().unwrap().iter().collect::<Vec<_>>(),
+        "threads",
+    );
+    let threads: Vec<(String, String)> = csv
+        .records()
         .map(|r| {
-            let cells: Vec<&str> = r.split(',').collect();
-            (cells[0].to_string(), cells[at].to_string())
+            let r = r.unwrap();
+            (r[0].to_string(), r[at].to_string())
         })
         .collect();
-    assert_eq!(threads, expected, "{csv}");
+    assert_eq!(threads, expected);
 }
 
 #[test]

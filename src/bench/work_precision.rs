@@ -641,8 +641,10 @@ fn convergence_line(half: &Row, reference: &Row) -> String {
 }
 
 fn table(rows: &[Row]) -> String {
+    // Wide enough for the longest name (`default-half-drift-half-step` is 28 characters).
+    let width = rows.iter().map(|r| r.name.len()).fold(20, usize::max);
     let mut out = format!(
-        "{:<20} {:>7} {:>10} {:>12} {:>11} {:>8} {:>8} {:>8} {:>8} {:>12}\n",
+        "{:<width$} {:>7} {:>10} {:>12} {:>11} {:>8} {:>8} {:>8} {:>8} {:>12}\n",
         "config",
         "threads",
         "wall_s",
@@ -657,7 +659,7 @@ fn table(rows: &[Row]) -> String {
     for r in rows {
         let _ = writeln!(
             out,
-            "{:<20} {:>7} {:>10.2} {:>12} {:>11.3e} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>12.4}",
+            "{:<width$} {:>7} {:>10.2} {:>12} {:>11.3e} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>12.4}",
             r.name,
             r.threads.map_or_else(|| "-".to_string(), |t| t.to_string()),
             r.wall_s,
@@ -873,6 +875,29 @@ mod tests {
         // The same runs give the same p.
         assert_eq!(permutation_p(&shifted, &reference, 1_000_000), Some(p));
         assert_eq!(permutation_p(&shifted[..1], &reference, 1_000_000), None);
+    }
+
+    #[test]
+    fn the_table_columns_line_up_under_a_long_configuration_name() {
+        let row = |name: &str| Row {
+            name: name.to_string(),
+            threads: Some(1),
+            wall_s: 12.5,
+            steps: 1_000,
+            mean_dt_s: 1e-9,
+            max_z: [0.5; 4],
+            max_gap_diff_m: 1e-12,
+        };
+        let text = table(&[row("a"), row("default-half-drift-half-step")]);
+        let lengths: Vec<usize> = text.lines().map(str::len).collect();
+        assert_eq!(lengths.len(), 3, "{text}");
+        assert!(lengths.iter().all(|&l| l == lengths[0]), "{text}");
+        // Every column starts where the header's does.
+        let header_threads = text.lines().next().unwrap().find(" threads").unwrap();
+        assert!(
+            text.lines().all(|l| l.as_bytes()[header_threads] == b' '),
+            "{text}"
+        );
     }
 
     #[test]

@@ -224,10 +224,6 @@ fn well_balance(sim: &Simulation) -> (f64, f64, f64) {
 /// The variance of the pair's gap over `steps` steps after `burn`, with its standard error from
 /// 40 batch means, and the mean step.
 fn gap_variance(sim: &mut Simulation, burn: usize, steps: usize) -> (f64, f64, f64) {
-    let gap = |sim: &Simulation| {
-        let x = &sim.state().position_m;
-        sim.periodic_box().minimum_image(x[1] - x[0]).length() - sim.params().particle_diameter_m
-    };
     sim.set_horizon_s(1.0);
     for _ in 0..burn {
         sim.step().expect("stable");
@@ -238,7 +234,7 @@ fn gap_variance(sim: &mut Simulation, burn: usize, steps: usize) -> (f64, f64, f
     for _ in 0..batches * per {
         sim.step().expect("stable");
         dt_sum += sim.dt_s();
-        gaps.push(gap(sim));
+        gaps.push(common::pair_gap_m(sim));
     }
     let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
     let means: Vec<f64> = gaps

@@ -197,11 +197,6 @@ fn pair_scene(sigma_mc: f64, brownian: bool) -> Parameters {
     }
 }
 
-fn gap_of(sim: &Simulation) -> f64 {
-    let p = &sim.state().position_m;
-    sim.periodic_box().minimum_image(p[1] - p[0]).length() - sim.params().particle_diameter_m
-}
-
 #[test]
 fn a_head_to_tail_pair_settles_where_the_double_layer_balances_the_dipoles() {
     let params = pair_scene(15.0, false);
@@ -224,7 +219,7 @@ fn a_head_to_tail_pair_settles_where_the_double_layer_balances_the_dipoles() {
         (pull / (6.0 * c.dipole_prefactor / (d + balance).powi(4)) - 1.0).abs() < 1e-12,
         "the head-to-tail pull is 6 P / r^4"
     );
-    let gap = gap_of(&sim);
+    let gap = common::pair_gap_m(&sim);
     assert!(
         (3.0e-9..3.2e-9).contains(&balance),
         "pair balance {balance:e} (notes: 3.1 nm)"
@@ -395,9 +390,9 @@ fn the_scene_default_switches_stepper_when_the_double_layer_is_switched() {
     assert_eq!(sim.params().integrator_in_use(), IntegratorKind::HardSphere);
     run_until(&mut sim, 1e-3);
     assert!(
-        gap_of(&sim).abs() < 1e-12,
+        common::pair_gap_m(&sim).abs() < 1e-12,
         "held at contact: {:e}",
-        gap_of(&sim)
+        common::pair_gap_m(&sim)
     );
     assert_eq!(sim.hard_sphere_bonds().len(), 1);
     sim.change_parameters(|p| p.surface_charge_c_per_m2 = 15e-3);
@@ -406,15 +401,15 @@ fn the_scene_default_switches_stepper_when_the_double_layer_is_switched() {
         IntegratorKind::OverdampedImplicit
     );
     run_until(&mut sim, 6e-3);
-    let open = gap_of(&sim);
+    let open = common::pair_gap_m(&sim);
     assert!((3.0e-9..3.2e-9).contains(&open), "balance gap {open:e}");
     assert!(sim.hard_sphere_bonds().is_empty());
     sim.change_parameters(|p| p.surface_charge_c_per_m2 = 0.0);
     assert_eq!(sim.params().integrator_in_use(), IntegratorKind::HardSphere);
     run_until(&mut sim, 8e-3);
     assert!(
-        gap_of(&sim).abs() < 1e-12,
+        common::pair_gap_m(&sim).abs() < 1e-12,
         "closed again: {:e}",
-        gap_of(&sim)
+        common::pair_gap_m(&sim)
     );
 }

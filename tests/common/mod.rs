@@ -118,3 +118,9 @@ pub fn head_to_tail_balance_gap_m(
     }
     0.5 * (lo + hi)
 }
+
+/// The surface gap of particles 0 and 1 of `sim` (minimum image), m.
+pub fn pair_gap_m(sim: &coreshell_view::simulation::Simulation) -> f64 {
+    let p = &sim.state().position_m;
+    sim.periodic_box().minimum_image(p[1] - p[0]).length() - sim.params().particle_diameter_m
+}

@@ -117,7 +117,7 @@ impl RunSummary {
             "minimum image"
         };
         let kind = sim.params().integrator_in_use();
-        let path = if sim.hard_sphere_step().is_some() {
+        let path = if let Some(noise) = sim.hard_sphere_noise() {
             let reach = sim.params().hard_sphere_bond_reach_dp;
             let pairs = if kind == IntegratorKind::OverdampedImplicit {
                 "Hertz and double layer implicit per pair, well states sampled".to_string()
@@ -130,7 +130,7 @@ impl RunSummary {
                 "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p, {} noise); \
                  dipole far field ({far_sum}) every {far} steps or {} d_p of drift",
                 sim.params().hard_sphere_max_drift_dp,
-                sim.params().hard_sphere_noise.for_integrator(kind).name(),
+                noise.name(),
                 sim.params().dipole_far_max_drift_dp
             )
         } else if far > 1 {

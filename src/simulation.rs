@@ -40,7 +40,7 @@ use crate::integrate::hard_sphere::{
 use crate::integrate::stiff_pairs::StiffSettings;
 use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
-use crate::model::{IntegratorKind, Parameters, Particles, PeriodicBox, Species};
+use crate::model::{IntegratorKind, NoiseIncrement, Parameters, Particles, PeriodicBox, Species};
 use crate::neighbours::{NeighbourList, pair_key};
 use crate::workers::Workers;
 use glam::DVec3;
@@ -315,6 +315,12 @@ impl Simulation {
     /// What the last hard-sphere step did (None for other integrators).
     pub fn hard_sphere_step(&self) -> Option<HardSphereStats> {
         self.hard_sphere.as_ref().map(|(h, _)| h.last_step())
+    }
+
+    /// The Brownian increment the adaptive overdamped stepper draws, `auto` resolved (None for
+    /// the other integrators).
+    pub fn hard_sphere_noise(&self) -> Option<NoiseIncrement> {
+        self.hard_sphere.as_ref().map(|(h, _)| h.noise())
     }
 
     /// The largest overlap `2R - r` of the last step's candidate pairs at the current positions

@@ -229,6 +229,11 @@ impl HardSphere {
         }
     }
 
+    /// The Brownian increment the steps draw (`auto` resolved).
+    pub fn noise(&self) -> NoiseIncrement {
+        self.settings.noise
+    }
+
     /// What the last step did.
     pub fn last_step(&self) -> HardSphereStats {
         self.last
@@ -439,7 +444,9 @@ impl HardSphere {
                     }));
             }
             // Euler (`auto` was resolved in `new`).
-            _ => self.normals.extend((0..n).map(|_| noise.standard_normal())),
+            NoiseIncrement::Euler | NoiseIncrement::Auto => {
+                self.normals.extend((0..n).map(|_| noise.standard_normal()))
+            }
         }
     }
 

@@ -19,6 +19,10 @@ fn interrupted_run(signal: &str, expected_code: i32) {
             "n_particles=200",
             "--set",
             "sample_interval_s=1e-7",
+            // Far longer than the test waits (the preset's 4e-4 s takes 0.4 s on some machines,
+            // so a signal sent 0.5 s after the first rows could arrive after a clean exit).
+            "--duration",
+            "1",
             "--quiet",
         ])
         .arg("--save")
@@ -68,8 +72,8 @@ fn interrupted_run(signal: &str, expected_code: i32) {
         .parse()
         .unwrap();
     assert!(
-        last_time < 4e-4,
-        "the run was stopped early: t = {last_time}"
+        last_time < 0.1,
+        "the run was stopped long before its end at 1 s: t = {last_time}"
     );
 }
 

@@ -4,6 +4,7 @@
 
 mod common;
 
+use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -11,7 +12,7 @@ fn interrupted_run(signal: &str, expected_code: i32) {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("run.rrd");
     let csv = dir.path().join("run.csv");
-    let child = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
         .args([
             "--preset",
             "chain-formation",
@@ -47,10 +48,25 @@ fn interrupted_run(signal: &str, expected_code: i32) {
         .status()
         .unwrap();
     assert!(status.success());
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(expected_code), "{err}");
-    assert!(start.elapsed() < Duration::from_secs(60));
+    // The run would last many minutes: one that ignores the signal is killed and fails here.
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("the run did not stop within 60 s of {signal}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert_eq!(status.code(), Some(expected_code), "{err}");
 
     let (ok, text) = common::rerun(&["rrd", "verify"], &rrd);
     assert!(ok, "the recording must verify with its footer: {text}");

@@ -103,16 +103,8 @@ impl Run {
     /// Closes the keys and waits for the exit; returns the exit code and stderr.
     fn finish(mut self) -> (Option<i32>, String) {
         drop(self.keys.take());
-        let start = Instant::now();
-        let status = loop {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                break status;
-            }
-            if start.elapsed() > PATIENCE {
-                let _ = self.child.kill();
-                panic!("the run did not end; stderr:\n{}", self.stderr());
-            }
-            std::thread::sleep(Duration::from_millis(20));
+        let Some(status) = common::wait_within(&mut self.child, PATIENCE) else {
+            panic!("the run did not end; stderr:\n{}", self.stderr());
         };
         // Let the reader take the last bytes.
         std::thread::sleep(Duration::from_millis(100));
@@ -657,17 +649,10 @@ mod terminal {
     }
 
     fn wait(child: &mut Child) -> Option<i32> {
-        let start = Instant::now();
-        loop {
-            if let Some(status) = child.try_wait().unwrap() {
-                return status.code();
-            }
-            if start.elapsed() > PATIENCE {
-                let _ = child.kill();
-                panic!("the run did not end");
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        let Some(status) = common::wait_within(child, PATIENCE) else {
+            panic!("the run did not end");
+        };
+        status.code()
     }
 
     #[test]

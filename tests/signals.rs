@@ -49,15 +49,9 @@ fn interrupted_run(signal: &str, expected_code: i32) {
         .unwrap();
     assert!(status.success());
     // The run would last many minutes: one that ignores the signal is killed and fails here.
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if start.elapsed() > Duration::from_secs(60) {
-            child.kill().unwrap();
-            panic!("the run did not stop within 60 s of {signal}");
-        }
-        std::thread::sleep(Duration::from_millis(50));
+    let patience = Duration::from_secs(60).saturating_sub(start.elapsed());
+    let Some(status) = common::wait_within(&mut child, patience) else {
+        panic!("the run did not stop within 60 s of {signal}");
     };
     let mut err = String::new();
     child

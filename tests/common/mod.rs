@@ -7,7 +7,25 @@ pub mod paired;
 
 use glam::DVec3;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command, ExitStatus};
+use std::time::{Duration, Instant};
+
+/// Waits for `child` to exit, at most `patience`; None when it had not, after killing it (the
+/// caller fails with what it knows of the run).
+pub fn wait_within(child: &mut Child, patience: Duration) -> Option<ExitStatus> {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return Some(status);
+        }
+        if start.elapsed() > patience {
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
 
 /// The Rerun 0.36.3 CLI: `RERUN_BIN`, else `~/.cache/rerun-venv/bin/rerun` (where `.ci/run`
 /// installs it), else `rerun` on `PATH`. Panics with install instructions when there is none.

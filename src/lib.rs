@@ -36,6 +36,7 @@ pub mod output;
 pub mod presets;
 pub mod run;
 pub mod session;
+pub mod significant_digits;
 pub mod simulation;
 pub mod viewer;
 pub mod workers;

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{relative_rms_error, rms};
-use coreshell_view::forces::dipole_split::Switch;
+use coreshell_view::forces::dipole_switch::Switch;
 use coreshell_view::forces::ewald::far_pair_kernel::FarPairKernel;
 use coreshell_view::forces::ewald::pair_list::PairForce;
 use coreshell_view::forces::ewald::real_space::{

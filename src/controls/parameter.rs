@@ -15,6 +15,10 @@ use crate::presets::keys::{self, Key, Value};
 
 use super::command::{Command, STEP_FACTOR, Step};
 
+/// Re-exported from [`crate::significant_digits`], where it belongs, for the preset listing
+/// that still imports it from here.
+pub use crate::significant_digits::tidy;
+
 /// Key of the surface charge density sigma.
 pub const SURFACE_CHARGE_KEY: &str = "surface_charge_mC_per_m2";
 /// Key of the Debye length.
@@ -147,25 +151,6 @@ pub fn typed_value(text: &str) -> Value {
     } else {
         Value::Text(text.to_string())
     }
-}
-
-/// Rounds to six significant digits, or to three when those are within 2e-5 (relative) of `x`.
-pub fn tidy(x: f64) -> f64 {
-    let three = round_significant(x, 3);
-    if ((x - three) / x).abs() < 2e-5 {
-        three
-    } else {
-        round_significant(x, 6)
-    }
-}
-
-/// Rounds to `digits` significant digits (0 and non-finite values unchanged).
-fn round_significant(x: f64, digits: i32) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
-    (x * scale).round() / scale
 }
 
 fn get(name: &str, p: &Parameters) -> Value {
@@ -321,10 +306,7 @@ mod tests {
     }
 
     #[test]
-    fn tidy_keeps_six_significant_digits_and_snaps_to_round_values() {
-        assert_eq!(tidy(std::f64::consts::SQRT_2), 1.41421);
-        assert_eq!(tidy(1234567.0), 1234570.0);
-        assert_eq!(tidy(0.0), 0.0);
+    fn tidied_steps_snap_to_round_values_and_return_to_them() {
         assert_eq!(tidy(1.41421 * STEP_FACTOR), 2.0);
         assert_eq!(tidy(2.82843 * STEP_FACTOR), 4.0);
         assert_eq!(tidy(2.12132e-3), 2.12132e-3);

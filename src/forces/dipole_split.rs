@@ -10,34 +10,10 @@
 //! holding it costs little accuracy; [`crate::forces::ForceField`] measures nothing itself, the
 //! tests and the work-precision benchmark do.
 
-use super::magnetic::parallel_dipole_force_on_j;
+use super::dipole_switch::{Switch, far_force_on_j};
 use crate::model::PeriodicBox;
 use crate::workers::Workers;
 use glam::DVec3;
-
-/// The smooth near/far switch.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Switch {
-    /// Inner radius, m: pure near below.
-    pub inner_m: f64,
-    /// Outer radius, m: pure far above.
-    pub outer_m: f64,
-}
-
-impl Switch {
-    /// S(r): 1 inside, 0 outside, smoothstep between.
-    #[inline(always)]
-    pub fn near_weight(&self, r: f64) -> f64 {
-        if r <= self.inner_m {
-            1.0
-        } else if r >= self.outer_m {
-            0.0
-        } else {
-            let x = (r - self.inner_m) / (self.outer_m - self.inner_m);
-            1.0 - x * x * (3.0 - 2.0 * x)
-        }
-    }
-}
 
 /// Adds the far part `(1 - S) F` of every pair to `force_n` (positions wrapped into the box),
 /// split over the deterministic parts of `workers` ([`super::pair_sum`]).
@@ -63,17 +39,4 @@ pub fn add_far_forces(
         }
     };
     super::pair_sum::add_rows(position_m.len(), workers, rows, force_n);
-}
-
-/// The far part `(1 - S) F` of the force on j of a pair at `r = x_j - x_i` (`outer2` the
-/// switch's outer radius squared).
-#[inline(always)]
-pub fn far_force_on_j(prefactor: f64, switch: &Switch, outer2: f64, r: DVec3) -> DVec3 {
-    let r2 = r.length_squared();
-    let f = parallel_dipole_force_on_j(prefactor, r);
-    if r2 < outer2 {
-        f * (1.0 - switch.near_weight(r2.sqrt()))
-    } else {
-        f
-    }
 }

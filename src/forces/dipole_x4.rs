@@ -5,7 +5,7 @@
 //! A pair `r = x_j - x_i` adds `w F(r)` to particle `j` and subtracts it from `i`, with `F` the
 //! force on `j` of two identical moments along +z ([`super::magnetic::parallel_dipole_force_on_j`])
 //! and `w` the near weight `S(r)` or the far weight `1 - S(r)` of the split
-//! ([`super::dipole_split::Switch`]). The four pairs' separations, weights and forces are
+//! ([`super::dipole_switch::Switch`]). The four pairs' separations, weights and forces are
 //! computed in the lanes of 256-bit vectors (AVX2, chosen at run time; other machines take the
 //! scalar passes) with the same IEEE operations in the same order as the scalar passes: no fused
 //! multiply-adds, the same divisions and square roots, the weight's branches as lane selects.
@@ -15,7 +15,7 @@
 //! [`super::ForceField::vector_pairs`] off, on chains and random suspensions with pairs in every
 //! regime of the switch). Units: SI.
 
-use super::dipole_split::Switch;
+use super::dipole_switch::Switch;
 use glam::DVec3;
 
 /// The constants of the passes.
@@ -122,8 +122,9 @@ impl DipoleLanes {
         let n = position_m.len();
         // The last few partners of a row, one at a time as the scalar rows take them.
         let outer2 = self.switch.outer_m * self.switch.outer_m;
-        let tail =
-            |r: DVec3| super::dipole_split::far_force_on_j(self.prefactor, &self.switch, outer2, r);
+        let tail = |r: DVec3| {
+            super::dipole_switch::far_force_on_j(self.prefactor, &self.switch, outer2, r)
+        };
         for i in rows {
             let xi = position_m[i];
             let mut fi = DVec3::ZERO;

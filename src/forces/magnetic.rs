@@ -18,6 +18,9 @@
 //! reference that checks the minimum-image sum (notes test A9).
 
 use crate::model::PeriodicBox;
+/// Re-exported from [`crate::model::periodic_box`], where it belongs, for the callers in
+/// `integrate/` that still import it from here.
+pub use crate::model::periodic_box::wrapped_minimum_image;
 use crate::workers::Workers;
 use glam::DVec3;
 
@@ -93,19 +96,6 @@ pub fn add_all_pair_forces(
             super::pair_sum::add_pair_forces(position_m, bx, workers, kernel, force_n)
         }
     }
-}
-
-/// Minimum image for separations of wrapped positions (|d| < L on each axis): two compares
-/// instead of a rounding call.
-#[inline(always)]
-pub fn wrapped_minimum_image(d: DVec3, half: f64, l: f64) -> DVec3 {
-    // Written as selects so the compiler emits branch-free code.
-    let fold = |c: f64| {
-        let up = if c > half { l } else { 0.0 };
-        let down = if c < -half { l } else { 0.0 };
-        c - up + down
-    };
-    DVec3::new(fold(d.x), fold(d.y), fold(d.z))
 }
 
 /// Total dipolar energy over all pairs with the minimum image, J.

@@ -11,6 +11,7 @@
 pub mod brownian;
 pub mod contact;
 pub mod dipole_split;
+pub mod dipole_switch;
 pub mod dipole_x4;
 pub mod drag;
 pub mod edl;
@@ -19,10 +20,11 @@ pub mod magnetic;
 pub mod pair_law;
 pub mod pair_sum;
 
+use crate::model::periodic_box::wrapped_minimum_image;
 use crate::model::{IntegratorKind, PairConstants, Parameters, PeriodicBox, Species};
 use crate::neighbours::NeighbourList;
 use crate::workers::Workers;
-use dipole_split::Switch;
+use dipole_switch::Switch;
 use glam::DVec3;
 
 /// From this many listed pairs on, the pass over the Verlet list is split between the threads
@@ -407,7 +409,7 @@ impl ForceField {
         for &[i, j] in pairs {
             let (i, j) = (i as usize, j as usize);
             run.enter(i, force_n);
-            let r_vec = magnetic::wrapped_minimum_image(position_m[j] - position_m[i], half, l);
+            let r_vec = wrapped_minimum_image(position_m[j] - position_m[i], half, l);
             let r2 = r_vec.length_squared();
             if r2 >= reach2 {
                 continue;

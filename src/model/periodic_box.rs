@@ -63,6 +63,21 @@ impl PeriodicBox {
     }
 }
 
+/// The minimum image of the separation `d = x_j - x_i` of two positions wrapped into the box
+/// (so `|d| < L` on each axis), with `half = L / 2` and `l = L`: each component folded into
+/// `[-L/2, L/2]` by two compares instead of the rounding call of
+/// [`PeriodicBox::minimum_image`], which it equals except at a component of exactly `L/2`.
+#[inline(always)]
+pub fn wrapped_minimum_image(d: DVec3, half: f64, l: f64) -> DVec3 {
+    // Written as selects so the compiler emits branch-free code.
+    let fold = |c: f64| {
+        let up = if c > half { l } else { 0.0 };
+        let down = if c < -half { l } else { 0.0 };
+        c - up + down
+    };
+    DVec3::new(fold(d.x), fold(d.y), fold(d.z))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -78,6 +93,18 @@ mod tests {
         let b = PeriodicBox { length_m: 10.0 };
         let d = b.minimum_image(DVec3::new(9.0, -6.0, 4.0));
         assert_eq!(d, DVec3::new(-1.0, 4.0, 4.0));
+    }
+
+    #[test]
+    fn wrapped_minimum_image_agrees_with_the_rounding_one() {
+        let b = PeriodicBox { length_m: 10.0 };
+        let (half, l) = (0.5 * b.length_m, b.length_m);
+        for (k, xi) in [0.0, 0.3, 4.9, 5.1, 9.99].into_iter().enumerate() {
+            for xj in [0.0, 0.7, 2.5, 7.4, 9.5, 9.999] {
+                let d = DVec3::new(xj - xi, xi - xj, (xj - xi) * 0.5 + k as f64);
+                assert_eq!(wrapped_minimum_image(d, half, l), b.minimum_image(d), "{d}");
+            }
+        }
     }
 
     #[test]

@@ -19,7 +19,7 @@
 
 use super::pair_list::PairForce;
 use super::real_space::{ScreenedRadial, smooth_radial};
-use crate::forces::dipole_split::Switch;
+use crate::forces::dipole_switch::Switch;
 use glam::DVec3;
 
 /// Two functions of `s` and their slopes on a uniform grid, interpolated by cubic Hermite

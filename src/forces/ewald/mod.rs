@@ -28,7 +28,7 @@ pub mod real_space;
 pub mod reciprocal;
 pub mod tuning;
 
-use super::dipole_split::Switch;
+use super::dipole_switch::Switch;
 use crate::model::PeriodicBox;
 use far_pair_kernel::FarPairKernel;
 use glam::DVec3;

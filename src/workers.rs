@@ -2,11 +2,9 @@
 //!
 //! A step of the fast paths takes 100-300 us, so its parallel sections (the near-pair force
 //! pass, the load solves of independent pair groups) last tens of microseconds and follow each
-//! other with serial work in between. A rayon join costs about 50 us on these machines once its
-//! worker has gone to sleep between two sections; micropool's workers spin for a while before
-//! they sleep and the calling thread takes a share of the work, so a join costs about 5 us
-//! (a microbenchmark here: a 75 us section split in two between 75 us of serial work took 110 us,
-//! against 140 us serially and 164 us through rayon).
+//! other with serial work in between. A rayon join costs about 50 us once its worker has gone to
+//! sleep between two sections; micropool's workers spin for a while before they sleep and the
+//! calling thread takes a share of the work, so a join costs about 5 us.
 //!
 //! The split of the work is fixed by the thread count, never by scheduling, so the same seed and
 //! thread count give the same run. With one thread there is no pool and every section runs on the
@@ -141,8 +139,8 @@ where
 ///
 /// The worker spins between the parallel sections of a step, so under the default policy it
 /// holds its core even while it waits. The recording's threads (the logger, Rerun's batcher and
-/// file writer) and a live viewer's render threads then got only a time share of that core, and
-/// `--save` took 34 % longer than `--headless` on 1e-4 s of 06-C05. Under `SCHED_IDLE` they run
+/// file writer) and a live viewer's render threads would get only a time share of that core,
+/// and a recorded run would be slower than a headless one. Under `SCHED_IDLE` they run
 /// in the worker's waiting time, and the kernel places a waking thread on the worker's core as
 /// if that core were idle. A section whose half the worker has taken and not finished is done
 /// when the worker runs again, so the policy can delay a step but never changes what it
@@ -165,10 +163,9 @@ fn give_way_to_other_threads() {
 /// A micropool worker spins before it sleeps only if it found work since it last slept. When a
 /// section is shorter than a worker's wake-up (about 50 us here), the calling thread has done
 /// both halves before the woken worker looks, the worker finds nothing and goes straight back to
-/// sleep, and from then on every join pays a wake-up and runs on one thread. Seed 0 of 06-C05
-/// fell into that state (151.5 s for 1 s, with 5 s of system time, against 118 s for seed 2). An
-/// empty task is work the worker always finds, so it spins through the serial stretch to the
-/// next join.
+/// sleep, and from then on every join pays a wake-up and runs on one thread: a whole run can
+/// fall into that state and take about a quarter longer. An empty task is work the worker
+/// always finds, so it spins through the serial stretch to the next join.
 fn keep_spinning(pool: &micropool::ThreadPool) {
     drop(pool.spawn_owned(|| ()));
 }

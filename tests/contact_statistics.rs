@@ -1,6 +1,6 @@
-//! The faithful path gets the paper's contact statistics right (notes §6): with the real 70 GPa
-//! modulus a magnetically bonded pair spends part of its time with a small positive gap. The
-//! fraction of time it is overlapped (a contact by the paper's definition) must match the
+//! The faithful path gets the paper's contact statistics right (`docs/model.md` §14): with the
+//! real 70 GPa modulus a magnetically bonded pair spends part of its time with a small positive
+//! gap. The fraction of time it is overlapped (a contact by the paper's definition) must match the
 //! Boltzmann weight of U(delta) = -F delta + (8/15) E* sqrt(R*) delta^(5/2) for an overlap
 //! delta > 0 and U(h) = F h for a gap h > 0, with F the head-to-tail pull at contact.
 

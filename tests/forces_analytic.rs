@@ -1,4 +1,6 @@
-//! Every force law against analytic values (notes/physics.md §3.1 and §5 A1, A3-A8).
+//! Every force law against analytic values (the laws of `docs/model.md` §3-§7): the dipole pair
+//! (A1), chain energies and tensions (A3), the double layer and its balance gaps (A4, A5), Hertz
+//! contact (A6), drag (A7) and the overdamped two-body approach (A8).
 
 use coreshell_view::forces::{contact, edl, magnetic};
 use coreshell_view::model::parameters::{BOLTZMANN, MU0};
@@ -488,7 +490,8 @@ fn approach_time(dp_um: f64, dc_um: f64, r0_dp: f64, dt_fraction: f64) -> (f64, 
 
 #[test]
 fn a8_overdamped_two_body_approach_time() {
-    // notes A8: from r0 = 2 d_p, 5.395 us for both 05-C05 and 40-C40.
+    // t_last = 31 gamma d_p^5 / (60 P) from r0 = 2 d_p (`docs/model.md` §11): 5.395 us for
+    // both 05-C05 and 40-C40.
     for (dp, dc) in [(0.5, 0.5), (4.0, 4.0)] {
         let (t, exact) = approach_time(dp, dc, 2.0, 2e-5);
         assert!(rel(exact, 5.395e-6) < 1e-3, "analytic {exact}");

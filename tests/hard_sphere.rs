@@ -1,7 +1,7 @@
 //! The hard-sphere fast path (`integrator = "hard-sphere"`): the bond statistics against the
 //! Boltzmann weight, the dynamics against the overdamped two-body law and the chain tensions, and
-//! the paper's metrics against the faithful inertial path on a small scene (notes §6: a fast path
-//! is judged on the contact metrics, not only on the chains).
+//! the paper's metrics against the faithful inertial path on a small scene (a fast path is judged
+//! on the contact metrics, not only on the chains: `docs/model.md` §14).
 
 mod common;
 
@@ -27,7 +27,7 @@ fn pair_constants(dp_um: f64, dc_um: f64) -> (Parameters, PairConstants) {
 
 #[test]
 fn bond_overlap_probability_matches_the_boltzmann_weight() {
-    // 06-C05, 10-C05 and 20-C05 (notes §6: 0.88, 0.29 and 0.06 for interior bonds), at loads from
+    // 06-C05, 10-C05 and 20-C05 (`docs/model.md` §14 tabulates the fractions), at loads from
     // a tenth of the pair force to three times it.
     for (dp, dc) in [(0.6, 0.5), (1.0, 0.5), (2.0, 0.5), (4.8, 4.0)] {
         let (p, c) = pair_constants(dp, dc);
@@ -149,7 +149,8 @@ fn approach_time_with(params: Parameters, r0_dp: f64) -> f64 {
 
 #[test]
 fn two_body_approach_follows_the_overdamped_law_at_first_order() {
-    // dr/dt = -K / r^4 with K = mu0 m^2 / (pi^2 eta d_p): t = (r0^5 - d^5) / (5 K) (notes A8).
+    // dr/dt = -K / r^4 with K = mu0 m^2 / (pi^2 eta d_p): t = (r0^5 - d^5) / (5 K)
+    // (`docs/model.md` §11).
     let params = isolated(2, 0.01);
     let s = Species::from_parameters(&params);
     let d = params.particle_diameter_m;

@@ -120,8 +120,8 @@ fn well_draws_follow_the_boltzmann_weight_of_the_double_layer() {
 }
 
 #[test]
-fn the_chain_bond_well_of_06_c05_at_15_mc_has_the_spread_of_the_notes() {
-    // notes/physics.md §2.1: a 0.14 nm thermal spread of the gap, and near the Derjaguin limit
+fn the_chain_bond_well_of_06_c05_at_15_mc_has_the_spread_of_the_model_reference() {
+    // `docs/model.md` §6: a 0.14 nm thermal spread of the gap, and near the Derjaguin limit
     // the log-gamma law of the exponential well, var = psi'(b) / kappa^2 with b = L / (kappa kT).
     let (p, c) = case(15.0);
     let kt = p.thermal_energy_j();
@@ -133,7 +133,7 @@ fn the_chain_bond_well_of_06_c05_at_15_mc_has_the_spread_of_the_notes() {
     assert!((0.12e-9..0.16e-9).contains(&std), "spread {std:e}");
     assert!(
         (2.0e-9..3.0e-9).contains(&g_star),
-        "chain bond gap {g_star:e} (notes: 2.5 nm)"
+        "chain bond gap {g_star:e} (docs/model.md: 2.5 nm)"
     );
     let b = load / (kappa_eff * kt);
     let trigamma = 1.0 / b + 1.0 / (2.0 * b * b) + 1.0 / (6.0 * b * b * b);
@@ -222,7 +222,7 @@ fn a_head_to_tail_pair_settles_where_the_double_layer_balances_the_dipoles() {
     let gap = common::pair_gap_m(&sim);
     assert!(
         (3.0e-9..3.2e-9).contains(&balance),
-        "pair balance {balance:e} (notes: 3.1 nm)"
+        "pair balance {balance:e} (docs/model.md: 3.1 nm)"
     );
     assert!(
         (gap - balance).abs() < 1e-12,

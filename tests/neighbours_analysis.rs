@@ -1,5 +1,6 @@
-//! Neighbour lists against the brute-force oracle, the analysis identities (notes A10), the
-//! minimum-image dipole sum against an explicit replica sum (notes A9), and determinism.
+//! Neighbour lists against the brute-force oracle, the analysis identities (A10: one fragment
+//! across the boundary, `CN = 2 (1 - N_clusters / N)` for chains, `docs/model.md` §13), the
+//! minimum-image dipole sum against an explicit replica sum (A9), and determinism.
 
 use coreshell_view::analysis::{AnalysisCriteria, analyse, analyse_brute_force};
 use coreshell_view::forces::magnetic;
@@ -248,7 +249,7 @@ fn a9_minimum_image_dipole_sum_against_replica_sum() {
     let r3 = magnetic::replica_sum_forces(1.0, &pos, &bx, 3);
     let all: Vec<usize> = (0..500).collect();
     let err = rms_error(&mi, &r3, &all);
-    // notes A9: about 5e-4 for a random state; pass at twice that.
+    // About 5e-4 of the rms force for a random state; pass at twice that.
     assert!(err < 1.04e-3, "minimum image vs replica: {err:e}");
     assert!(
         err > 1e-5,
@@ -258,7 +259,7 @@ fn a9_minimum_image_dipole_sum_against_replica_sum() {
     let d23 = rms_error(&r2, &r3, &all);
     let d13 = rms_error(&r1, &r3, &all);
     assert!(d23 < 0.5 * d13, "replica convergence {d23:e} vs {d13:e}");
-    // A cut-off at 10 d_p is worse than the minimum image (notes §2.3 item 6).
+    // A cut-off at 10 d_p is worse than the minimum image (`docs/model.md` §7).
     let mut cut = vec![DVec3::ZERO; 500];
     magnetic::add_all_pair_forces(1.0, &pos, &bx, Some(10.0), &Workers::new(2), &mut cut);
     assert!(rms_error(&cut, &r3, &all) > 2.0 * err);

@@ -96,10 +96,10 @@ fn the_scene_default_is_the_fast_path_where_inertia_is_negligible() {
     for p in presets::shipped() {
         let q = &p.params;
         assert_eq!(q.integrator, IntegratorKind::Auto, "{}", p.name);
-        // Inertial (last-approach Stokes number >= 0.1): the thin-shell 4 um cores (St 0.44-1.3,
-        // notes §2), 60-C40 (0.13) and 20-C20 (0.32); everything else is overdamped (10-C10 and
-        // 25-C20 the closest, at 0.08-0.09), with the implicit pair law while the double layer
-        // is on.
+        // Inertial (last-approach Stokes number >= 0.1, `docs/model.md` §11): the thin-shell 4 um
+        // cores (St 0.44-1.3), 60-C40 (0.13) and 20-C20 (0.32); everything else is overdamped
+        // (10-C10 and 25-C20 the closest, at 0.08-0.09), with the implicit pair law while the
+        // double layer is on.
         let case = p.case.clone().unwrap_or_default();
         let inertial = ["20-C20", "40-C40", "41-C40", "48-C40", "60-C40"];
         let expected = if inertial.contains(&case.as_str()) {

@@ -1,5 +1,7 @@
-//! Physics validation of the integrators: the statistical-mechanics checks B1-B4 and the
-//! convergence-order checks E1-E5 of `notes/physics.md` §5 (b) and (e).
+//! Physics validation of the integrators: the statistical-mechanics checks B1-B4 (free
+//! diffusion, equipartition, a harmonic trap, drift under a constant force) and the
+//! convergence-order checks E1-E5 (two-body approaches, a Hertz collision, Euler-Maruyama's
+//! strong and weak orders).
 //!
 //! Every expected value is computed here from the physical constants (not from the engine's
 //! derived species), and every statistical tolerance is 4 sigma of its estimator; the sigma of
@@ -30,7 +32,7 @@ use std::time::Instant;
 // Physical constants of a case, computed independently of the engine
 // ---------------------------------------------------------------------------------------------
 
-/// The derived constants of a parameter set, from the definitions in notes §2.
+/// The derived constants of a parameter set, from the definitions of `docs/model.md` §2.
 #[derive(Clone, Copy, Debug)]
 struct Phys {
     /// kT, J.
@@ -75,7 +77,8 @@ fn case_05_c05() -> Parameters {
     }
 }
 
-/// Case 40-C40 (d_p = d_c = 4 um, RST 0): the most inertial case (St = 1.3, notes §2).
+/// Case 40-C40 (d_p = d_c = 4 um, RST 0): the most inertial case (St = 1.3, `docs/model.md`
+/// §11).
 fn case_40_c40() -> Parameters {
     Parameters {
         particle_diameter_m: 4e-6,
@@ -159,8 +162,9 @@ fn unwrapped(sim: &Simulation) -> Vec<DVec3> {
 }
 
 #[test]
-fn constants_of_05_c05_match_the_notes() {
-    // notes §2 and §3.1: m = 5.1e-16 kg, tau_p = 1.09e-7 s, D = 8.735e-13 m^2/s, kT/m = 8.0e-6.
+fn constants_of_05_c05_match_the_hand_computed_values() {
+    // Computed by hand from `docs/model.md` §2: m = 5.1e-16 kg, tau_p = 1.09e-7 s,
+    // D = 8.735e-13 m^2/s, kT/m = 8.0e-6.
     let ph = phys(&case_05_c05());
     assert!(
         (ph.mass / 5.144e-16 - 1.0).abs() < 1e-3,
@@ -251,7 +255,7 @@ fn b1_overdamped_free_diffusion_msd_is_6_d_t() {
 /// at t = tau_p/4, tau_p, 4 tau_p, after 10 tau_p of thermalisation from rest. W = 200 windows,
 /// each 4 tau_p long and followed by a 5 tau_p gap (velocity memory e^-5; the induced correlation
 /// between windows is below 1e-3). Estimator: relative sigma = 0.8165 / sqrt(500 x 200) = 0.00258
-/// at every lag, tolerance 4 sigma = 1.03 % (tighter than the notes' +-5 %). The BAOAB
+/// at every lag, tolerance 4 sigma = 1.03 %. The BAOAB
 /// discretisation bias at dt = 0.05 tau_p is -0.14 %, -0.015 %, +0.014 % at the three lags
 /// (computed from the exact discrete velocity autocorrelation), well inside.
 #[test]
@@ -306,7 +310,7 @@ fn b1_langevin_free_diffusion_msd_follows_the_inertial_formula() {
 
 /// B1 with the engine's automatic step (time_step_s = 0), overdamped, contact and magnetism off:
 /// the natural way to run the free-diffusion check. The run must not trip the stability guard,
-/// and MSD / 6Dt = 1 over 20 windows of 100 steps (notes B1: relative sigma = 0.0365 / sqrt(20),
+/// and MSD / 6Dt = 1 over 20 windows of 100 steps (relative sigma = 0.0365 / sqrt(20),
 /// tolerance 4 sigma = 3.3 %). A guard trip here means the automatic step and the guard disagree:
 /// the free-diffusion step of `integrate::timestep` makes the rms 3-D displacement per step 1 %
 /// of d_p, while the guard stops a run at 2.5 % of d_p (0.25 x the 0.1 d_p skin), i.e. 4.33

@@ -1,4 +1,4 @@
-//! The thermal state of a loaded Hertz bond (notes/physics.md §6), for dynamics that treat
+//! The thermal state of a loaded Hertz bond (`docs/model.md` §14), for dynamics that treat
 //! contacts as hard spheres.
 //!
 //! A bond pulled together by a load `F` (N) has, along its line of centres, the energy

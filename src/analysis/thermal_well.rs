@@ -3,9 +3,10 @@
 //!
 //! A pair pressed together by a load `L` (N) has, along its line of centres, the energy
 //! `U(g) + L g` ([`PairLaw::energy_j`]); its minimum is the gap `g*` with `f(g*) = L`. With the
-//! EDL of 06-C05 at 15 mC/m^2 the well is about 0.3 N/m stiff, so the gap relaxes in 1e-8 s and
-//! its state at a sample is a draw from `p(g) ~ exp(-E(g))`, `E = (U(g) + L g) / kT`; its spread
-//! is `sigma = sqrt(kT / k(g*))`, 0.14 nm there (notes/physics.md §2.1), and the distribution is
+//! EDL of 06-C05 at 15 mC/m^2 the well is about `kappa F_ht` = 0.2 N/m stiff, so the gap relaxes
+//! in a few 1e-8 s and its state at a sample is a draw from `p(g) ~ exp(-E(g))`,
+//! `E = (U(g) + L g) / kT`; its spread is `sigma = sqrt(kT / k(g*))`, 0.14 nm there
+//! (`docs/model.md` §6), and the distribution is
 //! skewed (a steep wall on the close side, an exponential tail on the open side). Near the
 //! onset charge (10 mC/m^2 for 06-C05) `g*` sits at the Hertz wall and the spread drops tenfold
 //! within a percent of load, so no table in the load is accurate there.

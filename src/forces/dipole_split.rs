@@ -1,8 +1,7 @@
-//! Multiple time stepping for the dipole sum (r-RESPA style, notes §2.3 item 5).
+//! Multiple time stepping for the dipole sum (r-RESPA style, `docs/model.md` §7).
 //!
-//! The pair force is split smoothly, `F = S(r) F + (1 - S(r)) F`, with the switch
-//! `S = 1` for `r < r_in`, `S = 0` for `r > r_out` and `S = 1 - x^2 (3 - 2x)`,
-//! `x = (r - r_in)/(r_out - r_in)` in between (C1-continuous). The near part `S F` is summed
+//! The pair force is split smoothly, `F = S(r) F + (1 - S(r)) F`, with the C1 switch `S` of
+//! [`super::dipole_switch`] (1 inside `r_in`, 0 outside `r_out`). The near part `S F` is summed
 //! every step over the Verlet list (whose cut-off then reaches `r_out`); the far part
 //! `(1 - S) F` over all pairs (minimum image) every `n` steps and held in between. Because the
 //! switch is smooth, a pair that crosses the switching shell between far updates changes the

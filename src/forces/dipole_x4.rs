@@ -159,9 +159,8 @@ impl DipoleLanes {
 }
 
 /// A pass run inside [`pulp::x86::V3::vectorize`], where AVX2 is enabled. Its `call` is inlined
-/// there by force: a closure is inlined only at the compiler's discretion, and one that was not
-/// (the near pass once it took two fours at a time) ran every lane operation as a call, 12x
-/// slower.
+/// there by force: a closure is inlined only at the compiler's discretion, and one that is not
+/// runs every lane operation as a call, an order of magnitude slower.
 #[cfg(target_arch = "x86_64")]
 struct Pass<'a> {
     lanes: &'a DipoleLanes,

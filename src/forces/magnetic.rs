@@ -13,9 +13,9 @@
 //! `F_j = 3 P / r^5 [ 2 z e_z + (1 - 5 z^2 / r^2) r ]`,  `U = P (1 - 3 z^2 / r^2) / r^3`.
 //!
 //! The production sum runs over all pairs with the minimum image (the default), or within a
-//! spherical cut-off (a diagnostic: notes §2.3 item 6 shows cut-offs corrupt the weak far-field
-//! forces on singlets). [`replica_sum_forces`] sums over periodic images explicitly; it is the
-//! reference that checks the minimum-image sum (notes test A9).
+//! spherical cut-off (a diagnostic: cut-offs corrupt the weak far-field forces on singlets,
+//! `docs/model.md` §7). [`replica_sum_forces`] sums over periodic images explicitly; it is the
+//! reference that checks the minimum-image sum (`tests/neighbours_analysis.rs`).
 
 use crate::model::PeriodicBox;
 /// Re-exported from [`crate::model::periodic_box`], where it belongs, for the callers in

@@ -27,9 +27,9 @@ use crate::workers::Workers;
 use dipole_switch::Switch;
 use glam::DVec3;
 
-/// From this many listed pairs on, the pass over the Verlet list is split between the threads
-/// (below it the pass takes under about 20 us here, and a join, about 5 us, would eat most of
-/// what the split saves).
+/// From this many listed pairs on, the pass over the Verlet list is split between the threads:
+/// a shorter pass takes under about 20 us, and a join ([`crate::workers`], about 5 us) would eat
+/// most of what the split saves.
 pub const PARALLEL_PAIRS: usize = 1024;
 
 /// One thread's share of the pass over the Verlet list: a range of the list, the forces it

@@ -186,10 +186,9 @@ impl PairLaw {
     ///
     /// The Newton steps are safeguarded by the bracket of the root that the evaluations give (`f`
     /// decreases with `g`): a step that leaves it is replaced by bisection. Without the bracket,
-    /// a load above the EDL force at contact (the root is then an overlap) made Newton cycle
-    /// between the two branches of `ln f`, the EDL's straight line and the Hertz logarithm: for
-    /// 41-C40 at 20 mC/m^2 it went between 4 nm and -2 nm and returned a gap whose force was an
-    /// eighth of the load.
+    /// a load above the EDL force at contact (the root is then an overlap) can make Newton cycle
+    /// between the two branches of `ln f`, the EDL's straight line and the Hertz logarithm, and
+    /// stop at a gap whose force is far from the load (a regression test below).
     pub fn gap_for_load_near_m(&self, load_n: f64, guess_m: f64) -> f64 {
         let tolerance_m = 1e-8 * self.contact_distance_m.min(1e-6);
         // f(lo) > load >= f(hi), from the search range of `gap_for_load_m`.

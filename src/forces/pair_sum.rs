@@ -7,9 +7,9 @@
 //! the parts are scheduled: the same seed and thread count give the same run. One part is the
 //! plain serial double loop.
 //!
-//! The parts run on the simulation's own workers, not on rayon's pool: on these 2-core machines
-//! the simulation's worker spins for a few milliseconds after each parallel section of a step,
-//! and a rayon pool beside it ran the far-field refresh of 06-C05 no faster than one thread.
+//! The parts run on the simulation's own workers, not on rayon's pool: the workers spin between
+//! the parallel sections of a step, and a second pool beside them would compete with them for
+//! the same cores ([`crate::workers`]).
 
 use crate::model::PeriodicBox;
 use crate::model::periodic_box::wrapped_minimum_image;

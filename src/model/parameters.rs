@@ -1,9 +1,10 @@
 //! Every number of a run, in SI units, with its default.
 //!
-//! Defaults are the paper's Table 1 and the values `notes/physics.md` §1.1 recommends for what the
-//! paper leaves out. The user-facing keys (preset files and `--set key=value`) are listed in
-//! [`crate::presets::keys`], which carries each key's unit and allowed range; inside the engine
-//! every value is SI.
+//! Defaults are the paper's Table 1 and, for what the paper leaves out, the project's choices
+//! (`docs/model.md` §9 lists each default with its source, §10 the paper's omissions and typos as
+//! this project resolves them). The user-facing keys (preset files and `--set key=value`) are
+//! listed in [`crate::presets::keys`], which carries each key's unit and allowed range; inside
+//! the engine every value is SI.
 
 use std::f64::consts::PI;
 
@@ -194,7 +195,7 @@ pub struct Parameters {
     /// Shell density (silica), kg/m^3. Default 2200.
     pub shell_density_kg_per_m3: f64,
     /// Core magnetisation M, A/m. Default 0.228 T / mu0 = 1.8144e5 (one tenth of iron's
-    /// saturation; notes §1.1 explain why not the rounded 1.8e5 of Table 1).
+    /// saturation; `docs/model.md` §10 explains why not the rounded 1.8e5 of Table 1).
     pub core_magnetisation_a_per_m: f64,
     /// Young's modulus of the shell (used for every contact, also RST = 0), Pa. Default 70 GPa.
     pub shell_youngs_modulus_pa: f64,
@@ -234,7 +235,8 @@ pub struct Parameters {
     /// (at 12 Debye lengths it is 6e-6 of its contact value). Default 12.
     pub edl_cutoff_debye_lengths: f64,
     /// Dipole sum: 0 means all pairs with the minimum image (default); a positive value is a
-    /// spherical cut-off in particle diameters (notes §2.3 item 6: short cut-offs are wrong).
+    /// spherical cut-off in particle diameters (a diagnostic: short cut-offs corrupt the weak
+    /// far-field forces on singlets, `docs/model.md` §7).
     pub dipole_cutoff_dp: f64,
     /// Multiple time stepping of the dipole far field: the far part is recomputed every this many
     /// steps and held in between; the near part (smoothly switched off between
@@ -247,7 +249,7 @@ pub struct Parameters {
     /// diameters (that step moves up to 0.01 d_p; fixed steps, about 1e-4 d_p, are not checked).
     /// Default 0.1: from a random 06-C05 start, where diffusing singlets make this check decide,
     /// the held far field then stays within 7.9e-4 of the rms force of the full sum at every step
-    /// (0.05: 5.1e-4; tests/fast_paths.rs), and the first 0.1 s takes 1.15x less wall time.
+    /// (tests/fast_paths.rs; its cost against 0.05 in `docs/speed-and-accuracy.md`).
     pub dipole_far_max_drift_dp: f64,
     /// Inner radius of the near/far switch, d_p. Default 3.
     pub dipole_near_inner_dp: f64,
@@ -257,9 +259,9 @@ pub struct Parameters {
     /// 2.8e-4 rms off the periodic forces for a random 06-C05 state), "ewald" (smooth
     /// particle-mesh Ewald of the fully periodic system, O(N log N), 6e-5 rms off a converged
     /// Ewald sum, tests/dipole_ewald.rs; it splits the sum even with `dipole_far_every_steps` = 1)
-    /// or "auto": Ewald from 2000 particles on. Default "auto": every run below 2000 particles
-    /// (the paper's N = 500) stays bit-identical, while at N = 50,000 the minimum-image sum costs
-    /// 30 times as much per particle-step as at N = 500.
+    /// or "auto": Ewald from 2000 particles on. Default "auto": runs below 2000 particles (the
+    /// paper's N = 500) take the minimum image, larger ones the Ewald sum, whose cost per
+    /// particle-step grows as log N instead of N (`docs/speed-and-accuracy.md`).
     pub dipole_far_sum: DipoleFarSum,
 
     // --- integration ---
@@ -293,15 +295,14 @@ pub struct Parameters {
     /// auto: Leimkuhler-Matthews on the hard-sphere path, Euler on the implicit one.
     pub hard_sphere_noise: NoiseIncrement,
     /// Adaptive integrators: rms Brownian displacement per component in the longest step, in
-    /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.5e-6 s for 06-C05). Default 0.0025:
-    /// twice that made the run slower (more bonds opening and closing per step, 1.46x the wall
-    /// time over 5e-2 s) for 11 % fewer steps, and once chains have formed the drift limit binds
-    /// instead (the relaxation of their bending modes; README "Speed and accuracy").
+    /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.55e-6 s for 06-C05). Default
+    /// 0.0025 (measured against longer steps in `docs/speed-and-accuracy.md`); once chains have
+    /// formed the drift limit binds instead (the relaxation of their bending modes).
     pub hard_sphere_max_noise_dp: f64,
     /// Adaptive integrators: predict each step from the last step's drift speed and take it with
     /// one load solve (two when the prediction is off by half), instead of a deterministic solve
-    /// for the step and a second with the noise. Default true: 1.38x faster over 0.3 s of 06-C05
-    /// (4 seeds, hard spheres), metrics within 1.3 SE of the two-solve path.
+    /// for the step and a second with the noise. Default true (its cost and its metrics against
+    /// the two-solve path in `docs/speed-and-accuracy.md`).
     pub hard_sphere_predict_step: bool,
     /// Adaptive integrators: largest step, s; 0 uses the Brownian limit above. Default 0.
     pub hard_sphere_max_step_s: f64,
@@ -344,7 +345,8 @@ pub struct Parameters {
 
     // --- analysis ---
     /// Aligned (non-touching) chains: largest surface gap of a bond, in particle diameters.
-    /// Default 0.05 (30 nm for 06-C05, beyond the EDL gaps of 2-19 nm, notes §2.1).
+    /// Default 0.05 (30 nm for 06-C05, beyond the double-layer gaps of 2-19 nm, `docs/model.md`
+    /// §6).
     pub aligned_gap_max_dp: f64,
     /// Aligned chains: largest angle between a bond and the field, degrees. Default 30.
     pub aligned_angle_max_deg: f64,
@@ -459,9 +461,9 @@ impl Parameters {
     }
 
     /// The last-approach Stokes number from which `integrator = auto` keeps inertia (BAOAB):
-    /// 0.1. The fast paths are overdamped; notes §2 give 0.007 for 06-C05 and 0.005-0.02 for
-    /// the other 0.5 um cores and 120-C40, against 0.44-1.3 for the thin-shell 4 um cores
-    /// (48-C40, 41-C40, 40-C40), whose collisions are ballistic.
+    /// 0.1. The fast paths are overdamped; `docs/model.md` §11 tabulates St: 0.0068 for 06-C05
+    /// and below 0.09 for every shipped case but the large cores with thin shells (20-C20,
+    /// 40-C40, 41-C40, 48-C40, 60-C40: 0.13-1.3), whose collisions are ballistic.
     pub const INERTIAL_STOKES_NUMBER: f64 = 0.1;
 
     /// The integrator this parameter set runs: `integrator`, or for `auto` the scene's fastest

@@ -59,7 +59,7 @@ impl Species {
     /// The overdamped time of the last head-to-tail approach of two dipoles, from a centre
     /// distance of 2 d_p to contact, s (infinite without the dipole force): the relative
     /// coordinate obeys `dr/dt = -2 F / gamma` with `F = 6 P / r^4`, `P = mu0 m^2 / (4 pi)`,
-    /// so `t = gamma ((2 d)^5 - d^5) / (60 P) = 31 gamma d^5 / (60 P)`; notes §2 give
+    /// so `t = gamma ((2 d)^5 - d^5) / (60 P) = 31 gamma d^5 / (60 P)` (`docs/model.md` §11):
     /// 5.39 us (d_p/d_c)^6 for the paper's M and eta, 16.1 us for 06-C05.
     pub fn last_approach_time_s(&self, p: &Parameters) -> f64 {
         if !p.magnetic_on() || self.moment_a_m2 <= 0.0 {
@@ -70,8 +70,9 @@ impl Species {
         31.0 * self.friction_kg_per_s * d.powi(5) / (60.0 * prefactor)
     }
 
-    /// The Stokes number of the last approach, `tau_p / t_last` (notes §2: 0.007 for 06-C05,
-    /// 1.3 for 40-C40); 0 without the dipole force. Above about 0.1 collisions are ballistic.
+    /// The Stokes number of the last approach, `tau_p / t_last` (`docs/model.md` §11: 0.0068 for
+    /// 06-C05, 1.3 for 40-C40); 0 without the dipole force. Above about 0.1 collisions are
+    /// ballistic.
     pub fn last_approach_stokes_number(&self, p: &Parameters) -> f64 {
         self.momentum_time_s() / self.last_approach_time_s(p)
     }
@@ -146,8 +147,8 @@ mod tests {
     }
 
     #[test]
-    fn mass_and_momentum_time_match_notes_table() {
-        // notes §2: 06-C05 m = 6.2e-16 kg, tau_p = 1.10e-7 s.
+    fn mass_and_momentum_time_match_the_model_reference() {
+        // `docs/model.md` §2: 06-C05 m = 6.19e-16 kg, tau_p = 1.10e-7 s.
         let p = Parameters::default();
         let s = Species::from_parameters(&p);
         assert!((s.mass_kg / 6.2e-16 - 1.0).abs() < 0.01, "{}", s.mass_kg);
@@ -155,9 +156,10 @@ mod tests {
     }
 
     #[test]
-    fn last_approach_stokes_numbers_match_notes_table() {
-        // notes §2: t_last = 5.39 us (d_p/d_c)^6 and St for the cases of its table (two
-        // significant digits there, so 5 %; 06-C05's 0.007 and 120-C40's 0.005 are one digit).
+    fn last_approach_stokes_numbers_match_the_time_scale_table() {
+        // t_last = 5.39 us (d_p/d_c)^6 for the paper's M and eta, and St for the cases of the
+        // time-scale table (`docs/model.md` §11) to its two significant digits, so 5 %; the
+        // one-digit entries (06-C05 as 0.007, 120-C40's 0.005) to half a unit of that digit.
         let p = Parameters::default();
         let s = Species::from_parameters(&p);
         let t_06 = 5.39e-6 * (0.6f64 / 0.5).powi(6);

@@ -1,5 +1,5 @@
-//! The Boltzmann weight of a loaded Hertz bond (notes §6), integrated directly in SI units: the
-//! independent oracle for `analysis::thermal_bond` and for the faithful dynamics.
+//! The Boltzmann weight of a loaded Hertz bond (`docs/model.md` §14), integrated directly in SI
+//! units: the independent oracle for `analysis::thermal_bond` and for the faithful dynamics.
 
 /// Energy of a bond under pull `f` (N) at overlap `delta` (m): `-F delta + (2/5) k delta^(5/2)`.
 fn overlap_energy(f: f64, hertz_prefactor: f64, delta: f64) -> f64 {

@@ -4,16 +4,15 @@
 //! finite metrics, no overlap beyond the Hertz scale (1 nm) and no step left with an unconverged
 //! Newton solve (the run summary counts them).
 //!
-//! When this suite was written it found three faults, now fixed:
-//! * 41-C40-sigma20 with `--fast` blew up at the default settings, and 48-C40-sigma20 used 40
-//!   Newton iterations a step: the inversion of a load above the EDL force at contact cycled
-//!   between the EDL and Hertz branches of the pair law;
-//! * the implicit path at drift and noise limits of 0.1 d_p left overlaps of up to 0.9 um
-//!   (0.2 R) that no check saw: an explicit (weak) pair could pass into contact unresisted
-//!   within one step, and the guard only looked at the force pass, which holds no contact force
-//!   on these paths;
-//! * the hard-sphere path at a drift limit of 0.1 d_p was stopped by the guard on a legitimate
-//!   step (a predicted step may pass the drift limit by half).
+//! It guards against three faults of the fast paths:
+//! * the inversion of a load above the EDL force at contact cycling between the EDL and Hertz
+//!   branches of the pair law (41-C40-sigma20 and 48-C40-sigma20 on their fast path: a blow-up
+//!   at the default settings, or 40 Newton iterations a step);
+//! * on the implicit path at drift and noise limits of 0.1 d_p, an explicit (weak) pair passing
+//!   into contact unresisted within one step, an overlap of up to 0.2 R that a guard looking only
+//!   at the force pass (which holds no contact force on these paths) would not see;
+//! * on the hard-sphere path at a drift limit of 0.1 d_p, the guard stopping a legitimate step
+//!   (a predicted step may pass the drift limit by half).
 
 use std::process::Command;
 

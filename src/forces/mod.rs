@@ -230,9 +230,26 @@ impl ForceField {
         workers: &Workers,
     ) -> ForceReport {
         force_n.fill(DVec3::ZERO);
+        let report = self.short_range_any(position_m, bx, nlist, force_n, workers);
+        if self.magnetic {
+            self.add_dipole_forces(position_m, bx, far, force_n, workers);
+        }
+        report
+    }
+
+    /// The pass over the Verlet list with the kernel of the forces it carries (contact, EDL
+    /// unless implicit, near dipoles of a split sum), chosen at compile time.
+    fn short_range_any(
+        &self,
+        position_m: &[DVec3],
+        bx: &PeriodicBox,
+        nlist: &NeighbourList,
+        force_n: &mut [DVec3],
+        workers: &Workers,
+    ) -> ForceReport {
         let near = self.near_switch().is_some();
         let edl = self.edl && !self.stiff_pairs_implicit;
-        let report = match (self.contact, edl, near) {
+        match (self.contact, edl, near) {
             (true, true, true) => {
                 self.short_range::<true, true, true>(position_m, bx, nlist, force_n, workers)
             }
@@ -255,10 +272,20 @@ impl ForceField {
                 self.short_range::<false, false, true>(position_m, bx, nlist, force_n, workers)
             }
             (false, false, false) => ForceReport::default(),
-        };
-        if !self.magnetic {
-            return report;
         }
+    }
+
+    /// Adds the dipole forces: all pairs every step, or the near part (already in the list pass)
+    /// and the far part, recomputed into `far` when it is stale (age, drift, particle count) and
+    /// held otherwise.
+    fn add_dipole_forces(
+        &self,
+        position_m: &[DVec3],
+        bx: &PeriodicBox,
+        far: &mut FarFieldCache,
+        force_n: &mut [DVec3],
+        workers: &Workers,
+    ) {
         match self.dipole {
             DipoleSum::Direct { cutoff_m } => {
                 magnetic::add_all_pair_forces(
@@ -317,7 +344,6 @@ impl ForceField {
                 }
             }
         }
-        report
     }
 
     /// The pass over the Verlet list, split between `workers` when it is long enough to pay.

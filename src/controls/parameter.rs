@@ -188,30 +188,17 @@ mod tests {
 
     #[test]
     fn sigma_steps_by_sqrt_2_and_starts_at_one_from_zero() {
-        assert_eq!(
-            after(Command::SurfaceCharge(Step::Up), &params(0.0)),
-            Value::Real(1.0)
-        );
-        assert_eq!(
-            after(Command::SurfaceCharge(Step::Up), &params(1.0)),
-            Value::Real(1.41421)
-        );
-        assert_eq!(
-            after(Command::SurfaceCharge(Step::Up), &params(1.41421)),
-            Value::Real(2.0)
-        );
-        assert_eq!(
-            after(Command::SurfaceCharge(Step::Up), &params(25.0)),
-            Value::Real(35.3553)
-        );
-        assert_eq!(
-            after(Command::SurfaceCharge(Step::Up), &params(35.3553)),
-            Value::Real(50.0)
-        );
-        assert_eq!(
-            after(Command::SurfaceCharge(Step::Down), &params(35.3553)),
-            Value::Real(25.0)
-        );
+        for (step, from, to) in [
+            (Step::Up, 0.0, 1.0),
+            (Step::Up, 1.0, 1.41421),
+            (Step::Up, 1.41421, 2.0),
+            (Step::Up, 25.0, 35.3553),
+            (Step::Up, 35.3553, 50.0),
+            (Step::Down, 35.3553, 25.0),
+        ] {
+            let got = after(Command::SurfaceCharge(step), &params(from));
+            assert_eq!(got, Value::Real(to), "{step:?} from {from}");
+        }
         let refused = plan(&Command::SurfaceCharge(Step::Down), &params(0.0), 25.0)
             .unwrap()
             .unwrap_err();

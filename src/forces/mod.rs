@@ -249,28 +249,20 @@ impl ForceField {
     ) -> ForceReport {
         let near = self.near_switch().is_some();
         let edl = self.edl && !self.stiff_pairs_implicit;
+        // One monomorphised pass per combination of forces, so the pair loop never tests a flag.
+        macro_rules! pass {
+            ($contact:literal, $edl:literal, $near:literal) => {
+                self.short_range::<$contact, $edl, $near>(position_m, bx, nlist, force_n, workers)
+            };
+        }
         match (self.contact, edl, near) {
-            (true, true, true) => {
-                self.short_range::<true, true, true>(position_m, bx, nlist, force_n, workers)
-            }
-            (true, true, false) => {
-                self.short_range::<true, true, false>(position_m, bx, nlist, force_n, workers)
-            }
-            (true, false, true) => {
-                self.short_range::<true, false, true>(position_m, bx, nlist, force_n, workers)
-            }
-            (true, false, false) => {
-                self.short_range::<true, false, false>(position_m, bx, nlist, force_n, workers)
-            }
-            (false, true, true) => {
-                self.short_range::<false, true, true>(position_m, bx, nlist, force_n, workers)
-            }
-            (false, true, false) => {
-                self.short_range::<false, true, false>(position_m, bx, nlist, force_n, workers)
-            }
-            (false, false, true) => {
-                self.short_range::<false, false, true>(position_m, bx, nlist, force_n, workers)
-            }
+            (true, true, true) => pass!(true, true, true),
+            (true, true, false) => pass!(true, true, false),
+            (true, false, true) => pass!(true, false, true),
+            (true, false, false) => pass!(true, false, false),
+            (false, true, true) => pass!(false, true, true),
+            (false, true, false) => pass!(false, true, false),
+            (false, false, true) => pass!(false, false, true),
             (false, false, false) => ForceReport::default(),
         }
     }

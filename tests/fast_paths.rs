@@ -199,8 +199,8 @@ fn worst_held_far_field_error(
 fn held_far_field_stays_within_1e_3_of_the_full_sum() {
     // Faithful 06-C05 dynamics with the far field recomputed every n steps (the default 100, and
     // 200): just before an update (n - 1 steps stale) the force error must stay below 1e-3 of the
-    // rms force (the faithful mode's accuracy target, `docs/speed-and-accuracy.md`), and holding
-    // longer must not be better.
+    // rms force (the faithful path's accuracy target, `docs/speed-and-accuracy.md` "Targets"),
+    // and holding longer must not be better.
     let mut worst_by_n = Vec::new();
     for every in [100u32, 200] {
         let params = Parameters {

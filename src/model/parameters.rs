@@ -249,7 +249,7 @@ pub struct Parameters {
     /// diameters (that step moves up to 0.01 d_p; fixed steps, about 1e-4 d_p, are not checked).
     /// Default 0.1: from a random 06-C05 start, where diffusing singlets make this check decide,
     /// the held far field then stays within 7.9e-4 of the rms force of the full sum at every step
-    /// (tests/fast_paths.rs; its cost against 0.05 in `docs/speed-and-accuracy.md`).
+    /// (tests/fast_paths.rs).
     pub dipole_far_max_drift_dp: f64,
     /// Inner radius of the near/far switch, d_p. Default 3.
     pub dipole_near_inner_dp: f64,
@@ -261,7 +261,8 @@ pub struct Parameters {
     /// Ewald sum, tests/dipole_ewald.rs; it splits the sum even with `dipole_far_every_steps` = 1)
     /// or "auto": Ewald from 2000 particles on. Default "auto": runs below 2000 particles (the
     /// paper's N = 500) take the minimum image, larger ones the Ewald sum, whose cost per
-    /// particle-step grows as log N instead of N (`docs/speed-and-accuracy.md`).
+    /// particle-step grows as log N instead of N (`docs/speed-and-accuracy.md`, "The far field at
+    /// large N").
     pub dipole_far_sum: DipoleFarSum,
 
     // --- integration ---
@@ -296,13 +297,14 @@ pub struct Parameters {
     pub hard_sphere_noise: NoiseIncrement,
     /// Adaptive integrators: rms Brownian displacement per component in the longest step, in
     /// particle diameters (it sets that step, `(x d_p)^2 / 2D`: 1.55e-6 s for 06-C05). Default
-    /// 0.0025 (measured against longer steps in `docs/speed-and-accuracy.md`); once chains have
-    /// formed the drift limit binds instead (the relaxation of their bending modes).
+    /// 0.0025: a longer step takes fewer steps but more time, as more bonds open and close in
+    /// each; once chains have formed the drift limit binds instead (the relaxation of their
+    /// bending modes).
     pub hard_sphere_max_noise_dp: f64,
     /// Adaptive integrators: predict each step from the last step's drift speed and take it with
     /// one load solve (two when the prediction is off by half), instead of a deterministic solve
-    /// for the step and a second with the noise. Default true (its cost and its metrics against
-    /// the two-solve path in `docs/speed-and-accuracy.md`).
+    /// for the step and a second with the noise. Default true (against two solves per step:
+    /// `docs/speed-and-accuracy.md`, "The hard-sphere path").
     pub hard_sphere_predict_step: bool,
     /// Adaptive integrators: largest step, s; 0 uses the Brownian limit above. Default 0.
     pub hard_sphere_max_step_s: f64,

@@ -22,8 +22,8 @@ pub mod clusters;
 pub mod thermal_bond;
 pub mod thermal_well;
 
-use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::model::periodic_box::wrapped_minimum_image;
 use crate::neighbours::{NeighbourList, brute_force_pairs, pair_key};
 use clusters::Clusters;
 use glam::DVec3;

@@ -301,8 +301,8 @@ impl LiveControls {
             sim.step_count(),
             sim.time_s(),
             if self.paused { "paused" } else { "running" },
-            parameter::tidy(p.surface_charge_c_per_m2 * 1e3),
-            parameter::tidy(p.debye_length_m * 1e9),
+            crate::presets::round_values::tidy(p.surface_charge_c_per_m2 * 1e3),
+            crate::presets::round_values::tidy(p.debye_length_m * 1e9),
             if p.field_on { "on" } else { "off" },
             frame_interval_s
         )

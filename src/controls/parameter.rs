@@ -12,6 +12,7 @@
 
 use crate::model::{IntegratorKind, Parameters};
 use crate::presets::keys::{self, Key, Value};
+use crate::presets::round_values::tidy;
 
 use super::command::{Command, STEP_FACTOR, Step};
 
@@ -147,25 +148,6 @@ pub fn typed_value(text: &str) -> Value {
     } else {
         Value::Text(text.to_string())
     }
-}
-
-/// Rounds to six significant digits, or to three when those are within 2e-5 (relative) of `x`.
-pub fn tidy(x: f64) -> f64 {
-    let three = round_significant(x, 3);
-    if ((x - three) / x).abs() < 2e-5 {
-        three
-    } else {
-        round_significant(x, 6)
-    }
-}
-
-/// Rounds to `digits` significant digits (0 and non-finite values unchanged).
-fn round_significant(x: f64, digits: i32) -> f64 {
-    if x == 0.0 || !x.is_finite() {
-        return x;
-    }
-    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
-    (x * scale).round() / scale
 }
 
 fn get(name: &str, p: &Parameters) -> Value {
@@ -318,24 +300,5 @@ mod tests {
         assert!(!p.field_on);
         assert_eq!(field.describe(), "field_on = false (was true)");
         assert!(plan(&Command::Quit, &p, 25.0).is_none());
-    }
-
-    #[test]
-    fn tidy_keeps_six_significant_digits_and_snaps_to_round_values() {
-        assert_eq!(tidy(std::f64::consts::SQRT_2), 1.41421);
-        assert_eq!(tidy(1234567.0), 1234570.0);
-        assert_eq!(tidy(0.0), 0.0);
-        assert_eq!(tidy(1.41421 * STEP_FACTOR), 2.0);
-        assert_eq!(tidy(2.82843 * STEP_FACTOR), 4.0);
-        assert_eq!(tidy(2.12132e-3), 2.12132e-3);
-        // Up and down again, many times, stays on the same values.
-        let mut x = 25.0;
-        for _ in 0..10 {
-            x = tidy(x * STEP_FACTOR);
-        }
-        for _ in 0..10 {
-            x = tidy(x / STEP_FACTOR);
-        }
-        assert_eq!(x, 25.0);
     }
 }

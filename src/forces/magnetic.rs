@@ -95,19 +95,6 @@ pub fn add_all_pair_forces(
     }
 }
 
-/// Minimum image for separations of wrapped positions (|d| < L on each axis): two compares
-/// instead of a rounding call.
-#[inline(always)]
-pub fn wrapped_minimum_image(d: DVec3, half: f64, l: f64) -> DVec3 {
-    // Written as selects so the compiler emits branch-free code.
-    let fold = |c: f64| {
-        let up = if c > half { l } else { 0.0 };
-        let down = if c < -half { l } else { 0.0 };
-        c - up + down
-    };
-    DVec3::new(fold(d.x), fold(d.y), fold(d.z))
-}
-
 /// Total dipolar energy over all pairs with the minimum image, J.
 pub fn all_pair_energy(prefactor: f64, position_m: &[DVec3], bx: &PeriodicBox) -> f64 {
     let mut u = 0.0;

@@ -407,7 +407,11 @@ impl ForceField {
         for &[i, j] in pairs {
             let (i, j) = (i as usize, j as usize);
             run.enter(i, force_n);
-            let r_vec = magnetic::wrapped_minimum_image(position_m[j] - position_m[i], half, l);
+            let r_vec = crate::model::periodic_box::wrapped_minimum_image(
+                position_m[j] - position_m[i],
+                half,
+                l,
+            );
             let r2 = r_vec.length_squared();
             if r2 >= reach2 {
                 continue;

@@ -11,8 +11,8 @@
 //! the simulation's worker spins for a few milliseconds after each parallel section of a step,
 //! and a rayon pool beside it ran the far-field refresh of 06-C05 no faster than one thread.
 
-use super::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::model::periodic_box::wrapped_minimum_image;
 use crate::workers::Workers;
 use glam::DVec3;
 

@@ -6,7 +6,7 @@
 //! Verlet list could then miss a pair). The first violation becomes a [`BlowUp`].
 
 use crate::forces::ForceReport;
-use crate::forces::magnetic::wrapped_minimum_image;
+use crate::model::periodic_box::wrapped_minimum_image;
 use crate::model::{Particles, PeriodicBox};
 use glam::DVec3;
 use std::fmt;

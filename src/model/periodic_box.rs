@@ -63,6 +63,19 @@ impl PeriodicBox {
     }
 }
 
+/// Minimum image for separations of wrapped positions (|d| < L on each axis): two compares
+/// instead of a rounding call.
+#[inline(always)]
+pub fn wrapped_minimum_image(d: DVec3, half: f64, l: f64) -> DVec3 {
+    // Written as selects so the compiler emits branch-free code.
+    let fold = |c: f64| {
+        let up = if c > half { l } else { 0.0 };
+        let down = if c < -half { l } else { 0.0 };
+        c - up + down
+    };
+    DVec3::new(fold(d.x), fold(d.y), fold(d.z))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,7 +10,7 @@
 //! and carries its periodic shift, so the search visits 25 runs instead of 27 cells and folds no
 //! coordinate. The displacement of a listed pair is `(x_j - x_i) + shift` with the shift 0 or
 //! `±L`, the same floating-point numbers as the minimum-image fold gives
-//! ([`crate::forces::magnetic::wrapped_minimum_image`]), so the list is the one a fold would make,
+//! ([`crate::model::periodic_box::wrapped_minimum_image`]), so the list is the one a fold would make,
 //! bit for bit.
 //!
 //! The particles are split into as many ranges of their indices as there are threads, whose

@@ -14,8 +14,8 @@ mod sub_list;
 
 pub use sub_list::SubList;
 
-use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::model::periodic_box::wrapped_minimum_image;
 use crate::workers::Workers;
 use cell_grid::CellGrid;
 use glam::DVec3;

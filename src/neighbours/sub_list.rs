@@ -14,8 +14,8 @@
 //! the parent's cut-off, the sub-list is the parent itself. Distances in m, minimum image.
 
 use super::{NeighbourList, any_moved_beyond};
-use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::model::periodic_box::wrapped_minimum_image;
 use glam::DVec3;
 
 /// The pairs of a parent list within `distance_m + skin_m` at the last filtering.

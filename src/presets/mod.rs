@@ -20,6 +20,7 @@
 
 pub mod error;
 pub mod keys;
+pub mod round_values;
 
 use crate::model::{IntegratorKind, Parameters};
 pub use error::InputError;
@@ -454,8 +455,8 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
             return err(format!(
                 "key 'integrator' = \"hard-sphere\": the double layer is on (surface_charge_mC_per_m2 = {}); \
                  hard spheres cannot resolve its {} nm range: set the charge to 0 or use overdamped-implicit",
-                crate::controls::parameter::tidy(q.surface_charge_c_per_m2 * 1e3),
-                crate::controls::parameter::tidy(q.debye_length_m * 1e9)
+                round_values::tidy(q.surface_charge_c_per_m2 * 1e3),
+                round_values::tidy(q.debye_length_m * 1e9)
             ));
         }
         // The schedule applies in order; no entry may switch the double layer on.

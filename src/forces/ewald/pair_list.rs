@@ -13,8 +13,8 @@
 //! pairs within the cut-off with the minimum image, and scatters the forces back. The order of
 //! every sum is fixed, so results are reproducible.
 
-use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::model::periodic_box::wrapped_minimum_image;
 use glam::DVec3;
 
 /// A pair force law, odd in the separation: `force_on_j(-r) = -force_on_j(r)` (which particle of

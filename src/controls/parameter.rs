@@ -12,12 +12,9 @@
 
 use crate::model::{IntegratorKind, Parameters};
 use crate::presets::keys::{self, Key, Value};
+use crate::presets::round_values::tidy;
 
 use super::command::{Command, STEP_FACTOR, Step};
-
-/// Re-exported from [`crate::significant_digits`], where it belongs, for the preset listing
-/// that still imports it from here.
-pub use crate::significant_digits::tidy;
 
 /// Key of the surface charge density sigma.
 pub const SURFACE_CHARGE_KEY: &str = "surface_charge_mC_per_m2";
@@ -290,21 +287,5 @@ mod tests {
         assert!(!p.field_on);
         assert_eq!(field.describe(), "field_on = false (was true)");
         assert!(plan(&Command::Quit, &p, 25.0).is_none());
-    }
-
-    #[test]
-    fn tidied_steps_snap_to_round_values_and_return_to_them() {
-        assert_eq!(tidy(1.41421 * STEP_FACTOR), 2.0);
-        assert_eq!(tidy(2.82843 * STEP_FACTOR), 4.0);
-        assert_eq!(tidy(2.12132e-3), 2.12132e-3);
-        // Up and down again, many times, stays on the same values.
-        let mut x = 25.0;
-        for _ in 0..10 {
-            x = tidy(x * STEP_FACTOR);
-        }
-        for _ in 0..10 {
-            x = tidy(x / STEP_FACTOR);
-        }
-        assert_eq!(x, 25.0);
     }
 }

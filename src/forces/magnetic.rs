@@ -18,9 +18,6 @@
 //! reference that checks the minimum-image sum (`tests/neighbours_analysis.rs`).
 
 use crate::model::PeriodicBox;
-/// Re-exported from [`crate::model::periodic_box`], where it belongs, for the callers in
-/// `integrate/` that still import it from here.
-pub use crate::model::periodic_box::wrapped_minimum_image;
 use crate::workers::Workers;
 use glam::DVec3;
 

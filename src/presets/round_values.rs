@@ -22,6 +22,7 @@ fn round_significant(x: f64, digits: i32) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::approx_constant)]
 mod tests {
     use super::*;
 

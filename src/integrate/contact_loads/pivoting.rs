@@ -1,0 +1,364 @@
+//! The active-set method on the contact loads: the rounds of pivoting and the violations they
+//! keep.
+
+use super::csr::{bucket_into, csr_row};
+use super::problem::{ContactPair, RoundInputs, constrained_velocities};
+use super::state::{GenerationMarks, TreeScratch};
+use super::tree_elimination::solve_trees;
+use glam::DVec3;
+
+/// Most active-set rounds before the Gauss-Seidel sweeps take over (single pivots may need many
+/// more than the few rounds of block pivoting).
+pub(super) const ACTIVE_SET_ROUNDS: usize = 200;
+
+/// Single pivots in a row on the most infeasible pair (open pairs first) before the index rule
+/// takes over ([`solve_exact`]).
+const LARGEST_VIOLATION_PIVOTS: usize = 25;
+
+/// The active-set method with exact solves of every active component. On exit the loads are
+/// exact unless the rounds ran out (then [`gauss_seidel`] finishes). `tolerance_m_per_s` is the
+/// speed by which a constraint may be violated before its pair is activated, and the residual
+/// speed at which a kept loop factorisation counts as converged. Returns the active-set rounds
+/// used.
+///
+/// Flipping every infeasible pair at once (block principal pivoting: a held pair with a negative
+/// load opens, an open pair whose approach exceeds its gap closes) usually ends in one to three
+/// rounds but can cycle: in a bundle of 06-C05 (about 100 particles, 200 candidate pairs) the
+/// same pairs opened and closed until the rounds ran out on thousands of steps, and the
+/// Gauss-Seidel sweeps that then took over stopped at their limit of 500 unconverged (11.7 sweeps
+/// per step on average over 0.4 s of a one-thread run of seed 1). So, after Júdice and Pires'
+/// hybrid, the rounds go by the count of infeasible pairs:
+///
+/// * a round after one that brought the count below its fewest so far (and the first) flips
+///   every infeasible open pair, the closings, at once; when there is none, it opens the
+///   infeasible held pairs that share no particle with a more infeasible one ([`open_apart`]).
+///   A bundle's near-singular system gives its held pairs' loads large swings along its soft
+///   modes, so opening every pair with a negative load at once overshoots, where closing the
+///   pairs that would overlap does not: in the bundle phase of 06-C05's seed 3 near t = 1 s
+///   (3e-3 s from a checkpoint, one thread) closing first took 44 % fewer numeric
+///   factorisations of the bundles than flipping every infeasible pair in these rounds (7,262
+///   against 13,010) and 7 % fewer solves. Pairs on different particles pass little load
+///   between them: over 2e-3 s from checkpoints of seed 4's bundle phase (t = 0.77 and 1 s,
+///   one thread, 280-pair bundles, about 9 openings and 9 closings per solve) opening those
+///   together took 7.6 active-set rounds per solve against 14.7 for the most infeasible pair
+///   alone, and 13-14 % fewer instructions (2.6 % fewer from seed 3's checkpoint); opening
+///   every infeasible held pair, apart or not, took 2-23 % more instructions than opening the
+///   most infeasible one alone, and keeping the openings two contacts apart as many as one;
+/// * a round after one that did not flips a single pair: the most infeasible open pair, or,
+///   when none is open, the most infeasible held pair (the violation as a speed: a negative load
+///   times the pair's diagonal `2 mu + c_b`, or the approach beyond the gap), for up to
+///   [`LARGEST_VIOLATION_PIVOTS`] single pivots in a row (closings first: 6,852 factorisations
+///   against 7,262, 5 % fewer solves). With the rounds of the first bullet flipping every
+///   infeasible pair, single pivots on the most infeasible pair needed 16.1 rounds on average on
+///   80 hard solves recorded there (more than three rounds each), where ten more block rounds and
+///   then single pivots by index (the rule before) needed 28.4, and by index alone 24.8;
+/// * then the infeasible pair with the highest index (Murty's least-index rule in reverse
+///   order), which cannot cycle on the positive definite systems of contact loads, so the
+///   method always ends: the count can fall below its fewest only finitely often.
+///
+/// Over 2e-3 s from that checkpoint (callgrind, one thread) the closings first took 4.92e9
+/// instructions where flipping every infeasible pair after progress took 6.17e9.
+///
+/// A later round solves only the components a flipped pair touches, and remakes only the
+/// velocities of their particles and the violations of the pairs on those (the same sums in the
+/// same order as a full pass, so the same loads to the bit; the tests check every round against
+/// a full pass): 11 % fewer instructions over the 2e-3 s above, the loads and metrics unchanged.
+///
+/// The loads of held pairs are exact on their active set; the tolerance lets the rules end on
+/// different active sets whose velocities differ by about the tolerance (in a near-singular
+/// bundle the loads along its soft modes may then differ much more, without moving anything).
+pub fn solve_exact(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    scratch: &mut TreeScratch,
+) -> usize {
+    solve_exact_pivoting(
+        pairs,
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+        Pivoting::Hybrid,
+        scratch,
+    )
+}
+
+/// How the rounds of [`solve_exact_pivoting`] choose the pairs they flip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum Pivoting {
+    /// The rule of [`solve_exact`].
+    Hybrid,
+    /// Every infeasible pair in every round (block principal pivoting), which can cycle: the
+    /// tests show the cycles the hybrid ends.
+    #[cfg(test)]
+    Block,
+}
+
+/// [`solve_exact`] with the pivoting rule given.
+pub(super) fn solve_exact_pivoting(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    pivoting: Pivoting,
+    scratch: &mut TreeScratch,
+) -> usize {
+    let n = force_n.len();
+    let inputs = RoundInputs {
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+    };
+    scratch.active.clear();
+    scratch.active.extend(pairs.iter().map(|c| c.load_n > 0.0));
+    scratch.flipped_pairs.clear();
+    let mut rounds = 0;
+    let mut converged = false;
+    let mut infeasible = 0;
+    let mut fewest_infeasible = usize::MAX;
+    let mut single_pivots = 0;
+    while rounds < ACTIVE_SET_ROUNDS {
+        rounds += 1;
+        // After the first round only the components a flipped pair touches are solved again
+        // (the loads of the others depend on nothing that changed), and only the velocities and
+        // violations those can have changed are made again.
+        scratch.only_flipped = rounds > 1;
+        if rounds == 2 {
+            // Every pair by particle, in pair order (the pairs a later round's changed velocities
+            // reach, and the bundle search of `absorb_flips_inside_bundles`), made only when a
+            // solve needs a later round (most converge in their first).
+            bucket_into(
+                n,
+                pairs
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(k, c)| [(c.i as usize, k as u32), (c.j as usize, k as u32)]),
+                &mut scratch.incident_offsets,
+                &mut scratch.incident,
+                &mut scratch.fill,
+            );
+        }
+        solve_trees(pairs, &inputs, scratch);
+        if rounds == 1 {
+            constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
+            scratch.violation.clear();
+            for (c, &active) in pairs.iter().zip(&scratch.active) {
+                let v = &scratch.velocity;
+                let violation = violation_of(c, active, v, &inputs);
+                scratch.violation.push(violation);
+            }
+            infeasible = scratch.violation.iter().filter(|&&v| v > 0.0).count();
+        } else {
+            infeasible = update_round_violations(pairs, &inputs, infeasible, scratch);
+        }
+        #[cfg(test)]
+        assert_round_matches_a_full_pass(pairs, &inputs, infeasible, scratch);
+        if infeasible == 0 {
+            converged = true;
+            break;
+        }
+        let progress = infeasible < fewest_infeasible;
+        if progress {
+            fewest_infeasible = infeasible;
+            single_pivots = 0;
+        }
+        scratch.flipped_pairs.clear();
+        let violation = &scratch.violation;
+        let active = &scratch.active;
+        let infeasible_pairs = || {
+            violation
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| **v > 0.0)
+                .map(|(k, _)| k as u32)
+        };
+        // The most infeasible of the open (`held` false) or held pairs, the lowest on a tie.
+        let most_infeasible = |held: bool| {
+            let (mut most, mut largest) = (None, 0.0);
+            for k in infeasible_pairs().filter(|&k| active[k as usize] == held) {
+                if violation[k as usize] > largest {
+                    (most, largest) = (Some(k), violation[k as usize]);
+                }
+            }
+            most
+        };
+        match pivoting {
+            #[cfg(test)]
+            Pivoting::Block => scratch.flipped_pairs.extend(infeasible_pairs()),
+            Pivoting::Hybrid if progress => {
+                scratch
+                    .flipped_pairs
+                    .extend(infeasible_pairs().filter(|&k| !active[k as usize]));
+                if scratch.flipped_pairs.is_empty() {
+                    scratch.openings.clear();
+                    scratch
+                        .openings
+                        .extend(infeasible_pairs().filter(|&k| active[k as usize]));
+                    let marks = &mut scratch.particle_marks;
+                    let (openings, flipped) = (&mut scratch.openings, &mut scratch.flipped_pairs);
+                    open_apart(pairs, violation, n, openings, marks, flipped);
+                }
+            }
+            Pivoting::Hybrid => {
+                single_pivots += 1;
+                let pivot = if single_pivots <= LARGEST_VIOLATION_PIVOTS {
+                    most_infeasible(false).or_else(|| most_infeasible(true))
+                } else {
+                    infeasible_pairs().next_back()
+                };
+                scratch.flipped_pairs.extend(pivot);
+            }
+        }
+        for &k in &scratch.flipped_pairs {
+            let k = k as usize;
+            scratch.active[k] = !scratch.active[k];
+        }
+        // An open pair has no load: after the first round only the pairs just opened had one.
+        if rounds == 1 {
+            for (c, &active) in pairs.iter_mut().zip(&scratch.active) {
+                if !active {
+                    c.load_n = 0.0;
+                }
+            }
+        } else {
+            for &k in &scratch.flipped_pairs {
+                if !scratch.active[k as usize] {
+                    pairs[k as usize].load_n = 0.0;
+                }
+            }
+        }
+    }
+    scratch.only_flipped = false;
+    scratch.converged = converged;
+    for c in pairs.iter_mut() {
+        c.load_n = c.load_n.max(0.0);
+    }
+    rounds
+}
+
+/// Adds to `flipped` the pairs of `openings` (infeasible held pairs) that share no
+/// particle with a more infeasible one added before (the lower index on a tie): the openings of
+/// a round after progress with nothing to close ([`solve_exact`]). Pairs that share a particle
+/// pass much of a load between them, so opening both at once overshoots; pairs apart do so
+/// much less. `marks` marks the particles of the pairs it adds (`n` particles).
+fn open_apart(
+    pairs: &[ContactPair],
+    violation: &[f64],
+    n: usize,
+    openings: &mut [u32],
+    marks: &mut GenerationMarks,
+    flipped: &mut Vec<u32>,
+) {
+    openings.sort_by(|&a, &b| {
+        violation[b as usize]
+            .total_cmp(&violation[a as usize])
+            .then(a.cmp(&b))
+    });
+    marks.clear_all(n);
+    for &k in openings.iter() {
+        let c = &pairs[k as usize];
+        let (i, j) = (c.i as usize, c.j as usize);
+        if !marks.is_marked(i) && !marks.is_marked(j) {
+            marks.mark(i);
+            marks.mark(j);
+            flipped.push(k);
+        }
+    }
+}
+
+/// How far pair `c` is from feasible, as a speed (positive: infeasible): a held (`active`) pair's
+/// negative load times its diagonal `2 mu + c_b`, an open pair's approach beyond its gap and the
+/// tolerance, at the velocities `velocity`.
+#[inline]
+fn violation_of(c: &ContactPair, active: bool, velocity: &[DVec3], inputs: &RoundInputs) -> f64 {
+    if active {
+        -c.load_n * (2.0 * inputs.mobility + c.compliance)
+    } else {
+        let u = c
+            .normal
+            .dot(velocity[c.j as usize] - velocity[c.i as usize]);
+        -c.gap_m / inputs.dt - inputs.tolerance_m_per_s - u
+    }
+}
+
+/// The tests' check of every round: the velocities, violations and infeasible count kept by
+/// [`update_round_violations`] are those a full pass over every pair makes, to the bit.
+#[cfg(test)]
+fn assert_round_matches_a_full_pass(
+    pairs: &[ContactPair],
+    inputs: &RoundInputs,
+    infeasible: usize,
+    s: &TreeScratch,
+) {
+    let mut velocity = Vec::new();
+    constrained_velocities(pairs, inputs.force_n, inputs.mobility, &mut velocity);
+    assert_eq!(velocity, s.velocity, "kept velocities");
+    let violation: Vec<f64> = (0..pairs.len())
+        .map(|k| violation_of(&pairs[k], s.active[k], &velocity, inputs))
+        .collect();
+    assert_eq!(violation, s.violation, "kept violations");
+    assert_eq!(
+        violation.iter().filter(|&&v| v > 0.0).count(),
+        infeasible,
+        "kept infeasible count"
+    );
+}
+
+/// After a later active-set round: the velocities of the particles whose loads may have changed
+/// (those of the components solved again, `s.resolved`, and of the pairs just flipped), made
+/// again from scratch as [`constrained_velocities`] makes them (the same sums in the same
+/// order), then the violations of every pair on those particles. Returns the count of
+/// infeasible pairs, from the last round's `infeasible`.
+fn update_round_violations(
+    pairs: &[ContactPair],
+    inputs: &RoundInputs,
+    mut infeasible: usize,
+    s: &mut TreeScratch,
+) -> usize {
+    let mobility = inputs.mobility;
+    s.changed.clear();
+    let flipped_ends = s.flipped_pairs.iter().flat_map(|&k| {
+        let c = &pairs[k as usize];
+        [c.i, c.j]
+    });
+    s.particle_marks.clear_all(inputs.force_n.len());
+    for p in s.resolved.iter().copied().chain(flipped_ends) {
+        if s.particle_marks.mark(p as usize) {
+            s.changed.push(p);
+        }
+    }
+    for &p in &s.changed {
+        let p = p as usize;
+        let mut v = inputs.force_n[p] * mobility;
+        for &k in csr_row(&s.incident_offsets, &s.incident, p) {
+            let c = &pairs[k as usize];
+            let dv = c.normal * (c.load_n * mobility);
+            if c.j as usize == p {
+                v += dv;
+            } else {
+                v -= dv;
+            }
+        }
+        s.velocity[p] = v;
+    }
+    s.pair_marks.clear_all(pairs.len());
+    for at in 0..s.changed.len() {
+        let p = s.changed[at] as usize;
+        for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
+            let k = s.incident[e as usize] as usize;
+            if !s.pair_marks.mark(k) {
+                continue;
+            }
+            let violation = violation_of(&pairs[k], s.active[k], &s.velocity, inputs);
+            infeasible -= usize::from(s.violation[k] > 0.0);
+            infeasible += usize::from(violation > 0.0);
+            s.violation[k] = violation;
+        }
+    }
+    infeasible
+}

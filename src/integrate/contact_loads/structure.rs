@@ -1,0 +1,285 @@
+//! The structure of a linear solve and its updates: built from the pairs and their activity, kept
+//! while they stay the same.
+
+use super::csr::{bucket_into, csr_row};
+use super::problem::ContactPair;
+use super::state::TreeScratch;
+use crate::neighbours::pair_key;
+use petgraph::unionfind::UnionFind;
+
+pub(super) const NO_PARENT: u32 = u32::MAX;
+
+impl TreeScratch {
+    /// True when the kept structure ([`build_structure`]) was built for these pairs, in this
+    /// order, `n` particles and this sparse threshold, whatever the activity.
+    pub(super) fn structure_pairs_are(
+        &self,
+        pairs: &[ContactPair],
+        n: usize,
+        sparse_solve_loops: usize,
+    ) -> bool {
+        self.structure_for == Some((n, sparse_solve_loops))
+            && self.structure_keys.len() == pairs.len()
+            && pairs
+                .iter()
+                .zip(&self.structure_keys)
+                .all(|(c, &key)| pair_key(c.i, c.j) == key)
+    }
+}
+
+/// The structure of one linear solve, which depends only on the pairs and their activity: the
+/// spanning forest of the active pairs (union-find in pair order; the pairs that close a loop
+/// are left out), its CSR adjacency, the depth-first order of every component, the loop pairs by
+/// component, and the members of the components that go to the sparse solve. Kept in `s` with
+/// what it was built for, so a solve with the same pairs and activity as the last (most solves
+/// late in a run: 55-78 % in 06-C05) skips it.
+pub(super) fn build_structure(
+    pairs: &[ContactPair],
+    n: usize,
+    sparse_solve_loops: usize,
+    s: &mut TreeScratch,
+) {
+    let mut sets = UnionFind::<u32>::new(n);
+    s.is_loop.clear();
+    s.is_loop.resize(pairs.len(), false);
+    for (k, c) in pairs.iter().enumerate() {
+        if s.active[k] && !sets.union(c.i, c.j) {
+            s.is_loop[k] = true;
+        }
+    }
+    // The root of every particle's component, once (the lookups below are many).
+    let root_of = sets.into_labeling();
+    // CSR adjacency of the forest.
+    let (active, is_loop) = (&s.active, &s.is_loop);
+    let in_forest = |k: usize| active[k] && !is_loop[k];
+    bucket_into(
+        n,
+        pairs
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| in_forest(*k))
+            .flat_map(|(k, c)| [(c.i as usize, k as u32), (c.j as usize, k as u32)]),
+        &mut s.offsets,
+        &mut s.entries,
+        &mut s.fill,
+    );
+    // Loop pairs by component (the root of the component's first particle), in pair order.
+    bucket_into(
+        n,
+        pairs
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| is_loop[*k])
+            .map(|(k, c)| (root_of[c.i as usize] as usize, k as u32)),
+        &mut s.loop_offsets,
+        &mut s.loop_pairs,
+        &mut s.fill,
+    );
+    // The components with many loops go to the sparse solve (ascending).
+    s.many_loops.clear();
+    s.many_loops.extend(
+        (0..n)
+            .filter(|&r| (s.loop_offsets[r + 1] - s.loop_offsets[r]) as usize >= sparse_solve_loops)
+            .map(|r| r as u32),
+    );
+    // Their members by component, in pair order: the active pairs and the inactive ones
+    // between their particles.
+    let mut slot_of_root = vec![u32::MAX; n];
+    for (slot, &root) in s.many_loops.iter().enumerate() {
+        slot_of_root[root as usize] = slot as u32;
+    }
+    bucket_into(
+        s.many_loops.len(),
+        pairs.iter().enumerate().filter_map(|(k, c)| {
+            let root = root_of[c.i as usize];
+            let slot = slot_of_root[root as usize];
+            (slot != u32::MAX && (active[k] || root_of[c.j as usize] == root))
+                .then_some((slot as usize, k as u32))
+        }),
+        &mut s.sparse_offsets,
+        &mut s.sparse_members,
+        &mut s.fill,
+    );
+    s.sparse_slot_of_pair.clear();
+    s.sparse_slot_of_pair.resize(pairs.len(), u32::MAX);
+    for slot in 0..s.many_loops.len() {
+        for &k in csr_row(&s.sparse_offsets, &s.sparse_members, slot) {
+            s.sparse_slot_of_pair[k as usize] = slot as u32;
+        }
+    }
+    s.visited.clear();
+    s.visited.resize(n, false);
+    s.parent_pair.clear();
+    s.parent_pair.resize(n, NO_PARENT);
+    s.component_order.clear();
+    s.components.clear();
+    for (start, &root) in root_of.iter().enumerate() {
+        if s.visited[start] || s.offsets[start] == s.offsets[start + 1] {
+            continue;
+        }
+        depth_first_order(pairs, s, start);
+        let first = s.component_order.len() as u32;
+        s.component_order.extend_from_slice(&s.order);
+        s.components
+            .push((first, s.component_order.len() as u32, root));
+    }
+    s.component_of.clear();
+    s.component_of.resize(n, u32::MAX);
+    for (at, &(first, last, _)) in s.components.iter().enumerate() {
+        for &p in &s.component_order[first as usize..last as usize] {
+            s.component_of[p as usize] = at as u32;
+        }
+    }
+    s.sparse_particles.clear();
+    s.sparse_particles.extend(s.many_loops.iter().map(|&root| {
+        s.components
+            .iter()
+            .find(|&&(_, _, r)| r == root)
+            .map_or(0, |&(first, last, _)| last - first)
+    }));
+    s.structure_keys.clear();
+    s.structure_keys
+        .extend(pairs.iter().map(|c| pair_key(c.i, c.j)));
+    s.structure_active.clone_from(&s.active);
+    s.structure_for = Some((n, sparse_solve_loops));
+    s.structure_builds += 1;
+}
+
+/// Takes into the kept structure, built for these pairs, the changes of activity since it was
+/// built that leave it valid, and returns true; returns false, changing nothing, when some change
+/// needs a new structure.
+///
+/// The changes it takes are inside the components on the sparse solve (the bundles): any pair
+/// among a bundle's members (its pairs and the open ones between its particles) may close or
+/// open, as long as the bundle's held pairs still connect all its particles and leave it
+/// `sparse_solve_loops` loops. The particles of every component and the bundles' members, and so
+/// their kept factorisations, stay what they were, and the sparse solve reads which pairs are
+/// held from the activity itself (the bundle's spanning forest, which only the tree solves read,
+/// is left as it was built). This is what most active-set rounds in a bundle change, and a
+/// structure rebuilt for each of them (every pair of the step) was 39 % of the time in the bundle
+/// phase of a run where the rounds are many.
+pub(super) fn absorb_flips_inside_bundles(
+    pairs: &[ContactPair],
+    n: usize,
+    sparse_solve_loops: usize,
+    candidates: impl Iterator<Item = usize>,
+    s: &mut TreeScratch,
+) -> bool {
+    // The bundles with a pair that opened: a bundle whose pairs only closed stays whole with at
+    // least its loops, as it was when the structure took it.
+    let (mut opened_slots, mut opened): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+    for k in candidates {
+        if s.active[k] == s.structure_active[k] {
+            continue;
+        }
+        let slot = s.sparse_slot_of_pair[k];
+        if slot == u32::MAX {
+            return false;
+        }
+        if !s.active[k] {
+            opened.push(k as u32);
+            if !opened_slots.contains(&slot) {
+                opened_slots.push(slot);
+            }
+        }
+    }
+    if opened_slots.is_empty() {
+        s.structure_active.clone_from(&s.active);
+        return true;
+    }
+    if s.only_flipped {
+        // The bundle stays whole when the ends of every pair that opened are still joined by its
+        // held pairs (a path around each opened pair), found by a search from one end that
+        // usually stops a few pairs away in a bundle; the incidence lists of the current
+        // active-set solve hold these pairs.
+        for &k in &opened {
+            if !held_path_joins_ends(pairs, k as usize, s) {
+                return false;
+            }
+        }
+        for &slot in &opened_slots {
+            let slot = slot as usize;
+            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
+            let held = members.iter().filter(|&&k| s.active[k as usize]).count();
+            if held + 1 < s.sparse_particles[slot] as usize + sparse_solve_loops {
+                return false;
+            }
+        }
+    } else {
+        let mut sets = UnionFind::<u32>::new(n);
+        for &slot in &opened_slots {
+            let slot = slot as usize;
+            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
+            let (mut held, mut joins) = (0u32, 0u32);
+            for &k in members.iter().filter(|&&k| s.active[k as usize]) {
+                let c = &pairs[k as usize];
+                held += 1;
+                joins += u32::from(sets.union(c.i, c.j));
+            }
+            // Whole: the held pairs join all the bundle's particles into one set.
+            if joins + 1 != s.sparse_particles[slot]
+                || ((held - joins) as usize) < sparse_solve_loops
+            {
+                return false;
+            }
+        }
+    }
+    s.structure_active.clone_from(&s.active);
+    true
+}
+
+/// True when the held pairs of the bundle of pair `k` (an opened one) join its two particles: a
+/// breadth-first search over `s.incident` from one end (the held pairs on a bundle's particles
+/// are all its members).
+fn held_path_joins_ends(pairs: &[ContactPair], k: usize, s: &mut TreeScratch) -> bool {
+    let slot = s.sparse_slot_of_pair[k];
+    let (from, to) = (pairs[k].i as usize, pairs[k].j as usize);
+    s.reach_marks.clear_all(s.incident_offsets.len() - 1);
+    s.reach_queue.clear();
+    s.reach_queue.push(from as u32);
+    s.reach_marks.mark(from);
+    let mut at = 0;
+    while at < s.reach_queue.len() {
+        let p = s.reach_queue[at] as usize;
+        at += 1;
+        for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
+            let b = s.incident[e as usize] as usize;
+            if !s.active[b] || s.sparse_slot_of_pair[b] != slot {
+                continue;
+            }
+            let c = &pairs[b];
+            let q = if c.i as usize == p { c.j } else { c.i } as usize;
+            if q == to {
+                return true;
+            }
+            if s.reach_marks.mark(q) {
+                s.reach_queue.push(q as u32);
+            }
+        }
+    }
+    false
+}
+
+/// The depth-first order of the forest component of `root` (its smallest particle), with each
+/// particle's parent pair.
+pub(super) fn depth_first_order(pairs: &[ContactPair], s: &mut TreeScratch, root: usize) {
+    s.order.clear();
+    s.stack.clear();
+    s.stack.push(root as u32);
+    s.visited[root] = true;
+    while let Some(p) = s.stack.pop() {
+        s.order.push(p);
+        let p = p as usize;
+        for e in s.offsets[p]..s.offsets[p + 1] {
+            let k = s.entries[e as usize];
+            if k == s.parent_pair[p] {
+                continue;
+            }
+            let c = &pairs[k as usize];
+            let q = if c.i as usize == p { c.j } else { c.i } as usize;
+            s.visited[q] = true;
+            s.parent_pair[q] = k;
+            s.stack.push(q as u32);
+        }
+    }
+}

@@ -1,0 +1,377 @@
+//! One linear solve of the contact loads: trees by elimination from their leaves, loops through
+//! the Schur complement of their loop-closing pairs (kept between calls), bundles by the sparse
+//! factorisation.
+
+use super::csr::csr_row;
+use super::problem::{ContactPair, RoundInputs, constrained_velocities};
+use super::state::TreeScratch;
+use super::structure::{
+    NO_PARENT, absorb_flips_inside_bundles, build_structure, depth_first_order,
+};
+use crate::neighbours::pair_key;
+use glam::{DMat3, DVec3};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
+
+/// The exact loads of compliant pairs, no complementarity: every pair with a finite compliance
+/// gets the load with `u_b = t_b - c_b lambda_b` (which may be negative), a pair with an infinite
+/// compliance none. Used by the Newton iterations of stiff pair forces
+/// ([`super::stiff_pairs`]); the components are solved as in [`solve_exact`] (trees by
+/// elimination, loops through their Schur complement, many loops by a sparse factorisation). `velocity` holds the velocities on exit.
+pub fn solve_linear(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    mobility: f64,
+    dt: f64,
+    tolerance_m_per_s: f64,
+    scratch: &mut TreeScratch,
+    velocity: &mut Vec<DVec3>,
+) {
+    scratch.active.clear();
+    scratch
+        .active
+        .extend(pairs.iter().map(|c| c.compliance.is_finite()));
+    for c in pairs.iter_mut().filter(|c| !c.compliance.is_finite()) {
+        c.load_n = 0.0;
+    }
+    let inputs = RoundInputs {
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+    };
+    solve_trees(pairs, &inputs, scratch);
+    constrained_velocities(pairs, force_n, mobility, velocity);
+}
+
+/// One linear solve: every active component gets its exact loads (which may be negative); the
+/// sparse factorisation takes the components with [`SPARSE_SOLVE_LOOPS`] loops or more.
+pub(super) fn solve_trees(pairs: &mut [ContactPair], inputs: &RoundInputs, s: &mut TreeScratch) {
+    solve_components(pairs, inputs, SPARSE_SOLVE_LOOPS, s);
+}
+
+/// [`solve_trees`] with the loop count from which a component goes to the sparse
+/// factorisation given (the tests compare both paths on the same components).
+///
+/// The active pairs that close a loop (found by union-find in pair order) are left out of a
+/// spanning forest; their loads `lambda_L` act on the forest as external forces. The forest is
+/// solved exactly for the given forces, once more per loop pair with a unit load and no other
+/// drive (the columns of the Schur complement `S`, the loop pairs' speed response), and the loop
+/// loads follow from the small dense system `S lambda_L = t_L - u_L(0)`. A component with `k`
+/// loops costs `k + 2` forest solves: chains and trees one. A component with at least
+/// `sparse_solve_loops` loops is solved instead by the sparse factorisation of its pair-space
+/// system ([`LoopComponentSolver`]), whose cost grows with its size, not with its loops squared.
+pub(super) fn solve_components(
+    pairs: &mut [ContactPair],
+    inputs: &RoundInputs,
+    sparse_solve_loops: usize,
+    s: &mut TreeScratch,
+) {
+    let RoundInputs {
+        force_n,
+        mobility,
+        dt,
+        tolerance_m_per_s,
+    } = *inputs;
+    let n = force_n.len();
+    s.calls += 1;
+    if !s.only_flipped {
+        s.epoch += 1;
+    }
+    // A later round has the pairs of the round before, whose structure was built or checked,
+    // and its activity differs from that structure's by the pairs it flipped.
+    let kept = if s.only_flipped {
+        let flipped = std::mem::take(&mut s.flipped_pairs);
+        let kept = absorb_flips_inside_bundles(
+            pairs,
+            n,
+            sparse_solve_loops,
+            flipped.iter().map(|&k| k as usize),
+            s,
+        );
+        s.flipped_pairs = flipped;
+        kept
+    } else {
+        s.structure_pairs_are(pairs, n, sparse_solve_loops)
+            && (s.structure_active == s.active
+                || absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, 0..pairs.len(), s))
+    };
+    if !kept {
+        build_structure(pairs, n, sparse_solve_loops, s);
+    }
+    s.solve_counts.resize(n, 0);
+    s.response_b.resize(n, DMat3::ZERO);
+    s.response_a.resize(n, DVec3::ZERO);
+    s.velocity.resize(n, DVec3::ZERO);
+    // Each solve writes alpha and beta before it reads them, and clears the extra forces of its
+    // own particles.
+    s.extra.resize(n, DVec3::ZERO);
+    s.alpha.resize(pairs.len(), 0.0);
+    s.beta.resize(pairs.len(), 0.0);
+    s.touched_components.clear();
+    s.resolved.clear();
+    if s.only_flipped {
+        for &k in &s.flipped_pairs {
+            let c = &pairs[k as usize];
+            for p in [c.i, c.j] {
+                let component = s.component_of[p as usize];
+                if component != u32::MAX {
+                    s.touched_components.push(component);
+                }
+            }
+        }
+        s.touched_components.sort_unstable();
+        s.touched_components.dedup();
+    } else {
+        s.touched_components.extend(0..s.components.len() as u32);
+    }
+    for t in 0..s.touched_components.len() {
+        let (first, last, component) = s.components[s.touched_components[t] as usize];
+        let order = &s.component_order[first as usize..last as usize];
+        s.order.clear();
+        s.order.extend_from_slice(order);
+        for &p in order {
+            s.extra[p as usize] = DVec3::ZERO;
+        }
+        if s.only_flipped {
+            s.resolved.extend_from_slice(order);
+        }
+        let count = &mut s.solve_counts[order[0] as usize];
+        *count = count.saturating_add(1);
+        if let Ok(slot) = s.many_loops.binary_search(&component) {
+            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
+            s.loop_solver
+                .solve(pairs, members, &s.active, force_n, mobility, dt, s.epoch);
+            continue;
+        }
+        factor(pairs, mobility, s);
+        let own: Vec<usize> = csr_row(&s.loop_offsets, &s.loop_pairs, component as usize)
+            .iter()
+            .map(|&k| k as usize)
+            .collect();
+        if own.is_empty() {
+            substitute(pairs, force_n, dt, false, s);
+            continue;
+        }
+        // Loop loads from the Schur complement.
+        let relative_speed = |s: &TreeScratch, c: &ContactPair| {
+            c.normal
+                .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
+        };
+        let keys: Vec<u64> = own
+            .iter()
+            .map(|&l| pair_key(pairs[l].i, pairs[l].j))
+            .collect();
+        // The loop residual t_L - u_L at the loop loads `loads`.
+        let residual = |pairs: &mut [ContactPair], s: &mut TreeScratch, loads: &DVector<f64>| {
+            for (r, &l) in own.iter().enumerate() {
+                apply_load(&pairs[l], loads[r], &mut s.extra);
+            }
+            substitute(pairs, force_n, dt, false, s);
+            for (r, &l) in own.iter().enumerate() {
+                apply_load(&pairs[l], -loads[r], &mut s.extra);
+            }
+            DVector::<f64>::from_iterator(
+                own.len(),
+                own.iter().zip(loads.iter()).map(|(&l, &load)| {
+                    -pairs[l].gap_m / dt - pairs[l].compliance * load - relative_speed(s, &pairs[l])
+                }),
+            )
+        };
+        // A factorisation kept from earlier steps (the geometry moves little per step) is
+        // refined against the exact residual; it is rebuilt when it stops converging or ages.
+        let mut loads =
+            DVector::<f64>::from_iterator(own.len(), own.iter().map(|&l| pairs[l].load_n.max(0.0)));
+        let mut converged = false;
+        if let Some(at) = s.schur_cache.iter().position(|e| e.keys == keys) {
+            let mut entry = s.schur_cache.swap_remove(at);
+            if entry.uses < SCHUR_MAX_USES {
+                entry.uses += 1;
+                entry.last_call = s.calls;
+                for _ in 0..SCHUR_REFINEMENTS {
+                    let r = residual(pairs, s, &loads);
+                    if r.amax() <= tolerance_m_per_s {
+                        converged = true;
+                        break;
+                    }
+                    loads += entry.cholesky.solve(&r);
+                }
+            }
+            if converged {
+                s.schur_cache.push(entry);
+            }
+        }
+        if !converged {
+            let k = own.len();
+            let mut schur = DMatrix::<f64>::zeros(k, k);
+            for (q, &lq) in own.iter().enumerate() {
+                apply_load(&pairs[lq], 1.0, &mut s.extra);
+                substitute(pairs, force_n, dt, true, s);
+                for (r, &lr) in own.iter().enumerate() {
+                    schur[(r, q)] = relative_speed(s, &pairs[lr]);
+                }
+                schur[(q, q)] += pairs[lq].compliance;
+                apply_load(&pairs[lq], -1.0, &mut s.extra);
+            }
+            let chol = factorise(schur);
+            loads.fill(0.0);
+            let r = residual(pairs, s, &loads);
+            loads = chol.solve(&r);
+            s.schur_cache.push(SchurEntry {
+                keys,
+                cholesky: chol,
+                uses: 0,
+                last_call: s.calls,
+            });
+        }
+        for (r, &l) in own.iter().enumerate() {
+            apply_load(&pairs[l], loads[r], &mut s.extra);
+        }
+        substitute(pairs, force_n, dt, false, s);
+        for (r, &l) in own.iter().enumerate() {
+            pairs[l].load_n = loads[r];
+            apply_load(&pairs[l], -loads[r], &mut s.extra);
+        }
+    }
+    // Forget factorisations no recent call used.
+    let calls = s.calls;
+    s.schur_cache
+        .retain(|e| calls - e.last_call < SCHUR_CACHE_CALLS);
+}
+
+/// A kept factorisation of one component's Schur complement.
+#[derive(Clone, Debug)]
+pub(super) struct SchurEntry {
+    /// The component's loop pairs.
+    keys: Vec<u64>,
+    cholesky: Cholesky<f64, Dyn>,
+    uses: u32,
+    last_call: u64,
+}
+
+/// Loops from which a component is solved by the sparse factorisation of its pair-space system
+/// ([`LoopComponentSolver`]) instead of its spanning tree and loop Schur complement.
+pub(crate) const SPARSE_SOLVE_LOOPS: usize = 2;
+
+/// Refinements of a kept factorisation before it is rebuilt.
+const SCHUR_REFINEMENTS: usize = 6;
+
+/// Uses of a kept factorisation before it is rebuilt anyway.
+const SCHUR_MAX_USES: u32 = 200;
+
+/// Solves a factorisation may go unused before it is forgotten.
+const SCHUR_CACHE_CALLS: u64 = 16;
+
+/// Adds the forces of `load` (N) on pair `c` to `extra`.
+fn apply_load(c: &ContactPair, load: f64, extra: &mut [DVec3]) {
+    extra[c.j as usize] += load * c.normal;
+    extra[c.i as usize] -= load * c.normal;
+}
+
+/// The Cholesky factor of the symmetric positive (semi-)definite Schur complement; a singular
+/// one (a self-stress, e.g. a straight ring) is regularised by 1e-12 of its diagonal, which picks
+/// the smallest loads.
+fn factorise(mut a: DMatrix<f64>) -> Cholesky<f64, Dyn> {
+    let scale = (0..a.nrows())
+        .map(|r| a[(r, r)].abs())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let mut shift = 0.0;
+    loop {
+        if let Some(ch) = a.clone().cholesky() {
+            return ch;
+        }
+        let add = if shift == 0.0 {
+            1e-12 * scale
+        } else {
+            shift * 9.0
+        };
+        for r in 0..a.nrows() {
+            a[(r, r)] += add;
+        }
+        shift += add;
+    }
+}
+
+/// Leaves up, the geometry only: each particle's mobility `B_p` against a force on it with its
+/// subtree held by its bonds, and each bond's `beta = 1 / (n^T B_child n)`.
+fn factor(pairs: &[ContactPair], mobility: f64, s: &mut TreeScratch) {
+    for idx in (0..s.order.len()).rev() {
+        let p = s.order[idx] as usize;
+        let mut k_matrix = DMat3::IDENTITY;
+        for e in s.offsets[p]..s.offsets[p + 1] {
+            let k = s.entries[e as usize] as usize;
+            if k as u32 == s.parent_pair[p] {
+                continue;
+            }
+            let (child, n_pc) = child_and_normal(&pairs[k], p);
+            let beta = 1.0 / (n_pc.dot(s.response_b[child] * n_pc) + pairs[k].compliance);
+            s.beta[k] = beta;
+            k_matrix += mobility * beta * outer(n_pc);
+        }
+        s.response_b[p] = k_matrix.inverse() * mobility;
+    }
+}
+
+/// Leaves up the drive, root down the velocities and loads of the component in `s.order`.
+/// `homogeneous`: no forces and no targets, only `s.extra` (a loop pair's unit load).
+fn substitute(
+    pairs: &mut [ContactPair],
+    force_n: &[DVec3],
+    dt: f64,
+    homogeneous: bool,
+    s: &mut TreeScratch,
+) {
+    for idx in (0..s.order.len()).rev() {
+        let p = s.order[idx] as usize;
+        let mut drive = s.extra[p];
+        if !homogeneous {
+            drive += force_n[p];
+        }
+        for e in s.offsets[p]..s.offsets[p + 1] {
+            let k = s.entries[e as usize] as usize;
+            if k as u32 == s.parent_pair[p] {
+                continue;
+            }
+            let (child, n_pc) = child_and_normal(&pairs[k], p);
+            let target = if homogeneous {
+                0.0
+            } else {
+                -pairs[k].gap_m / dt
+            };
+            let alpha = (target - n_pc.dot(s.response_a[child])) * s.beta[k];
+            s.alpha[k] = alpha;
+            drive -= alpha * n_pc;
+        }
+        // a_p = K^-1 mu drive = B_p drive.
+        s.response_a[p] = s.response_b[p] * drive;
+    }
+    let root = s.order[0] as usize;
+    s.velocity[root] = s.response_a[root];
+    for idx in 0..s.order.len() {
+        let p = s.order[idx] as usize;
+        let vp = s.velocity[p];
+        for e in s.offsets[p]..s.offsets[p + 1] {
+            let k = s.entries[e as usize] as usize;
+            if k as u32 == s.parent_pair[p] {
+                continue;
+            }
+            let (child, n_pc) = child_and_normal(&pairs[k], p);
+            let load = s.alpha[k] + s.beta[k] * n_pc.dot(vp);
+            pairs[k].load_n = load;
+            s.velocity[child] = s.response_a[child] + s.response_b[child] * (load * n_pc);
+        }
+    }
+}
+
+/// The other particle of pair `c` seen from `parent`, and the normal from parent to it.
+fn child_and_normal(c: &ContactPair, parent: usize) -> (usize, DVec3) {
+    if c.i as usize == parent {
+        (c.j as usize, c.normal)
+    } else {
+        (c.i as usize, -c.normal)
+    }
+}
+
+fn outer(n: DVec3) -> DMat3 {
+    DMat3::from_cols(n * n.x, n * n.y, n * n.z)
+}

@@ -18,9 +18,7 @@
 pub mod contact_loads;
 pub mod guard;
 pub mod hard_sphere;
-mod kept_cholesky;
 mod load_groups;
-mod loop_component;
 pub mod stiff_pairs;
 pub mod timestep;
 

@@ -7,7 +7,7 @@ pub(super) fn csr_row<'a>(offsets: &[u32], entries: &'a [u32], row: usize) -> &'
 
 /// A counting sort into CSR: `offsets` (one more than `buckets`) and `entries` get, bucket by
 /// bucket, the values `items` puts in each, in the order it yields them; `fill` is scratch.
-pub(crate) fn bucket_into<T: Copy + Default>(
+pub(super) fn bucket_into<T: Copy + Default>(
     buckets: usize,
     items: impl Iterator<Item = (usize, T)> + Clone,
     offsets: &mut Vec<u32>,

@@ -18,7 +18,7 @@
 //!   (the geometry moves little per step), and rebuilt when it does not, when the loop pairs
 //!   change, or after 200 uses. A component with 2 loops or more (chains zipped into a bundle,
 //!   where the `k x k` complement of `k` loops makes a solve O(k^2)) is solved instead by the
-//!   sparse Cholesky factorisation of its pair-space system ([`super::loop_component`]): when it
+//!   sparse Cholesky factorisation of its pair-space system ([`loop_component`]): when it
 //!   was introduced (from 8 loops), 2.0x fewer instructions per step than the Schur path in a
 //!   bundle phase of 06-C05 (callgrind, 1e-3 s from t = 0.7 s of seed 0), about the same where
 //!   the loop components are still small (from 0.5 s), the same loads to 1e-9. Once the sparse
@@ -40,6 +40,10 @@
 
 mod csr;
 mod gauss_seidel;
+mod kept_cholesky;
+mod loop_component;
+mod loop_pattern;
+mod loop_update;
 mod pivoting;
 mod problem;
 mod state;
@@ -48,7 +52,6 @@ mod structure;
 mod tests;
 mod tree_elimination;
 
-pub(super) use csr::bucket_into;
 pub use gauss_seidel::gauss_seidel;
 pub use pivoting::solve_exact;
 pub use problem::{ContactPair, constrained_velocities};

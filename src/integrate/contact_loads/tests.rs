@@ -1,8 +1,8 @@
+use super::loop_component::LoopComponentSolver;
 use super::pivoting::{ACTIVE_SET_ROUNDS, Pivoting, solve_exact_pivoting};
 use super::problem::RoundInputs;
 use super::tree_elimination::{SPARSE_SOLVE_LOOPS, solve_components};
 use super::*;
-use crate::integrate::loop_component::LoopComponentSolver;
 use crate::neighbours::pair_key;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -384,7 +384,7 @@ fn cycling_bundle() -> (Vec<ContactPair>, Vec<DVec3>, f64, f64, f64) {
 
 #[test]
 fn rounds_of_one_epoch_update_its_first_factorisation_to_the_loads_of_a_fresh_one() {
-    use crate::integrate::loop_component::{MAX_NEW_COLUMNS, MAX_UPDATE_PAIRS};
+    use super::loop_update::{MAX_NEW_COLUMNS, MAX_UPDATE_PAIRS};
     let (pairs, force_n, mobility, dt, _) = cycling_bundle();
     let members: Vec<u32> = (0..pairs.len() as u32).collect();
     let base: Vec<bool> = pairs.iter().map(|c| c.load_n > 0.0).collect();

@@ -5,14 +5,14 @@
 //! normal speed `u_b = n_b . (v_j - v_i)`, and `v_p = mu (F_p + sum_b lambda_b s_pb n_b)` with
 //! `s_pb = +1` if p is the pair's j, `-1` if its i. Asking every pair of the component for
 //! `u_b = t_b - c_b lambda_b` (`t_b = -g_b / dt`, compliance `c_b`; see
-//! [`super::contact_loads`]) gives the linear system
+//! [`super`]) gives the linear system
 //!
 //! ```text
 //!   (mu J J^T + C) lambda = t - mu J F,   (J J^T)_ab = s_pa s_pb n_a . n_b  (p shared by a, b)
 //! ```
 //!
 //! symmetric positive (semi-)definite, with one off-diagonal entry per two pairs that share a
-//! particle. The spanning-tree method of [`super::contact_loads`] needs `k + 2` tree solves and a
+//! particle. The spanning-tree method of [`super`] needs `k + 2` tree solves and a
 //! dense `k x k` factorisation for `k` loops, so a bundle of chains zipped side by side (100-150
 //! particles, about as many loops) costs O(n^2) per solve; this sparse factorisation (faer's
 //! `L L^T` behind an approximate-minimum-degree ordering) costs about O(n) for these elongated,
@@ -31,7 +31,7 @@
 //! active pairs alone took 28 % more instructions over 1e-3 s from t = 0.7 s of 06-C05's seed 0
 //! and 9 % more from t = 0.9 s of seed 1 (callgrind). The numeric factorisation is redone for
 //! each new geometry, so the loads are exact up to rounding: refining a kept factor of an
-//! earlier step's matrix instead, as the Schur complements of [`super::contact_loads`] are, took
+//! earlier step's matrix instead, as the Schur complements of [`super`] are, took
 //! 5 % more instructions in the bundle phase of 06-C05 (the Brownian drive changes the
 //! right-hand side completely every step, so it needed several refinements, each a pair of
 //! triangular solves about as dear as the factorisation).
@@ -47,7 +47,7 @@
 //! (callgrind, 2e-3 s from a checkpoint, one thread; limits of 2 and 16 pairs took 10 %
 //! fewer). A round that would need more than [`MAX_NEW_COLUMNS`] columns not made yet in the
 //! epoch gets a new factorisation instead (about the price of four columns), which becomes the
-//! base: with the closings-first pivoting of [`super::contact_loads::solve_exact`] the single
+//! base: with the closings-first pivoting of [`super::solve_exact`] the single
 //! pivots after a factorisation add one flip per round, and counting the columns still to make
 //! rather than the flips (limits of 2 new and 12 in all, against 4 flips) took 6.6 % fewer
 //! instructions over 2e-3 s from that checkpoint (1, 2 or 4 new and 12-24 in all: 5.8-7.0 %).
@@ -72,48 +72,44 @@
 //!
 //! Units: N for loads, m/s for speeds, (m/s)/N for the mobility and compliances.
 
-use super::contact_loads::{ContactPair, bucket_into};
 use super::kept_cholesky::KeptCholesky;
+use super::problem::ContactPair;
 use crate::neighbours::pair_key;
-use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::SymbolicSparseColMat;
-use faer::sparse::linalg::amd;
-use faer::sparse::linalg::cholesky::simplicial::{self, SymbolicSimplicialCholesky};
 use glam::DVec3;
-use nalgebra::{DMatrix, DVector};
 
 /// What is kept between solves, and the scratch of one solve.
 #[derive(Clone, Debug, Default)]
 pub struct LoopComponentSolver {
-    cache: Vec<Entry>,
+    pub(super) cache: Vec<Entry>,
     /// Numeric factorisations made so far.
-    factorisations: u64,
+    pub(super) factorisations: u64,
     /// Entries (orderings and symbolic factorisations) built so far.
-    entries_built: u64,
+    pub(super) entries_built: u64,
     /// Local index of each particle in the component being solved (`u32::MAX`: not in it).
-    local: Vec<u32>,
+    pub(super) local: Vec<u32>,
     /// The local pairs incident on each local particle, CSR.
-    incident_offsets: Vec<u32>,
-    incident: Vec<u32>,
-    particles: Vec<u32>,
+    pub(super) incident_offsets: Vec<u32>,
+    pub(super) incident: Vec<u32>,
+    pub(super) particles: Vec<u32>,
     /// This call's normals, compliances and drive of the local pairs (the entry's, lent to the
     /// call).
-    geometry: Geometry,
+    pub(super) geometry: Geometry,
     /// This call's activity of the local pairs.
-    active: Vec<bool>,
-    values: Vec<f64>,
+    pub(super) active: Vec<bool>,
+    pub(super) values: Vec<f64>,
     /// The local pairs whose activity differs from the base's.
-    flipped: Vec<u32>,
+    pub(super) flipped: Vec<u32>,
     /// The right-hand side, then the loads, in elimination order.
-    rhs: Vec<f64>,
+    pub(super) rhs: Vec<f64>,
     /// The local index in the entry of each of the call's pairs.
-    slot: Vec<u32>,
+    pub(super) slot: Vec<u32>,
     /// The call's pair keys, in the call's order.
-    keys: Vec<u64>,
+    pub(super) keys: Vec<u64>,
     /// The flipped pairs whose column an update still has to make.
-    fresh: Vec<u32>,
+    pub(super) fresh: Vec<u32>,
     /// An update's loads, in elimination order (swapped into `rhs` when they are kept).
-    update_loads: Vec<f64>,
+    pub(super) update_loads: Vec<f64>,
 }
 
 /// The geometry and drive of an entry's local pairs in one epoch, kept with the entry: the
@@ -122,75 +118,75 @@ pub struct LoopComponentSolver {
 /// filled again for nearly every call (23,611 of 27,309 calls over 2e-3 s of seed 15's bundle
 /// phase, with two to four bundles per part).
 #[derive(Clone, Debug, Default)]
-struct Geometry {
+pub(super) struct Geometry {
     /// The epoch it was filled for (None: never filled).
-    filled_for: Option<u64>,
+    pub(super) filled_for: Option<u64>,
     /// The local index of each of the pairs of the call it was filled for.
-    slots: Vec<u32>,
-    normals: Vec<DVec3>,
-    compliances: Vec<f64>,
+    pub(super) slots: Vec<u32>,
+    pub(super) normals: Vec<DVec3>,
+    pub(super) compliances: Vec<f64>,
     /// The drive `t_b - mu n_b . (F_j - F_i)` of every local pair, active or not.
-    drive: Vec<f64>,
+    pub(super) drive: Vec<f64>,
 }
 
 /// One stored entry of the upper triangle: the local pairs of its row and column (equal on the
 /// diagonal) and the sign `s_pa s_pb` of the particle they share.
 #[derive(Clone, Copy, Debug)]
-struct Recipe {
-    row: u32,
-    col: u32,
-    sign: f64,
+pub(super) struct Recipe {
+    pub(super) row: u32,
+    pub(super) col: u32,
+    pub(super) sign: f64,
 }
 
 /// The kept state of one set of pairs.
 #[derive(Clone, Debug)]
-struct Entry {
-    keys: Vec<u64>,
+pub(super) struct Entry {
+    pub(super) keys: Vec<u64>,
     /// Elimination position of every local pair (the inverse AMD permutation).
-    position: Vec<u32>,
+    pub(super) position: Vec<u32>,
     /// Upper triangle of the permuted system, by column, rows ascending (the diagonal last).
-    pattern: SymbolicSparseColMat<u32>,
-    recipe: Vec<Recipe>,
+    pub(super) pattern: SymbolicSparseColMat<u32>,
+    pub(super) recipe: Vec<Recipe>,
     /// The factor `L` of the pattern, with the reach of each of its columns.
-    cholesky: KeptCholesky,
+    pub(super) cholesky: KeptCholesky,
     /// The local pairs that share a particle with each (CSR by local pair), with the sign
     /// `s_pa s_pb` of the particle they share.
-    neighbour_offsets: Vec<u32>,
-    neighbours: Vec<(u32, f64)>,
+    pub(super) neighbour_offsets: Vec<u32>,
+    pub(super) neighbours: Vec<(u32, f64)>,
     /// The factorisation the updates of the current epoch start from ([`Base`]).
-    base: Option<Base>,
+    pub(super) base: Option<Base>,
     /// The geometry of the epoch of its last use.
-    geometry: Geometry,
+    pub(super) geometry: Geometry,
     /// The epoch of its last use.
-    last_epoch: u64,
+    pub(super) last_epoch: u64,
     /// Its keys are ascending (as a step's candidates are), so it may serve as a superset.
-    sorted: bool,
+    pub(super) sorted: bool,
 }
 
 /// A factorisation made in one epoch (one active-set solve: the same geometry, drive and step)
 /// and what the updates from it have computed so far. Its buffers are reused by the next epoch's
 /// base of the same entry.
 #[derive(Clone, Debug, Default)]
-struct Base {
-    epoch: u64,
+pub(super) struct Base {
+    pub(super) epoch: u64,
     /// The local index of each of the pairs it was made for.
-    slots: Vec<u32>,
+    pub(super) slots: Vec<u32>,
     /// The activity it was made at, by local pair.
-    active: Vec<bool>,
+    pub(super) active: Vec<bool>,
     /// Its loads, in elimination order.
-    loads: Vec<f64>,
+    pub(super) loads: Vec<f64>,
     /// The couplings `A_ab = mu s_pa s_pb n_a . n_b` of the entry's neighbour lists (made at
     /// the first update).
-    coupling: Vec<f64>,
+    pub(super) coupling: Vec<f64>,
     /// The slot in `columns` of each local pair's column ([`NO_COLUMN`]: none yet).
-    column_of: Vec<u32>,
+    pub(super) column_of: Vec<u32>,
     /// The columns `M0^-1 g_f` made so far, in elimination order, one after the other (each as
     /// long as the entry has pairs).
-    columns: Vec<f64>,
+    pub(super) columns: Vec<f64>,
 }
 
 /// The particles `[i, j]` of the pair with key `key` ([`pair_key`]).
-fn ends(key: u64) -> [u32; 2] {
+pub(super) fn ends(key: u64) -> [u32; 2] {
     [(key >> 32) as u32, key as u32]
 }
 
@@ -218,10 +214,10 @@ fn slots_in<'a>(a: &'a [u64], b: &'a [u64]) -> impl Iterator<Item = u32> + 'a {
 }
 
 /// No column made yet for a local pair ([`Base::column_of`]).
-const NO_COLUMN: u32 = u32::MAX;
+pub(super) const NO_COLUMN: u32 = u32::MAX;
 
 impl Entry {
-    fn neighbours_of(&self, a: usize) -> &[(u32, f64)] {
+    pub(super) fn neighbours_of(&self, a: usize) -> &[(u32, f64)] {
         &self.neighbours[self.neighbour_offsets[a] as usize..self.neighbour_offsets[a + 1] as usize]
     }
 }
@@ -236,14 +232,6 @@ const CACHE_EPOCHS: u64 = 16;
 const SUPERSET_SLACK: usize = 8;
 /// The first regularisation of a singular system, relative to its largest diagonal entry.
 const FIRST_SHIFT: f64 = 1e-12;
-/// Most pairs whose activity may differ from the base factorisation's for an update
-/// ([`LoopComponentSolver::update_from_base`]); beyond, a new factorisation.
-pub(super) const MAX_UPDATE_PAIRS: usize = 24;
-/// Most of those pairs whose column (a pair of triangular solves) the epoch has not made yet;
-/// beyond, a new factorisation.
-pub(super) const MAX_NEW_COLUMNS: usize = 8;
-/// Largest residual of an updated solve's equations, relative to the largest drive.
-const UPDATE_RESIDUAL: f64 = 1e-9;
 
 impl LoopComponentSolver {
     /// Sets `pairs[b].load_n` for every pair `b` in `component` to its exact load, which may be
@@ -416,165 +404,6 @@ impl LoopComponentSolver {
         entry.base = Some(base);
     }
 
-    /// The loads at this call's activity from the base factorisation of the same epoch (left in
-    /// `self.rhs`, in elimination order), through the capacitance system of the pairs whose
-    /// activity differs from the base's; false, leaving the loads unset, when they are more than
-    /// [`MAX_UPDATE_PAIRS`] or need more than [`MAX_NEW_COLUMNS`] new columns, the capacitance
-    /// system is singular, or the loads do not meet their equations to [`UPDATE_RESIDUAL`].
-    ///
-    /// With the base matrix `M0` (rows of the base's active pairs from `A = mu J J^T + C`, an
-    /// inactive pair's row `2 mu e_f`) and its loads `x0 = M0^-1 r0`, the loads at the new
-    /// activity are `x = x0 + sum_f y_f z_f`, `z_f = M0^-1 g_f`, over the flipped pairs `f`:
-    /// a pair that closed gets `g_f = 2 mu e_f - sum_{i held in the base} A_if e_i` (its load
-    /// `y_f` then acts on the base's held pairs as their right-hand side would see it), a pair
-    /// that opened `g_f = e_f` (a free right-hand side on its row). The `k x k` system for `y`
-    /// asks each opened pair for `x_f = 0` and each closed pair for `(A x)_f = r_f` over the
-    /// pairs held now. Each `z_f` costs one pair of triangular solves, made once per epoch.
-    fn update_from_base(&mut self, entry: &mut Entry, mobility: f64) -> bool {
-        let Some(mut base) = entry.base.take() else {
-            return false;
-        };
-        let updated = self.update_with(entry, &mut base, mobility);
-        entry.base = Some(base);
-        updated
-    }
-
-    /// [`Self::update_from_base`] with the base taken out of its entry.
-    fn update_with(&mut self, entry: &Entry, base: &mut Base, mobility: f64) -> bool {
-        self.flipped.clear();
-        self.flipped.extend(
-            (0..self.active.len())
-                .filter(|&a| self.active[a] != base.active[a])
-                .map(|a| a as u32),
-        );
-        let k = self.flipped.len();
-        if k == 0 {
-            self.rhs.clone_from(&base.loads);
-            return true;
-        }
-        // The flipped pairs whose column z_f this epoch has not made yet.
-        self.fresh.clear();
-        self.fresh.extend(
-            self.flipped
-                .iter()
-                .filter(|&&f| base.column_of[f as usize] == NO_COLUMN),
-        );
-        let fresh = &self.fresh;
-        if k > MAX_UPDATE_PAIRS || fresh.len() > MAX_NEW_COLUMNS {
-            return false;
-        }
-        let m = self.active.len();
-        let at = |a: usize| entry.position[a] as usize;
-        if base.coupling.is_empty() {
-            let normals = &self.geometry.normals;
-            for a in 0..m {
-                for &(b, sign) in entry.neighbours_of(a) {
-                    let coupling = mobility * sign * normals[a].dot(normals[b as usize]);
-                    base.coupling.push(coupling);
-                }
-            }
-        }
-        // The new columns, solved together (one pass over the factor for all of them), where
-        // they are kept.
-        if !fresh.is_empty() {
-            let made = base.columns.len() / m;
-            base.columns.resize((made + fresh.len()) * m, 0.0);
-            let block = &mut base.columns[made * m..];
-            for (column, &f) in block.chunks_exact_mut(m).zip(fresh) {
-                let f = f as usize;
-                if base.active[f] {
-                    column[at(f)] = 1.0;
-                } else {
-                    column[at(f)] = 2.0 * mobility;
-                    let first = entry.neighbour_offsets[f] as usize;
-                    for (e, &(i, _)) in entry.neighbours_of(f).iter().enumerate() {
-                        let i = i as usize;
-                        if base.active[i] {
-                            column[at(i)] = -base.coupling[first + e];
-                        }
-                    }
-                }
-            }
-            entry
-                .cholesky
-                .solve_sparse_columns_in_place(block, fresh.len());
-            for (q, &f) in fresh.iter().enumerate() {
-                base.column_of[f as usize] = (made + q) as u32;
-            }
-        }
-        let base = &*base;
-        let column = |f: u32| {
-            let at = base.column_of[f as usize] as usize * m;
-            &base.columns[at..at + m]
-        };
-        // (A v)_f over the pairs held now, for v in elimination order (f held).
-        let held_row = |f: usize, v: &[f64]| -> f64 {
-            let first = entry.neighbour_offsets[f] as usize;
-            let mut sum = (2.0 * mobility + self.geometry.compliances[f]) * v[at(f)];
-            for (e, &(j, _)) in entry.neighbours_of(f).iter().enumerate() {
-                let j = j as usize;
-                if self.active[j] {
-                    sum += base.coupling[first + e] * v[at(j)];
-                }
-            }
-            sum
-        };
-        // The equations of the flipped pairs: x_f = 0 for a pair that opened (as a speed,
-        // 2 mu x_f), (A x)_f = r_f for one that closed.
-        let equation = |f: usize, v: &[f64], constant: bool| -> f64 {
-            if self.active[f] {
-                let drive = if constant {
-                    self.geometry.drive[f]
-                } else {
-                    0.0
-                };
-                held_row(f, v) - drive
-            } else {
-                2.0 * mobility * v[at(f)]
-            }
-        };
-        let mut capacitance = DMatrix::<f64>::zeros(k, k);
-        let mut right = DVector::<f64>::zeros(k);
-        for (r, &f) in self.flipped.iter().enumerate() {
-            for (q, &g) in self.flipped.iter().enumerate() {
-                capacitance[(r, q)] = equation(f as usize, column(g), false);
-            }
-            right[r] = -equation(f as usize, &base.loads, true);
-        }
-        let Some(y) = capacitance.lu().solve(&right) else {
-            return false;
-        };
-        let loads = &mut self.update_loads;
-        loads.clone_from(&base.loads);
-        for (&g, &yq) in self.flipped.iter().zip(y.iter()) {
-            for (x, zq) in loads.iter_mut().zip(column(g)) {
-                *x += yq * zq;
-            }
-        }
-        // The other pairs meet their equations by construction, to the rounding of the
-        // triangular solves (checked against fresh factorisations on a near-singular bundle, up
-        // to MAX_UPDATE_PAIRS flips, in the tests); the flipped ones meet theirs to the accuracy
-        // of the k x k solve, checked here (checking every pair took 13 % more instructions).
-        let scale = self
-            .geometry
-            .drive
-            .iter()
-            .zip(&self.active)
-            .filter(|(_, a)| **a)
-            .map(|(d, _)| d.abs())
-            .fold(f64::MIN_POSITIVE, f64::max);
-        let worst = self
-            .flipped
-            .iter()
-            .map(|&f| equation(f as usize, loads, true).abs())
-            .fold(0.0, f64::max);
-        if worst > UPDATE_RESIDUAL * scale {
-            return false;
-        }
-        std::mem::swap(&mut self.rhs, &mut self.update_loads);
-        true
-    }
-
     /// Numeric factorisations made so far (the rest of the calls were updates).
     #[cfg(test)]
     pub fn factorisations(&self) -> u64 {
@@ -585,154 +414,6 @@ impl LoopComponentSolver {
     #[cfg(test)]
     pub fn entries_built(&self) -> u64 {
         self.entries_built
-    }
-
-    /// Local particle indices and the incidence lists of the pairs `keys`.
-    fn index_particles(&mut self, keys: &[u64], n: usize) {
-        if self.local.len() != n {
-            self.local.clear();
-            self.local.resize(n, u32::MAX);
-        }
-        self.particles.clear();
-        for &key in keys {
-            for p in ends(key) {
-                if self.local[p as usize] == u32::MAX {
-                    self.local[p as usize] = self.particles.len() as u32;
-                    self.particles.push(p);
-                }
-            }
-        }
-        self.incident_offsets.clear();
-        self.incident_offsets.resize(self.particles.len() + 1, 0);
-        for &key in keys {
-            for p in ends(key) {
-                self.incident_offsets[self.local[p as usize] as usize + 1] += 1;
-            }
-        }
-        for q in 0..self.particles.len() {
-            self.incident_offsets[q + 1] += self.incident_offsets[q];
-        }
-        self.incident.clear();
-        self.incident
-            .resize(self.incident_offsets[self.particles.len()] as usize, 0);
-        let mut fill = self.incident_offsets[..self.particles.len()].to_vec();
-        for (a, &key) in keys.iter().enumerate() {
-            for p in ends(key) {
-                let q = self.local[p as usize] as usize;
-                self.incident[fill[q] as usize] = a as u32;
-                fill[q] += 1;
-            }
-        }
-    }
-
-    /// The ordering, pattern, recipe and symbolic factorisation of a new set of pairs (of `n`
-    /// particles).
-    fn new_entry(&mut self, keys: Vec<u64>, n: usize) -> Entry {
-        self.entries_built += 1;
-        self.index_particles(&keys, n);
-        let m = keys.len();
-        // Every pair of local pairs that share a particle, as (row, col, sign) with row > col,
-        // and the lower pattern in the original order for the ordering.
-        let mut below: Vec<Recipe> = Vec::new();
-        let mut col_ptr = Vec::with_capacity(m + 1);
-        let mut row_idx: Vec<u32> = Vec::new();
-        col_ptr.push(0u32);
-        let sign_at = |a: usize, p: u32| if ends(keys[a])[1] == p { 1.0 } else { -1.0 };
-        for (a, &key) in keys.iter().enumerate() {
-            let first = below.len();
-            for p in ends(key) {
-                let q = self.local[p as usize] as usize;
-                let incident = &self.incident
-                    [self.incident_offsets[q] as usize..self.incident_offsets[q + 1] as usize];
-                below.extend(
-                    incident
-                        .iter()
-                        .filter(|&&c| c as usize > a)
-                        .map(|&c| Recipe {
-                            row: c,
-                            col: a as u32,
-                            sign: sign_at(a, p) * sign_at(c as usize, p),
-                        }),
-                );
-            }
-            below[first..].sort_unstable_by_key(|r| r.row);
-            row_idx.push(a as u32);
-            row_idx.extend(below[first..].iter().map(|r| r.row));
-            col_ptr.push(row_idx.len() as u32);
-        }
-        for &p in &self.particles {
-            self.local[p as usize] = u32::MAX;
-        }
-        let lower = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
-        let mut order = vec![0u32; m];
-        let mut position = vec![0u32; m];
-        amd::order(
-            &mut order,
-            &mut position,
-            lower.as_ref(),
-            amd::Control::default(),
-            MemStack::new(&mut MemBuffer::new(amd::order_scratch::<u32>(
-                m,
-                lower.compute_nnz(),
-            ))),
-        )
-        .expect("an ordering of a small pattern");
-        // The upper triangle in elimination order: (col, row) ascending, the diagonal last.
-        let mut upper: Vec<(u32, u32, Recipe)> = (0..m as u32)
-            .map(|a| {
-                let at = position[a as usize];
-                let diagonal = Recipe {
-                    row: a,
-                    col: a,
-                    sign: 0.0,
-                };
-                (at, at, diagonal)
-            })
-            .chain(below.iter().map(|r| {
-                let (x, y) = (position[r.row as usize], position[r.col as usize]);
-                (x.max(y), x.min(y), *r)
-            }))
-            .collect();
-        upper.sort_unstable_by_key(|&(col, row, _)| (col, row));
-        let mut col_ptr = vec![0u32; m + 1];
-        for &(col, _, _) in &upper {
-            col_ptr[col as usize + 1] += 1;
-        }
-        for k in 0..m {
-            col_ptr[k + 1] += col_ptr[k];
-        }
-        let row_idx: Vec<u32> = upper.iter().map(|&(_, row, _)| row).collect();
-        let recipe: Vec<Recipe> = upper.iter().map(|&(_, _, r)| r).collect();
-        let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
-        let (symbolic, parent) = symbolic_factorisation(pattern.as_ref());
-        let cholesky = KeptCholesky::new(pattern.as_ref(), &symbolic, &parent);
-        let (mut neighbour_offsets, mut neighbours) = (Vec::new(), Vec::new());
-        bucket_into(
-            m,
-            below.iter().flat_map(|r| {
-                [
-                    (r.row as usize, (r.col, r.sign)),
-                    (r.col as usize, (r.row, r.sign)),
-                ]
-            }),
-            &mut neighbour_offsets,
-            &mut neighbours,
-            &mut Vec::new(),
-        );
-        let sorted = keys.is_sorted();
-        Entry {
-            keys,
-            position,
-            pattern,
-            recipe,
-            cholesky,
-            neighbour_offsets,
-            neighbours,
-            base: None,
-            geometry: Geometry::default(),
-            last_epoch: 0,
-            sorted,
-        }
     }
 
     /// The entries of `mu J J^T + C` at the current geometry, in the order of the entry's pattern;
@@ -785,37 +466,9 @@ impl LoopComponentSolver {
     }
 }
 
-/// faer's symbolic simplicial factorisation of the upper triangle `upper` (by column, rows
-/// ascending, the diagonal last) and its elimination tree (the parent of each column, `-1` at a
-/// root).
-fn symbolic_factorisation(
-    upper: faer::sparse::SymbolicSparseColMatRef<'_, u32>,
-) -> (SymbolicSimplicialCholesky<u32>, Vec<i32>) {
-    let m = upper.ncols();
-    let mut parent = vec![0i32; m];
-    let mut col_counts = vec![0u32; m];
-    let etree = simplicial::prefactorize_symbolic_cholesky(
-        &mut parent,
-        &mut col_counts,
-        upper,
-        MemStack::new(&mut MemBuffer::new(
-            simplicial::prefactorize_symbolic_cholesky_scratch::<u32>(m, upper.compute_nnz()),
-        )),
-    );
-    let symbolic = simplicial::factorize_simplicial_symbolic_cholesky(
-        upper,
-        etree,
-        &col_counts,
-        MemStack::new(&mut MemBuffer::new(
-            simplicial::factorize_simplicial_symbolic_cholesky_scratch::<u32>(m),
-        )),
-    )
-    .expect("a symbolic Cholesky factorisation of a small pattern");
-    (symbolic, parent)
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::loop_pattern::symbolic_factorisation;
     use super::*;
     use faer::linalg::cholesky::llt::factor::LltRegularization;
     use faer::sparse::SparseColMatRef;

@@ -29,7 +29,7 @@
 //!
 //! Units: N for loads, m/s for velocities, kg/s for friction.
 
-use super::contact_loads::{ContactPair, SPARSE_SOLVE_LOOPS, TreeScratch, solve_exact};
+use super::contact_loads::{ContactPair, LoadSolverState, SPARSE_SOLVE_LOOPS, solve_exact};
 use crate::neighbours::pair_key;
 use crate::workers::Workers;
 use glam::DVec3;
@@ -54,7 +54,7 @@ struct Part {
     pairs: Vec<ContactPair>,
     /// Index of each of `pairs` in the full list (made at each new deal).
     origin: Vec<u32>,
-    tree: TreeScratch,
+    tree: LoadSolverState,
     converged: bool,
     /// The loads of `pairs` after the part's solve.
     loads: Vec<f64>,

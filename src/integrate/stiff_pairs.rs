@@ -40,7 +40,7 @@
 //! pair's state at a sample is drawn from its Boltzmann weight ([`crate::analysis::thermal_well`]).
 //! Units: N, m, m/s, kg/s.
 
-use super::contact_loads::{self, ContactPair, TreeScratch};
+use super::contact_loads::{self, ContactPair, LoadSolverState};
 use crate::forces::pair_law::PairLaw;
 use glam::DVec3;
 
@@ -50,7 +50,7 @@ const MAX_NEWTON: u32 = 40;
 /// Scratch space of [`solve_stiff`], kept between calls.
 #[derive(Clone, Debug, Default)]
 pub struct StiffScratch {
-    tree: TreeScratch,
+    tree: LoadSolverState,
     start_gap: Vec<f64>,
     /// Gap at which each pair was last linearised (the guess of the next inversion), m.
     linear_gap: Vec<f64>,

@@ -55,6 +55,6 @@ mod tree_elimination;
 pub use gauss_seidel::gauss_seidel;
 pub use pivoting::solve_exact;
 pub use problem::{ContactPair, constrained_velocities};
-pub use state::TreeScratch;
+pub use state::LoadSolverState;
 pub(super) use tree_elimination::SPARSE_SOLVE_LOOPS;
 pub use tree_elimination::solve_linear;

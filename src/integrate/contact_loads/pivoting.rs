@@ -3,7 +3,7 @@
 
 use super::csr::{bucket_into, csr_row};
 use super::problem::{ContactPair, RoundInputs, constrained_velocities};
-use super::state::{GenerationMarks, TreeScratch};
+use super::state::{GenerationMarks, LoadSolverState};
 use super::tree_elimination::solve_trees;
 use glam::DVec3;
 
@@ -73,7 +73,7 @@ pub fn solve_exact(
     mobility: f64,
     dt: f64,
     tolerance_m_per_s: f64,
-    scratch: &mut TreeScratch,
+    scratch: &mut LoadSolverState,
 ) -> usize {
     solve_exact_pivoting(
         pairs,
@@ -105,7 +105,7 @@ pub(super) fn solve_exact_pivoting(
     dt: f64,
     tolerance_m_per_s: f64,
     pivoting: Pivoting,
-    scratch: &mut TreeScratch,
+    scratch: &mut LoadSolverState,
 ) -> usize {
     let n = force_n.len();
     let inputs = RoundInputs {
@@ -114,9 +114,12 @@ pub(super) fn solve_exact_pivoting(
         dt,
         tolerance_m_per_s,
     };
-    scratch.active.clear();
-    scratch.active.extend(pairs.iter().map(|c| c.load_n > 0.0));
-    scratch.flipped_pairs.clear();
+    scratch.round.active.clear();
+    scratch
+        .round
+        .active
+        .extend(pairs.iter().map(|c| c.load_n > 0.0));
+    scratch.round.flipped_pairs.clear();
     let mut rounds = 0;
     let mut converged = false;
     let mut infeasible = 0;
@@ -127,7 +130,7 @@ pub(super) fn solve_exact_pivoting(
         // After the first round only the components a flipped pair touches are solved again
         // (the loads of the others depend on nothing that changed), and only the velocities and
         // violations those can have changed are made again.
-        scratch.only_flipped = rounds > 1;
+        scratch.round.only_flipped = rounds > 1;
         if rounds == 2 {
             // Every pair by particle, in pair order (the pairs a later round's changed velocities
             // reach, and the bundle search of `absorb_flips_inside_bundles`), made only when a
@@ -138,21 +141,21 @@ pub(super) fn solve_exact_pivoting(
                     .iter()
                     .enumerate()
                     .flat_map(|(k, c)| [(c.i as usize, k as u32), (c.j as usize, k as u32)]),
-                &mut scratch.incident_offsets,
-                &mut scratch.incident,
-                &mut scratch.fill,
+                &mut scratch.round.incident_offsets,
+                &mut scratch.round.incident,
+                &mut scratch.scratch.fill,
             );
         }
         solve_trees(pairs, &inputs, scratch);
         if rounds == 1 {
             constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
-            scratch.violation.clear();
-            for (c, &active) in pairs.iter().zip(&scratch.active) {
+            scratch.round.violation.clear();
+            for (c, &active) in pairs.iter().zip(&scratch.round.active) {
                 let v = &scratch.velocity;
                 let violation = violation_of(c, active, v, &inputs);
-                scratch.violation.push(violation);
+                scratch.round.violation.push(violation);
             }
-            infeasible = scratch.violation.iter().filter(|&&v| v > 0.0).count();
+            infeasible = scratch.round.violation.iter().filter(|&&v| v > 0.0).count();
         } else {
             infeasible = update_round_violations(pairs, &inputs, infeasible, scratch);
         }
@@ -167,9 +170,9 @@ pub(super) fn solve_exact_pivoting(
             fewest_infeasible = infeasible;
             single_pivots = 0;
         }
-        scratch.flipped_pairs.clear();
-        let violation = &scratch.violation;
-        let active = &scratch.active;
+        scratch.round.flipped_pairs.clear();
+        let violation = &scratch.round.violation;
+        let active = &scratch.round.active;
         let infeasible_pairs = || {
             violation
                 .iter()
@@ -189,18 +192,23 @@ pub(super) fn solve_exact_pivoting(
         };
         match pivoting {
             #[cfg(test)]
-            Pivoting::Block => scratch.flipped_pairs.extend(infeasible_pairs()),
+            Pivoting::Block => scratch.round.flipped_pairs.extend(infeasible_pairs()),
             Pivoting::Hybrid if progress => {
                 scratch
+                    .round
                     .flipped_pairs
                     .extend(infeasible_pairs().filter(|&k| !active[k as usize]));
-                if scratch.flipped_pairs.is_empty() {
-                    scratch.openings.clear();
+                if scratch.round.flipped_pairs.is_empty() {
+                    scratch.scratch.openings.clear();
                     scratch
+                        .scratch
                         .openings
                         .extend(infeasible_pairs().filter(|&k| active[k as usize]));
-                    let marks = &mut scratch.particle_marks;
-                    let (openings, flipped) = (&mut scratch.openings, &mut scratch.flipped_pairs);
+                    let marks = &mut scratch.scratch.particle_marks;
+                    let (openings, flipped) = (
+                        &mut scratch.scratch.openings,
+                        &mut scratch.round.flipped_pairs,
+                    );
                     open_apart(pairs, violation, n, openings, marks, flipped);
                 }
             }
@@ -211,29 +219,29 @@ pub(super) fn solve_exact_pivoting(
                 } else {
                     infeasible_pairs().next_back()
                 };
-                scratch.flipped_pairs.extend(pivot);
+                scratch.round.flipped_pairs.extend(pivot);
             }
         }
-        for &k in &scratch.flipped_pairs {
+        for &k in &scratch.round.flipped_pairs {
             let k = k as usize;
-            scratch.active[k] = !scratch.active[k];
+            scratch.round.active[k] = !scratch.round.active[k];
         }
         // An open pair has no load: after the first round only the pairs just opened had one.
         if rounds == 1 {
-            for (c, &active) in pairs.iter_mut().zip(&scratch.active) {
+            for (c, &active) in pairs.iter_mut().zip(&scratch.round.active) {
                 if !active {
                     c.load_n = 0.0;
                 }
             }
         } else {
-            for &k in &scratch.flipped_pairs {
-                if !scratch.active[k as usize] {
+            for &k in &scratch.round.flipped_pairs {
+                if !scratch.round.active[k as usize] {
                     pairs[k as usize].load_n = 0.0;
                 }
             }
         }
     }
-    scratch.only_flipped = false;
+    scratch.round.only_flipped = false;
     scratch.converged = converged;
     for c in pairs.iter_mut() {
         c.load_n = c.load_n.max(0.0);
@@ -293,15 +301,15 @@ fn assert_round_matches_a_full_pass(
     pairs: &[ContactPair],
     inputs: &RoundInputs,
     infeasible: usize,
-    s: &TreeScratch,
+    s: &LoadSolverState,
 ) {
     let mut velocity = Vec::new();
     constrained_velocities(pairs, inputs.force_n, inputs.mobility, &mut velocity);
     assert_eq!(velocity, s.velocity, "kept velocities");
     let violation: Vec<f64> = (0..pairs.len())
-        .map(|k| violation_of(&pairs[k], s.active[k], &velocity, inputs))
+        .map(|k| violation_of(&pairs[k], s.round.active[k], &velocity, inputs))
         .collect();
-    assert_eq!(violation, s.violation, "kept violations");
+    assert_eq!(violation, s.round.violation, "kept violations");
     assert_eq!(
         violation.iter().filter(|&&v| v > 0.0).count(),
         infeasible,
@@ -310,7 +318,7 @@ fn assert_round_matches_a_full_pass(
 }
 
 /// After a later active-set round: the velocities of the particles whose loads may have changed
-/// (those of the components solved again, `s.resolved`, and of the pairs just flipped), made
+/// (those of the components solved again, `s.round.resolved`, and of the pairs just flipped), made
 /// again from scratch as [`constrained_velocities`] makes them (the same sums in the same
 /// order), then the violations of every pair on those particles. Returns the count of
 /// infeasible pairs, from the last round's `infeasible`.
@@ -318,24 +326,24 @@ fn update_round_violations(
     pairs: &[ContactPair],
     inputs: &RoundInputs,
     mut infeasible: usize,
-    s: &mut TreeScratch,
+    s: &mut LoadSolverState,
 ) -> usize {
     let mobility = inputs.mobility;
-    s.changed.clear();
-    let flipped_ends = s.flipped_pairs.iter().flat_map(|&k| {
+    s.scratch.changed.clear();
+    let flipped_ends = s.round.flipped_pairs.iter().flat_map(|&k| {
         let c = &pairs[k as usize];
         [c.i, c.j]
     });
-    s.particle_marks.clear_all(inputs.force_n.len());
-    for p in s.resolved.iter().copied().chain(flipped_ends) {
-        if s.particle_marks.mark(p as usize) {
-            s.changed.push(p);
+    s.scratch.particle_marks.clear_all(inputs.force_n.len());
+    for p in s.round.resolved.iter().copied().chain(flipped_ends) {
+        if s.scratch.particle_marks.mark(p as usize) {
+            s.scratch.changed.push(p);
         }
     }
-    for &p in &s.changed {
+    for &p in &s.scratch.changed {
         let p = p as usize;
         let mut v = inputs.force_n[p] * mobility;
-        for &k in csr_row(&s.incident_offsets, &s.incident, p) {
+        for &k in csr_row(&s.round.incident_offsets, &s.round.incident, p) {
             let c = &pairs[k as usize];
             let dv = c.normal * (c.load_n * mobility);
             if c.j as usize == p {
@@ -346,18 +354,18 @@ fn update_round_violations(
         }
         s.velocity[p] = v;
     }
-    s.pair_marks.clear_all(pairs.len());
-    for at in 0..s.changed.len() {
-        let p = s.changed[at] as usize;
-        for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
-            let k = s.incident[e as usize] as usize;
-            if !s.pair_marks.mark(k) {
+    s.scratch.pair_marks.clear_all(pairs.len());
+    for at in 0..s.scratch.changed.len() {
+        let p = s.scratch.changed[at] as usize;
+        for e in s.round.incident_offsets[p]..s.round.incident_offsets[p + 1] {
+            let k = s.round.incident[e as usize] as usize;
+            if !s.scratch.pair_marks.mark(k) {
                 continue;
             }
-            let violation = violation_of(&pairs[k], s.active[k], &s.velocity, inputs);
-            infeasible -= usize::from(s.violation[k] > 0.0);
+            let violation = violation_of(&pairs[k], s.round.active[k], &s.velocity, inputs);
+            infeasible -= usize::from(s.round.violation[k] > 0.0);
             infeasible += usize::from(violation > 0.0);
-            s.violation[k] = violation;
+            s.round.violation[k] = violation;
         }
     }
     infeasible

@@ -3,13 +3,13 @@
 
 use super::csr::{bucket_into, csr_row};
 use super::problem::ContactPair;
-use super::state::TreeScratch;
+use super::state::LoadSolverState;
 use crate::neighbours::pair_key;
 use petgraph::unionfind::UnionFind;
 
 pub(super) const NO_PARENT: u32 = u32::MAX;
 
-impl TreeScratch {
+impl LoadSolverState {
     /// True when the kept structure ([`build_structure`]) was built for these pairs, in this
     /// order, `n` particles and this sparse threshold, whatever the activity.
     pub(super) fn structure_pairs_are(
@@ -18,11 +18,11 @@ impl TreeScratch {
         n: usize,
         sparse_solve_loops: usize,
     ) -> bool {
-        self.structure_for == Some((n, sparse_solve_loops))
-            && self.structure_keys.len() == pairs.len()
+        self.structure.built_for == Some((n, sparse_solve_loops))
+            && self.structure.keys.len() == pairs.len()
             && pairs
                 .iter()
-                .zip(&self.structure_keys)
+                .zip(&self.structure.keys)
                 .all(|(c, &key)| pair_key(c.i, c.j) == key)
     }
 }
@@ -37,20 +37,20 @@ pub(super) fn build_structure(
     pairs: &[ContactPair],
     n: usize,
     sparse_solve_loops: usize,
-    s: &mut TreeScratch,
+    s: &mut LoadSolverState,
 ) {
     let mut sets = UnionFind::<u32>::new(n);
-    s.is_loop.clear();
-    s.is_loop.resize(pairs.len(), false);
+    s.structure.is_loop.clear();
+    s.structure.is_loop.resize(pairs.len(), false);
     for (k, c) in pairs.iter().enumerate() {
-        if s.active[k] && !sets.union(c.i, c.j) {
-            s.is_loop[k] = true;
+        if s.round.active[k] && !sets.union(c.i, c.j) {
+            s.structure.is_loop[k] = true;
         }
     }
     // The root of every particle's component, once (the lookups below are many).
     let root_of = sets.into_labeling();
     // CSR adjacency of the forest.
-    let (active, is_loop) = (&s.active, &s.is_loop);
+    let (active, is_loop) = (&s.round.active, &s.structure.is_loop);
     let in_forest = |k: usize| active[k] && !is_loop[k];
     bucket_into(
         n,
@@ -59,9 +59,9 @@ pub(super) fn build_structure(
             .enumerate()
             .filter(|(k, _)| in_forest(*k))
             .flat_map(|(k, c)| [(c.i as usize, k as u32), (c.j as usize, k as u32)]),
-        &mut s.offsets,
-        &mut s.entries,
-        &mut s.fill,
+        &mut s.structure.offsets,
+        &mut s.structure.entries,
+        &mut s.scratch.fill,
     );
     // Loop pairs by component (the root of the component's first particle), in pair order.
     bucket_into(
@@ -71,78 +71,95 @@ pub(super) fn build_structure(
             .enumerate()
             .filter(|(k, _)| is_loop[*k])
             .map(|(k, c)| (root_of[c.i as usize] as usize, k as u32)),
-        &mut s.loop_offsets,
-        &mut s.loop_pairs,
-        &mut s.fill,
+        &mut s.structure.loop_offsets,
+        &mut s.structure.loop_pairs,
+        &mut s.scratch.fill,
     );
     // The components with many loops go to the sparse solve (ascending).
-    s.many_loops.clear();
-    s.many_loops.extend(
+    s.structure.many_loops.clear();
+    s.structure.many_loops.extend(
         (0..n)
-            .filter(|&r| (s.loop_offsets[r + 1] - s.loop_offsets[r]) as usize >= sparse_solve_loops)
+            .filter(|&r| {
+                (s.structure.loop_offsets[r + 1] - s.structure.loop_offsets[r]) as usize
+                    >= sparse_solve_loops
+            })
             .map(|r| r as u32),
     );
     // Their members by component, in pair order: the active pairs and the inactive ones
     // between their particles.
     let mut slot_of_root = vec![u32::MAX; n];
-    for (slot, &root) in s.many_loops.iter().enumerate() {
+    for (slot, &root) in s.structure.many_loops.iter().enumerate() {
         slot_of_root[root as usize] = slot as u32;
     }
     bucket_into(
-        s.many_loops.len(),
+        s.structure.many_loops.len(),
         pairs.iter().enumerate().filter_map(|(k, c)| {
             let root = root_of[c.i as usize];
             let slot = slot_of_root[root as usize];
             (slot != u32::MAX && (active[k] || root_of[c.j as usize] == root))
                 .then_some((slot as usize, k as u32))
         }),
-        &mut s.sparse_offsets,
-        &mut s.sparse_members,
-        &mut s.fill,
+        &mut s.structure.sparse_offsets,
+        &mut s.structure.sparse_members,
+        &mut s.scratch.fill,
     );
-    s.sparse_slot_of_pair.clear();
-    s.sparse_slot_of_pair.resize(pairs.len(), u32::MAX);
-    for slot in 0..s.many_loops.len() {
-        for &k in csr_row(&s.sparse_offsets, &s.sparse_members, slot) {
-            s.sparse_slot_of_pair[k as usize] = slot as u32;
+    s.structure.sparse_slot_of_pair.clear();
+    s.structure
+        .sparse_slot_of_pair
+        .resize(pairs.len(), u32::MAX);
+    for slot in 0..s.structure.many_loops.len() {
+        for &k in csr_row(
+            &s.structure.sparse_offsets,
+            &s.structure.sparse_members,
+            slot,
+        ) {
+            s.structure.sparse_slot_of_pair[k as usize] = slot as u32;
         }
     }
-    s.visited.clear();
-    s.visited.resize(n, false);
-    s.parent_pair.clear();
-    s.parent_pair.resize(n, NO_PARENT);
-    s.component_order.clear();
-    s.components.clear();
+    s.scratch.visited.clear();
+    s.scratch.visited.resize(n, false);
+    s.structure.parent_pair.clear();
+    s.structure.parent_pair.resize(n, NO_PARENT);
+    s.structure.component_order.clear();
+    s.structure.components.clear();
     for (start, &root) in root_of.iter().enumerate() {
-        if s.visited[start] || s.offsets[start] == s.offsets[start + 1] {
+        if s.scratch.visited[start] || s.structure.offsets[start] == s.structure.offsets[start + 1]
+        {
             continue;
         }
         depth_first_order(pairs, s, start);
-        let first = s.component_order.len() as u32;
-        s.component_order.extend_from_slice(&s.order);
-        s.components
-            .push((first, s.component_order.len() as u32, root));
+        let first = s.structure.component_order.len() as u32;
+        s.structure
+            .component_order
+            .extend_from_slice(&s.scratch.order);
+        s.structure
+            .components
+            .push((first, s.structure.component_order.len() as u32, root));
     }
-    s.component_of.clear();
-    s.component_of.resize(n, u32::MAX);
-    for (at, &(first, last, _)) in s.components.iter().enumerate() {
-        for &p in &s.component_order[first as usize..last as usize] {
-            s.component_of[p as usize] = at as u32;
+    s.structure.component_of.clear();
+    s.structure.component_of.resize(n, u32::MAX);
+    for (at, &(first, last, _)) in s.structure.components.iter().enumerate() {
+        for &p in &s.structure.component_order[first as usize..last as usize] {
+            s.structure.component_of[p as usize] = at as u32;
         }
     }
-    s.sparse_particles.clear();
-    s.sparse_particles.extend(s.many_loops.iter().map(|&root| {
-        s.components
-            .iter()
-            .find(|&&(_, _, r)| r == root)
-            .map_or(0, |&(first, last, _)| last - first)
-    }));
-    s.structure_keys.clear();
-    s.structure_keys
+    s.structure.sparse_particles.clear();
+    s.structure
+        .sparse_particles
+        .extend(s.structure.many_loops.iter().map(|&root| {
+            s.structure
+                .components
+                .iter()
+                .find(|&&(_, _, r)| r == root)
+                .map_or(0, |&(first, last, _)| last - first)
+        }));
+    s.structure.keys.clear();
+    s.structure
+        .keys
         .extend(pairs.iter().map(|c| pair_key(c.i, c.j)));
-    s.structure_active.clone_from(&s.active);
-    s.structure_for = Some((n, sparse_solve_loops));
-    s.structure_builds += 1;
+    s.structure.active.clone_from(&s.round.active);
+    s.structure.built_for = Some((n, sparse_solve_loops));
+    s.structure.builds += 1;
 }
 
 /// Takes into the kept structure, built for these pairs, the changes of activity since it was
@@ -163,20 +180,20 @@ pub(super) fn absorb_flips_inside_bundles(
     n: usize,
     sparse_solve_loops: usize,
     candidates: impl Iterator<Item = usize>,
-    s: &mut TreeScratch,
+    s: &mut LoadSolverState,
 ) -> bool {
     // The bundles with a pair that opened: a bundle whose pairs only closed stays whole with at
     // least its loops, as it was when the structure took it.
     let (mut opened_slots, mut opened): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
     for k in candidates {
-        if s.active[k] == s.structure_active[k] {
+        if s.round.active[k] == s.structure.active[k] {
             continue;
         }
-        let slot = s.sparse_slot_of_pair[k];
+        let slot = s.structure.sparse_slot_of_pair[k];
         if slot == u32::MAX {
             return false;
         }
-        if !s.active[k] {
+        if !s.round.active[k] {
             opened.push(k as u32);
             if !opened_slots.contains(&slot) {
                 opened_slots.push(slot);
@@ -184,10 +201,10 @@ pub(super) fn absorb_flips_inside_bundles(
         }
     }
     if opened_slots.is_empty() {
-        s.structure_active.clone_from(&s.active);
+        s.structure.active.clone_from(&s.round.active);
         return true;
     }
-    if s.only_flipped {
+    if s.round.only_flipped {
         // The bundle stays whole when the ends of every pair that opened are still joined by its
         // held pairs (a path around each opened pair), found by a search from one end that
         // usually stops a few pairs away in a bundle; the incidence lists of the current
@@ -199,9 +216,16 @@ pub(super) fn absorb_flips_inside_bundles(
         }
         for &slot in &opened_slots {
             let slot = slot as usize;
-            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
-            let held = members.iter().filter(|&&k| s.active[k as usize]).count();
-            if held + 1 < s.sparse_particles[slot] as usize + sparse_solve_loops {
+            let members = csr_row(
+                &s.structure.sparse_offsets,
+                &s.structure.sparse_members,
+                slot,
+            );
+            let held = members
+                .iter()
+                .filter(|&&k| s.round.active[k as usize])
+                .count();
+            if held + 1 < s.structure.sparse_particles[slot] as usize + sparse_solve_loops {
                 return false;
             }
         }
@@ -209,42 +233,48 @@ pub(super) fn absorb_flips_inside_bundles(
         let mut sets = UnionFind::<u32>::new(n);
         for &slot in &opened_slots {
             let slot = slot as usize;
-            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
+            let members = csr_row(
+                &s.structure.sparse_offsets,
+                &s.structure.sparse_members,
+                slot,
+            );
             let (mut held, mut joins) = (0u32, 0u32);
-            for &k in members.iter().filter(|&&k| s.active[k as usize]) {
+            for &k in members.iter().filter(|&&k| s.round.active[k as usize]) {
                 let c = &pairs[k as usize];
                 held += 1;
                 joins += u32::from(sets.union(c.i, c.j));
             }
             // Whole: the held pairs join all the bundle's particles into one set.
-            if joins + 1 != s.sparse_particles[slot]
+            if joins + 1 != s.structure.sparse_particles[slot]
                 || ((held - joins) as usize) < sparse_solve_loops
             {
                 return false;
             }
         }
     }
-    s.structure_active.clone_from(&s.active);
+    s.structure.active.clone_from(&s.round.active);
     true
 }
 
 /// True when the held pairs of the bundle of pair `k` (an opened one) join its two particles: a
-/// breadth-first search over `s.incident` from one end (the held pairs on a bundle's particles
+/// breadth-first search over `s.round.incident` from one end (the held pairs on a bundle's particles
 /// are all its members).
-fn held_path_joins_ends(pairs: &[ContactPair], k: usize, s: &mut TreeScratch) -> bool {
-    let slot = s.sparse_slot_of_pair[k];
+fn held_path_joins_ends(pairs: &[ContactPair], k: usize, s: &mut LoadSolverState) -> bool {
+    let slot = s.structure.sparse_slot_of_pair[k];
     let (from, to) = (pairs[k].i as usize, pairs[k].j as usize);
-    s.reach_marks.clear_all(s.incident_offsets.len() - 1);
-    s.reach_queue.clear();
-    s.reach_queue.push(from as u32);
-    s.reach_marks.mark(from);
+    s.scratch
+        .reach_marks
+        .clear_all(s.round.incident_offsets.len() - 1);
+    s.scratch.reach_queue.clear();
+    s.scratch.reach_queue.push(from as u32);
+    s.scratch.reach_marks.mark(from);
     let mut at = 0;
-    while at < s.reach_queue.len() {
-        let p = s.reach_queue[at] as usize;
+    while at < s.scratch.reach_queue.len() {
+        let p = s.scratch.reach_queue[at] as usize;
         at += 1;
-        for e in s.incident_offsets[p]..s.incident_offsets[p + 1] {
-            let b = s.incident[e as usize] as usize;
-            if !s.active[b] || s.sparse_slot_of_pair[b] != slot {
+        for e in s.round.incident_offsets[p]..s.round.incident_offsets[p + 1] {
+            let b = s.round.incident[e as usize] as usize;
+            if !s.round.active[b] || s.structure.sparse_slot_of_pair[b] != slot {
                 continue;
             }
             let c = &pairs[b];
@@ -252,8 +282,8 @@ fn held_path_joins_ends(pairs: &[ContactPair], k: usize, s: &mut TreeScratch) ->
             if q == to {
                 return true;
             }
-            if s.reach_marks.mark(q) {
-                s.reach_queue.push(q as u32);
+            if s.scratch.reach_marks.mark(q) {
+                s.scratch.reach_queue.push(q as u32);
             }
         }
     }
@@ -262,24 +292,24 @@ fn held_path_joins_ends(pairs: &[ContactPair], k: usize, s: &mut TreeScratch) ->
 
 /// The depth-first order of the forest component of `root` (its smallest particle), with each
 /// particle's parent pair.
-pub(super) fn depth_first_order(pairs: &[ContactPair], s: &mut TreeScratch, root: usize) {
-    s.order.clear();
-    s.stack.clear();
-    s.stack.push(root as u32);
-    s.visited[root] = true;
-    while let Some(p) = s.stack.pop() {
-        s.order.push(p);
+pub(super) fn depth_first_order(pairs: &[ContactPair], s: &mut LoadSolverState, root: usize) {
+    s.scratch.order.clear();
+    s.scratch.stack.clear();
+    s.scratch.stack.push(root as u32);
+    s.scratch.visited[root] = true;
+    while let Some(p) = s.scratch.stack.pop() {
+        s.scratch.order.push(p);
         let p = p as usize;
-        for e in s.offsets[p]..s.offsets[p + 1] {
-            let k = s.entries[e as usize];
-            if k == s.parent_pair[p] {
+        for e in s.structure.offsets[p]..s.structure.offsets[p + 1] {
+            let k = s.structure.entries[e as usize];
+            if k == s.structure.parent_pair[p] {
                 continue;
             }
             let c = &pairs[k as usize];
             let q = if c.i as usize == p { c.j } else { c.i } as usize;
-            s.visited[q] = true;
-            s.parent_pair[q] = k;
-            s.stack.push(q as u32);
+            s.scratch.visited[q] = true;
+            s.structure.parent_pair[q] = k;
+            s.scratch.stack.push(q as u32);
         }
     }
 }

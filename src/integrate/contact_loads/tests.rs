@@ -95,7 +95,7 @@ fn exact_loads_satisfy_complementarity_on_chains_rings_and_ladders() {
                 .map(|(f, x)| *f + (trial % 2) as f64 * 3.0 * (centre - *x))
                 .collect();
             let mut pairs = base.clone();
-            let mut scratch = TreeScratch::default();
+            let mut scratch = LoadSolverState::default();
             solve_exact(&mut pairs, &force, 0.5, 1.0, 1e-12, &mut scratch);
             let mut velocity = Vec::new();
             let (sweeps, _) =
@@ -167,13 +167,13 @@ fn component_loads(
     mobility: f64,
     dt: f64,
     sparse_solve_loops: usize,
-    scratch: &mut TreeScratch,
+    scratch: &mut LoadSolverState,
 ) -> Vec<f64> {
     let mut pairs = base.to_vec();
     for ((c, load), on) in pairs.iter_mut().zip(warm).zip(active) {
         c.load_n = if *on { *load } else { 0.0 };
     }
-    scratch.active = active.to_vec();
+    scratch.round.active = active.to_vec();
     let inputs = RoundInputs {
         force_n: force,
         mobility,
@@ -205,20 +205,20 @@ fn a_kept_structure_gives_the_loads_of_a_fresh_one() {
     let active: Vec<bool> = (0..base.len()).map(|k| k % 7 != 3).collect();
     let cold = vec![0.0; base.len()];
     for sparse_solve_loops in [usize::MAX, 1] {
-        let mut kept = TreeScratch::default();
+        let mut kept = LoadSolverState::default();
         for _trial in 0..6 {
             let force = next_trial(&mut base, &centres, &mut rng);
-            let solve = |scratch: &mut TreeScratch| {
+            let solve = |scratch: &mut LoadSolverState| {
                 let (warm, loops) = (&cold, sparse_solve_loops);
                 component_loads(&base, &active, warm, &force, mobility, dt, loops, scratch)
             };
-            let fresh = solve(&mut TreeScratch::default());
+            let fresh = solve(&mut LoadSolverState::default());
             let again = solve(&mut kept);
             let (worst, scale) = largest_difference(&fresh, &again);
             assert!(scale > 0.1, "degenerate loads: {scale:e}");
             assert!(worst <= 1e-9 * scale, "{worst:e} of {scale:e}");
         }
-        assert_eq!(kept.structure_builds, 1, "the structure was rebuilt");
+        assert_eq!(kept.structure.builds, 1, "the structure was rebuilt");
     }
 }
 
@@ -237,8 +237,8 @@ fn flips_inside_a_bundle_keep_its_structure_and_give_the_loads_of_a_fresh_one() 
     let mut active: Vec<bool> = (0..base.len()).map(|k| k % 7 != 3).collect();
     let toggled: Vec<usize> = (0..base.len()).filter(|k| k % 7 == 3).take(4).collect();
     let sparse = 1;
-    let mut kept = TreeScratch::default();
-    let check = |active: &[bool], kept: &mut TreeScratch| {
+    let mut kept = LoadSolverState::default();
+    let check = |active: &[bool], kept: &mut LoadSolverState| {
         let fresh = component_loads(
             &base,
             active,
@@ -247,7 +247,7 @@ fn flips_inside_a_bundle_keep_its_structure_and_give_the_loads_of_a_fresh_one() 
             mobility,
             dt,
             sparse,
-            &mut TreeScratch::default(),
+            &mut LoadSolverState::default(),
         );
         let again = component_loads(&base, active, &warm, &force, mobility, dt, sparse, kept);
         let (worst, scale) = largest_difference(&fresh, &again);
@@ -281,7 +281,7 @@ fn flips_inside_a_bundle_keep_its_structure_and_give_the_loads_of_a_fresh_one() 
     }
     assert_eq!(opened.len(), 6);
     assert_eq!(
-        kept.structure_builds, 1,
+        kept.structure.builds, 1,
         "a flip inside the bundle rebuilt the structure"
     );
     // Every pair of particle 0 opens: it leaves the bundle.
@@ -292,7 +292,7 @@ fn flips_inside_a_bundle_keep_its_structure_and_give_the_loads_of_a_fresh_one() 
     }
     check(&active, &mut kept);
     assert_eq!(
-        kept.structure_builds, 2,
+        kept.structure.builds, 2,
         "a particle left the bundle in the kept structure"
     );
 }
@@ -311,7 +311,7 @@ fn sparse_loop_solve_matches_the_schur_complement_path() {
         );
         // The sparse solver keeps its pattern and symbolic factorisation across the trials
         // (the first builds them, the later ones reuse them at a slightly different geometry).
-        let mut kept = TreeScratch::default();
+        let mut kept = LoadSolverState::default();
         // A few pairs inactive: the Schur path leaves them out, the sparse one keeps them in
         // its pattern with no load.
         let mut active: Vec<bool> = (0..base.len()).map(|_| rng.random::<f64>() > 0.1).collect();
@@ -321,11 +321,11 @@ fn sparse_loop_solve_matches_the_schur_complement_path() {
             // Contacts open and close between the trials.
             let flip = rng.random_range(0..active.len());
             active[flip] = !active[flip];
-            let solve = |sparse_solve_loops: usize, scratch: &mut TreeScratch, warm: &[f64]| {
+            let solve = |sparse_solve_loops: usize, scratch: &mut LoadSolverState, warm: &[f64]| {
                 let loops = sparse_solve_loops;
                 component_loads(&base, &active, warm, &force, mobility, dt, loops, scratch)
             };
-            let schur = solve(usize::MAX, &mut TreeScratch::default(), &sparse_loads);
+            let schur = solve(usize::MAX, &mut LoadSolverState::default(), &sparse_loads);
             let sparse = solve(1, &mut kept, &sparse_loads);
             sparse_loads.clone_from(&sparse);
             let (worst, scale) = largest_difference(&schur, &sparse);
@@ -555,7 +555,7 @@ fn single_pivots_end_the_block_pivoting_cycle_of_a_bundle_at_its_exact_loads() {
     assert_eq!((pairs.len(), force_n.len()), (197, 102));
     // Pure block pivoting cycles from this warm start until its rounds run out.
     let mut block = pairs.clone();
-    let mut scratch = TreeScratch::default();
+    let mut scratch = LoadSolverState::default();
     let rounds = solve_exact_pivoting(
         &mut block,
         &force_n,
@@ -569,7 +569,7 @@ fn single_pivots_end_the_block_pivoting_cycle_of_a_bundle_at_its_exact_loads() {
     assert!(scratch.converged_velocities().is_none());
     // The hybrid converges, to loads that satisfy every complementarity condition.
     let mut hybrid = pairs.clone();
-    let mut scratch = TreeScratch::default();
+    let mut scratch = LoadSolverState::default();
     let rounds = solve_exact(&mut hybrid, &force_n, mobility, dt, tolerance, &mut scratch);
     // Closings first, openings of pairs apart and single pivots on the most infeasible pair
     // end it in 5 rounds (7 opening one pair at a time, 13 flipping every infeasible pair

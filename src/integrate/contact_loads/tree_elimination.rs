@@ -4,7 +4,7 @@
 
 use super::csr::csr_row;
 use super::problem::{ContactPair, RoundInputs, constrained_velocities};
-use super::state::TreeScratch;
+use super::state::LoadSolverState;
 use super::structure::{
     NO_PARENT, absorb_flips_inside_bundles, build_structure, depth_first_order,
 };
@@ -23,11 +23,12 @@ pub fn solve_linear(
     mobility: f64,
     dt: f64,
     tolerance_m_per_s: f64,
-    scratch: &mut TreeScratch,
+    scratch: &mut LoadSolverState,
     velocity: &mut Vec<DVec3>,
 ) {
-    scratch.active.clear();
+    scratch.round.active.clear();
     scratch
+        .round
         .active
         .extend(pairs.iter().map(|c| c.compliance.is_finite()));
     for c in pairs.iter_mut().filter(|c| !c.compliance.is_finite()) {
@@ -45,7 +46,11 @@ pub fn solve_linear(
 
 /// One linear solve: every active component gets its exact loads (which may be negative); the
 /// sparse factorisation takes the components with [`SPARSE_SOLVE_LOOPS`] loops or more.
-pub(super) fn solve_trees(pairs: &mut [ContactPair], inputs: &RoundInputs, s: &mut TreeScratch) {
+pub(super) fn solve_trees(
+    pairs: &mut [ContactPair],
+    inputs: &RoundInputs,
+    s: &mut LoadSolverState,
+) {
     solve_components(pairs, inputs, SPARSE_SOLVE_LOOPS, s);
 }
 
@@ -64,7 +69,7 @@ pub(super) fn solve_components(
     pairs: &mut [ContactPair],
     inputs: &RoundInputs,
     sparse_solve_loops: usize,
-    s: &mut TreeScratch,
+    s: &mut LoadSolverState,
 ) {
     let RoundInputs {
         force_n,
@@ -74,13 +79,13 @@ pub(super) fn solve_components(
     } = *inputs;
     let n = force_n.len();
     s.calls += 1;
-    if !s.only_flipped {
+    if !s.round.only_flipped {
         s.epoch += 1;
     }
     // A later round has the pairs of the round before, whose structure was built or checked,
     // and its activity differs from that structure's by the pairs it flipped.
-    let kept = if s.only_flipped {
-        let flipped = std::mem::take(&mut s.flipped_pairs);
+    let kept = if s.round.only_flipped {
+        let flipped = std::mem::take(&mut s.round.flipped_pairs);
         let kept = absorb_flips_inside_bundles(
             pairs,
             n,
@@ -88,72 +93,90 @@ pub(super) fn solve_components(
             flipped.iter().map(|&k| k as usize),
             s,
         );
-        s.flipped_pairs = flipped;
+        s.round.flipped_pairs = flipped;
         kept
     } else {
         s.structure_pairs_are(pairs, n, sparse_solve_loops)
-            && (s.structure_active == s.active
+            && (s.structure.active == s.round.active
                 || absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, 0..pairs.len(), s))
     };
     if !kept {
         build_structure(pairs, n, sparse_solve_loops, s);
     }
     s.solve_counts.resize(n, 0);
-    s.response_b.resize(n, DMat3::ZERO);
-    s.response_a.resize(n, DVec3::ZERO);
+    s.scratch.response_b.resize(n, DMat3::ZERO);
+    s.scratch.response_a.resize(n, DVec3::ZERO);
     s.velocity.resize(n, DVec3::ZERO);
     // Each solve writes alpha and beta before it reads them, and clears the extra forces of its
     // own particles.
-    s.extra.resize(n, DVec3::ZERO);
-    s.alpha.resize(pairs.len(), 0.0);
-    s.beta.resize(pairs.len(), 0.0);
-    s.touched_components.clear();
-    s.resolved.clear();
-    if s.only_flipped {
-        for &k in &s.flipped_pairs {
+    s.scratch.extra.resize(n, DVec3::ZERO);
+    s.scratch.alpha.resize(pairs.len(), 0.0);
+    s.scratch.beta.resize(pairs.len(), 0.0);
+    s.scratch.touched_components.clear();
+    s.round.resolved.clear();
+    if s.round.only_flipped {
+        for &k in &s.round.flipped_pairs {
             let c = &pairs[k as usize];
             for p in [c.i, c.j] {
-                let component = s.component_of[p as usize];
+                let component = s.structure.component_of[p as usize];
                 if component != u32::MAX {
-                    s.touched_components.push(component);
+                    s.scratch.touched_components.push(component);
                 }
             }
         }
-        s.touched_components.sort_unstable();
-        s.touched_components.dedup();
+        s.scratch.touched_components.sort_unstable();
+        s.scratch.touched_components.dedup();
     } else {
-        s.touched_components.extend(0..s.components.len() as u32);
+        s.scratch
+            .touched_components
+            .extend(0..s.structure.components.len() as u32);
     }
-    for t in 0..s.touched_components.len() {
-        let (first, last, component) = s.components[s.touched_components[t] as usize];
-        let order = &s.component_order[first as usize..last as usize];
-        s.order.clear();
-        s.order.extend_from_slice(order);
+    for t in 0..s.scratch.touched_components.len() {
+        let (first, last, component) =
+            s.structure.components[s.scratch.touched_components[t] as usize];
+        let order = &s.structure.component_order[first as usize..last as usize];
+        s.scratch.order.clear();
+        s.scratch.order.extend_from_slice(order);
         for &p in order {
-            s.extra[p as usize] = DVec3::ZERO;
+            s.scratch.extra[p as usize] = DVec3::ZERO;
         }
-        if s.only_flipped {
-            s.resolved.extend_from_slice(order);
+        if s.round.only_flipped {
+            s.round.resolved.extend_from_slice(order);
         }
         let count = &mut s.solve_counts[order[0] as usize];
         *count = count.saturating_add(1);
-        if let Ok(slot) = s.many_loops.binary_search(&component) {
-            let members = csr_row(&s.sparse_offsets, &s.sparse_members, slot);
-            s.loop_solver
-                .solve(pairs, members, &s.active, force_n, mobility, dt, s.epoch);
+        if let Ok(slot) = s.structure.many_loops.binary_search(&component) {
+            let members = csr_row(
+                &s.structure.sparse_offsets,
+                &s.structure.sparse_members,
+                slot,
+            );
+            s.loop_solver.solve(
+                pairs,
+                members,
+                &s.round.active,
+                force_n,
+                mobility,
+                dt,
+                s.epoch,
+            );
             continue;
         }
         factor(pairs, mobility, s);
-        let own: Vec<usize> = csr_row(&s.loop_offsets, &s.loop_pairs, component as usize)
-            .iter()
-            .map(|&k| k as usize)
-            .collect();
+        let own: Vec<usize> = csr_row(
+            &s.structure.loop_offsets,
+            &s.structure.loop_pairs,
+            component as usize,
+        )
+        .iter()
+        .map(|&k| k as usize)
+        .collect();
         if own.is_empty() {
             substitute(pairs, force_n, dt, false, s);
             continue;
         }
         // Loop loads from the Schur complement.
-        let relative_speed = |s: &TreeScratch, c: &ContactPair| {
+        let relative_speed = |s: &LoadSolverState, c: &ContactPair| {
             c.normal
                 .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
         };
@@ -162,13 +185,15 @@ pub(super) fn solve_components(
             .map(|&l| pair_key(pairs[l].i, pairs[l].j))
             .collect();
         // The loop residual t_L - u_L at the loop loads `loads`.
-        let residual = |pairs: &mut [ContactPair], s: &mut TreeScratch, loads: &DVector<f64>| {
+        let residual = |pairs: &mut [ContactPair],
+                        s: &mut LoadSolverState,
+                        loads: &DVector<f64>| {
             for (r, &l) in own.iter().enumerate() {
-                apply_load(&pairs[l], loads[r], &mut s.extra);
+                apply_load(&pairs[l], loads[r], &mut s.scratch.extra);
             }
             substitute(pairs, force_n, dt, false, s);
             for (r, &l) in own.iter().enumerate() {
-                apply_load(&pairs[l], -loads[r], &mut s.extra);
+                apply_load(&pairs[l], -loads[r], &mut s.scratch.extra);
             }
             DVector::<f64>::from_iterator(
                 own.len(),
@@ -204,13 +229,13 @@ pub(super) fn solve_components(
             let k = own.len();
             let mut schur = DMatrix::<f64>::zeros(k, k);
             for (q, &lq) in own.iter().enumerate() {
-                apply_load(&pairs[lq], 1.0, &mut s.extra);
+                apply_load(&pairs[lq], 1.0, &mut s.scratch.extra);
                 substitute(pairs, force_n, dt, true, s);
                 for (r, &lr) in own.iter().enumerate() {
                     schur[(r, q)] = relative_speed(s, &pairs[lr]);
                 }
                 schur[(q, q)] += pairs[lq].compliance;
-                apply_load(&pairs[lq], -1.0, &mut s.extra);
+                apply_load(&pairs[lq], -1.0, &mut s.scratch.extra);
             }
             let chol = factorise(schur);
             loads.fill(0.0);
@@ -224,28 +249,18 @@ pub(super) fn solve_components(
             });
         }
         for (r, &l) in own.iter().enumerate() {
-            apply_load(&pairs[l], loads[r], &mut s.extra);
+            apply_load(&pairs[l], loads[r], &mut s.scratch.extra);
         }
         substitute(pairs, force_n, dt, false, s);
         for (r, &l) in own.iter().enumerate() {
             pairs[l].load_n = loads[r];
-            apply_load(&pairs[l], -loads[r], &mut s.extra);
+            apply_load(&pairs[l], -loads[r], &mut s.scratch.extra);
         }
     }
     // Forget factorisations no recent call used.
     let calls = s.calls;
     s.schur_cache
         .retain(|e| calls - e.last_call < SCHUR_CACHE_CALLS);
-}
-
-/// A kept factorisation of one component's Schur complement.
-#[derive(Clone, Debug)]
-pub(super) struct SchurEntry {
-    /// The component's loop pairs.
-    keys: Vec<u64>,
-    cholesky: Cholesky<f64, Dyn>,
-    uses: u32,
-    last_call: u64,
 }
 
 /// Loops from which a component is solved by the sparse factorisation of its pair-space system
@@ -294,42 +309,42 @@ fn factorise(mut a: DMatrix<f64>) -> Cholesky<f64, Dyn> {
 
 /// Leaves up, the geometry only: each particle's mobility `B_p` against a force on it with its
 /// subtree held by its bonds, and each bond's `beta = 1 / (n^T B_child n)`.
-fn factor(pairs: &[ContactPair], mobility: f64, s: &mut TreeScratch) {
-    for idx in (0..s.order.len()).rev() {
-        let p = s.order[idx] as usize;
+fn factor(pairs: &[ContactPair], mobility: f64, s: &mut LoadSolverState) {
+    for idx in (0..s.scratch.order.len()).rev() {
+        let p = s.scratch.order[idx] as usize;
         let mut k_matrix = DMat3::IDENTITY;
-        for e in s.offsets[p]..s.offsets[p + 1] {
-            let k = s.entries[e as usize] as usize;
-            if k as u32 == s.parent_pair[p] {
+        for e in s.structure.offsets[p]..s.structure.offsets[p + 1] {
+            let k = s.structure.entries[e as usize] as usize;
+            if k as u32 == s.structure.parent_pair[p] {
                 continue;
             }
             let (child, n_pc) = child_and_normal(&pairs[k], p);
-            let beta = 1.0 / (n_pc.dot(s.response_b[child] * n_pc) + pairs[k].compliance);
-            s.beta[k] = beta;
+            let beta = 1.0 / (n_pc.dot(s.scratch.response_b[child] * n_pc) + pairs[k].compliance);
+            s.scratch.beta[k] = beta;
             k_matrix += mobility * beta * outer(n_pc);
         }
-        s.response_b[p] = k_matrix.inverse() * mobility;
+        s.scratch.response_b[p] = k_matrix.inverse() * mobility;
     }
 }
 
-/// Leaves up the drive, root down the velocities and loads of the component in `s.order`.
-/// `homogeneous`: no forces and no targets, only `s.extra` (a loop pair's unit load).
+/// Leaves up the drive, root down the velocities and loads of the component in `s.scratch.order`.
+/// `homogeneous`: no forces and no targets, only `s.scratch.extra` (a loop pair's unit load).
 fn substitute(
     pairs: &mut [ContactPair],
     force_n: &[DVec3],
     dt: f64,
     homogeneous: bool,
-    s: &mut TreeScratch,
+    s: &mut LoadSolverState,
 ) {
-    for idx in (0..s.order.len()).rev() {
-        let p = s.order[idx] as usize;
-        let mut drive = s.extra[p];
+    for idx in (0..s.scratch.order.len()).rev() {
+        let p = s.scratch.order[idx] as usize;
+        let mut drive = s.scratch.extra[p];
         if !homogeneous {
             drive += force_n[p];
         }
-        for e in s.offsets[p]..s.offsets[p + 1] {
-            let k = s.entries[e as usize] as usize;
-            if k as u32 == s.parent_pair[p] {
+        for e in s.structure.offsets[p]..s.structure.offsets[p + 1] {
+            let k = s.structure.entries[e as usize] as usize;
+            if k as u32 == s.structure.parent_pair[p] {
                 continue;
             }
             let (child, n_pc) = child_and_normal(&pairs[k], p);
@@ -338,27 +353,28 @@ fn substitute(
             } else {
                 -pairs[k].gap_m / dt
             };
-            let alpha = (target - n_pc.dot(s.response_a[child])) * s.beta[k];
-            s.alpha[k] = alpha;
+            let alpha = (target - n_pc.dot(s.scratch.response_a[child])) * s.scratch.beta[k];
+            s.scratch.alpha[k] = alpha;
             drive -= alpha * n_pc;
         }
         // a_p = K^-1 mu drive = B_p drive.
-        s.response_a[p] = s.response_b[p] * drive;
+        s.scratch.response_a[p] = s.scratch.response_b[p] * drive;
     }
-    let root = s.order[0] as usize;
-    s.velocity[root] = s.response_a[root];
-    for idx in 0..s.order.len() {
-        let p = s.order[idx] as usize;
+    let root = s.scratch.order[0] as usize;
+    s.velocity[root] = s.scratch.response_a[root];
+    for idx in 0..s.scratch.order.len() {
+        let p = s.scratch.order[idx] as usize;
         let vp = s.velocity[p];
-        for e in s.offsets[p]..s.offsets[p + 1] {
-            let k = s.entries[e as usize] as usize;
-            if k as u32 == s.parent_pair[p] {
+        for e in s.structure.offsets[p]..s.structure.offsets[p + 1] {
+            let k = s.structure.entries[e as usize] as usize;
+            if k as u32 == s.structure.parent_pair[p] {
                 continue;
             }
             let (child, n_pc) = child_and_normal(&pairs[k], p);
-            let load = s.alpha[k] + s.beta[k] * n_pc.dot(vp);
+            let load = s.scratch.alpha[k] + s.scratch.beta[k] * n_pc.dot(vp);
             pairs[k].load_n = load;
-            s.velocity[child] = s.response_a[child] + s.response_b[child] * (load * n_pc);
+            s.velocity[child] =
+                s.scratch.response_a[child] + s.scratch.response_b[child] * (load * n_pc);
         }
     }
 }

@@ -1,11 +1,18 @@
-//! One simulation: the state, the derived constants and the scratch buffers of a step.
+//! One simulation: the state, the derived constants, the stepper and the scratch buffers of a
+//! step.
 //!
-//! A step is: integrator first half -> wrap into the box -> neighbour update -> force pass ->
-//! integrator second half -> stability guard. The adaptive integrators (hard-sphere,
-//! overdamped-implicit) replace the two halves by one adaptive step that ends no later than the
-//! horizon set by the run loop, and their analysis draws the thermal states the step damps: the
-//! Hertz states of hard-sphere bonds, the gaps of implicit pairs in their wells. The analysis runs only when asked for (on its cadence). Stage
-//! times are accumulated in [`StageTimers`].
+//! A step is: stepper first half -> wrap into the box -> neighbour update -> force pass ->
+//! stepper second half -> stability guard. The simulation holds one [`Stepper`], chosen from the
+//! integrator in use: a fixed-step [`Integrator`] (`euler`, `langevin`, `overdamped`) runs both
+//! halves; the [`AdaptiveStepper`] (`hard-sphere`, `overdamped-implicit`) takes its whole step in
+//! the first half, ending no later than the horizon the run loop sets, and its analysis draws the
+//! thermal states the step damps: the Hertz states of hard-sphere bonds, the gaps of implicit
+//! pairs in their wells. The analysis runs only when asked for (on its cadence). Stage times are
+//! accumulated in [`StageTimers`].
+//!
+//! Everything derived from the parameters (species, force field, time scales, stepper, guard,
+//! neighbour list) is derived in one place ([`Derived::of`]) when the simulation is set up and
+//! again after every change of parameters; the particle state is kept.
 
 use crate::analysis::thermal_bond::ThermalBond;
 use crate::analysis::thermal_well::ThermalWell;
@@ -13,7 +20,6 @@ use crate::analysis::{
     Analysis, AnalysisCriteria, BondSeparations, Unlisted, analyse, analyse_with_bonds,
 };
 use crate::forces::brownian::NoiseSource;
-use crate::forces::pair_law::PairLaw;
 use crate::forces::{FarFieldCache, ForceField, ForceReport};
 use crate::initial::{PlacementError, random_positions_dp};
 
@@ -33,14 +39,11 @@ pub enum SetupError {
         dt_s: f64,
     },
 }
+use crate::integrate::adaptive::{AdaptiveSetup, AdaptiveStats, AdaptiveStepper, Bond, WellPair};
 use crate::integrate::guard::{self, AfterStep, BlowUp, Guard};
-use crate::integrate::hard_sphere::{
-    self, Bond, HardSphere, HardSphereSettings, HardSphereStats, WellPair,
-};
-use crate::integrate::stiff_pairs::StiffSettings;
 use crate::integrate::timestep::TimeScales;
 use crate::integrate::{Integrator, IntegratorInputs};
-use crate::model::{IntegratorKind, NoiseIncrement, Parameters, Particles, PeriodicBox, Species};
+use crate::model::{NoiseIncrement, Parameters, Particles, PeriodicBox, Species};
 use crate::neighbours::{NeighbourList, pair_key};
 use crate::workers::Workers;
 use glam::DVec3;
@@ -55,6 +58,119 @@ enum DampedStates {
     Hertz(ThermalBond),
     /// Implicit pairs in a well: their gap.
     Well(ThermalWell),
+}
+
+/// How the particles are advanced: one stepper, chosen from the integrator in use.
+#[derive(Clone, Debug)]
+enum Stepper {
+    /// `euler`, `langevin`, `overdamped`: two halves around the force pass at a fixed step.
+    Fixed(Integrator),
+    /// `hard-sphere`, `overdamped-implicit`: one adaptive step before the force pass, and the
+    /// thermal states it damps.
+    Adaptive(Box<AdaptiveStepper>, DampedStates),
+}
+
+impl Stepper {
+    /// The adaptive stepper (None for a fixed-step integrator).
+    fn adaptive(&self) -> Option<&AdaptiveStepper> {
+        match self {
+            Self::Adaptive(stepper, _) => Some(stepper),
+            Self::Fixed(_) => None,
+        }
+    }
+
+    /// The step the parameters set, s: the fixed step, or an adaptive stepper's longest.
+    fn step_in_force_s(&self) -> f64 {
+        match self {
+            Self::Fixed(integrator) => integrator.dt_s(),
+            Self::Adaptive(stepper, _) => stepper.max_step_s(),
+        }
+    }
+}
+
+/// Everything a simulation derives from its parameters.
+#[derive(Clone, Debug)]
+struct Derived {
+    species: Species,
+    field: ForceField,
+    criteria: AnalysisCriteria,
+    scales: TimeScales,
+    stepper: Stepper,
+    guard: Guard,
+    nlist: NeighbourList,
+}
+
+impl Derived {
+    /// Derives from `p`, with the simulation's `workers`. `step_in_force_s` is the step of a
+    /// running simulation (None before its first step): a change that removes every time scale
+    /// keeps it.
+    fn of(p: &Parameters, workers: &Workers, step_in_force_s: Option<f64>) -> Self {
+        let kind = p.integrator_in_use();
+        let species = Species::from_parameters(p);
+        let field = ForceField::new(p, &species);
+        let criteria = criteria_of(p, &species);
+        let scales = TimeScales::of(p, &species, &field);
+        let automatic = scales.default_dt_s(p, &field, &species);
+        let dt_s = if p.time_step_s > 0.0 {
+            p.time_step_s
+        } else {
+            match step_in_force_s {
+                Some(in_force) if !automatic.is_finite() => in_force,
+                _ => automatic,
+            }
+        };
+        let skin_m = p.neighbour_skin_dp * p.particle_diameter_m;
+        let mut max_step_m = p.guard_max_step_fraction_of_skin * skin_m;
+        let field_cutoff_m = field.short_range_m().max(criteria.required_cutoff_m());
+        let (stepper, cutoff_m) = if kind.is_adaptive() {
+            let setup = AdaptiveSetup::derive(p, &species, &field, dt_s, field_cutoff_m);
+            max_step_m = max_step_m.max(setup.largest_step_m);
+            let kt = setup.settings.thermal_energy_j;
+            let states = match setup.settings.law {
+                Some((law, _)) => DampedStates::Well(ThermalWell::new(law, kt)),
+                None => DampedStates::Hertz(ThermalBond::new(field.pair.hertz_prefactor, kt)),
+            };
+            let stepper = AdaptiveStepper::new(setup.settings, workers.clone());
+            (Stepper::Adaptive(Box::new(stepper), states), setup.cutoff_m)
+        } else {
+            let integrator = Integrator::new(IntegratorInputs {
+                kind,
+                dt_s,
+                mass_kg: species.mass_kg,
+                friction_kg_per_s: if p.drag_force {
+                    species.friction_kg_per_s
+                } else {
+                    0.0
+                },
+                thermal_energy_j: if p.brownian_on() && p.drag_force {
+                    p.thermal_energy_j()
+                } else {
+                    0.0
+                },
+            });
+            (Stepper::Fixed(integrator), field_cutoff_m)
+        };
+        let guard = Guard {
+            max_overlap_m: p.guard_max_overlap_fraction_of_radius * species.radius_m,
+            max_step_m,
+            radius_m: species.radius_m,
+            step_controls: if kind.is_adaptive() {
+                guard::ADAPTIVE_STEP_CONTROLS
+            } else {
+                guard::FIXED_STEP_CONTROLS
+            },
+        };
+        let nlist = NeighbourList::new(cutoff_m, skin_m).with_workers(workers.clone());
+        Self {
+            species,
+            field,
+            criteria,
+            scales,
+            stepper,
+            guard,
+            nlist,
+        }
+    }
 }
 
 /// Wall time spent in each stage of the step.
@@ -79,7 +195,8 @@ pub struct Simulation {
     bx: PeriodicBox,
     criteria: AnalysisCriteria,
     scales: TimeScales,
-    integrator: Integrator,
+    /// How the particles are advanced.
+    stepper: Stepper,
     guard: Guard,
     state: Particles,
     nlist: NeighbourList,
@@ -90,8 +207,6 @@ pub struct Simulation {
     report: ForceReport,
     /// The threads of the step's parallel sections (`threads`).
     workers: Workers,
-    /// The adaptive stepper and the statistics of what it damps (adaptive integrators only).
-    hard_sphere: Option<(HardSphere, DampedStates)>,
     /// Seed of the draws of the damped thermal states: each analysis draws from a stream of its
     /// own, seeded by this and the step ([`analysis_stream`]), so sampling never alters the run
     /// and an analysis never depends on how many came before it (frames, checkpoints).
@@ -107,7 +222,6 @@ pub struct Simulation {
 impl Simulation {
     /// Sets up a run: random arrangement from the seed, or `initial_dp` (centres in units of d_p).
     pub fn new(params: Parameters, initial_dp: Option<&[DVec3]>) -> Result<Self, SetupError> {
-        let species = Species::from_parameters(&params);
         let bx = PeriodicBox::for_volume_fraction(
             params.n_particles,
             params.particle_diameter_m,
@@ -124,26 +238,23 @@ impl Simulation {
             .collect();
         let state = Particles::at_rest(position_m);
         let n = state.len();
-        let field = ForceField::new(&params, &species);
         let bond_seed = params.seed ^ 0xB04D_5EED;
         let workers = Workers::new(params.resolved_threads());
+        let Derived {
+            species,
+            field,
+            criteria,
+            scales,
+            stepper,
+            guard,
+            nlist,
+        } = Derived::of(&params, &workers, None);
         let mut sim = Self {
-            scales: TimeScales::of(&params, &species, &field),
-            criteria: criteria_of(&params, &species),
-            integrator: Integrator::new(IntegratorInputs {
-                kind: params.integrator_in_use(),
-                dt_s: 1.0,
-                mass_kg: 1.0,
-                friction_kg_per_s: 0.0,
-                thermal_energy_j: 0.0,
-            }),
-            guard: Guard {
-                max_overlap_m: 0.0,
-                max_step_m: 0.0,
-                radius_m: species.radius_m,
-                step_controls: guard::FIXED_STEP_CONTROLS,
-            },
-            nlist: NeighbourList::new(0.0, 0.0),
+            scales,
+            criteria,
+            stepper,
+            guard,
+            nlist,
             noise: NoiseSource::new(params.seed, 1),
             params,
             species,
@@ -155,14 +266,13 @@ impl Simulation {
             previous_m: vec![DVec3::ZERO; n],
             report: ForceReport::default(),
             workers,
-            hard_sphere: None,
             bond_seed,
             horizon_s: f64::INFINITY,
             step: 0,
             time_s: 0.0,
             timers: StageTimers::default(),
         };
-        sim.derive_from_parameters();
+        sim.refresh();
         let dt = sim.dt_s();
         if !(dt.is_finite() && dt > 0.0) {
             return Err(SetupError::NoTimeScale { dt_s: dt });
@@ -172,130 +282,19 @@ impl Simulation {
 
     /// Recomputes everything derived from the parameters (after a change), keeps the state.
     fn derive_from_parameters(&mut self) {
-        let p = &self.params;
-        if self.workers.threads() != p.resolved_threads() {
-            self.workers = Workers::new(p.resolved_threads());
+        let threads = self.params.resolved_threads();
+        if self.workers.threads() != threads {
+            self.workers = Workers::new(threads);
         }
-        let kind = p.integrator_in_use();
-        self.species = Species::from_parameters(p);
-        self.field = ForceField::new(p, &self.species);
-        self.criteria = criteria_of(p, &self.species);
-        self.scales = TimeScales::of(p, &self.species, &self.field);
-        let automatic = self.scales.default_dt_s(p, &self.field, &self.species);
-        let dt_s = if p.time_step_s > 0.0 {
-            p.time_step_s
-        } else if automatic.is_finite() || self.step == 0 {
-            automatic
-        } else {
-            // A change during the run that removes every time scale keeps the step in force.
-            self.integrator.dt_s()
-        };
-        self.integrator = Integrator::new(IntegratorInputs {
-            kind,
-            dt_s,
-            mass_kg: self.species.mass_kg,
-            friction_kg_per_s: if p.drag_force {
-                self.species.friction_kg_per_s
-            } else {
-                0.0
-            },
-            thermal_energy_j: if p.brownian_on() && p.drag_force {
-                p.thermal_energy_j()
-            } else {
-                0.0
-            },
-        });
-        let skin_m = p.neighbour_skin_dp * p.particle_diameter_m;
-        let mut max_step_m = p.guard_max_step_fraction_of_skin * skin_m;
-        if kind.is_adaptive() {
-            // The largest legitimate step: the drift limit with what a predicted step may pass it
-            // by (twice the accepted overshoot, for a second solve whose drift moved again), plus
-            // a 12-sigma Brownian displacement (a move beyond half the skin only makes the
-            // neighbour list rebuild).
-            let noise_m = if p.brownian_on() {
-                (2.0 * p.thermal_energy_j() * dt_s / self.species.friction_kg_per_s).sqrt()
-            } else {
-                0.0
-            };
-            let drift_m = 2.0
-                * hard_sphere::PREDICTED_DRIFT_OVERSHOOT
-                * p.hard_sphere_max_drift_dp
-                * p.particle_diameter_m;
-            let legitimate = drift_m + 12.0 * 3f64.sqrt() * noise_m;
-            max_step_m = max_step_m.max(legitimate);
-        }
-        self.guard = Guard {
-            max_overlap_m: p.guard_max_overlap_fraction_of_radius * self.species.radius_m,
-            max_step_m,
-            radius_m: self.species.radius_m,
-            step_controls: if kind.is_adaptive() {
-                guard::ADAPTIVE_STEP_CONTROLS
-            } else {
-                guard::FIXED_STEP_CONTROLS
-            },
-        };
-        let d = 2.0 * self.species.radius_m;
-        let max_drift_m = p.hard_sphere_max_drift_dp * p.particle_diameter_m;
-        let bond_reach_m = if p.hard_sphere_bond_reach_dp > 0.0 {
-            p.hard_sphere_bond_reach_dp * p.particle_diameter_m
-        } else {
-            max_drift_m
-        };
-        let kt = if p.brownian_on() {
-            p.thermal_energy_j()
-        } else {
-            0.0
-        };
-        let noise_std = (2.0 * kt * dt_s / self.species.friction_kg_per_s).sqrt();
-        // What one step can close: the drift of both particles, with margin, and an 8-sigma
-        // Brownian step (5.7 sigma of a pair's relative displacement).
-        let closable_m = 3.0 * max_drift_m + 8.0 * noise_std;
-        let law = (kind == IntegratorKind::OverdampedImplicit)
-            .then(|| PairLaw::new(&self.field.pair, p.contact_force, self.field.edl));
-        let pull = self.field.pair.head_to_tail_contact_force_n().max(1e-30);
-        let mut cutoff = self
-            .field
-            .short_range_m()
-            .max(self.criteria.required_cutoff_m());
-        if let Some(law) = &law {
-            // Every pair that can enter the law's range within a step is a candidate.
-            cutoff = cutoff.max(d + law.range_m() + closable_m);
-        }
-        self.nlist = NeighbourList::new(cutoff, skin_m).with_workers(self.workers.clone());
-        self.hard_sphere = kind.is_adaptive().then(|| {
-            let settings = HardSphereSettings {
-                contact_distance_m: d,
-                friction_kg_per_s: self.species.friction_kg_per_s,
-                thermal_energy_j: kt,
-                max_drift_m,
-                bond_reach_m,
-                max_step_s: dt_s,
-                // Every pair the step could close (into the law's range) and every pair the
-                // analysis can count as a bond, within the list.
-                reach_m: (law.map_or(0.0, |l| l.range_m()) + closable_m)
-                    .max(bond_reach_m)
-                    .min(cutoff - d),
-                load_tolerance_n: 1e-6 * pull,
-                // Gauss-Seidel only finishes what the active-set rounds left in a degenerate
-                // rigid loop (exact loads need no sweep); the bound keeps such steps
-                // cheap (what it leaves, the next step and the projection absorb).
-                max_sweeps: 500,
-                predict_step: p.hard_sphere_predict_step,
-                noise: p.hard_sphere_noise,
-                law: law.map(|law| {
-                    let stiff = StiffSettings {
-                        tolerance_n: p.implicit_load_tolerance * pull,
-                        weak_relaxation: p.implicit_weak_relaxation,
-                    };
-                    (law, stiff)
-                }),
-            };
-            let states = match law {
-                Some(law) => DampedStates::Well(ThermalWell::new(law, kt)),
-                None => DampedStates::Hertz(ThermalBond::new(self.field.pair.hertz_prefactor, kt)),
-            };
-            (HardSphere::new(settings, self.workers.clone()), states)
-        });
+        let in_force = (self.step > 0).then(|| self.stepper.step_in_force_s());
+        let derived = Derived::of(&self.params, &self.workers, in_force);
+        self.species = derived.species;
+        self.field = derived.field;
+        self.criteria = derived.criteria;
+        self.scales = derived.scales;
+        self.stepper = derived.stepper;
+        self.guard = derived.guard;
+        self.nlist = derived.nlist;
         self.refresh();
     }
 
@@ -313,41 +312,43 @@ impl Simulation {
     }
 
     /// What the last hard-sphere step did (None for other integrators).
-    pub fn hard_sphere_step(&self) -> Option<HardSphereStats> {
-        self.hard_sphere.as_ref().map(|(h, _)| h.last_step())
+    pub fn hard_sphere_step(&self) -> Option<AdaptiveStats> {
+        self.stepper.adaptive().map(|h| h.last_step())
     }
 
     /// The Brownian increment the adaptive overdamped stepper draws, `auto` resolved (None for
     /// the other integrators).
     pub fn hard_sphere_noise(&self) -> Option<NoiseIncrement> {
-        self.hard_sphere.as_ref().map(|(h, _)| h.noise())
+        self.stepper.adaptive().map(|h| h.noise())
     }
 
     /// The largest overlap `2R - r` of the last step's candidate pairs at the current positions
     /// and a particle of that pair, m, as the stability guard sees it ((0, 0): none overlaps;
     /// None for integrators without a contact solve).
     pub fn contact_overlap(&self) -> Option<(f64, usize)> {
-        self.hard_sphere
-            .as_ref()
-            .map(|(hs, _)| hs.largest_overlap(&self.state.position_m, &self.bx))
+        self.stepper
+            .adaptive()
+            .map(|hs| hs.largest_overlap(&self.state.position_m, &self.bx))
     }
 
     /// The hard-sphere bonds at the current positions with their static loads (empty for other
     /// integrators).
     pub fn hard_sphere_bonds(&mut self) -> Vec<Bond> {
-        match &mut self.hard_sphere {
-            Some((hs, DampedStates::Hertz(_))) => {
+        match &mut self.stepper {
+            Stepper::Adaptive(hs, DampedStates::Hertz(_)) => {
                 hs.bonds(&self.state.position_m, &self.force_n, &self.bx)
             }
-            _ => Vec::new(),
+            Stepper::Adaptive(_, DampedStates::Well(_)) | Stepper::Fixed(_) => Vec::new(),
         }
     }
 
     /// The implicit pairs in a well at the current positions (empty for other integrators).
     pub fn well_pairs(&self) -> Vec<WellPair> {
-        match &self.hard_sphere {
-            Some((hs, DampedStates::Well(_))) => hs.well_pairs(&self.state.position_m, &self.bx),
-            _ => Vec::new(),
+        match &self.stepper {
+            Stepper::Adaptive(hs, DampedStates::Well(_)) => {
+                hs.well_pairs(&self.state.position_m, &self.bx)
+            }
+            Stepper::Adaptive(_, DampedStates::Hertz(_)) | Stepper::Fixed(_) => Vec::new(),
         }
     }
 
@@ -355,23 +356,25 @@ impl Simulation {
     pub fn step(&mut self) -> Result<(), BlowUp> {
         let t0 = Instant::now();
         self.previous_m.copy_from_slice(&self.state.position_m);
-        let mut dt_s = self.integrator.dt_s();
-        if let Some((hs, _)) = &mut self.hard_sphere {
-            let left = self.horizon_s - self.time_s;
-            let horizon = if left > 0.0 { left } else { f64::INFINITY };
-            let stats = hs.advance(
-                &mut self.state.position_m,
-                &self.force_n,
-                &self.bx,
-                &self.nlist,
-                &mut self.noise,
-                horizon,
-            );
-            dt_s = stats.dt_s;
-        } else {
-            self.integrator
-                .before_forces(&mut self.state, &self.force_n, &mut self.noise);
-        }
+        let dt_s = match &mut self.stepper {
+            Stepper::Fixed(integrator) => {
+                integrator.before_forces(&mut self.state, &self.force_n, &mut self.noise);
+                integrator.dt_s()
+            }
+            Stepper::Adaptive(hs, _) => {
+                let left = self.horizon_s - self.time_s;
+                let horizon = if left > 0.0 { left } else { f64::INFINITY };
+                let stats = hs.advance(
+                    &mut self.state.position_m,
+                    &self.force_n,
+                    &self.bx,
+                    &self.nlist,
+                    &mut self.noise,
+                    horizon,
+                );
+                stats.dt_s
+            }
+        };
         for (x, img) in self.state.position_m.iter_mut().zip(&mut self.state.image) {
             let (w, shift) = self.bx.wrap(*x);
             *x = w;
@@ -384,16 +387,19 @@ impl Simulation {
         let t2 = Instant::now();
         self.compute_forces();
         let t3 = Instant::now();
-        // Timed with the integration stage, which it checks.
-        // The adaptive integrators hold contacts in their solve: the guard checks the overlaps
-        // that solve left.
-        if let Some((overlap_m, particle)) = self.contact_overlap()
-            && overlap_m > self.report.max_overlap_m
-        {
-            self.report.max_overlap_m = overlap_m;
-            self.report.max_overlap_particle = particle;
+        // Timed with the integration stage.
+        match &self.stepper {
+            Stepper::Fixed(integrator) => integrator.after_forces(&mut self.state, &self.force_n),
+            Stepper::Adaptive(hs, _) => {
+                // The adaptive stepper holds contacts in its solve: the guard checks the
+                // overlaps that solve left.
+                let (overlap_m, particle) = hs.largest_overlap(&self.state.position_m, &self.bx);
+                if overlap_m > self.report.max_overlap_m {
+                    self.report.max_overlap_m = overlap_m;
+                    self.report.max_overlap_particle = particle;
+                }
+            }
         }
-        self.integrator.after_forces(&mut self.state, &self.force_n);
         self.step += 1;
         // Landing exactly on the horizon keeps samples on their times.
         self.time_s = if (self.horizon_s - self.time_s - dt_s).abs() <= 1e-9 * dt_s {
@@ -425,14 +431,14 @@ impl Simulation {
     /// The paper's metrics and the chain labels of the current configuration (timed).
     pub fn analyse(&mut self) -> Analysis {
         let t0 = Instant::now();
-        let a = match &mut self.hard_sphere {
-            None => analyse(
+        let a = match &mut self.stepper {
+            Stepper::Fixed(_) => analyse(
                 &self.state.position_m,
                 &self.bx,
                 &self.nlist,
                 &self.criteria,
             ),
-            Some((hs, states)) => {
+            Stepper::Adaptive(hs, states) => {
                 // The damped thermal states, drawn: hard-sphere bonds' Hertz separations, or
                 // implicit pairs' gaps in their wells.
                 let rng = &mut analysis_stream(self.bond_seed, self.step);
@@ -503,7 +509,7 @@ impl Simulation {
     }
     /// Recomputes forces and neighbours after the state was edited through [`Self::state_mut`].
     pub fn refresh(&mut self) {
-        if let Some((hs, _)) = &mut self.hard_sphere {
+        if let Stepper::Adaptive(hs, _) = &mut self.stepper {
             hs.forget_step_overlap();
         }
         self.nlist.rebuild(&self.state.position_m, &self.bx);
@@ -535,9 +541,9 @@ impl Simulation {
     }
     /// Current time step, s.
     pub fn dt_s(&self) -> f64 {
-        match &self.hard_sphere {
-            Some((hs, _)) if self.step > 0 => hs.last_step().dt_s,
-            _ => self.integrator.dt_s(),
+        match &self.stepper {
+            Stepper::Adaptive(hs, _) if self.step > 0 => hs.last_step().dt_s,
+            stepper => stepper.step_in_force_s(),
         }
     }
     /// Analysis criteria.

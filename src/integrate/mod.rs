@@ -12,12 +12,16 @@
 //!   Ornstein-Uhlenbeck step `v = c1 v + sqrt((1 - c1^2) kT/m) xi` with `c1 = exp(-gamma dt/m)`,
 //!   half drift, forces, half kick. Drag is integrated exactly (no `2 tau_p` limit).
 //! * `overdamped`: Euler-Maruyama Brownian dynamics, `x += dt F/gamma + sqrt(2 kT dt/gamma) xi`.
-//! * `hard-sphere`: Euler-Maruyama with hard-sphere contact loads and an adaptive step, in
-//!   [`hard_sphere`] (the simulation calls it directly).
+//! * `hard-sphere` and `overdamped-implicit`: Euler-Maruyama with hard-sphere contact loads (or
+//!   the stiff pair law solved implicitly) and an adaptive step, in [`adaptive`]: one step before
+//!   the force pass, no second half.
+//!
+//! The simulation holds one of the two steppers ([`crate::simulation`]): a fixed-step
+//! [`Integrator`] or an [`adaptive::AdaptiveStepper`].
 
+pub mod adaptive;
 pub mod contact_loads;
 pub mod guard;
-pub mod hard_sphere;
 mod load_groups;
 pub mod stiff_pairs;
 pub mod timestep;
@@ -26,10 +30,18 @@ use crate::forces::brownian::{NoiseSource, force_std_n};
 use crate::model::{IntegratorKind, Particles};
 use glam::DVec3;
 
-/// Per-step coefficients of an integrator, precomputed from the species and the step.
+/// The fixed-step schemes: two halves around the force pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum FixedScheme {
+    Euler,
+    Langevin,
+    Overdamped,
+}
+
+/// Per-step coefficients of a fixed-step integrator, precomputed from the species and the step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Integrator {
-    kind: IntegratorKind,
+    scheme: FixedScheme,
     dt_s: f64,
     inv_mass: f64,
     friction: f64,
@@ -55,8 +67,11 @@ pub struct IntegratorInputs {
 }
 
 impl Integrator {
-    /// Precomputes the coefficients. `kind` must be resolved
-    /// ([`crate::model::Parameters::integrator_in_use`]), never `auto`.
+    /// Precomputes the coefficients of `euler`, `langevin` or `overdamped`.
+    ///
+    /// # Panics
+    /// For the adaptive kinds (their stepper is [`adaptive::AdaptiveStepper`]) and for `auto`,
+    /// which is resolved before ([`crate::model::Parameters::integrator_in_use`]).
     pub fn new(inp: IntegratorInputs) -> Self {
         let IntegratorInputs {
             kind,
@@ -65,26 +80,31 @@ impl Integrator {
             friction_kg_per_s: gamma,
             thermal_energy_j: kt,
         } = inp;
+        let scheme = match kind {
+            IntegratorKind::Euler => FixedScheme::Euler,
+            IntegratorKind::Langevin => FixedScheme::Langevin,
+            IntegratorKind::Overdamped => FixedScheme::Overdamped,
+            IntegratorKind::HardSphere
+            | IntegratorKind::OverdampedImplicit
+            | IntegratorKind::Auto => {
+                panic!("`{}` has no fixed-step integrator", kind.name())
+            }
+        };
         let ou_decay = (-gamma * dt_s / mass_kg).exp();
-        let noise_std = match kind {
-            IntegratorKind::Euler if gamma > 0.0 && kt > 0.0 => force_std_n(kt, gamma, dt_s),
-            IntegratorKind::Langevin => ((1.0 - ou_decay * ou_decay) * kt / mass_kg).sqrt(),
-            IntegratorKind::Overdamped if gamma > 0.0 => (2.0 * kt * dt_s / gamma).sqrt(),
+        let noise_std = match scheme {
+            FixedScheme::Euler if gamma > 0.0 && kt > 0.0 => force_std_n(kt, gamma, dt_s),
+            FixedScheme::Langevin => ((1.0 - ou_decay * ou_decay) * kt / mass_kg).sqrt(),
+            FixedScheme::Overdamped if gamma > 0.0 => (2.0 * kt * dt_s / gamma).sqrt(),
             _ => 0.0,
         };
         Self {
-            kind,
+            scheme,
             dt_s,
             inv_mass: 1.0 / mass_kg,
             friction: gamma,
             noise_std,
             ou_decay,
         }
-    }
-
-    /// The scheme.
-    pub fn kind(&self) -> IntegratorKind {
-        self.kind
     }
 
     /// The time step, s.
@@ -99,8 +119,8 @@ impl Integrator {
         let noisy = self.noise_std > 0.0;
         let x = &mut state.position_m;
         let v = &mut state.velocity_m_per_s;
-        match self.kind {
-            IntegratorKind::Euler => {
+        match self.scheme {
+            FixedScheme::Euler => {
                 for i in 0..x.len() {
                     let mut f = force_n[i] - self.friction * v[i];
                     if noisy {
@@ -110,7 +130,7 @@ impl Integrator {
                     x[i] += dt * v[i];
                 }
             }
-            IntegratorKind::Langevin => {
+            FixedScheme::Langevin => {
                 let half = 0.5 * dt;
                 for i in 0..x.len() {
                     let mut vi = v[i] + half * self.inv_mass * force_n[i];
@@ -123,7 +143,7 @@ impl Integrator {
                     v[i] = vi;
                 }
             }
-            IntegratorKind::Overdamped => {
+            FixedScheme::Overdamped => {
                 let mobility_dt = dt / self.friction;
                 for i in 0..x.len() {
                     let mut dx = mobility_dt * force_n[i];
@@ -134,15 +154,12 @@ impl Integrator {
                     v[i] = dx / dt;
                 }
             }
-            // Its step needs the contact pairs and picks its own length: `hard_sphere`.
-            IntegratorKind::HardSphere | IntegratorKind::OverdampedImplicit => {}
-            IntegratorKind::Auto => unreachable!("the integrator is resolved before it is built"),
         }
     }
 
     /// Second half of a step, with `force_n` at the new positions.
     pub fn after_forces(&self, state: &mut Particles, force_n: &[DVec3]) {
-        if self.kind == IntegratorKind::Langevin {
+        if self.scheme == FixedScheme::Langevin {
             let half = 0.5 * self.dt_s * self.inv_mass;
             for (v, f) in state.velocity_m_per_s.iter_mut().zip(force_n) {
                 *v += half * *f;

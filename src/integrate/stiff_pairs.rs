@@ -92,7 +92,6 @@ pub fn solve_stiff(
     s: &mut StiffScratch,
     velocity: &mut Vec<DVec3>,
 ) -> StiffSolve {
-    let relative = |c: &ContactPair, v: &[DVec3]| c.normal.dot(v[c.j as usize] - v[c.i as usize]);
     s.start_gap.clear();
     s.start_gap.extend(pairs.iter().map(|c| c.gap_m));
     // Weak pairs are explicit: their start-gap force joins the soft forces. A pair is weak when
@@ -100,31 +99,23 @@ pub fn solve_stiff(
     contact_loads::constrained_velocities(pairs, force_n, mobility, velocity);
     let weak_stiffness = settings.weak_relaxation / (2.0 * mobility * dt);
     let mut explicit_force = std::mem::take(&mut s.force);
-    explicit_force.clear();
-    explicit_force.extend_from_slice(force_n);
-    s.explicit.clear();
-    s.loads.clear();
-    for (k, c) in pairs.iter().enumerate() {
-        let g0 = s.start_gap[k];
-        let g1 = g0 + dt * relative(c, velocity);
-        let weak = law.stiffness_n_per_m(g0) < weak_stiffness
-            && law.stiffness_n_per_m(g1) < weak_stiffness;
-        s.explicit.push(weak);
-        if weak {
-            let f = law.force_n(g0);
-            explicit_force[c.j as usize] += f * c.normal;
-            explicit_force[c.i as usize] -= f * c.normal;
-            s.loads.push(f);
-        } else {
-            s.loads.push(c.load_n);
-        }
-    }
+    split_weak_pairs(
+        pairs,
+        force_n,
+        dt,
+        law,
+        weak_stiffness,
+        velocity,
+        &mut explicit_force,
+        s,
+    );
     for (k, c) in pairs.iter_mut().enumerate() {
         c.load_n = if s.explicit[k] { 0.0 } else { s.loads[k] };
     }
     contact_loads::constrained_velocities(pairs, &explicit_force, mobility, velocity);
     s.speed.clear();
-    s.speed.extend(pairs.iter().map(|c| relative(c, velocity)));
+    s.speed
+        .extend(pairs.iter().map(|c| relative_speed(c, velocity)));
     // The first inversion of a warm load starts from the start gap, where the last step left the
     // pair at the balance of that load (the end gap moves with the noise).
     s.linear_gap.clear();
@@ -135,34 +126,7 @@ pub fn solve_stiff(
     let speed_tolerance = 1e-3 * settings.tolerance_n * mobility;
     for iteration in 1..=MAX_NEWTON {
         result.iterations = iteration;
-        // Linearise each force: about the gap its load implies while it has one (Newton on the
-        // loads), else about its end gap (a pair that opens, or one without a warm load).
-        for (k, c) in pairs.iter_mut().enumerate() {
-            if s.explicit[k] {
-                c.compliance = f64::INFINITY;
-                c.gap_m = s.start_gap[k];
-                c.load_n = 0.0;
-                continue;
-            }
-            let end_gap = s.start_gap[k] + dt * s.speed[k];
-            let g = if s.loads[k] > 0.0 {
-                law.gap_for_load_near_m(s.loads[k], s.linear_gap[k])
-            } else {
-                end_gap
-            };
-            s.linear_gap[k] = g;
-            let (f, stiffness) = law.force_and_stiffness(g);
-            if stiffness > 0.0 {
-                // lambda = f - k (g0 + dt u - g): the target speed (g - g0)/dt + f/(k dt) less
-                // the compliance 1/(k dt), written as the gap the solver divides by dt.
-                c.compliance = 1.0 / (stiffness * dt);
-                c.gap_m = s.start_gap[k] - g - f / stiffness;
-            } else {
-                c.compliance = f64::INFINITY;
-                c.gap_m = s.start_gap[k];
-            }
-            c.load_n = s.loads[k];
-        }
+        linearise(pairs, dt, law, s);
         contact_loads::solve_linear(
             pairs,
             &explicit_force,
@@ -174,7 +138,7 @@ pub fn solve_stiff(
         );
         let mut mismatch = 0.0f64;
         for (k, c) in pairs.iter().enumerate() {
-            s.speed[k] = relative(c, velocity);
+            s.speed[k] = relative_speed(c, velocity);
             if s.explicit[k] {
                 continue;
             }
@@ -187,17 +151,8 @@ pub fn solve_stiff(
             // An explicit pair whose end gap is stiff after all (the step moved it further than
             // its free motion said: at large steps such a pair passed into a deep overlap
             // unresisted) is made implicit, and the iterations go on.
-            let mut flipped = false;
-            for (k, c) in pairs.iter().enumerate() {
-                let end_gap = s.start_gap[k] + dt * s.speed[k];
-                if s.explicit[k] && law.stiffness_n_per_m(end_gap) >= weak_stiffness {
-                    s.explicit[k] = false;
-                    let f = s.loads[k];
-                    explicit_force[c.j as usize] -= f * c.normal;
-                    explicit_force[c.i as usize] += f * c.normal;
-                    flipped = true;
-                }
-            }
+            let flipped =
+                make_stiff_pairs_implicit(pairs, dt, law, weak_stiffness, &mut explicit_force, s);
             if !flipped {
                 break;
             }
@@ -211,6 +166,104 @@ pub fn solve_stiff(
     }
     s.force = explicit_force;
     result
+}
+
+/// The relative normal speed `u_b = n_b . (v_j - v_i)` of pair `c` at the velocities `v`, m/s.
+fn relative_speed(c: &ContactPair, v: &[DVec3]) -> f64 {
+    c.normal.dot(v[c.j as usize] - v[c.i as usize])
+}
+
+/// Marks the weak pairs explicit (stiffness below `weak_stiffness` at the start gap and at the
+/// end gap of the warm-start motion `velocity`) and adds their start-gap force to
+/// `explicit_force` (which starts as `force_n`); `s.loads` gets the explicit pairs' forces and
+/// the others' warm loads.
+#[allow(clippy::too_many_arguments)]
+fn split_weak_pairs(
+    pairs: &[ContactPair],
+    force_n: &[DVec3],
+    dt: f64,
+    law: &PairLaw,
+    weak_stiffness: f64,
+    velocity: &[DVec3],
+    explicit_force: &mut Vec<DVec3>,
+    s: &mut StiffScratch,
+) {
+    explicit_force.clear();
+    explicit_force.extend_from_slice(force_n);
+    s.explicit.clear();
+    s.loads.clear();
+    for (k, c) in pairs.iter().enumerate() {
+        let g0 = s.start_gap[k];
+        let g1 = g0 + dt * relative_speed(c, velocity);
+        let weak = law.stiffness_n_per_m(g0) < weak_stiffness
+            && law.stiffness_n_per_m(g1) < weak_stiffness;
+        s.explicit.push(weak);
+        if weak {
+            let f = law.force_n(g0);
+            explicit_force[c.j as usize] += f * c.normal;
+            explicit_force[c.i as usize] -= f * c.normal;
+            s.loads.push(f);
+        } else {
+            s.loads.push(c.load_n);
+        }
+    }
+}
+
+/// Linearises each implicit pair's force for one Newton iteration: about the gap its load
+/// implies while it has one (Newton on the loads), else about its end gap (a pair that opens, or
+/// one without a warm load); an explicit pair gets an infinite compliance (no load in the linear
+/// solve).
+fn linearise(pairs: &mut [ContactPair], dt: f64, law: &PairLaw, s: &mut StiffScratch) {
+    for (k, c) in pairs.iter_mut().enumerate() {
+        if s.explicit[k] {
+            c.compliance = f64::INFINITY;
+            c.gap_m = s.start_gap[k];
+            c.load_n = 0.0;
+            continue;
+        }
+        let end_gap = s.start_gap[k] + dt * s.speed[k];
+        let g = if s.loads[k] > 0.0 {
+            law.gap_for_load_near_m(s.loads[k], s.linear_gap[k])
+        } else {
+            end_gap
+        };
+        s.linear_gap[k] = g;
+        let (f, stiffness) = law.force_and_stiffness(g);
+        if stiffness > 0.0 {
+            // lambda = f - k (g0 + dt u - g): the target speed (g - g0)/dt + f/(k dt) less
+            // the compliance 1/(k dt), written as the gap the solver divides by dt.
+            c.compliance = 1.0 / (stiffness * dt);
+            c.gap_m = s.start_gap[k] - g - f / stiffness;
+        } else {
+            c.compliance = f64::INFINITY;
+            c.gap_m = s.start_gap[k];
+        }
+        c.load_n = s.loads[k];
+    }
+}
+
+/// Makes implicit every explicit pair whose end gap turns out stiff, taking its start-gap force
+/// back out of `explicit_force`; true when there was one.
+fn make_stiff_pairs_implicit(
+    pairs: &[ContactPair],
+    dt: f64,
+    law: &PairLaw,
+    weak_stiffness: f64,
+    explicit_force: &mut [DVec3],
+    s: &mut StiffScratch,
+) -> bool {
+    let mut flipped = false;
+    for (k, c) in pairs.iter().enumerate() {
+        let end_gap = s.start_gap[k] + dt * s.speed[k];
+        if s.explicit[k] && law.stiffness_n_per_m(end_gap) >= weak_stiffness {
+            s.explicit[k] = false;
+            let f = s.loads[k];
+            explicit_force[c.j as usize] -= f * c.normal;
+            explicit_force[c.i as usize] += f * c.normal;
+            flipped = true;
+        }
+    }
+    flipped
 }
 
 #[cfg(test)]

@@ -54,8 +54,48 @@ impl LoopComponentSolver {
         self.entries_built += 1;
         self.index_particles(&keys, n);
         let m = keys.len();
-        // Every pair of local pairs that share a particle, as (row, col, sign) with row > col,
-        // and the lower pattern in the original order for the ordering.
+        let (below, lower) = self.pairs_sharing_particles(&keys);
+        let position = elimination_positions(&lower);
+        let (pattern, recipe) = upper_pattern(&below, &position);
+        let (symbolic, parent) = symbolic_factorisation(pattern.as_ref());
+        let cholesky = KeptCholesky::new(pattern.as_ref(), &symbolic, &parent);
+        let (mut neighbour_offsets, mut neighbours) = (Vec::new(), Vec::new());
+        bucket_into(
+            m,
+            below.iter().flat_map(|r| {
+                [
+                    (r.row as usize, (r.col, r.sign)),
+                    (r.col as usize, (r.row, r.sign)),
+                ]
+            }),
+            &mut neighbour_offsets,
+            &mut neighbours,
+            &mut Vec::new(),
+        );
+        let sorted = keys.is_sorted();
+        Entry {
+            keys,
+            position,
+            pattern,
+            recipe,
+            cholesky,
+            neighbour_offsets,
+            neighbours,
+            base: None,
+            geometry: Geometry::default(),
+            last_epoch: 0,
+            sorted,
+        }
+    }
+
+    /// Every pair of the local pairs `keys` that share a particle, as (row, col, sign) with
+    /// row > col by column, and the lower pattern in the original order for the ordering
+    /// ([`Self::index_particles`] made the incidence lists; the local indices are cleared).
+    fn pairs_sharing_particles(
+        &mut self,
+        keys: &[u64],
+    ) -> (Vec<Recipe>, SymbolicSparseColMat<u32>) {
+        let m = keys.len();
         let mut below: Vec<Recipe> = Vec::new();
         let mut col_ptr = Vec::with_capacity(m + 1);
         let mut row_idx: Vec<u32> = Vec::new();
@@ -87,76 +127,63 @@ impl LoopComponentSolver {
             self.local[p as usize] = u32::MAX;
         }
         let lower = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
-        let mut order = vec![0u32; m];
-        let mut position = vec![0u32; m];
-        amd::order(
-            &mut order,
-            &mut position,
-            lower.as_ref(),
-            amd::Control::default(),
-            MemStack::new(&mut MemBuffer::new(amd::order_scratch::<u32>(
-                m,
-                lower.compute_nnz(),
-            ))),
-        )
-        .expect("an ordering of a small pattern");
-        // The upper triangle in elimination order: (col, row) ascending, the diagonal last.
-        let mut upper: Vec<(u32, u32, Recipe)> = (0..m as u32)
-            .map(|a| {
-                let at = position[a as usize];
-                let diagonal = Recipe {
-                    row: a,
-                    col: a,
-                    sign: 0.0,
-                };
-                (at, at, diagonal)
-            })
-            .chain(below.iter().map(|r| {
-                let (x, y) = (position[r.row as usize], position[r.col as usize]);
-                (x.max(y), x.min(y), *r)
-            }))
-            .collect();
-        upper.sort_unstable_by_key(|&(col, row, _)| (col, row));
-        let mut col_ptr = vec![0u32; m + 1];
-        for &(col, _, _) in &upper {
-            col_ptr[col as usize + 1] += 1;
-        }
-        for k in 0..m {
-            col_ptr[k + 1] += col_ptr[k];
-        }
-        let row_idx: Vec<u32> = upper.iter().map(|&(_, row, _)| row).collect();
-        let recipe: Vec<Recipe> = upper.iter().map(|&(_, _, r)| r).collect();
-        let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
-        let (symbolic, parent) = symbolic_factorisation(pattern.as_ref());
-        let cholesky = KeptCholesky::new(pattern.as_ref(), &symbolic, &parent);
-        let (mut neighbour_offsets, mut neighbours) = (Vec::new(), Vec::new());
-        bucket_into(
-            m,
-            below.iter().flat_map(|r| {
-                [
-                    (r.row as usize, (r.col, r.sign)),
-                    (r.col as usize, (r.row, r.sign)),
-                ]
-            }),
-            &mut neighbour_offsets,
-            &mut neighbours,
-            &mut Vec::new(),
-        );
-        let sorted = keys.is_sorted();
-        Entry {
-            keys,
-            position,
-            pattern,
-            recipe,
-            cholesky,
-            neighbour_offsets,
-            neighbours,
-            base: None,
-            geometry: Geometry::default(),
-            last_epoch: 0,
-            sorted,
-        }
+        (below, lower)
     }
+}
+
+/// The elimination position of every local pair in faer's approximate-minimum-degree ordering
+/// of the lower pattern `lower`.
+fn elimination_positions(lower: &SymbolicSparseColMat<u32>) -> Vec<u32> {
+    let m = lower.ncols();
+    let mut order = vec![0u32; m];
+    let mut position = vec![0u32; m];
+    amd::order(
+        &mut order,
+        &mut position,
+        lower.as_ref(),
+        amd::Control::default(),
+        MemStack::new(&mut MemBuffer::new(amd::order_scratch::<u32>(
+            m,
+            lower.compute_nnz(),
+        ))),
+    )
+    .expect("an ordering of a small pattern");
+    position
+}
+
+/// The upper triangle of the permuted system in elimination order (by column, rows ascending,
+/// the diagonal last) and the recipe of each of its entries, from the pairs sharing a particle
+/// `below` and the elimination `position` of every local pair.
+fn upper_pattern(below: &[Recipe], position: &[u32]) -> (SymbolicSparseColMat<u32>, Vec<Recipe>) {
+    let m = position.len();
+    // The upper triangle in elimination order: (col, row) ascending, the diagonal last.
+    let mut upper: Vec<(u32, u32, Recipe)> = (0..m as u32)
+        .map(|a| {
+            let at = position[a as usize];
+            let diagonal = Recipe {
+                row: a,
+                col: a,
+                sign: 0.0,
+            };
+            (at, at, diagonal)
+        })
+        .chain(below.iter().map(|r| {
+            let (x, y) = (position[r.row as usize], position[r.col as usize]);
+            (x.max(y), x.min(y), *r)
+        }))
+        .collect();
+    upper.sort_unstable_by_key(|&(col, row, _)| (col, row));
+    let mut col_ptr = vec![0u32; m + 1];
+    for &(col, _, _) in &upper {
+        col_ptr[col as usize + 1] += 1;
+    }
+    for k in 0..m {
+        col_ptr[k + 1] += col_ptr[k];
+    }
+    let row_idx: Vec<u32> = upper.iter().map(|&(_, row, _)| row).collect();
+    let recipe: Vec<Recipe> = upper.iter().map(|&(_, _, r)| r).collect();
+    let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
+    (pattern, recipe)
 }
 
 /// faer's symbolic simplicial factorisation of the upper triangle `upper` (by column, rows

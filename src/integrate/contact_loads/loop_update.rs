@@ -2,6 +2,7 @@
 //! epoch's base factorisation, through the capacitance system of the pairs that flipped.
 
 use super::loop_component::{Base, Entry, LoopComponentSolver, NO_COLUMN};
+use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
 /// Most pairs whose activity may differ from the base factorisation's for an update
@@ -61,45 +62,9 @@ impl LoopComponentSolver {
         if k > MAX_UPDATE_PAIRS || fresh.len() > MAX_NEW_COLUMNS {
             return false;
         }
+        make_new_columns(entry, base, fresh, &self.geometry.normals, mobility);
         let m = self.active.len();
         let at = |a: usize| entry.position[a] as usize;
-        if base.coupling.is_empty() {
-            let normals = &self.geometry.normals;
-            for a in 0..m {
-                for &(b, sign) in entry.neighbours_of(a) {
-                    let coupling = mobility * sign * normals[a].dot(normals[b as usize]);
-                    base.coupling.push(coupling);
-                }
-            }
-        }
-        // The new columns, solved together (one pass over the factor for all of them), where
-        // they are kept.
-        if !fresh.is_empty() {
-            let made = base.columns.len() / m;
-            base.columns.resize((made + fresh.len()) * m, 0.0);
-            let block = &mut base.columns[made * m..];
-            for (column, &f) in block.chunks_exact_mut(m).zip(fresh) {
-                let f = f as usize;
-                if base.active[f] {
-                    column[at(f)] = 1.0;
-                } else {
-                    column[at(f)] = 2.0 * mobility;
-                    let first = entry.neighbour_offsets[f] as usize;
-                    for (e, &(i, _)) in entry.neighbours_of(f).iter().enumerate() {
-                        let i = i as usize;
-                        if base.active[i] {
-                            column[at(i)] = -base.coupling[first + e];
-                        }
-                    }
-                }
-            }
-            entry
-                .cholesky
-                .solve_sparse_columns_in_place(block, fresh.len());
-            for (q, &f) in fresh.iter().enumerate() {
-                base.column_of[f as usize] = (made + q) as u32;
-            }
-        }
         let base = &*base;
         let column = |f: u32| {
             let at = base.column_of[f as usize] as usize * m;
@@ -171,5 +136,55 @@ impl LoopComponentSolver {
         }
         std::mem::swap(&mut self.rhs, &mut self.update_loads);
         true
+    }
+}
+
+/// Makes the couplings of the base (at its first update) and the columns `z_f = M0^-1 g_f` of
+/// the pairs `fresh` that the epoch has not made yet, solved together (one pass over the factor
+/// for all of them), where the base keeps them.
+fn make_new_columns(
+    entry: &Entry,
+    base: &mut Base,
+    fresh: &[u32],
+    normals: &[DVec3],
+    mobility: f64,
+) {
+    let m = entry.position.len();
+    let at = |a: usize| entry.position[a] as usize;
+    if base.coupling.is_empty() {
+        for a in 0..m {
+            for &(b, sign) in entry.neighbours_of(a) {
+                let coupling = mobility * sign * normals[a].dot(normals[b as usize]);
+                base.coupling.push(coupling);
+            }
+        }
+    }
+    // The new columns, solved together (one pass over the factor for all of them), where
+    // they are kept.
+    if !fresh.is_empty() {
+        let made = base.columns.len() / m;
+        base.columns.resize((made + fresh.len()) * m, 0.0);
+        let block = &mut base.columns[made * m..];
+        for (column, &f) in block.chunks_exact_mut(m).zip(fresh) {
+            let f = f as usize;
+            if base.active[f] {
+                column[at(f)] = 1.0;
+            } else {
+                column[at(f)] = 2.0 * mobility;
+                let first = entry.neighbour_offsets[f] as usize;
+                for (e, &(i, _)) in entry.neighbours_of(f).iter().enumerate() {
+                    let i = i as usize;
+                    if base.active[i] {
+                        column[at(i)] = -base.coupling[first + e];
+                    }
+                }
+            }
+        }
+        entry
+            .cholesky
+            .solve_sparse_columns_in_place(block, fresh.len());
+        for (q, &f) in fresh.iter().enumerate() {
+            base.column_of[f as usize] = (made + q) as u32;
+        }
     }
 }

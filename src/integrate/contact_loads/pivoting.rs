@@ -148,14 +148,7 @@ pub(super) fn solve_exact_pivoting(
         }
         solve_trees(pairs, &inputs, scratch);
         if rounds == 1 {
-            constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
-            scratch.round.violation.clear();
-            for (c, &active) in pairs.iter().zip(&scratch.round.active) {
-                let v = &scratch.velocity;
-                let violation = violation_of(c, active, v, &inputs);
-                scratch.round.violation.push(violation);
-            }
-            infeasible = scratch.round.violation.iter().filter(|&&v| v > 0.0).count();
+            infeasible = first_round_violations(pairs, &inputs, scratch);
         } else {
             infeasible = update_round_violations(pairs, &inputs, infeasible, scratch);
         }
@@ -170,76 +163,8 @@ pub(super) fn solve_exact_pivoting(
             fewest_infeasible = infeasible;
             single_pivots = 0;
         }
-        scratch.round.flipped_pairs.clear();
-        let violation = &scratch.round.violation;
-        let active = &scratch.round.active;
-        let infeasible_pairs = || {
-            violation
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| **v > 0.0)
-                .map(|(k, _)| k as u32)
-        };
-        // The most infeasible of the open (`held` false) or held pairs, the lowest on a tie.
-        let most_infeasible = |held: bool| {
-            let (mut most, mut largest) = (None, 0.0);
-            for k in infeasible_pairs().filter(|&k| active[k as usize] == held) {
-                if violation[k as usize] > largest {
-                    (most, largest) = (Some(k), violation[k as usize]);
-                }
-            }
-            most
-        };
-        match pivoting {
-            #[cfg(test)]
-            Pivoting::Block => scratch.round.flipped_pairs.extend(infeasible_pairs()),
-            Pivoting::Hybrid if progress => {
-                scratch
-                    .round
-                    .flipped_pairs
-                    .extend(infeasible_pairs().filter(|&k| !active[k as usize]));
-                if scratch.round.flipped_pairs.is_empty() {
-                    scratch.scratch.openings.clear();
-                    scratch
-                        .scratch
-                        .openings
-                        .extend(infeasible_pairs().filter(|&k| active[k as usize]));
-                    let marks = &mut scratch.scratch.particle_marks;
-                    let (openings, flipped) = (
-                        &mut scratch.scratch.openings,
-                        &mut scratch.round.flipped_pairs,
-                    );
-                    open_apart(pairs, violation, n, openings, marks, flipped);
-                }
-            }
-            Pivoting::Hybrid => {
-                single_pivots += 1;
-                let pivot = if single_pivots <= LARGEST_VIOLATION_PIVOTS {
-                    most_infeasible(false).or_else(|| most_infeasible(true))
-                } else {
-                    infeasible_pairs().next_back()
-                };
-                scratch.round.flipped_pairs.extend(pivot);
-            }
-        }
-        for &k in &scratch.round.flipped_pairs {
-            let k = k as usize;
-            scratch.round.active[k] = !scratch.round.active[k];
-        }
-        // An open pair has no load: after the first round only the pairs just opened had one.
-        if rounds == 1 {
-            for (c, &active) in pairs.iter_mut().zip(&scratch.round.active) {
-                if !active {
-                    c.load_n = 0.0;
-                }
-            }
-        } else {
-            for &k in &scratch.round.flipped_pairs {
-                if !scratch.round.active[k as usize] {
-                    pairs[k as usize].load_n = 0.0;
-                }
-            }
-        }
+        choose_pivots(pairs, n, pivoting, progress, &mut single_pivots, scratch);
+        flip_pivots(pairs, rounds == 1, scratch);
     }
     scratch.round.only_flipped = false;
     scratch.converged = converged;
@@ -247,6 +172,114 @@ pub(super) fn solve_exact_pivoting(
         c.load_n = c.load_n.max(0.0);
     }
     rounds
+}
+
+/// The violations of every pair after a first round, from the constrained velocities of its
+/// loads (made in full); returns the count of infeasible pairs.
+fn first_round_violations(
+    pairs: &[ContactPair],
+    inputs: &RoundInputs,
+    scratch: &mut LoadSolverState,
+) -> usize {
+    let RoundInputs {
+        force_n, mobility, ..
+    } = *inputs;
+    constrained_velocities(pairs, force_n, mobility, &mut scratch.velocity);
+    scratch.round.violation.clear();
+    for (c, &active) in pairs.iter().zip(&scratch.round.active) {
+        let v = &scratch.velocity;
+        let violation = violation_of(c, active, v, inputs);
+        scratch.round.violation.push(violation);
+    }
+    scratch.round.violation.iter().filter(|&&v| v > 0.0).count()
+}
+
+/// One round of pivoting: fills `round.flipped_pairs` with the pairs the rule of
+/// [`solve_exact`] flips after a round with infeasible pairs (`progress`: the round brought
+/// their count below its fewest so far; `single_pivots`: the single pivots in a row so far).
+fn choose_pivots(
+    pairs: &[ContactPair],
+    n: usize,
+    pivoting: Pivoting,
+    progress: bool,
+    single_pivots: &mut usize,
+    scratch: &mut LoadSolverState,
+) {
+    scratch.round.flipped_pairs.clear();
+    let violation = &scratch.round.violation;
+    let active = &scratch.round.active;
+    let infeasible_pairs = || {
+        violation
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v > 0.0)
+            .map(|(k, _)| k as u32)
+    };
+    // The most infeasible of the open (`held` false) or held pairs, the lowest on a tie.
+    let most_infeasible = |held: bool| {
+        let (mut most, mut largest) = (None, 0.0);
+        for k in infeasible_pairs().filter(|&k| active[k as usize] == held) {
+            if violation[k as usize] > largest {
+                (most, largest) = (Some(k), violation[k as usize]);
+            }
+        }
+        most
+    };
+    match pivoting {
+        #[cfg(test)]
+        Pivoting::Block => scratch.round.flipped_pairs.extend(infeasible_pairs()),
+        Pivoting::Hybrid if progress => {
+            scratch
+                .round
+                .flipped_pairs
+                .extend(infeasible_pairs().filter(|&k| !active[k as usize]));
+            if scratch.round.flipped_pairs.is_empty() {
+                scratch.scratch.openings.clear();
+                scratch
+                    .scratch
+                    .openings
+                    .extend(infeasible_pairs().filter(|&k| active[k as usize]));
+                let marks = &mut scratch.scratch.particle_marks;
+                let (openings, flipped) = (
+                    &mut scratch.scratch.openings,
+                    &mut scratch.round.flipped_pairs,
+                );
+                open_apart(pairs, violation, n, openings, marks, flipped);
+            }
+        }
+        Pivoting::Hybrid => {
+            *single_pivots += 1;
+            let pivot = if *single_pivots <= LARGEST_VIOLATION_PIVOTS {
+                most_infeasible(false).or_else(|| most_infeasible(true))
+            } else {
+                infeasible_pairs().next_back()
+            };
+            scratch.round.flipped_pairs.extend(pivot);
+        }
+    }
+}
+
+/// Flips the activity of the pairs of `round.flipped_pairs`; an open pair has no load (after
+/// the `first_round` every open pair is unloaded, later only the pairs just opened had one).
+fn flip_pivots(pairs: &mut [ContactPair], first_round: bool, scratch: &mut LoadSolverState) {
+    for &k in &scratch.round.flipped_pairs {
+        let k = k as usize;
+        scratch.round.active[k] = !scratch.round.active[k];
+    }
+    // An open pair has no load: after the first round only the pairs just opened had one.
+    if first_round {
+        for (c, &active) in pairs.iter_mut().zip(&scratch.round.active) {
+            if !active {
+                c.load_n = 0.0;
+            }
+        }
+    } else {
+        for &k in &scratch.round.flipped_pairs {
+            if !scratch.round.active[k as usize] {
+                pairs[k as usize].load_n = 0.0;
+            }
+        }
+    }
 }
 
 /// Adds to `flipped` the pairs of `openings` (infeasible held pairs) that share no

@@ -39,6 +39,22 @@ pub(super) fn build_structure(
     sparse_solve_loops: usize,
     s: &mut LoadSolverState,
 ) {
+    let root_of = build_forest(pairs, n, s);
+    sort_out_bundles(pairs, n, sparse_solve_loops, &root_of, s);
+    order_components(pairs, n, &root_of, s);
+    s.structure.keys.clear();
+    s.structure
+        .keys
+        .extend(pairs.iter().map(|c| pair_key(c.i, c.j)));
+    s.structure.active.clone_from(&s.round.active);
+    s.structure.built_for = Some((n, sparse_solve_loops));
+    s.structure.builds += 1;
+}
+
+/// The spanning forest of the active pairs (union-find in pair order; a pair that closes a loop
+/// is left out and marked), its CSR adjacency and the loop pairs by component root. Returns the
+/// root of every particle's component.
+fn build_forest(pairs: &[ContactPair], n: usize, s: &mut LoadSolverState) -> Vec<u32> {
     let mut sets = UnionFind::<u32>::new(n);
     s.structure.is_loop.clear();
     s.structure.is_loop.resize(pairs.len(), false);
@@ -75,6 +91,19 @@ pub(super) fn build_structure(
         &mut s.structure.loop_pairs,
         &mut s.scratch.fill,
     );
+    root_of
+}
+
+/// The components with `sparse_solve_loops` loops or more (the bundles), which go to the sparse
+/// solve, and their members: the active pairs and the inactive ones between their particles.
+fn sort_out_bundles(
+    pairs: &[ContactPair],
+    n: usize,
+    sparse_solve_loops: usize,
+    root_of: &[u32],
+    s: &mut LoadSolverState,
+) {
+    let active = &s.round.active;
     // The components with many loops go to the sparse solve (ascending).
     s.structure.many_loops.clear();
     s.structure.many_loops.extend(
@@ -116,6 +145,11 @@ pub(super) fn build_structure(
             s.structure.sparse_slot_of_pair[k as usize] = slot as u32;
         }
     }
+}
+
+/// The depth-first order of every component of the forest (each particle's parent pair), the
+/// component of every particle, and the particle count of each bundle.
+fn order_components(pairs: &[ContactPair], n: usize, root_of: &[u32], s: &mut LoadSolverState) {
     s.scratch.visited.clear();
     s.scratch.visited.resize(n, false);
     s.structure.parent_pair.clear();
@@ -153,13 +187,6 @@ pub(super) fn build_structure(
                 .find(|&&(_, _, r)| r == root)
                 .map_or(0, |&(first, last, _)| last - first)
         }));
-    s.structure.keys.clear();
-    s.structure
-        .keys
-        .extend(pairs.iter().map(|c| pair_key(c.i, c.j)));
-    s.structure.active.clone_from(&s.round.active);
-    s.structure.built_for = Some((n, sparse_solve_loops));
-    s.structure.builds += 1;
 }
 
 /// Takes into the kept structure, built for these pairs, the changes of activity since it was

@@ -4,7 +4,7 @@
 
 use super::csr::csr_row;
 use super::problem::{ContactPair, RoundInputs, constrained_velocities};
-use super::state::LoadSolverState;
+use super::state::{LoadSolverState, SchurEntry};
 use super::structure::{
     NO_PARENT, absorb_flips_inside_bundles, build_structure, depth_first_order,
 };
@@ -75,34 +75,14 @@ pub(super) fn solve_components(
         force_n,
         mobility,
         dt,
-        tolerance_m_per_s,
+        ..
     } = *inputs;
     let n = force_n.len();
     s.calls += 1;
     if !s.round.only_flipped {
         s.epoch += 1;
     }
-    // A later round has the pairs of the round before, whose structure was built or checked,
-    // and its activity differs from that structure's by the pairs it flipped.
-    let kept = if s.round.only_flipped {
-        let flipped = std::mem::take(&mut s.round.flipped_pairs);
-        let kept = absorb_flips_inside_bundles(
-            pairs,
-            n,
-            sparse_solve_loops,
-            flipped.iter().map(|&k| k as usize),
-            s,
-        );
-        s.round.flipped_pairs = flipped;
-        kept
-    } else {
-        s.structure_pairs_are(pairs, n, sparse_solve_loops)
-            && (s.structure.active == s.round.active
-                || absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, 0..pairs.len(), s))
-    };
-    if !kept {
-        build_structure(pairs, n, sparse_solve_loops, s);
-    }
+    keep_or_build_structure(pairs, n, sparse_solve_loops, s);
     s.solve_counts.resize(n, 0);
     s.scratch.response_b.resize(n, DMat3::ZERO);
     s.scratch.response_a.resize(n, DVec3::ZERO);
@@ -112,25 +92,8 @@ pub(super) fn solve_components(
     s.scratch.extra.resize(n, DVec3::ZERO);
     s.scratch.alpha.resize(pairs.len(), 0.0);
     s.scratch.beta.resize(pairs.len(), 0.0);
-    s.scratch.touched_components.clear();
     s.round.resolved.clear();
-    if s.round.only_flipped {
-        for &k in &s.round.flipped_pairs {
-            let c = &pairs[k as usize];
-            for p in [c.i, c.j] {
-                let component = s.structure.component_of[p as usize];
-                if component != u32::MAX {
-                    s.scratch.touched_components.push(component);
-                }
-            }
-        }
-        s.scratch.touched_components.sort_unstable();
-        s.scratch.touched_components.dedup();
-    } else {
-        s.scratch
-            .touched_components
-            .extend(0..s.structure.components.len() as u32);
-    }
+    select_touched_components(pairs, s);
     for t in 0..s.scratch.touched_components.len() {
         let (first, last, component) =
             s.structure.components[s.scratch.touched_components[t] as usize];
@@ -175,92 +138,162 @@ pub(super) fn solve_components(
             substitute(pairs, force_n, dt, false, s);
             continue;
         }
-        // Loop loads from the Schur complement.
-        let relative_speed = |s: &LoadSolverState, c: &ContactPair| {
-            c.normal
-                .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
-        };
-        let keys: Vec<u64> = own
-            .iter()
-            .map(|&l| pair_key(pairs[l].i, pairs[l].j))
-            .collect();
-        // The loop residual t_L - u_L at the loop loads `loads`.
-        let residual = |pairs: &mut [ContactPair],
-                        s: &mut LoadSolverState,
-                        loads: &DVector<f64>| {
-            for (r, &l) in own.iter().enumerate() {
-                apply_load(&pairs[l], loads[r], &mut s.scratch.extra);
-            }
-            substitute(pairs, force_n, dt, false, s);
-            for (r, &l) in own.iter().enumerate() {
-                apply_load(&pairs[l], -loads[r], &mut s.scratch.extra);
-            }
-            DVector::<f64>::from_iterator(
-                own.len(),
-                own.iter().zip(loads.iter()).map(|(&l, &load)| {
-                    -pairs[l].gap_m / dt - pairs[l].compliance * load - relative_speed(s, &pairs[l])
-                }),
-            )
-        };
-        // A factorisation kept from earlier steps (the geometry moves little per step) is
-        // refined against the exact residual; it is rebuilt when it stops converging or ages.
-        let mut loads =
-            DVector::<f64>::from_iterator(own.len(), own.iter().map(|&l| pairs[l].load_n.max(0.0)));
-        let mut converged = false;
-        if let Some(at) = s.schur_cache.iter().position(|e| e.keys == keys) {
-            let mut entry = s.schur_cache.swap_remove(at);
-            if entry.uses < SCHUR_MAX_USES {
-                entry.uses += 1;
-                entry.last_call = s.calls;
-                for _ in 0..SCHUR_REFINEMENTS {
-                    let r = residual(pairs, s, &loads);
-                    if r.amax() <= tolerance_m_per_s {
-                        converged = true;
-                        break;
-                    }
-                    loads += entry.cholesky.solve(&r);
-                }
-            }
-            if converged {
-                s.schur_cache.push(entry);
-            }
-        }
-        if !converged {
-            let k = own.len();
-            let mut schur = DMatrix::<f64>::zeros(k, k);
-            for (q, &lq) in own.iter().enumerate() {
-                apply_load(&pairs[lq], 1.0, &mut s.scratch.extra);
-                substitute(pairs, force_n, dt, true, s);
-                for (r, &lr) in own.iter().enumerate() {
-                    schur[(r, q)] = relative_speed(s, &pairs[lr]);
-                }
-                schur[(q, q)] += pairs[lq].compliance;
-                apply_load(&pairs[lq], -1.0, &mut s.scratch.extra);
-            }
-            let chol = factorise(schur);
-            loads.fill(0.0);
-            let r = residual(pairs, s, &loads);
-            loads = chol.solve(&r);
-            s.schur_cache.push(SchurEntry {
-                keys,
-                cholesky: chol,
-                uses: 0,
-                last_call: s.calls,
-            });
-        }
-        for (r, &l) in own.iter().enumerate() {
-            apply_load(&pairs[l], loads[r], &mut s.scratch.extra);
-        }
-        substitute(pairs, force_n, dt, false, s);
-        for (r, &l) in own.iter().enumerate() {
-            pairs[l].load_n = loads[r];
-            apply_load(&pairs[l], -loads[r], &mut s.scratch.extra);
-        }
+        solve_loops_by_schur(pairs, &own, inputs, s);
     }
     // Forget factorisations no recent call used.
     let calls = s.calls;
     s.schur_cache
         .retain(|e| calls - e.last_call < SCHUR_CACHE_CALLS);
+}
+
+/// Keeps the structure of the last solve when it holds for these pairs and this activity
+/// (directly or by absorbing flips inside bundles), and builds a new one otherwise.
+fn keep_or_build_structure(
+    pairs: &[ContactPair],
+    n: usize,
+    sparse_solve_loops: usize,
+    s: &mut LoadSolverState,
+) {
+    // A later round has the pairs of the round before, whose structure was built or checked,
+    // and its activity differs from that structure's by the pairs it flipped.
+    let kept = if s.round.only_flipped {
+        let flipped = std::mem::take(&mut s.round.flipped_pairs);
+        let kept = absorb_flips_inside_bundles(
+            pairs,
+            n,
+            sparse_solve_loops,
+            flipped.iter().map(|&k| k as usize),
+            s,
+        );
+        s.round.flipped_pairs = flipped;
+        kept
+    } else {
+        s.structure_pairs_are(pairs, n, sparse_solve_loops)
+            && (s.structure.active == s.round.active
+                || absorb_flips_inside_bundles(pairs, n, sparse_solve_loops, 0..pairs.len(), s))
+    };
+    if !kept {
+        build_structure(pairs, n, sparse_solve_loops, s);
+    }
+}
+
+/// Fills `s.scratch.touched_components` with the components this solve must solve, ascending:
+/// every component in a first round, those a flipped pair touches in a later one.
+fn select_touched_components(pairs: &[ContactPair], s: &mut LoadSolverState) {
+    s.scratch.touched_components.clear();
+    if s.round.only_flipped {
+        for &k in &s.round.flipped_pairs {
+            let c = &pairs[k as usize];
+            for p in [c.i, c.j] {
+                let component = s.structure.component_of[p as usize];
+                if component != u32::MAX {
+                    s.scratch.touched_components.push(component);
+                }
+            }
+        }
+        s.scratch.touched_components.sort_unstable();
+        s.scratch.touched_components.dedup();
+    } else {
+        s.scratch
+            .touched_components
+            .extend(0..s.structure.components.len() as u32);
+    }
+}
+
+/// The loads of one component with loop-closing pairs `own` (its depth-first order and forest
+/// factors in `s`): the loop loads from the Schur complement of the loop pairs (a kept
+/// factorisation refined against the exact residual while it converges, else a new one), then
+/// the tree loads under them.
+fn solve_loops_by_schur(
+    pairs: &mut [ContactPair],
+    own: &[usize],
+    inputs: &RoundInputs,
+    s: &mut LoadSolverState,
+) {
+    let RoundInputs {
+        force_n,
+        dt,
+        tolerance_m_per_s,
+        ..
+    } = *inputs;
+    let relative_speed = |s: &LoadSolverState, c: &ContactPair| {
+        c.normal
+            .dot(s.velocity[c.j as usize] - s.velocity[c.i as usize])
+    };
+    let keys: Vec<u64> = own
+        .iter()
+        .map(|&l| pair_key(pairs[l].i, pairs[l].j))
+        .collect();
+    // The loop residual t_L - u_L at the loop loads `loads`.
+    let residual = |pairs: &mut [ContactPair], s: &mut LoadSolverState, loads: &DVector<f64>| {
+        for (r, &l) in own.iter().enumerate() {
+            apply_load(&pairs[l], loads[r], &mut s.scratch.extra);
+        }
+        substitute(pairs, force_n, dt, false, s);
+        for (r, &l) in own.iter().enumerate() {
+            apply_load(&pairs[l], -loads[r], &mut s.scratch.extra);
+        }
+        DVector::<f64>::from_iterator(
+            own.len(),
+            own.iter().zip(loads.iter()).map(|(&l, &load)| {
+                -pairs[l].gap_m / dt - pairs[l].compliance * load - relative_speed(s, &pairs[l])
+            }),
+        )
+    };
+    // A factorisation kept from earlier steps (the geometry moves little per step) is
+    // refined against the exact residual; it is rebuilt when it stops converging or ages.
+    let mut loads =
+        DVector::<f64>::from_iterator(own.len(), own.iter().map(|&l| pairs[l].load_n.max(0.0)));
+    let mut converged = false;
+    if let Some(at) = s.schur_cache.iter().position(|e| e.keys == keys) {
+        let mut entry = s.schur_cache.swap_remove(at);
+        if entry.uses < SCHUR_MAX_USES {
+            entry.uses += 1;
+            entry.last_call = s.calls;
+            for _ in 0..SCHUR_REFINEMENTS {
+                let r = residual(pairs, s, &loads);
+                if r.amax() <= tolerance_m_per_s {
+                    converged = true;
+                    break;
+                }
+                loads += entry.cholesky.solve(&r);
+            }
+        }
+        if converged {
+            s.schur_cache.push(entry);
+        }
+    }
+    if !converged {
+        let k = own.len();
+        let mut schur = DMatrix::<f64>::zeros(k, k);
+        for (q, &lq) in own.iter().enumerate() {
+            apply_load(&pairs[lq], 1.0, &mut s.scratch.extra);
+            substitute(pairs, force_n, dt, true, s);
+            for (r, &lr) in own.iter().enumerate() {
+                schur[(r, q)] = relative_speed(s, &pairs[lr]);
+            }
+            schur[(q, q)] += pairs[lq].compliance;
+            apply_load(&pairs[lq], -1.0, &mut s.scratch.extra);
+        }
+        let chol = factorise(schur);
+        loads.fill(0.0);
+        let r = residual(pairs, s, &loads);
+        loads = chol.solve(&r);
+        s.schur_cache.push(SchurEntry {
+            keys,
+            cholesky: chol,
+            uses: 0,
+            last_call: s.calls,
+        });
+    }
+    for (r, &l) in own.iter().enumerate() {
+        apply_load(&pairs[l], loads[r], &mut s.scratch.extra);
+    }
+    substitute(pairs, force_n, dt, false, s);
+    for (r, &l) in own.iter().enumerate() {
+        pairs[l].load_n = loads[r];
+        apply_load(&pairs[l], -loads[r], &mut s.scratch.extra);
+    }
 }
 
 /// Loops from which a component is solved by the sparse factorisation of its pair-space system

@@ -21,8 +21,8 @@
 //! cost: that of one solve of each held component inside a candidate component, from its
 //! particles and loops ([`held_component_cost`]), times its mean solves per deal since the last
 //! rebalance (the active-set rounds after the first solve again only the components a flipped
-//! pair touches, and these are mostly the bundles: weighing one solve alone left one part twice
-//! as long as the other in 06-C05 at t = 0.7 s). It is sticky, because a component that moves
+//! pair touches, and these are mostly the bundles, so weighing one solve alone leaves the parts
+//! unbalanced). It is sticky, because a component that moves
 //! leaves its kept factorisations behind: a component stays in the part its lowest particle was
 //! in, new ones go to the cheapest part, and only every [`REBALANCE_DEALS`] deals, when the
 //! parts' costs differ by more than [`IMBALANCE`] of the total, do components move.
@@ -38,8 +38,8 @@ use petgraph::unionfind::UnionFind;
 /// The parts' estimated costs may differ by this fraction of the total before a component moves.
 const IMBALANCE: f64 = 0.1;
 /// Components move between parts only every this many deals (about 50 steps), on their mean
-/// solves per deal over that window: moving on each deal's costs moved a component on most deals
-/// in 06-C05 (a bundle's solves per step jump between one and several) and threw away its kept
+/// solves per deal over that window: a bundle's solves per step jump between one and several, so
+/// moving on each deal's costs would move a component on most deals and throw away its kept
 /// factorisations each time.
 const REBALANCE_DEALS: usize = 64;
 /// The estimated cost of a candidate pair's flip checks, in tenths of a tree particle's solve.
@@ -287,11 +287,9 @@ impl LoadGroups {
 }
 
 /// The estimated cost of solving a held component of `particles` particles with `loops`
-/// loop-closing pairs, in tenths of the cost of a particle of a tree (about 85 ns here). Fitted to
-/// the first-round solve times of 2,973 components in 06-C05 from t = 0.5 to 0.9 s (seeds 0 and
-/// 1; when components of 1 to 7 loops still took the Schur complement): trees 80-90 ns per
-/// particle; Schur complements 200-240; the sparse factorisation 130 ns per particle at half a
-/// loop per particle to 370 at one, about `p + 3 l` tree particles.
+/// loop-closing pairs, in tenths of the cost of a particle of a tree: a Schur complement costs
+/// about 2.5 tree particles per particle, the sparse factorisation about `p + 3 l` tree
+/// particles (fitted to measured first-round solve times: `docs/speed-and-accuracy.md`).
 fn held_component_cost(particles: usize, loops: usize) -> usize {
     match loops {
         0 => 10 * particles,

@@ -1,5 +1,6 @@
 //! Backward Euler for the stiff pair forces of overdamped dynamics: the Hertz contact and the
-//! double layer, implicit per pair along the line of centres (notes/physics.md §2.2 (iv)).
+//! double layer, implicit per pair along the line of centres (`docs/model.md`, "12.
+//! Integrators").
 //!
 //! Overdamped particles move with mobility `mu = 1/gamma`. Over a step `dt` the soft forces
 //! (dipoles, the Brownian displacement as a force) are explicit, `v_hat = mu F`, and the stiff
@@ -122,7 +123,7 @@ pub fn solve_stiff(
     s.linear_gap.extend_from_slice(&s.start_gap);
     let mut result = StiffSolve::default();
     // The loop solves must be tighter than the Newton tolerance by the loop's stiffness: at half
-    // of it the Newton iterations stalled at their bound (38 per step on bundled chains).
+    // of it the Newton iterations stall at their bound on bundled chains.
     let speed_tolerance = 1e-3 * settings.tolerance_n * mobility;
     for iteration in 1..=MAX_NEWTON {
         result.iterations = iteration;

@@ -1,4 +1,5 @@
-//! The automatic time step, derived from the case's time scales (notes/physics.md §2).
+//! The automatic time step, derived from the case's time scales (`docs/model.md`, "11. Time
+//! scales and the step").
 //!
 //! * Contact: the Hertz contact is linearised at a reference overlap `delta_ref` (the overlap that
 //!   balances the bond of an infinite chain, `zeta(3) F_ht`, or, without magnetism, the peak

@@ -1,5 +1,12 @@
-//! Overdamped Brownian dynamics with hard-sphere contacts and an adaptive step: the fast path
-//! for scenes without a double layer (notes/physics.md §2.2 (iii) and §2.3.2-3).
+//! The adaptive overdamped stepper: Brownian dynamics with an adaptive step, either with
+//! hard-sphere contacts (`hard-sphere`, the fast path for scenes without a double layer) or with
+//! the stiff pair law solved implicitly (`overdamped-implicit`, scenes with a double layer)
+//! (`docs/model.md`, "12. Integrators" and "11. Time scales and the step").
+//!
+//! The stepper itself is in `stepper` ([`AdaptiveStepper`]); its settings and what the
+//! simulation must allow for are derived from the parameters in `settings` ([`AdaptiveSetup`]);
+//! the bonds and well pairs the analysis reads are in `bonds`, the overlap projection and the
+//! overlap the stability guard checks in `projection`.
 //!
 //! A particle moves with its Stokes mobility `1/gamma` under the position-dependent forces (the
 //! dipoles; the Hertz force is replaced by the contact constraint) plus the contact forces

@@ -51,8 +51,7 @@ impl AdaptiveStepper {
     /// few Gauss-Seidel sweeps (Heyes & Melrose 1993). Returns the largest overlap at the final
     /// positions and a particle of its pair ([`Self::largest_overlap`]), from the sweep that
     /// moved nothing; None when the last sweep still moved a pair. Taking it from that sweep
-    /// saves the guard's own pass over the candidates (about 3 us of a 250 us bundle-phase step
-    /// of 06-C05, by its share of `perf` samples).
+    /// saves the guard its own pass over the candidates.
     pub(super) fn project(
         &self,
         position_m: &mut [DVec3],

@@ -63,14 +63,10 @@ pub struct AdaptiveStepper {
 pub const MAX_STEP_HALVINGS: u32 = 8;
 
 /// The skin of the listed pairs near contact ([`SubList`]), in contact distances. The candidates
-/// of a step are those pairs within reach (0.05 d_p in 06-C05), found among the pairs within
-/// reach plus this skin instead of among the whole Verlet list of the dipole near field (4.1
-/// d_p): the same candidates in the same order, so bitwise the same steps. Over 2e-3 s from a
-/// checkpoint of 06-C05's seed 4 at t = 1 s (one thread) that took 6.747e9 instructions against
-/// 6.921e9 (skins of 0.05 and 0.2: 6.756e9 and 6.747e9), and its 1e-2 s on two threads 2.19,
-/// 2.22, 2.24 s against 2.32, 2.36, 2.37 s (alternated; measured when the candidates were
-/// collected on the worker while the calling thread drew the step's normals, before e473daa put
-/// the two in turn on the calling thread, see [`AdaptiveStepper::advance`]).
+/// of a step are those pairs within reach (a few hundredths of a diameter), found among the
+/// pairs within reach plus this skin instead of among the whole Verlet list of the dipole near
+/// field (several diameters): the same candidates in the same order, so bitwise the same steps,
+/// from a much shorter list (`docs/speed-and-accuracy.md`).
 const NEAR_CONTACT_SKIN_OF_CONTACT: f64 = 0.1;
 
 impl AdaptiveStepper {
@@ -152,9 +148,8 @@ impl AdaptiveStepper {
             pairs,
         );
         if s.predict_step {
-            // The candidates and the normal draws are independent, but on two threads they took
-            // as long as in turn (a fork-join costs about 2 us here, and the worker's draws had
-            // then to cross to the calling thread): in turn the step was 1-3 % shorter.
+            // The candidates and the normal draws are independent, but a fork-join costs more
+            // than running them in turn on the calling thread.
             self.draw_normals(force_n.len(), noise);
             return self.advance_predicted(position_m, force_n, bx, dt0);
         }

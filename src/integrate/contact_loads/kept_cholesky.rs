@@ -5,9 +5,8 @@
 //!
 //! faer's `factorize_simplicial_numeric_llt` finds, for every column `k`, the columns `j < k`
 //! with `L_kj != 0` (the elimination-tree reach of the column's pattern) by walking the tree
-//! again at each call, and divides by `L_jj` for every such pair: in a bundle-phase step of
-//! 06-C05 the division's latency sat on the path of every update of the factorisation (the
-//! multiply waiting for it took 8 % of the loop solver's samples). Here the reach of each column
+//! again at each call, and divides by `L_jj` for every such pair, which puts the division's
+//! latency on the path of every update of the factorisation. Here the reach of each column
 //! and the place of `L_kj` in the values are kept with the pattern ([`KeptCholesky::new`]), and
 //! the reciprocal `1 / L_jj` is computed once, when column `j` is finished, and kept for the
 //! columns after it and for the solves (`1.0 / x` is the same number wherever it is computed).

@@ -4,67 +4,43 @@
 //! With mobility `mu`, pair `b = (i, j)` (unit normal `n_b` from i to j) sees the relative
 //! normal speed `u_b = n_b . (v_j - v_i)`, and `v_p = mu (F_p + sum_b lambda_b s_pb n_b)` with
 //! `s_pb = +1` if p is the pair's j, `-1` if its i. Asking every pair of the component for
-//! `u_b = t_b - c_b lambda_b` (`t_b = -g_b / dt`, compliance `c_b`; see
-//! [`super`]) gives the linear system
+//! `u_b = t_b - c_b lambda_b` (`t_b = -g_b / dt`, compliance `c_b`; see [`super`]) gives the
+//! linear system
 //!
 //! ```text
 //!   (mu J J^T + C) lambda = t - mu J F,   (J J^T)_ab = s_pa s_pb n_a . n_b  (p shared by a, b)
 //! ```
 //!
 //! symmetric positive (semi-)definite, with one off-diagonal entry per two pairs that share a
-//! particle. The spanning-tree method of [`super`] needs `k + 2` tree solves and a
-//! dense `k x k` factorisation for `k` loops, so a bundle of chains zipped side by side (100-150
-//! particles, about as many loops) costs O(n^2) per solve; this sparse factorisation (faer's
-//! `L L^T` behind an approximate-minimum-degree ordering) costs about O(n) for these elongated,
-//! quasi one-dimensional contact graphs.
+//! particle. The spanning-tree method of [`super`] needs `k + 2` tree solves and a dense `k x k`
+//! factorisation for `k` loops, so a bundle of chains zipped side by side (100-150 particles,
+//! about as many loops) costs O(n^2) per solve; this sparse factorisation (faer's `L L^T` behind
+//! an approximate-minimum-degree ordering) costs about O(n) for these elongated, quasi
+//! one-dimensional contact graphs.
 //!
-//! Kept per set of pairs: an approximate-minimum-degree ordering (faer's AMD), the upper
-//! triangle of the matrix in that order with the recipe of every entry, and the pattern of `L`
-//! from faer's symbolic simplicial factorisation with the elimination-tree reach of each of its
-//! columns ([`super::kept_cholesky`]); each call only fills the values and runs the numeric
-//! up-looking factorisation and the two triangular solves, in the kept order (faer's high-level
-//! `Llt` re-permutes the matrix on every call, 7 % of a bundle-phase step of 06-C05), with faer's
-//! operations in faer's order, so faer's bits. The
-//! set is that of every candidate pair between the component's particles, active or not (an
-//! inactive pair has an identity row and no load), so the weak side contacts of a bundle that
-//! open and close from step to step do not make a new symbolic factorisation: keying on the
-//! active pairs alone took 28 % more instructions over 1e-3 s from t = 0.7 s of 06-C05's seed 0
-//! and 9 % more from t = 0.9 s of seed 1 (callgrind). The numeric factorisation is redone for
-//! each new geometry, so the loads are exact up to rounding: refining a kept factor of an
-//! earlier step's matrix instead, as the Schur complements of [`super`] are, took
-//! 5 % more instructions in the bundle phase of 06-C05 (the Brownian drive changes the
-//! right-hand side completely every step, so it needed several refinements, each a pair of
-//! triangular solves about as dear as the factorisation).
+//! Kept per set of pairs ([`super::loop_pattern`]): the ordering, the upper triangle of the
+//! matrix in that order with the recipe of every entry, and the pattern of `L` from faer's
+//! symbolic simplicial factorisation with the elimination-tree reach of each of its columns
+//! ([`super::kept_cholesky`]). Each call only fills the values and runs the numeric up-looking
+//! factorisation and the two triangular solves, in the kept order, with faer's operations in
+//! faer's order, so faer's bits. The set is that of every candidate pair between the component's
+//! particles, active or not (an inactive pair has an identity row and no load), so the weak side
+//! contacts of a bundle that open and close from step to step do not make a new symbolic
+//! factorisation. The numeric factorisation is redone for each new geometry, so the loads are
+//! exact up to rounding (the Brownian drive changes the right-hand side completely every step,
+//! so refining a kept factor would need several solves, each about as dear as a factorisation).
 //!
 //! Within one active-set solve (an *epoch*: the same geometry, drive and step, only the activity
 //! changes from round to round) the factorisation of the epoch's first round is kept as a base,
-//! and a later round whose activity differs from it in at most [`MAX_UPDATE_PAIRS`] pairs is
-//! solved from it exactly, through the small capacitance system of those pairs
-//! ([`LoopComponentSolver::update_from_base`]): one pair of triangular solves per pair that
-//! flipped, once per epoch, instead of a factorisation per round. In a bundle phase of 06-C05
-//! (seed 3 near t = 1 s, 12.5 rounds per step on its bundles) that took 13 % fewer
-//! instructions over the whole run than a factorisation per round, with the same metrics
-//! (callgrind, 2e-3 s from a checkpoint, one thread; limits of 2 and 16 pairs took 10 %
-//! fewer). A round that would need more than [`MAX_NEW_COLUMNS`] columns not made yet in the
-//! epoch gets a new factorisation instead (about the price of four columns), which becomes the
-//! base: with the closings-first pivoting of [`super::solve_exact`] the single
-//! pivots after a factorisation add one flip per round, and counting the columns still to make
-//! rather than the flips (limits of 2 new and 12 in all, against 4 flips) took 6.6 % fewer
-//! instructions over 2e-3 s from that checkpoint (1, 2 or 4 new and 12-24 in all: 5.8-7.0 %).
-//! Since the rounds with nothing to close open every infeasible held pair that shares no
-//! particle with a more infeasible one, a round may need several new columns; they are solved
-//! together, one pass over the factor for all of them (the same arithmetic per column as one at
-//! a time), and the limits are 8 new and 24 in all: over 2e-3 s from a checkpoint of seed 4's
-//! bundle phase (t = 1 s, one thread) 6.92e9 instructions (limits of 12 and 32, or 16 and 48:
-//! within 0.1 % of it), against 8.00e9 for the single openings with the limits of 2 and 12, and
-//! 7.51e9 for these openings with columns solved one at a time (limits of 12 and 32).
-//! An update's loads must meet the equations of its flipped pairs to [`UPDATE_RESIDUAL`] of the
-//! drive, or the round factorises anew.
+//! and a later round whose activity differs from it in a few pairs is solved from it exactly,
+//! through the small capacitance system of those pairs ([`super::loop_update`]): one pair of
+//! triangular solves per pair that flipped, once per epoch, instead of a factorisation per
+//! round. A round that needs too many new columns, or whose update misses the equations of its
+//! flipped pairs, gets a new factorisation, which becomes the base.
 //!
 //! A kept set serves a call whose pairs it holds, with at most one in [`SUPERSET_SLACK`] more
 //! (the others solved as open pairs), and sets are forgotten after [`CACHE_EPOCHS`] unused
-//! active-set solves: with exact sets forgotten after 16 unused calls, the bundle phase above
-//! made 1.7 orderings and symbolic factorisations per step, 9.7 % of its instructions more.
+//! active-set solves. The limits are measured: `docs/speed-and-accuracy.md`.
 //!
 //! A singular system (a self-stress: a loop whose contacts cannot all be loaded independently,
 //! e.g. a straight ring through the periodic boundary) is regularised by 1e-12 of the largest
@@ -114,9 +90,8 @@ pub struct LoopComponentSolver {
 
 /// The geometry and drive of an entry's local pairs in one epoch, kept with the entry: the
 /// rounds of an active-set solve change only the activity, and a part's bundles take turns in
-/// each round, so a geometry kept in the solver alone was that of the bundle solved last and was
-/// filled again for nearly every call (23,611 of 27,309 calls over 2e-3 s of seed 15's bundle
-/// phase, with two to four bundles per part).
+/// each round, so a geometry kept in the solver alone would be that of the bundle solved last
+/// and be filled again for nearly every call.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Geometry {
     /// The epoch it was filled for (None: never filled).
@@ -325,9 +300,7 @@ impl LoopComponentSolver {
     /// most with them, within the same slack. The pairs a bundle is solved on change from step
     /// to step as candidates come and go, and each new set costs an ordering and a symbolic
     /// factorisation; a pair that is not among a call's is solved as an open one (an identity
-    /// row), so a superset gives the same loads. Over 2e-3 s of the bundle phase of 06-C05's
-    /// seed 3 (callgrind, one thread): 240 orderings with exact sets only, 23 with supersets,
-    /// 1.9 % fewer instructions in all (after [`CACHE_EPOCHS`]; 2,215 orderings before either).
+    /// row), so a superset gives the same loads with far fewer orderings.
     fn entry_for(&mut self, keys: &[u64], n: usize) -> Entry {
         self.slot.clear();
         if let Some(at) = self.cache.iter().position(|e| e.keys == keys) {

@@ -1,5 +1,9 @@
 //! The update of a kept factorisation within one epoch: the loads at a new activity from the
 //! epoch's base factorisation, through the capacitance system of the pairs that flipped.
+//!
+//! The update is exact algebra (a low-rank correction of the base solve), so its loads equal a
+//! fresh factorisation's to the rounding of the triangular solves; the tests compare them on a
+//! near-singular bundle up to [`MAX_UPDATE_PAIRS`] flips. The limits: `docs/speed-and-accuracy.md`.
 
 use super::loop_component::{Base, Entry, LoopComponentSolver, NO_COLUMN};
 use glam::DVec3;
@@ -117,7 +121,7 @@ impl LoopComponentSolver {
         // The other pairs meet their equations by construction, to the rounding of the
         // triangular solves (checked against fresh factorisations on a near-singular bundle, up
         // to MAX_UPDATE_PAIRS flips, in the tests); the flipped ones meet theirs to the accuracy
-        // of the k x k solve, checked here (checking every pair took 13 % more instructions).
+        // of the k x k solve, checked here (checking every pair costs much more).
         let scale = self
             .geometry
             .drive

@@ -1,42 +1,44 @@
-//! The contact loads of overdamped hard spheres: a linear complementarity problem and its solvers.
+//! The contact loads of overdamped hard spheres: a linear complementarity problem and its solvers
+//! (`docs/model.md`, "12. Integrators").
 //!
 //! Particles move with mobility `mu = 1/gamma`: `v_p = mu (F_p + sum_b lambda_b s_pb n_b)`, where
 //! pair `b = (i, j)` has the unit normal `n_b` from i to j, pushes j by `+lambda_b n_b` and i by
 //! `-lambda_b n_b`. Each pair asks `u_b = n_b . (v_j - v_i) >= t_b` (the target `t_b = -g_b/dt`
 //! lets an open gap `g_b` close within the step but not overlap), with `lambda_b >= 0` and
-//! `lambda_b (u_b - t_b) = 0`.
+//! `lambda_b (u_b - t_b) = 0`. A compliant pair (`c_b > 0`) asks `u_b = t_b - c_b lambda_b`
+//! instead: the linearised stiff pair force of [`super::stiff_pairs`].
 //!
-//! * [`solve_exact`]: an active-set method whose linear solves are exact and O(n) on
-//!   every component of the active contact graph that is a tree (chains and branched chains, the
-//!   structures of this model). A tree is eliminated from its leaves: a subtree answers a force
-//!   `f` on its root with the root velocity `a + B f` (`B` a 3x3 mobility), so each bond's load
-//!   is a linear function of its parent's velocity; the root then fixes all of them top-down.
-//!   A component with loops (a chain closed on itself through the periodic boundary, chains
-//!   zipped side by side) is solved on a spanning tree, its few loop-closing pairs through their
-//!   Schur complement (one more tree solve per loop to build it). The Cholesky factor of that
-//!   complement is kept between calls and refined against the exact residual while it converges
-//!   (the geometry moves little per step), and rebuilt when it does not, when the loop pairs
-//!   change, or after 200 uses. A component with 2 loops or more (chains zipped into a bundle,
-//!   where the `k x k` complement of `k` loops makes a solve O(k^2)) is solved instead by the
-//!   sparse Cholesky factorisation of its pair-space system ([`loop_component`]): when it
-//!   was introduced (from 8 loops), 2.0x fewer instructions per step than the Schur path in a
-//!   bundle phase of 06-C05 (callgrind, 1e-3 s from t = 0.7 s of seed 0), about the same where
-//!   the loop components are still small (from 0.5 s), the same loads to 1e-9. Once the sparse
-//!   solve kept its structures and updated its factorisations within a step, the threshold of 2
-//!   took 2.2 % and 2.3 % fewer instructions than 8 over 2e-3 s from seed 1's checkpoints at
-//!   t = 0.6 and 0.85 s, 0.5 % fewer from seed 3's, the same from seed 4's at t = 1 s (callgrind,
-//!   one thread; 3 and 4 loops: 1.9-2.2 %, 0-0.5 %; 1 loop: 1.9 %, 2.0 %, 0.5 %, 0), and
-//!   1.12-1.16 s against 1.15-1.26 s on seed 1's 1e-2 s from t = 0.85 s (both threads,
-//!   alternated 4x).
+//! The solver, one file per job:
 //!
-//!   The structure of a solve (spanning forest, adjacency, depth-first orders, loop pairs) depends
-//!   only on the pairs and their activity; it is kept and reused while both stay the same, as they
-//!   do for most solves late in a run.
-//! * [`gauss_seidel`]: projected Gauss-Seidel, over-relaxed, warm-started from the loads given. It
-//!   finishes whatever the active-set rounds left when they run out (the hard-sphere stepper
-//!   skips it when they converged: a confirming sweep moved no load beyond the tolerance).
+//! * `problem`: the pairs ([`ContactPair`]), their constrained velocities and what one solve is
+//!   made for;
+//! * `pivoting`: the active-set method ([`solve_exact`]), one round of pivoting at a time,
+//!   keeping the violations of the pairs a round can change;
+//! * `structure`: building the structure of a linear solve (spanning forest, depth-first orders,
+//!   loop-closing pairs, bundles) and updating it when a round flips pairs inside a bundle;
+//! * `tree_elimination`: one linear solve ([`solve_linear`] for compliant pairs): trees
+//!   eliminated from their leaves in O(n), a component with one loop through the Schur
+//!   complement of its loop-closing pair, with the complement's Cholesky factor kept between
+//!   calls and refined against the exact residual while it converges;
+//! * `loop_component`, `loop_pattern`, `loop_update`, `kept_cholesky`: a component with
+//!   [`SPARSE_SOLVE_LOOPS`] loops or more (chains zipped into a bundle, where a `k x k`
+//!   complement makes a solve O(k^2)) by the sparse Cholesky factorisation of its pair-space
+//!   system, with its ordering and symbolic factorisation kept per set of pairs and its numeric
+//!   factorisation updated within an active-set solve;
+//! * `gauss_seidel`: projected Gauss-Seidel ([`gauss_seidel`]), which finishes what the
+//!   active-set rounds left when they run out;
+//! * `state`: the solver's long-lived state ([`LoadSolverState`]) and its scratch.
 //!
-//! Units: N for loads, m/s for velocities, kg/s for friction.
+//! A tree is eliminated from its leaves: a subtree answers a force `f` on its root with the root
+//! velocity `a + B f` (`B` a 3x3 mobility), so each bond's load is a linear function of its
+//! parent's velocity; the root then fixes all of them top-down. Chains and branched chains, the
+//! structures of this model, are trees; a chain closed on itself through the periodic boundary
+//! has one loop, chains zipped side by side have many. Why the thresholds are what they are:
+//! `docs/speed-and-accuracy.md`.
+//!
+//! Invariant: the loads of held pairs are exact on their active set (to round-off); the active
+//! set meets the complementarity conditions to the speed tolerance. Units: N for loads, m/s for
+//! velocities, kg/s for friction, (m/s)/N for compliances.
 
 mod csr;
 mod gauss_seidel;

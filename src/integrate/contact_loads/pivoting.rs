@@ -16,53 +16,36 @@ pub(super) const ACTIVE_SET_ROUNDS: usize = 200;
 const LARGEST_VIOLATION_PIVOTS: usize = 25;
 
 /// The active-set method with exact solves of every active component. On exit the loads are
-/// exact unless the rounds ran out (then [`gauss_seidel`] finishes). `tolerance_m_per_s` is the
-/// speed by which a constraint may be violated before its pair is activated, and the residual
-/// speed at which a kept loop factorisation counts as converged. Returns the active-set rounds
-/// used.
+/// exact unless the rounds ran out (then [`super::gauss_seidel`] finishes). `tolerance_m_per_s`
+/// is the speed by which a constraint may be violated before its pair is activated, and the
+/// residual speed at which a kept loop factorisation counts as converged. Returns the active-set
+/// rounds used.
 ///
 /// Flipping every infeasible pair at once (block principal pivoting: a held pair with a negative
 /// load opens, an open pair whose approach exceeds its gap closes) usually ends in one to three
-/// rounds but can cycle: in a bundle of 06-C05 (about 100 particles, 200 candidate pairs) the
-/// same pairs opened and closed until the rounds ran out on thousands of steps, and the
-/// Gauss-Seidel sweeps that then took over stopped at their limit of 500 unconverged (11.7 sweeps
-/// per step on average over 0.4 s of a one-thread run of seed 1). So, after Júdice and Pires'
-/// hybrid, the rounds go by the count of infeasible pairs:
+/// rounds but can cycle in a bundle's near-singular system. So, after Júdice and Pires' hybrid,
+/// the rounds go by the count of infeasible pairs:
 ///
 /// * a round after one that brought the count below its fewest so far (and the first) flips
 ///   every infeasible open pair, the closings, at once; when there is none, it opens the
 ///   infeasible held pairs that share no particle with a more infeasible one ([`open_apart`]).
-///   A bundle's near-singular system gives its held pairs' loads large swings along its soft
-///   modes, so opening every pair with a negative load at once overshoots, where closing the
-///   pairs that would overlap does not: in the bundle phase of 06-C05's seed 3 near t = 1 s
-///   (3e-3 s from a checkpoint, one thread) closing first took 44 % fewer numeric
-///   factorisations of the bundles than flipping every infeasible pair in these rounds (7,262
-///   against 13,010) and 7 % fewer solves. Pairs on different particles pass little load
-///   between them: over 2e-3 s from checkpoints of seed 4's bundle phase (t = 0.77 and 1 s,
-///   one thread, 280-pair bundles, about 9 openings and 9 closings per solve) opening those
-///   together took 7.6 active-set rounds per solve against 14.7 for the most infeasible pair
-///   alone, and 13-14 % fewer instructions (2.6 % fewer from seed 3's checkpoint); opening
-///   every infeasible held pair, apart or not, took 2-23 % more instructions than opening the
-///   most infeasible one alone, and keeping the openings two contacts apart as many as one;
+///   A bundle's held loads swing along its soft modes, so opening every pair with a negative
+///   load at once overshoots, where closing the pairs that would overlap does not; pairs on
+///   different particles pass little load between them, so they may open together;
 /// * a round after one that did not flips a single pair: the most infeasible open pair, or,
 ///   when none is open, the most infeasible held pair (the violation as a speed: a negative load
 ///   times the pair's diagonal `2 mu + c_b`, or the approach beyond the gap), for up to
-///   [`LARGEST_VIOLATION_PIVOTS`] single pivots in a row (closings first: 6,852 factorisations
-///   against 7,262, 5 % fewer solves). With the rounds of the first bullet flipping every
-///   infeasible pair, single pivots on the most infeasible pair needed 16.1 rounds on average on
-///   80 hard solves recorded there (more than three rounds each), where ten more block rounds and
-///   then single pivots by index (the rule before) needed 28.4, and by index alone 24.8;
+///   [`LARGEST_VIOLATION_PIVOTS`] single pivots in a row;
 /// * then the infeasible pair with the highest index (Murty's least-index rule in reverse
 ///   order), which cannot cycle on the positive definite systems of contact loads, so the
 ///   method always ends: the count can fall below its fewest only finitely often.
 ///
-/// Over 2e-3 s from that checkpoint (callgrind, one thread) the closings first took 4.92e9
-/// instructions where flipping every infeasible pair after progress took 6.17e9.
+/// The measurements behind these rules: `docs/speed-and-accuracy.md`.
 ///
 /// A later round solves only the components a flipped pair touches, and remakes only the
-/// velocities of their particles and the violations of the pairs on those (the same sums in the
-/// same order as a full pass, so the same loads to the bit; the tests check every round against
-/// a full pass): 11 % fewer instructions over the 2e-3 s above, the loads and metrics unchanged.
+/// velocities of their particles and the violations of the pairs on those: the same sums in the
+/// same order as a full pass, so the same loads to the bit (the tests check every round against
+/// a full pass).
 ///
 /// The loads of held pairs are exact on their active set; the tolerance lets the rules end on
 /// different active sets whose velocities differ by about the tolerance (in a near-singular

@@ -1,5 +1,11 @@
 //! The structure of a linear solve and its updates: built from the pairs and their activity, kept
 //! while they stay the same.
+//!
+//! The structure is the spanning forest of the active pairs (union-find in pair order), its CSR
+//! adjacency, the depth-first order of every component with each particle's parent pair, the
+//! loop-closing pairs by component, and the bundles (components with at least the sparse
+//! threshold of loops) with their members. It depends on nothing numeric, so a kept structure
+//! gives the same loads, to the bit, as one built afresh (the tests check both).
 
 use super::csr::{bucket_into, csr_row};
 use super::problem::ContactPair;
@@ -32,7 +38,7 @@ impl LoadSolverState {
 /// are left out), its CSR adjacency, the depth-first order of every component, the loop pairs by
 /// component, and the members of the components that go to the sparse solve. Kept in `s` with
 /// what it was built for, so a solve with the same pairs and activity as the last (most solves
-/// late in a run: 55-78 % in 06-C05) skips it.
+/// late in a run) skips it.
 pub(super) fn build_structure(
     pairs: &[ContactPair],
     n: usize,
@@ -199,9 +205,9 @@ fn order_components(pairs: &[ContactPair], n: usize, root_of: &[u32], s: &mut Lo
 /// `sparse_solve_loops` loops. The particles of every component and the bundles' members, and so
 /// their kept factorisations, stay what they were, and the sparse solve reads which pairs are
 /// held from the activity itself (the bundle's spanning forest, which only the tree solves read,
-/// is left as it was built). This is what most active-set rounds in a bundle change, and a
-/// structure rebuilt for each of them (every pair of the step) was 39 % of the time in the bundle
-/// phase of a run where the rounds are many.
+/// is left as it was built). This is what most active-set rounds in a bundle change, and
+/// rebuilding the structure for each of them (over every pair of the step) would dominate a
+/// bundle phase's cost.
 pub(super) fn absorb_flips_inside_bundles(
     pairs: &[ContactPair],
     n: usize,

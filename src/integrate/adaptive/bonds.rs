@@ -2,10 +2,10 @@
 //! loads, and the implicit pairs in a well.
 
 use super::stepper::{AdaptiveStepper, solve};
-use crate::forces::magnetic::wrapped_minimum_image;
 use crate::integrate::contact_loads::ContactPair;
 use crate::integrate::load_groups::LoadGroups;
 use crate::model::PeriodicBox;
+use crate::model::periodic_box::wrapped_minimum_image;
 use crate::workers::Workers;
 use glam::DVec3;
 

@@ -2,8 +2,8 @@
 //! checks.
 
 use super::stepper::AdaptiveStepper;
-use crate::forces::magnetic::wrapped_minimum_image;
 use crate::model::PeriodicBox;
+use crate::model::periodic_box::wrapped_minimum_image;
 use glam::DVec3;
 
 /// Most sweeps of the overlap projection (what is left is closed by the next step's drift).

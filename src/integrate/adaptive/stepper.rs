@@ -3,10 +3,10 @@
 
 use super::settings::{AdaptiveSettings, PREDICTED_DRIFT_OVERSHOOT};
 use crate::forces::brownian::NoiseSource;
-use crate::forces::magnetic::wrapped_minimum_image;
 use crate::integrate::contact_loads::{ContactPair, gauss_seidel};
 use crate::integrate::load_groups::LoadGroups;
 use crate::integrate::stiff_pairs::{StiffScratch, solve_stiff};
+use crate::model::periodic_box::wrapped_minimum_image;
 use crate::model::{IntegratorKind, NoiseIncrement, PeriodicBox};
 use crate::neighbours::{NeighbourList, SubList, pair_key};
 use crate::workers::Workers;

@@ -443,8 +443,10 @@ impl LoopComponentSolver {
 mod tests {
     use super::super::loop_pattern::symbolic_factorisation;
     use super::*;
+    use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::cholesky::llt::factor::LltRegularization;
     use faer::sparse::SparseColMatRef;
+    use faer::sparse::linalg::cholesky::simplicial;
     use faer::sparse::linalg::cholesky::simplicial::SimplicialLltRef;
     use faer::{Conj, MatMut, Par};
 

@@ -5,9 +5,7 @@
 use super::csr::csr_row;
 use super::problem::{ContactPair, RoundInputs, constrained_velocities};
 use super::state::{LoadSolverState, SchurEntry};
-use super::structure::{
-    NO_PARENT, absorb_flips_inside_bundles, build_structure, depth_first_order,
-};
+use super::structure::{absorb_flips_inside_bundles, build_structure};
 use crate::neighbours::pair_key;
 use glam::{DMat3, DVec3};
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};

@@ -31,7 +31,7 @@ pub enum IntegratorKind {
     Overdamped,
     /// Overdamped Brownian dynamics with hard-sphere contacts (a load solve instead of the Hertz
     /// force) and an adaptive step; bonds get their Hertz state from the Boltzmann weight of
-    /// their load. The fast path for scenes without a double layer (`integrate::hard_sphere`).
+    /// their load. The fast path for scenes without a double layer (`integrate::adaptive`).
     HardSphere,
     /// Overdamped Brownian dynamics with the stiff pair forces (Hertz, double layer) implicit per
     /// pair (backward Euler, `integrate::stiff_pairs`) and the same adaptive step; pairs in a
@@ -79,7 +79,7 @@ impl IntegratorKind {
         matches!(self, Self::Euler | Self::Langevin)
     }
 
-    /// True for the adaptive overdamped steppers (`integrate::hard_sphere`): they pick their own
+    /// True for the adaptive overdamped steppers (`integrate::adaptive`): they pick their own
     /// step, end it on the horizon, and take the contact (and, implicit, the EDL) out of the
     /// force pass.
     pub fn is_adaptive(self) -> bool {

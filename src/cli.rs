@@ -26,12 +26,13 @@ pub struct Cli {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 
-    /// Simulated time in seconds (same as --set duration_s=...).
-    #[arg(long, value_name = "SECONDS")]
+    /// Simulated time in seconds (same as --set duration_s=...: a longer sample interval is
+    /// shortened to it).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub duration: Option<String>,
 
     /// Seed of the arrangement and the noise (same as --set seed=...).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub seed: Option<String>,
 
     /// Use the reference configuration (BAOAB at the automatic step, the full dipole sum every

@@ -10,7 +10,7 @@
 
 use clap::Parser;
 use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
-use coreshell_view::bench::{BenchCommand, save_cost};
+use coreshell_view::bench::{BenchCommand, save_cost, stress};
 use coreshell_view::cli::{Cli, Command};
 use coreshell_view::controls;
 use coreshell_view::model::IntegratorKind;
@@ -36,6 +36,19 @@ fn main() -> ExitCode {
             Ok(report) => {
                 print!("{report}");
                 ExitCode::SUCCESS
+            }
+            Err(e) => input_error(e),
+        };
+    }
+    if let Some(Command::Bench(BenchCommand::Stress(args))) = &cli.command {
+        return match stress::run(args) {
+            Ok(outcome) if args.list => {
+                print!("{}", outcome.summary);
+                ExitCode::SUCCESS
+            }
+            Ok(outcome) => {
+                eprint!("{}", outcome.summary);
+                ExitCode::from(if outcome.clean { 0 } else { 1 })
             }
             Err(e) => input_error(e),
         };
@@ -67,9 +80,7 @@ fn main() -> ExitCode {
         print!("{}", keys::describe(&preset.params));
         return ExitCode::SUCCESS;
     }
-    if let Some(path) = &cli.metrics
-        && let Err(e) = check_output_path(path)
-    {
+    if let Err(e) = coreshell_view::output::preflight::check_run(&cli) {
         return input_error(e);
     }
     if let Some(path) = cli
@@ -123,9 +134,8 @@ fn main() -> ExitCode {
 
     if !cli.quiet {
         eprintln!(
-            "{} ({}): N = {}, box {:.4e} m, dt = {:.3e} s, {}; {}",
-            preset.name,
-            preset.description,
+            "{}: N = {}, box {:.4e} m, dt = {:.3e} s, {}; {}",
+            preset.title(),
             sim.state().len(),
             sim.periodic_box().length_m,
             sim.dt_s(),
@@ -201,27 +211,6 @@ fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
 fn input_error(e: InputError) -> ExitCode {
     eprintln!("error: {e}");
     ExitCode::from(EXIT_INPUT)
-}
-
-fn check_output_path(path: &std::path::Path) -> Result<(), InputError> {
-    let shown = path.display().to_string();
-    if path.is_dir() {
-        return Err(InputError::new(
-            shown,
-            "is a directory; --metrics needs a file path",
-        ));
-    }
-    let parent = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    if !parent.is_dir() {
-        return Err(InputError::new(
-            shown,
-            format!("the directory {} does not exist", parent.display()),
-        ));
-    }
-    Ok(())
 }
 
 fn list_presets() -> String {

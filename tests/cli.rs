@@ -352,3 +352,141 @@ fn stress_oversized_steps_stop_cleanly_or_stay_finite() {
     assert!(completed > 0, "some runs must be stable");
     eprintln!("{completed} completed, {stopped} stopped by the guard");
 }
+
+/// The smaller input mistakes of issue 35 item 7, each through the binary: the range message
+/// for a negative --duration (clap took `-1` for a flag), the real placement limit named with
+/// `--set` as its source, a line break in `--set` refused instead of silently cut, and long bad
+/// values cut in the echo.
+#[test]
+fn small_input_mistakes_get_one_clear_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let long_value = "x".repeat(100 * 1024);
+    let long_set = format!("integrator={long_value}");
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--duration", "-1"],
+            "error: --duration: key 'duration_s' = -1: expected a number with 0 < value <= 1000000 s",
+        ),
+        (
+            &["--set", "duration_s=-1"],
+            "error: --set: key 'duration_s' = -1: expected a number with 0 < value <= 1000000 s",
+        ),
+        (
+            &["--set", "volume_fraction=0.5"],
+            "error: --set: key 'volume_fraction' = 0.5: the random initial arrangement places at \
+             most 0.35 without overlaps (random sequential insertion jams near 0.38); give \
+             [initial] positions_dp in a preset file for a denser start",
+        ),
+        (
+            &["--set", "seed=7\nn_particles=3"],
+            "error: --set: 'seed=7\\nn_particles=3': a value cannot hold a line break or other \
+             control character (U+000A at character 7); give each assignment its own --set",
+        ),
+        (
+            &["--set", &long_set],
+            &format!(
+                "error: --set: key 'integrator' = \"{}... (102400 characters in all)\": expected \
+                 one of auto, euler, langevin, overdamped, hard-sphere, overdamped-implicit",
+                &long_value[..80]
+            ),
+        ),
+    ];
+    for (args, expected) in cases {
+        assert_rejected(args, expected, dir.path());
+    }
+    // --set duration_s is accepted where --duration is: a longer sample interval is shortened.
+    for how in [&["--duration", "2e-9"][..], &["--set", "duration_s=2e-9"]] {
+        let mut args = vec!["--headless", "-q"];
+        args.extend_from_slice(how);
+        let o = run(&args);
+        assert!(o.status.success(), "{how:?}: {}", stderr(&o));
+    }
+}
+
+/// A preset's description is echoed cut when it is long and not at all (no "()") when absent.
+#[test]
+fn the_banner_shows_a_description_cut_or_not_at_all() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = dir.path().join("plain.toml");
+    std::fs::write(
+        &plain,
+        "format_version = 1\ncase = \"06-C05\"\n[parameters]\nn_particles = 20\n",
+    )
+    .unwrap();
+    let long = dir.path().join("long.toml");
+    let description = "d".repeat(5 << 20);
+    std::fs::write(
+        &long,
+        format!(
+            "format_version = 1\ndescription = \"{description}\"\ncase = \"06-C05\"\n\
+             [parameters]\nn_particles = 20\n"
+        ),
+    )
+    .unwrap();
+    for (path, starts) in [
+        (&plain, "plain: N = 20".to_string()),
+        (
+            &long,
+            format!(
+                "long ({}... (5242880 characters in all)): N = 20",
+                &description[..200]
+            ),
+        ),
+    ] {
+        let o = run(&[
+            "--preset",
+            path.to_str().unwrap(),
+            "--headless",
+            "--no-controls",
+            "--steps",
+            "1",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.len() < 10_000, "{} bytes of stderr", err.len());
+        let banner = err.lines().find(|l| l.contains(": N = ")).unwrap();
+        assert!(banner.starts_with(&starts), "{banner}");
+        assert!(!banner.contains("()"), "{banner}");
+    }
+}
+
+/// Counts of 0 are refused by the benchmarks instead of running 1 or 2, and save-cost's help
+/// shows its default duration once.
+#[test]
+fn benchmark_counts_of_zero_are_refused() {
+    for args in [
+        &["bench", "work-precision", "--seeds", "0"][..],
+        &["bench", "work-precision", "--seeds", "1"],
+        &["bench", "work-precision", "--checkpoints", "0"],
+        &["bench", "save-cost", "--repeats", "0"],
+        &["bench", "save-cost", "--duration", "-1"],
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains("invalid value"), "{args:?}: {err}");
+    }
+    let help = String::from_utf8(run(&["bench", "save-cost", "--help"]).stdout).unwrap();
+    let line = help.lines().find(|l| l.contains("Simulated time")).unwrap();
+    assert_eq!(line.matches("default").count(), 1, "{help}");
+}
+
+/// `--list-params` shows every key's allowed range, as the README promises.
+#[test]
+fn list_params_shows_each_range() {
+    let o = run(&["--list-params"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.lines().count() > 40, "{text}");
+    for line in text.lines() {
+        assert!(line.contains("; allowed: "), "{line}");
+    }
+    let charge = text
+        .lines()
+        .find(|l| l.starts_with("surface_charge_mC_per_m2 = "))
+        .unwrap();
+    assert!(
+        charge.contains("allowed: a number with 0 <= value <= 1000 mC/m^2"),
+        "{charge}"
+    );
+}

@@ -1,4 +1,5 @@
-//! Benchmarks a user runs from the command line: `coreshell-view bench work-precision`.
+//! Benchmarks a user runs from the command line: `coreshell-view bench work-precision`,
+//! `bench save-cost` and the robustness rows of `bench stress`.
 //!
 //! Speed is never reported without its error: every configuration is run on the same seeds as
 //! a reference configuration and its metric trajectories are compared with the reference
@@ -9,6 +10,7 @@ pub mod ensemble;
 pub mod figure;
 pub mod run_store;
 pub mod save_cost;
+pub mod stress;
 pub mod work_precision;
 
 /// `bench` subcommands.
@@ -18,4 +20,8 @@ pub enum BenchCommand {
     WorkPrecision(work_precision::WorkPrecisionArgs),
     /// Wall time of a run with --save against the same run headless.
     SaveCost(save_cost::SaveCostArgs),
+    /// The robustness rows (oversized steps, strong double layers, dense and large systems,
+    /// particles on the boundary, every integrator on every preset), written to
+    /// docs/robustness.md.
+    Stress(stress::StressArgs),
 }

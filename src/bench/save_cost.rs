@@ -32,12 +32,21 @@ pub struct SaveCostArgs {
     /// Preset name or path.
     #[arg(long, default_value = "06-C05")]
     pub preset: String,
-    /// Simulated time per run, s [default: 2e-4].
-    #[arg(long, default_value_t = 2e-4)]
+    /// Simulated time per run, s.
+    #[arg(long, default_value = "2e-4", value_parser = parse_positive_seconds, allow_hyphen_values = true)]
     pub duration: f64,
-    /// Runs of each kind (after one round that warms up and is not counted).
-    #[arg(long, default_value_t = 3)]
+    /// Runs of each kind (after one round that warms up and is not counted), at least 1.
+    #[arg(long, default_value_t = 3, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub repeats: usize,
+}
+
+/// Clap value parser for `--duration`: a finite number of seconds greater than zero.
+fn parse_positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 => Ok(s),
+        Ok(_) => Err(format!("{text:?} must be a positive number of seconds")),
+        Err(_) => Err(format!("{text:?} is not a number of seconds")),
+    }
 }
 
 /// The three kinds of run the comparison alternates.

@@ -46,15 +46,15 @@ pub struct WorkPrecisionArgs {
     /// Simulated time per run, s [default: the preset's duration].
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Seeds per configuration.
-    #[arg(long, default_value_t = 4)]
+    /// Seeds per configuration, at least 2 (the comparison needs a standard error).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u64).range(2..))]
     pub seeds: u64,
     /// The first seed: the runs take seeds `first-seed` to `first-seed + seeds - 1`, so a
     /// benchmark on fresh seeds replicates an earlier one independently.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=u64::from(u32::MAX)))]
     pub first_seed: u64,
-    /// Checkpoints per run.
-    #[arg(long, default_value_t = 10)]
+    /// Checkpoints per run, at least 1.
+    #[arg(long, default_value_t = 10, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub checkpoints: usize,
     /// Configurations, comma separated: names (see --list-configs) or name:key=value;key=value.
     #[arg(long, value_delimiter = ',')]
@@ -347,6 +347,12 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         let p = configs::apply(&preset, &half)?;
         prepared.push((half, p));
     }
+    let out = crate::output::preflight::Output {
+        flag: "--out",
+        path: &args.out,
+        kind: crate::output::preflight::OutputKind::Directory,
+    };
+    crate::output::preflight::check(&[out], &[]).map_err(InputError::from)?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", args.out.display())))?;
 

@@ -24,7 +24,7 @@ impl fmt::Display for Value {
             Value::Real(x) => write!(f, "{x}"),
             Value::Int(x) => write!(f, "{x}"),
             Value::Bool(x) => write!(f, "{x}"),
-            Value::Text(x) => write!(f, "\"{x}\""),
+            Value::Text(x) => write!(f, "\"{}\"", super::error::cut(x)),
         }
     }
 }
@@ -687,7 +687,8 @@ pub fn closest(name: &str) -> Option<&'static str> {
         .map(|(_, n)| n)
 }
 
-/// Every parameter as `key = value  # unit: help` lines, for listings and the recording.
+/// Every parameter as `key = value  # [unit] help; allowed: range` lines, for listings and the
+/// recording.
 pub fn describe(p: &Parameters) -> String {
     let mut out = String::new();
     for k in KEYS {
@@ -704,11 +705,12 @@ pub fn describe(p: &Parameters) -> String {
             String::new()
         };
         out.push_str(&format!(
-            "{} = {}  #{} {}{resolved}\n",
+            "{} = {}  #{} {}; allowed: {}{resolved}\n",
             k.name,
             (k.get)(p),
             unit,
-            k.help
+            k.help,
+            k.kind.allowed(k.unit)
         ));
     }
     out

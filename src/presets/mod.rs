@@ -24,6 +24,7 @@ pub mod round_values;
 
 use crate::model::{IntegratorKind, Parameters};
 pub use error::InputError;
+use error::cut;
 use glam::DVec3;
 use keys::{Key, Value};
 use std::path::Path;
@@ -32,6 +33,19 @@ include!(concat!(env!("OUT_DIR"), "/embedded_presets.rs"));
 
 /// The preset format this program reads.
 pub const FORMAT_VERSION: i64 = 1;
+
+/// The longest description kept whole, characters; a longer one is cut (see [`error::cut_to`]).
+pub const MAX_DESCRIPTION_CHARS: usize = 200;
+
+/// The densest packing the random initial arrangement reaches for N >= 200 on every seed tried
+/// ([`crate::initial::random_positions_dp`], random sequential insertion, whose jamming limit is
+/// about 0.384; a box of a few diameters, N = 20 or fewer, may jam below it); denser starts need
+/// explicit `[initial]` positions.
+pub const MAX_RANDOM_VOLUME_FRACTION: f64 = 0.35;
+
+/// How far outside the box an explicit initial centre may lie, in box lengths: a centre is
+/// wrapped into the box, and far beyond it the wrap would lose the position's digits.
+pub const MAX_INITIAL_BOX_LENGTHS: f64 = 100.0;
 
 /// A change of parameters at a time during the run.
 #[derive(Clone, Debug)]
@@ -79,6 +93,17 @@ pub struct Preset {
     pub initial_positions_dp: Option<Vec<DVec3>>,
 }
 
+impl Preset {
+    /// The name, with the description in parentheses when there is one.
+    pub fn title(&self) -> String {
+        if self.description.trim().is_empty() {
+            self.name.clone()
+        } else {
+            format!("{} ({})", self.name, self.description)
+        }
+    }
+}
+
 /// Loads a shipped preset by name, or a preset file by path (anything with a `/` or ending in
 /// `.toml`).
 pub fn load(name_or_path: &str) -> Result<Preset, InputError> {
@@ -117,8 +142,16 @@ pub fn shipped() -> Vec<Preset> {
 pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError> {
     let err = |m: String| InputError::new(source, m);
     let table: toml::Table = toml::from_str(text).map_err(|e| {
-        let line = e.span().map_or(0, |s| {
-            text[..s.start.min(text.len())].lines().count().max(1)
+        // Line breaks before the error's first byte, plus one: right also when the error is at
+        // the start of a line (where counting the lines of the text before it gives the line
+        // before), and never slicing inside a character.
+        let line = e.span().map_or(1, |s| {
+            let start = s.start.min(text.len());
+            text.as_bytes()[..start]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
+                + 1
         });
         err(format!(
             "line {line}: invalid TOML: {}",
@@ -134,7 +167,8 @@ pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError>
         Some(toml::Value::Integer(FORMAT_VERSION)) => {}
         Some(v) => {
             return Err(err(format!(
-                "key 'format_version' = {v}: unsupported; this program reads format_version = {FORMAT_VERSION}"
+                "key 'format_version' = {}: unsupported; this program reads format_version = {FORMAT_VERSION}",
+                cut(&v.to_string())
             )));
         }
     }
@@ -148,10 +182,10 @@ pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError>
         match key.as_str() {
             "format_version" => {}
             "description" => {
-                description = value
+                let text = value
                     .as_str()
-                    .ok_or_else(|| err("key 'description': expected a string".into()))?
-                    .to_string();
+                    .ok_or_else(|| err("key 'description': expected a string".into()))?;
+                description = error::cut_to(text, MAX_DESCRIPTION_CHARS);
             }
             "case" => {
                 let label = value.as_str().ok_or_else(|| {
@@ -159,7 +193,8 @@ pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError>
                 })?;
                 let (dp, dc) = parse_case(label).ok_or_else(|| {
                     err(format!(
-                        "key 'case' = \"{label}\": expected PP-CCC, particle and core diameters in units of 100 nm (e.g. \"06-C05\", \"210-C40\")"
+                        "key 'case' = \"{}\": expected PP-CCC, particle and core diameters in units of 100 nm (e.g. \"06-C05\", \"210-C40\")",
+                        cut(label)
                     ))
                 })?;
                 params.particle_diameter_m = dp;
@@ -189,7 +224,8 @@ pub fn parse(text: &str, source: &str, name: &str) -> Result<Preset, InputError>
             "initial" => initial = Some(parse_initial(value, source)?),
             other => {
                 return Err(err(format!(
-                    "unknown top-level key '{other}'; allowed: format_version, description, case, [parameters], [[schedule]], [initial]"
+                    "unknown top-level key '{}'; allowed: format_version, description, case, [parameters], [[schedule]], [initial]",
+                    cut(other)
                 )));
             }
         }
@@ -222,19 +258,23 @@ pub fn apply_assignment(
     assignment: &str,
     source: &str,
 ) -> Result<(), InputError> {
+    refuse_control_characters(assignment, source)?;
     let (k, v) = assignment.split_once('=').ok_or_else(|| {
         InputError::new(
             source,
-            format!("'{assignment}': expected key=value, e.g. surface_charge_mC_per_m2=15"),
+            format!(
+                "'{}': expected key=value, e.g. surface_charge_mC_per_m2=15",
+                cut(assignment)
+            ),
         )
     })?;
     let (k, v) = (k.trim(), v.trim());
+    if k == "duration_s" {
+        // The same as --duration, so the two spellings the README gives behave alike.
+        return apply_duration(preset, v, source);
+    }
     let key = lookup(k, source, "")?;
-    let value = match toml::from_str::<toml::Table>(&format!("v = {v}")) {
-        Ok(t) => toml_value(&t["v"]),
-        Err(_) => Value::Text(v.to_string()),
-    };
-    set_checked(&mut preset.params, key, value, source, "")?;
+    set_checked(&mut preset.params, key, command_line_value(v), source, "")?;
     if key.name == "particle_diameter_um" || key.name == "core_diameter_um" {
         preset.case = None;
     }
@@ -267,15 +307,49 @@ pub fn apply_fast(preset: &mut Preset, source: &str) -> Result<(), InputError> {
 /// like `duration_s=...`, but a sample interval longer than the new duration is shortened to it,
 /// so a short run still samples its end instead of being refused.
 pub fn apply_duration(preset: &mut Preset, duration: &str, source: &str) -> Result<(), InputError> {
+    refuse_control_characters(duration, source)?;
     let key = lookup("duration_s", source, "")?;
-    let value = match toml::from_str::<toml::Table>(&format!("v = {duration}")) {
-        Ok(t) => toml_value(&t["v"]),
-        Err(_) => Value::Text(duration.to_string()),
-    };
-    set_checked(&mut preset.params, key, value, source, "")?;
+    set_checked(
+        &mut preset.params,
+        key,
+        command_line_value(duration.trim()),
+        source,
+        "",
+    )?;
     let p = &mut preset.params;
     p.sample_interval_s = p.sample_interval_s.min(p.duration_s);
     validate(preset, source)
+}
+
+/// A value written on the command line, read as a TOML value (`15`, `1e-4`, `true`, `"euler"`),
+/// else taken as a word (`euler`). Exactly one value: anything TOML would read past it is not
+/// silently dropped but makes the whole text a word, which no key accepts unless it is one.
+fn command_line_value(v: &str) -> Value {
+    match toml::from_str::<toml::Table>(&format!("v = {v}")) {
+        Ok(t) if t.len() == 1 => toml_value(&t["v"]),
+        _ => Value::Text(v.to_string()),
+    }
+}
+
+/// Refuses a command-line assignment holding a line break or another control character: TOML
+/// would end the value there and silently drop the rest.
+fn refuse_control_characters(text: &str, source: &str) -> Result<(), InputError> {
+    match text.chars().position(char::is_control) {
+        None => Ok(()),
+        Some(at) => {
+            let c = text.chars().nth(at).unwrap_or(' ');
+            Err(InputError::new(
+                source,
+                format!(
+                    "'{}': a value cannot hold a line break or other control character \
+                     (U+{:04X} at character {}); give each assignment its own --set",
+                    cut(&text.escape_debug().to_string()),
+                    c as u32,
+                    at + 1
+                ),
+            ))
+        }
+    }
 }
 
 fn lookup(k: &str, source: &str, prefix: &str) -> Result<&'static Key, InputError> {
@@ -283,7 +357,10 @@ fn lookup(k: &str, source: &str, prefix: &str) -> Result<&'static Key, InputErro
         let hint = keys::closest(k).map_or(String::new(), |c| format!("; did you mean '{c}'?"));
         InputError::new(
             source,
-            format!("key '{prefix}{k}' is not a parameter{hint} (--list-params shows them all)"),
+            format!(
+                "key '{prefix}{}' is not a parameter{hint} (--list-params shows them all)",
+                cut(k)
+            ),
         )
     })
 }
@@ -415,7 +492,7 @@ fn parse_initial(v: &toml::Value, source: &str) -> Result<Vec<DVec3>, InputError
                 Some(c) if c.len() == 3 && row.as_array().is_some_and(|a| a.len() == 3) && c.iter().all(|x| x.is_finite()) => {
                     Ok(DVec3::new(c[0], c[1], c[2]))
                 }
-                _ => Err(err(format!("key 'initial.positions_dp[{n}]' = {row}: expected [x, y, z], three numbers in particle diameters"))),
+                _ => Err(err(format!("key 'initial.positions_dp[{n}]' = {}: expected [x, y, z], three numbers in particle diameters", cut(&row.to_string())))),
             }
         })
         .collect()
@@ -478,6 +555,14 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
             q.sample_interval_s, q.duration_s
         ));
     }
+    if p.initial_positions_dp.is_none() && q.volume_fraction > MAX_RANDOM_VOLUME_FRACTION {
+        return err(format!(
+            "key 'volume_fraction' = {}: the random initial arrangement places at most \
+             {MAX_RANDOM_VOLUME_FRACTION} without overlaps (random sequential insertion jams near \
+             0.38); give [initial] positions_dp in a preset file for a denser start",
+            q.volume_fraction
+        ));
+    }
     if let Some(pos) = &p.initial_positions_dp {
         if pos.len() != q.n_particles {
             return err(format!(
@@ -488,6 +573,19 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
         }
         let box_dp =
             (std::f64::consts::PI * q.n_particles as f64 / (6.0 * q.volume_fraction)).cbrt();
+        let reach_dp = MAX_INITIAL_BOX_LENGTHS * box_dp;
+        if let Some((i, c)) = pos
+            .iter()
+            .enumerate()
+            .find(|(_, c)| c.abs().max_element() > reach_dp)
+        {
+            return err(format!(
+                "key 'initial.positions_dp[{i}]' = [{:?}, {:?}, {:?}]: out of range; each coordinate \
+                 must lie within {MAX_INITIAL_BOX_LENGTHS} box lengths of the origin \
+                 (|x| <= {reach_dp:.4} d_p for the box of {box_dp:.4} d_p)",
+                c.x, c.y, c.z
+            ));
+        }
         for i in 0..pos.len() {
             for j in (i + 1)..pos.len() {
                 let mut d = pos[j] - pos[i];

@@ -193,8 +193,9 @@ fn has_display() -> bool {
         .any(|var| std::env::var_os(var).is_some_and(|v| !v.is_empty()))
 }
 
-/// Checks that `path` can become a recording: extension `.rrd`, parent directory present, not a
-/// directory itself. Nothing is created.
+/// Checks that `path` can become a recording: extension `.rrd`, then the checks of
+/// [`crate::output::preflight::check_one`] (not a directory, its directory present and writable).
+/// Nothing is created or truncated.
 fn validate_save_path(path: &Path) -> Result<PathBuf, ViewerError> {
     let fail = |reason: &str| ViewerError::SavePath {
         path: path.to_owned(),
@@ -206,18 +207,14 @@ fn validate_save_path(path: &Path) -> Result<PathBuf, ViewerError> {
     if !is_rrd {
         return Err(fail("the file name must end in .rrd"));
     }
-    if path.is_dir() {
-        return Err(fail("this is a directory"));
-    }
-    let parent = match path.parent() {
-        Some(parent) if !parent.as_os_str().is_empty() => parent,
-        _ => Path::new("."),
+    let output = crate::output::preflight::Output {
+        flag: "--save",
+        path,
+        kind: crate::output::preflight::OutputKind::File,
     };
-    if !parent.is_dir() {
-        return Err(fail(&format!(
-            "the directory {} does not exist",
-            parent.display()
-        )));
+    if let Err(e) = crate::output::preflight::check_one(&output) {
+        let reason = crate::presets::InputError::from(e).message;
+        return Err(fail(&reason));
     }
     Ok(path.to_owned())
 }

@@ -88,6 +88,10 @@ pub enum Command {
     /// Benchmarks: run time against error.
     #[command(subcommand)]
     Bench(crate::bench::BenchCommand),
+    /// The paper's studies (or a sweep file's) as many runs: parallel, resumable, shardable.
+    Sweep(crate::sweep::SweepArgs),
+    /// The reproduction report, from a sweep's stored runs.
+    Report(crate::sweep::report::ReportArgs),
 }
 
 impl Cli {

@@ -37,5 +37,6 @@ pub mod presets;
 pub mod run;
 pub mod session;
 pub mod simulation;
+pub mod sweep;
 pub mod viewer;
 pub mod workers;

@@ -18,6 +18,7 @@ use coreshell_view::presets::{self, InputError, Preset, keys};
 use coreshell_view::run::RunEnd;
 use coreshell_view::session::{SessionOptions, SessionOutcome, run_session_with_controls};
 use coreshell_view::simulation::Simulation;
+use coreshell_view::sweep::{self, SweepError};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
@@ -54,6 +55,12 @@ fn main() -> ExitCode {
                 })
             }
         };
+    }
+    if let Some(Command::Sweep(args)) = &cli.command {
+        return sweep_exit(sweep::run(args));
+    }
+    if let Some(Command::Report(args)) = &cli.command {
+        return sweep_exit(sweep::report::run(args));
     }
     if cli.list_presets {
         print!("{}", list_presets());
@@ -176,6 +183,23 @@ fn main() -> ExitCode {
         RunEnd::BlowUp(b) => {
             eprintln!("error: {b}");
             ExitCode::from(EXIT_BLOWUP)
+        }
+    }
+}
+
+fn sweep_exit(result: Result<String, SweepError>) -> ExitCode {
+    match result {
+        Ok(report) => {
+            print!("{report}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(match e {
+                SweepError::Input(_) => EXIT_INPUT,
+                SweepError::BlowUp(_) => EXIT_BLOWUP,
+                SweepError::Output(_) => EXIT_INPUT,
+            })
         }
     }
 }

@@ -107,6 +107,23 @@ struct RunFile {
     metrics: Vec<Metrics>,
 }
 
+impl RunFile {
+    fn into_trajectory(self) -> Trajectory {
+        Trajectory {
+            seed: self.seed,
+            metrics: self.metrics,
+            final_positions_m: self
+                .final_positions_m
+                .iter()
+                .map(|&p| DVec3::from_array(p))
+                .collect(),
+            wall: Duration::from_secs_f64(self.wall_s.max(0.0)),
+            steps: self.steps,
+            mean_dt_s: self.mean_dt_s,
+        }
+    }
+}
+
 /// What the store holds for a run.
 #[derive(Debug)]
 pub enum Stored {
@@ -177,18 +194,16 @@ impl RunStore {
                 path.display()
             ));
         }
-        Stored::Reusable(Trajectory {
-            seed,
-            metrics: file.metrics,
-            final_positions_m: file
-                .final_positions_m
-                .iter()
-                .map(|&p| DVec3::from_array(p))
-                .collect(),
-            wall: Duration::from_secs_f64(file.wall_s.max(0.0)),
-            steps: file.steps,
-            mean_dt_s: file.mean_dt_s,
-        })
+        Stored::Reusable(file.into_trajectory())
+    }
+
+    /// The stored run of `config` on `seed` whatever program or parameters made it (for reports
+    /// made from stored runs by another build), if there is a readable one.
+    pub fn load_any(&self, config: &str, seed: u64) -> Option<Trajectory> {
+        let text = std::fs::read_to_string(self.path(config, seed)).ok()?;
+        let file: RunFile = toml::from_str(&text).ok()?;
+        (file.format_version == RUN_FORMAT_VERSION && file.config == config && file.seed == seed)
+            .then(|| file.into_trajectory())
     }
 
     /// Writes a finished run (atomically: a temporary file renamed into place); returns its path.

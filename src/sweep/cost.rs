@@ -1,0 +1,87 @@
+//! What a sweep's runs cost, in wall seconds per simulated second on one thread, by kind of run:
+//! its preset and the integrator its parameters resolve to (a charge can move a case from the
+//! hard-sphere path to the implicit double-layer path, at a very different cost).
+//!
+//! Costs come from runs already measured (finished now or stored earlier) and, for `--dry-run`,
+//! from a probe: the first [`PROBE_S`] of a run of that kind, extrapolated linearly. A probe sees
+//! only the start of a run, before chains form; on the adaptive paths the step then shrinks as
+//! bundles grow, so a probe's figure is a lower bound there. The fixed-step inertial paths cost
+//! the same per step throughout.
+
+use super::plan::Run;
+use crate::bench::ensemble::run_one;
+use std::collections::BTreeMap;
+use std::time::Duration;
+
+/// Simulated time of a probe run, s.
+pub const PROBE_S: f64 = 1e-4;
+
+/// Measured and probed costs, by kind of run.
+#[derive(Clone, Debug, Default)]
+pub struct CostModel {
+    /// Wall seconds per simulated second, with how many runs measured it.
+    measured: BTreeMap<String, (f64, usize)>,
+    /// From probes.
+    probed: BTreeMap<String, f64>,
+}
+
+/// The kind of a run: its preset and resolved integrator.
+pub fn kind(run: &Run) -> String {
+    format!("{} ({})", run.preset, run.params.integrator_in_use().name())
+}
+
+impl CostModel {
+    /// Records a finished run's wall time.
+    pub fn record(&mut self, run: &Run, wall: Duration) {
+        let per_s = wall.as_secs_f64() / run.params.duration_s;
+        let e = self.measured.entry(kind(run)).or_insert((0.0, 0));
+        e.0 = (e.0 * e.1 as f64 + per_s) / (e.1 + 1) as f64;
+        e.1 += 1;
+    }
+
+    /// Probes every kind among `runs` not measured yet (one short run each, on one thread).
+    pub fn probe(&mut self, runs: &[Run]) {
+        for run in runs {
+            let k = kind(run);
+            if self.measured.contains_key(&k) || self.probed.contains_key(&k) {
+                continue;
+            }
+            let probe_s = PROBE_S.min(run.params.duration_s);
+            let mut params = run.params.clone();
+            params.duration_s = probe_s;
+            params.sample_interval_s = probe_s;
+            let per_s = match run_one(
+                &params,
+                run.initial_dp.as_deref(),
+                run.seed,
+                &[probe_s],
+                |_, _| {},
+            ) {
+                Ok(t) => t.wall.as_secs_f64() / probe_s,
+                Err(_) => f64::NAN,
+            };
+            self.probed.insert(k, per_s);
+        }
+    }
+
+    /// Wall seconds per simulated second of this kind of run, and where the figure comes from.
+    pub fn per_simulated_s(&self, run: &Run) -> (f64, &'static str) {
+        let k = kind(run);
+        if let Some(&(c, _)) = self.measured.get(&k) {
+            return (c, "measured");
+        }
+        if let Some(&c) = self.probed.get(&k) {
+            return (c, "probe");
+        }
+        if self.measured.is_empty() {
+            return (f64::NAN, "unknown");
+        }
+        let mean = self.measured.values().map(|v| v.0).sum::<f64>() / self.measured.len() as f64;
+        (mean, "mean of other kinds")
+    }
+
+    /// Estimated wall time of a run, s (NaN when nothing is known yet).
+    pub fn estimate_s(&self, run: &Run) -> f64 {
+        self.per_simulated_s(run).0 * run.params.duration_s
+    }
+}

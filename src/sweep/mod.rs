@@ -1,0 +1,297 @@
+//! `coreshell-view sweep SERIES`: the paper's studies (or a user's) as many runs, in parallel,
+//! resumable, and shardable over a cluster scheduler's job array; then tables, figures and the
+//! reproduction report ([`report`]).
+//!
+//! A sweep is a [`plan::Plan`]: points ([`series`]) times seeds, every run to the same duration
+//! (the paper's 1 s unless `--duration` says otherwise). Each run is the main command's run of
+//! that preset, assignments and seed, on one thread ([`crate::bench::ensemble::run_one`], the
+//! benchmark's loop), stored atomically in `<out>/runs/` under its fingerprint (the program, the
+//! parameters, the start and the sample times; [`crate::bench::run_store`]). A sweep started
+//! again skips what is stored; a shard `--shard I/N` runs only run indices `j` with `j % N = I`,
+//! and the same command without `--shard` then writes the tables and figures from the stored
+//! runs. The plan is written to `<out>/sweep.toml`, and an `--out` that holds another plan is
+//! refused, so two studies never mix their runs.
+
+pub mod cost;
+pub mod figures;
+pub mod plan;
+pub mod queue;
+pub mod report;
+pub mod series;
+pub mod tables;
+
+use crate::bench::run_store::{RunStore, Shard, program_identity};
+use crate::presets::InputError;
+use plan::Plan;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The paper's run length, s.
+pub const PAPER_DURATION_S: f64 = 1.0;
+
+/// `coreshell-view sweep`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// `rst` (Figs 2-4), `edl` (Figs 5-7), `gap` (Fig. 8), `all`, or a sweep file (TOML: base,
+    /// [axes], seeds, duration_s; see the module docs of `sweep::series`).
+    pub series: String,
+    /// Directory of the stored runs, tables and figures.
+    #[arg(long, default_value = "sweep")]
+    pub out: PathBuf,
+    /// Seeds per point (seeds 1 to N) [default: the sweep file's, else 3].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub seeds: Option<u64>,
+    /// Simulated time of every run, s [default: the sweep file's, else the paper's 1 s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// Runs at a time, each on one thread [default: the cores].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub jobs: Option<u64>,
+    /// List the runs and their estimated cost (one short probe per kind of run) without running.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Run only this task's share I/N of the runs (0 <= I < N); the same command without
+    /// --shard then writes the tables and figures from the stored runs.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<Shard>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Why a sweep failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// Bad input: nothing was run.
+    #[error("{0}")]
+    Input(#[from] InputError),
+    /// A run blew up (the others are stored).
+    #[error("{0}")]
+    BlowUp(String),
+    /// Writing a file failed.
+    #[error("{0}")]
+    Output(String),
+}
+
+impl From<queue::QueueError> for SweepError {
+    fn from(e: queue::QueueError) -> Self {
+        match e {
+            queue::QueueError::BlowUp(m) => Self::BlowUp(m),
+            queue::QueueError::Output(m) => Self::Output(m),
+        }
+    }
+}
+
+/// The plan `args` ask for.
+pub fn plan_of(args: &SweepArgs) -> Result<Plan, SweepError> {
+    let (name, points, file_seeds, file_duration) = match series::builtin(&args.series) {
+        Some(points) => (args.series.clone(), points, None, None),
+        None => {
+            let path = Path::new(&args.series);
+            if !path.is_file() {
+                return Err(InputError::new(
+                    "sweep SERIES",
+                    format!(
+                        "'{}' is neither a series ({}) nor a sweep file",
+                        args.series,
+                        series::BUILTIN.join(", ")
+                    ),
+                )
+                .into());
+            }
+            let s = series::from_file(path)?;
+            (s.name, s.points, s.seeds, s.duration_s)
+        }
+    };
+    if let Some(d) = args.duration
+        && !(d > 0.0 && d.is_finite())
+    {
+        return Err(InputError::new(
+            "--duration",
+            format!("{d}: must be a positive number of seconds (the paper's runs are 1 s)"),
+        )
+        .into());
+    }
+    let duration_s = args.duration.or(file_duration).unwrap_or(PAPER_DURATION_S);
+    let seeds = match (args.seeds, file_seeds) {
+        (Some(n), _) => (1..=n).collect(),
+        (None, Some(s)) => s,
+        (None, None) => vec![1, 2, 3],
+    };
+    Ok(Plan {
+        name,
+        paper_duration: duration_s == PAPER_DURATION_S,
+        duration_s,
+        seeds,
+        points,
+    })
+}
+
+/// Reads the plan stored in `out`, if any.
+pub fn stored_plan(out: &Path) -> Result<Option<Plan>, SweepError> {
+    let path = out.join("sweep.toml");
+    match std::fs::read_to_string(&path) {
+        Ok(text) => toml::from_str(&text).map(Some).map_err(|e| {
+            InputError::new(
+                path.display().to_string(),
+                format!("not a sweep plan: {}", e.message()),
+            )
+            .into()
+        }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(SweepError::Output(format!("{}: {e}", path.display()))),
+    }
+}
+
+/// Runs `coreshell-view sweep`; returns the report printed at the end.
+pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
+    let plan = plan_of(args)?;
+    let program = program_identity()
+        .map_err(|e| SweepError::Output(format!("reading the program to fingerprint runs: {e}")))?;
+    let runs = plan.runs(&program)?;
+    let jobs = args.jobs.map_or_else(
+        || std::thread::available_parallelism().map_or(1, |n| n.get()),
+        |j| j as usize,
+    );
+    if args.dry_run {
+        return Ok(dry_run(&plan, &runs, jobs));
+    }
+    if args.out.is_file() {
+        return Err(InputError::new(
+            args.out.display().to_string(),
+            "--out: is a file; it must be a directory (made if missing)",
+        )
+        .into());
+    }
+    if let Some(stored) = stored_plan(&args.out)?
+        && stored != plan
+    {
+        return Err(InputError::new(
+            args.out.display().to_string(),
+            format!(
+                "--out holds another sweep ({}, {} points, {} seeds, {:e} s); give another --out",
+                stored.name,
+                stored.points.len(),
+                stored.seeds.len(),
+                stored.duration_s
+            ),
+        )
+        .into());
+    }
+    let store = RunStore::open(args.out.join("runs"))
+        .map_err(|e| SweepError::Output(format!("{}: {e}", args.out.display())))?;
+    let plan_text = toml::to_string(&plan).map_err(|e| SweepError::Output(e.to_string()))?;
+    tables::write_atomically(&args.out.join("sweep.toml"), &plan_text)
+        .map_err(|e| SweepError::Output(e.to_string()))?;
+    let started = std::time::Instant::now();
+    let outcome = queue::run_all(
+        &runs,
+        |r| args.shard.is_none_or(|s| s.owns(r.index)),
+        &store,
+        jobs,
+        !args.quiet,
+        &cost::CostModel::default(),
+    )?;
+    let stored = outcome.runs.iter().flatten().count();
+    let mut text = format!(
+        "sweep {}: {} points x {} seeds = {} runs of {:e} s; {} run now in {} ({} at a time), {} \
+         stored before\n",
+        plan.name,
+        plan.points.len(),
+        plan.seeds.len(),
+        runs.len(),
+        plan.duration_s,
+        outcome.ran,
+        queue::human_duration(started.elapsed().as_secs_f64()),
+        jobs,
+        outcome.reused
+    );
+    if let Some(shard) = args.shard {
+        let _ = writeln!(
+            text,
+            "shard {}/{}: {stored} of {} runs are stored in {}; once every shard has finished, \
+             the same command without --shard writes the tables and figures",
+            shard.index,
+            shard.count,
+            runs.len(),
+            store.dir().display()
+        );
+        return Ok(text);
+    }
+    tables::write_all(&args.out, &plan, &runs, &outcome.runs)
+        .map_err(|e| SweepError::Output(e.to_string()))?;
+    let written =
+        figures::draw_all(&args.out, &plan, &runs, &outcome.runs).map_err(SweepError::Output)?;
+    let _ = writeln!(
+        text,
+        "wrote {0}/sweep.csv (one row per point, seed, sample and metric), {0}/points.csv (means \
+         and standard errors over seeds), {0}/runs/*.csv and {1} figures; `coreshell-view report \
+         --from {0}` writes the reproduction report",
+        args.out.display(),
+        written
+    );
+    Ok(text)
+}
+
+/// The runs of a plan and their estimated cost, by kind of run.
+fn dry_run(plan: &Plan, runs: &[plan::Run], jobs: usize) -> String {
+    let mut model = cost::CostModel::default();
+    eprintln!(
+        "probing every kind of run for {:e} s of simulated time to estimate its cost ...",
+        cost::PROBE_S
+    );
+    model.probe(runs);
+    let mut by_kind: BTreeMap<String, (usize, f64, f64, &'static str)> = BTreeMap::new();
+    for r in runs {
+        let (per_s, source) = model.per_simulated_s(r);
+        let e = by_kind
+            .entry(cost::kind(r))
+            .or_insert((0, per_s, 0.0, source));
+        e.0 += 1;
+        e.2 += per_s * r.params.duration_s;
+    }
+    let mut out = format!(
+        "sweep {}: {} points x {} seeds = {} runs of {:e} s{}\n\n",
+        plan.name,
+        plan.points.len(),
+        plan.seeds.len(),
+        runs.len(),
+        plan.duration_s,
+        if plan.paper_duration {
+            " (the paper's duration)"
+        } else {
+            " (not the paper's 1 s)"
+        }
+    );
+    let width = by_kind.keys().map(|k| k.len()).max().unwrap_or(4).max(4);
+    let _ = writeln!(
+        out,
+        "{:<width$}  {:>5}  {:>16}  {:>12}  estimate from",
+        "kind", "runs", "wall per sim. s", "wall, total"
+    );
+    let mut total = 0.0;
+    for (kind, (n, per_s, all, source)) in &by_kind {
+        total += all;
+        let _ = writeln!(
+            out,
+            "{kind:<width$}  {n:>5}  {:>16}  {:>12}  {source}",
+            queue::human_duration(*per_s),
+            queue::human_duration(*all)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\ntotal: {} of one-thread runs, about {} on {jobs} cores. A probe sees only the first \
+         {:e} s, before chains form; the adaptive paths slow down as bundles grow, so their \
+         figures are lower bounds.",
+        queue::human_duration(total),
+        queue::human_duration(total / jobs as f64),
+        cost::PROBE_S
+    );
+    let _ = writeln!(out, "\nruns (index, point, seed):");
+    for r in runs {
+        let _ = writeln!(out, "{:>5}  {}  seed {}", r.index, r.name, r.seed);
+    }
+    out
+}

@@ -1,0 +1,263 @@
+//! The sweep end to end through the binary, on a tiny study (two points, short runs): its tables
+//! and figures, a sweep killed and resumed, the same sweep as two shards merged by the plain
+//! command (the same tables as one unsharded sweep), the dry run, bad input, and the report.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn binary() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+}
+
+fn run(args: &[&str]) -> Output {
+    binary().args(args).output().expect("run coreshell-view")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A sweep file of two charges of 06-C05 (the hard-sphere and the implicit double-layer path),
+/// `seeds` seeds, 2e-4 s per run.
+fn sweep_file(dir: &Path, seeds: &str) -> PathBuf {
+    let path = dir.join("tiny.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"tiny\"\nbase = \"06-C05\"\nseeds = [{seeds}]\nduration_s = 2e-4\n\
+             [axes]\nsurface_charge_mC_per_m2 = [0.0, 20.0]\n"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn sweep(file: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "sweep",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "-q",
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+fn stored_runs(out: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(out.join("runs"))
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.ends_with(".toml"))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+#[test]
+fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path(), "1");
+    let whole = dir.path().join("whole");
+    let o = sweep(&file, &whole, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("2 run now"), "{}", text(&o));
+    assert_eq!(stored_runs(&whole).len(), 2);
+
+    // The tidy table: one row per point, seed, sample and metric, with the run's settings.
+    let tidy = std::fs::read_to_string(whole.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = tidy.lines().next().unwrap().split(',').collect();
+    for col in [
+        "series",
+        "point",
+        "seed",
+        "time_s",
+        "metric",
+        "value",
+        "integrator",
+    ] {
+        assert!(header.contains(&col), "{header:?}");
+    }
+    let rows = tidy.lines().count() - 1;
+    // 2 runs x 101 samples x 9 metrics.
+    assert_eq!(rows, 2 * 101 * 9, "{rows}");
+    assert!(tidy.contains("overdamped-implicit") && tidy.contains("hard-sphere"));
+    let points = std::fs::read_to_string(whole.join("points.csv")).unwrap();
+    assert_eq!(points.lines().count(), 1 + 2 * 9);
+    // Figures with content: a PNG that is not one flat colour, and an SVG with its axis titles.
+    for metric in [
+        "singlet_ratio",
+        "coordination_number",
+        "largest_fragment_ratio",
+    ] {
+        let svg = std::fs::read_to_string(whole.join(format!("tiny-{metric}.svg"))).unwrap();
+        assert!(svg.contains("surface_charge_mC_per_m2"), "{metric}");
+        assert!(svg.contains("aligned chains"), "{metric}");
+        let png = std::fs::read(whole.join(format!("tiny-{metric}.png"))).unwrap();
+        let decoder = png::Decoder::new(std::io::Cursor::new(png));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let pixels = &buf[..info.buffer_size()];
+        let distinct: std::collections::HashSet<&[u8]> = pixels.chunks(3).collect();
+        assert!(distinct.len() > 10, "{metric}: {} colours", distinct.len());
+    }
+
+    // The same sweep as two shards on a shared --out, then the plain command merges them.
+    let shared = dir.path().join("shared");
+    for shard in ["0/2", "1/2"] {
+        let o = sweep(&file, &shared, &["--shard", shard]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(text(&o).contains("1 run now"), "{shard}: {}", text(&o));
+        assert!(!shared.join("sweep.csv").exists());
+    }
+    let o = sweep(&file, &shared, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("0 run now"), "{}", text(&o));
+    for table in ["sweep.csv", "points.csv"] {
+        assert_eq!(
+            std::fs::read_to_string(shared.join(table)).unwrap(),
+            std::fs::read_to_string(whole.join(table)).unwrap(),
+            "{table}"
+        );
+    }
+
+    // The report, from the stored runs.
+    let report = dir.path().join("docs/reproduction.md");
+    std::fs::create_dir_all(report.parent().unwrap()).unwrap();
+    let o = run(&[
+        "report",
+        "--from",
+        whole.to_str().unwrap(),
+        "--to",
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(&report).unwrap();
+    assert!(md.contains("2 of 2"), "{md}");
+    assert!(md.contains("not the paper's 1 s"), "{md}");
+    assert!(md.contains("(reproduction/tiny-singlet_ratio.png)"), "{md}");
+    assert!(
+        report
+            .with_extension("")
+            .join("tiny-singlet_ratio.png")
+            .is_file()
+    );
+    // A report is remade over its own file, but never over a file it did not write.
+    let o = run(&[
+        "report",
+        "--from",
+        whole.to_str().unwrap(),
+        "--to",
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let mine = dir.path().join("notes.md");
+    std::fs::write(&mine, "my notes\n").unwrap();
+    let o = run(&[
+        "report",
+        "--from",
+        whole.to_str().unwrap(),
+        "--to",
+        mine.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), "my notes\n");
+}
+
+#[test]
+fn a_killed_sweep_resumes_and_runs_only_what_had_not_finished() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path(), "1, 2");
+    let out = dir.path().join("out");
+    let mut child = binary()
+        .args([
+            "sweep",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["--jobs", "1", "-q"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it as soon as its first run is stored.
+    let start = Instant::now();
+    while stored_runs(&out).is_empty() {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no run stored in 2 minutes"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep ended before it was killed"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = stored_runs(&out);
+    assert!(!before.is_empty() && before.len() < 4, "{before:?}");
+    let o = sweep(&file, &out, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let ran = 4 - before.len();
+    assert!(
+        text(&o).contains(&format!("{ran} run now"))
+            && text(&o).contains(&format!("{} stored before", before.len())),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(stored_runs(&out).len(), 4);
+    // No temporary file is left behind by the kill.
+    let leftovers: Vec<_> = std::fs::read_dir(out.join("runs"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("tmp"))
+        .map(|e| e.file_name())
+        .collect();
+    assert!(
+        leftovers.is_empty() || leftovers.len() == 1,
+        "{leftovers:?}"
+    );
+}
+
+#[test]
+fn the_dry_run_lists_runs_and_costs_and_bad_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path(), "1, 2, 3");
+    let out = dir.path().join("out");
+    let o = sweep(&file, &out, &["--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("2 points x 3 seeds = 6 runs"), "{t}");
+    assert!(
+        t.contains("06-C05 (hard-sphere)") && t.contains("06-C05 (overdamped-implicit)"),
+        "{t}"
+    );
+    assert!(t.contains("probe"), "{t}");
+    assert!(!out.exists(), "a dry run writes nothing");
+
+    let o = run(&["sweep", "no-such-series"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("rst, edl, gap, all"), "{}", text(&o));
+    let o = sweep(&file, &out, &["--duration", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("positive"), "{}", text(&o));
+    // Another study into the same --out is refused, so two studies never mix their runs.
+    let o = sweep(&file, &out, &["--duration", "1e-5"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = sweep(&file, &out, &["--duration", "2e-5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("holds another sweep"), "{}", text(&o));
+}

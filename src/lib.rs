@@ -33,6 +33,7 @@ pub mod integrate;
 pub mod model;
 pub mod neighbours;
 pub mod output;
+pub mod plot;
 pub mod presets;
 pub mod run;
 pub mod session;

@@ -311,10 +311,12 @@ fn check_reference_runs_the_reference_at_half_its_step_and_says_if_it_is_converg
     );
 }
 
-/// The figure leaves out the configuration the others are compared with, whatever its name, and
-/// names it in its caption; `--replot` redraws the same figure from the CSV alone.
+/// The figure draws the configuration the others are compared with, whatever its name, as a
+/// labelled line instead of points, names it in its caption, prints each other configuration's
+/// permutation p beside its points and passes the figure check; `--replot` redraws the same
+/// figure from the CSV alone, which keeps p.
 #[test]
-fn the_figure_leaves_out_the_reference_it_names_and_replot_redraws_it() {
+fn the_figure_draws_the_reference_it_names_as_a_line_and_replot_redraws_it() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("wp");
     let configs =
@@ -322,13 +324,35 @@ fn the_figure_leaves_out_the_reference_it_names_and_replot_redraws_it() {
     let first = bench_configs(&out, configs, "2e-6", &["--reference", "tight"]);
     assert!(first.status.success(), "{}", text(&first.stderr));
     let svg = std::fs::read_to_string(out.join("work_precision.svg")).unwrap();
-    assert!(
-        svg.contains("largest error against tight vs wall time"),
-        "{svg}"
+    assert_eq!(
+        coreshell_view::plot::check::problems(&svg),
+        Vec::<String>::new()
     );
-    // The caption names the reference; no point is labelled with it, and the candidate's is.
-    assert_eq!(svg.matches("tight").count(), 1, "{svg}");
-    assert!(svg.contains("\nloose\n</text>"), "{svg}");
+    let elements = coreshell_view::plot::check::parse(&svg);
+    let annotations: Vec<&str> = elements
+        .iter()
+        .filter(|e| e.group == "annotations")
+        .map(|e| e.text.as_str())
+        .collect();
+    assert_eq!(annotations.len(), 2, "{annotations:?}");
+    assert_eq!(annotations[0], "reference: tight");
+    assert!(annotations[1].starts_with("loose: p = "), "{annotations:?}");
+    let texts: Vec<&str> = elements.iter().map(|e| e.text.as_str()).collect();
+    assert!(
+        texts.iter().any(|t| t.contains("reference: tight"))
+            && texts.iter().any(|t| t.contains(
+                "tight (reference): integrator=hard-sphere; hard_sphere_max_drift_dp=0.005"
+            )),
+        "{texts:?}"
+    );
+    assert!(
+        std::fs::read_to_string(out.join("work_precision.csv"))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",threads,permutation_p")
+    );
     assert!(
         std::fs::metadata(out.join("work_precision.png"))
             .unwrap()
@@ -341,7 +365,7 @@ fn the_figure_leaves_out_the_reference_it_names_and_replot_redraws_it() {
     let replot = bench_configs(&out, configs, "2e-6", &["--reference", "tight", "--replot"]);
     assert!(replot.status.success(), "{}", text(&replot.stderr));
     assert!(
-        text(&replot.stdout).contains("from 2 rows"),
+        text(&replot.stdout).contains("from 2 rows of"),
         "{}",
         text(&replot.stdout)
     );

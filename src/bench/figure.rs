@@ -1,164 +1,196 @@
-//! The work-precision figure: largest error (in standard errors of the difference from the
-//! reference) against wall time,
-//! log-log, one point per configuration and metric. PNG and SVG, DejaVu Sans from `assets/`.
+//! The work-precision figure, drawn with the shared plotting module ([`crate::plot`]).
+//!
+//! Each configuration other than the reference is a column of four markers at its cost (wall
+//! time over all seeds, log axis), one per metric at its error: the worst z over the
+//! checkpoints, `z = |mean - reference mean| / SE of the difference`, on a linear axis from 0
+//! (a z of 0, an exact match, is a point at 0, not below a log axis's floor). The band
+//! `z <= 2` is shaded. The reference is a dashed vertical line at its own cost, labelled with
+//! its name. Beside each configuration's markers: its name and the permutation p of its worst z
+//! (when known). The legend says what every configuration is, and the caption names the preset,
+//! the seeds, the duration, the checkpoints and the reference.
 
-use super::work_precision::{METRICS, Row};
-use plotters::coord::combinators::BindKeyPoints;
-use plotters::prelude::*;
+use super::report_table::{METRICS, Row};
+use crate::plot::{Annotation, Axis, Band, Figure, Point, Reference, Scale, Series, Unit};
 use std::path::Path;
 
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-
-/// Draws `work_precision.png` and `work_precision.svg` into `dir`. The configuration named
-/// `reference` (zero error by definition) is left out of the points and named in the caption.
-pub fn draw(dir: &Path, preset: &str, reference: &str, rows: &[Row]) -> Result<(), String> {
-    let rows: Vec<Row> = rows
-        .iter()
-        .filter(|r| r.name != reference)
-        .cloned()
-        .collect();
-    let rows = rows.as_slice();
-    // Registering twice is harmless: the same bytes are kept.
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    let png = dir.join("work_precision.png");
-    let svg = dir.join("work_precision.svg");
-    plot(
-        BitMapBackend::new(&png, (1000, 650)).into_drawing_area(),
-        preset,
-        reference,
-        rows,
-    )
-    .map_err(|e| format!("{}: {e}", png.display()))?;
-    plot(
-        SVGBackend::new(&svg, (1000, 650)).into_drawing_area(),
-        preset,
-        reference,
-        rows,
-    )
-    .map_err(|e| format!("{}: {e}", svg.display()))?;
-    Ok(())
+/// What the figure's caption says about the benchmark.
+#[derive(Clone, Debug)]
+pub struct Caption<'a> {
+    /// Preset name.
+    pub preset: &'a str,
+    /// `--set` changes applied to it.
+    pub sets: &'a [String],
+    /// The seeds each configuration ran on.
+    pub seeds: &'a [u64],
+    /// Simulated time per run, s.
+    pub duration_s: f64,
+    /// Checkpoints per run.
+    pub checkpoints: usize,
+    /// The configuration the others are compared with.
+    pub reference: &'a str,
+    /// The table the figure is redrawn from, when not from the runs.
+    pub table: Option<&'a Path>,
 }
 
-/// The smallest and largest wall time of `rows`, s: at least 1 ms, the largest at least twice the
-/// smallest, and 1 to 10 s when no row has a positive finite one (only the reference was run).
-fn wall_range(rows: &[Row]) -> (f64, f64) {
-    let walls = || {
-        rows.iter()
-            .map(|r| r.wall_s)
-            .filter(|w| w.is_finite() && *w > 0.0)
-    };
-    let low = walls().reduce(f64::min).unwrap_or(1.0).max(1e-3);
-    let high = walls().reduce(f64::max).unwrap_or(10.0).max(low * 2.0);
-    (low, high)
-}
+/// Names of the metrics as the legend writes them, in [`METRICS`] order.
+pub const METRIC_NAMES: [&str; 4] = [
+    "singlet ratio",
+    "coordination number",
+    "largest fragment ratio",
+    "minimum surface gap",
+];
 
-/// The values 1, 2 and 5 times a power of ten within `[low, high]` (`0 < low < high`).
-fn one_two_five(low: f64, high: f64) -> Vec<f64> {
-    let first = low.log10().floor() as i32;
-    let last = high.log10().ceil() as i32;
-    (first..=last)
-        // Dividing by an exact power of ten rounds once: 0.005, not 0.005000000000000001.
-        .flat_map(|e| {
-            [1.0, 2.0, 5.0].map(|m| {
-                if e < 0 {
-                    m / 10f64.powi(-e)
-                } else {
-                    m * 10f64.powi(e)
-                }
-            })
-        })
-        .filter(|x| (low..=high).contains(x))
-        .collect()
-}
-
-/// A tick's label: whole seconds from 1 s, the value as it prints below.
-fn tick_label(x: f64) -> String {
-    if x >= 1.0 {
-        format!("{x:.0}")
-    } else {
-        format!("{x}")
+/// `1-16`, or the seeds listed when they are not consecutive.
+fn seed_text(seeds: &[u64]) -> String {
+    match seeds {
+        [] => "no seeds".into(),
+        [one] => format!("seed {one}"),
+        [first, .., last] if seeds.windows(2).all(|w| w[1] == w[0] + 1) => {
+            format!("{} seeds ({first}-{last})", seeds.len())
+        }
+        _ => format!(
+            "seeds {}",
+            seeds
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     }
 }
 
-fn plot<DB: DrawingBackend>(
-    area: DrawingArea<DB, plotters::coord::Shift>,
-    preset: &str,
-    reference: &str,
-    rows: &[Row],
-) -> Result<(), Box<dyn std::error::Error + 'static>>
-where
-    DB::ErrorType: 'static,
-{
-    area.fill(&WHITE)?;
-    let floor = 1e-2;
-    let (wall_min, wall_max) = wall_range(rows);
-    // From a tick below the points, so that one is labelled to their left.
-    let x_low = one_two_five(wall_min / 20.0, wall_min / 1.5)
-        .last()
-        .copied()
-        .unwrap_or(wall_min / 1.5);
-    let x_high = wall_max * 4.0;
-    let z_max = rows.iter().flat_map(|r| r.max_z).fold(2.0, f64::max) * 2.0;
-    let mut chart = ChartBuilder::on(&area)
-        .caption(
-            format!("work-precision, {preset}: largest error against {reference} vs wall time"),
-            ("sans-serif", 22),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (x_low..x_high)
-                .log_scale()
-                .with_key_points(one_two_five(x_low, x_high)),
-            (floor..z_max).log_scale(),
-        )?;
-    chart
-        .configure_mesh()
-        .x_desc("wall time over all seeds (s)")
-        .y_desc("max |mean - reference mean| / SE of the difference")
-        .label_style(("sans-serif", 15))
-        // At 1, 2 and 5 of every decade: the log axis's own labels are its decades only, and
-        // the benchmark's points often lie within one decade (1,500-3,300 s on 24 Dec).
-        .x_label_formatter(&|x| tick_label(*x))
-        .draw()?;
-    chart
-        .draw_series(LineSeries::new(
-            [(x_low, 2.0), (x_high, 2.0)],
-            BLACK.mix(0.4),
-        ))?
-        .label("2 standard errors")
-        .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK.mix(0.4)));
-    for (m, name) in METRICS.iter().enumerate() {
-        let color = Palette99::pick(m).to_rgba();
-        chart
-            .draw_series(rows.iter().map(|r| {
-                Circle::new(
-                    (r.wall_s.max(wall_min), r.max_z[m].max(floor)),
-                    5,
-                    color.filled(),
-                )
-            }))?
-            .label(*name)
-            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
+/// The figure of `rows` (the reference's row among them or not); `describe` says what a
+/// configuration is, by name (empty: nothing to say).
+pub fn figure(rows: &[Row], caption: &Caption, describe: &dyn Fn(&str) -> String) -> Figure {
+    let mut fig = Figure::new(
+        format!(
+            "Work-precision, {}: each configuration's cost against its error",
+            caption.preset
+        ),
+        Axis::new("wall time over all seeds", Unit::Si("s"), Scale::Log),
+        Axis::new("worst z over the checkpoints", Unit::None, Scale::Linear),
+    );
+    let sets = if caption.sets.is_empty() {
+        String::new()
+    } else {
+        format!(" with --set {}", caption.sets.join(", --set "))
+    };
+    fig.caption.push(format!(
+        "preset {}{sets}; {}, {} per run, {} checkpoints; reference: {}",
+        caption.preset,
+        seed_text(caption.seeds),
+        crate::plot::ticks::format_value(caption.duration_s, Unit::Si("s")),
+        caption.checkpoints,
+        caption.reference,
+    ));
+    fig.caption.push(
+        "z = |mean - reference mean| / SE of the difference, per metric; the reference's own z \
+         are 0 by definition"
+            .into(),
+    );
+    let candidates: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.name != caption.reference)
+        .collect();
+    let has_p = candidates.iter().any(|r| r.permutation_p.is_some());
+    fig.caption.push(if has_p {
+        "p: how often the reference's and the configuration's runs, relabelled at random, give a \
+         worst z as large (small p: a real difference)"
+            .into()
+    } else {
+        match caption.table {
+            Some(t) => format!(
+                "redrawn from {}, which does not record the permutation p",
+                t.file_name()
+                    .map_or(t.display().to_string(), |f| f.to_string_lossy().into())
+            ),
+            None => "no permutation p (fewer than 2 runs a side)".into(),
+        }
+    });
+    for (m, key) in METRICS.iter().enumerate() {
+        fig.series.push(Series {
+            name: METRIC_NAMES[m].into(),
+            key: (*key).into(),
+            line: false,
+            points: candidates
+                .iter()
+                .map(|r| Point::new(r.wall_s, r.max_z[m]))
+                .collect(),
+        });
+    }
+    fig.bands.push(Band {
+        low: 0.0,
+        high: 2.0,
+        label: "within 2 standard errors of the reference".into(),
+    });
+    let z_max = candidates
+        .iter()
+        .flat_map(|r| r.max_z)
+        .filter(|z| z.is_finite())
+        .fold(2.5f64, f64::max);
+    // Room above the highest marker for the labels beside it.
+    fig.y.range = Some(crate::plot::ticks::nice_range(
+        0.0,
+        z_max * 1.3,
+        Scale::Linear,
+    ));
+    if let Some(r) = rows.iter().find(|r| r.name == caption.reference) {
+        fig.references.push(Reference::Vertical {
+            x: r.wall_s,
+            label: format!("reference: {}", r.name),
+        });
+    }
+    for r in &candidates {
+        let top = r
+            .max_z
+            .iter()
+            .copied()
+            .filter(|z| z.is_finite())
+            .fold(0.0, f64::max);
+        fig.annotations.push(Annotation {
+            x: r.wall_s,
+            y: top,
+            text: match r.permutation_p {
+                Some(p) => format!("{}: p = {}", r.name, format_p(p)),
+                None => r.name.clone(),
+            },
+        });
     }
     for r in rows {
-        let top = r.max_z.iter().copied().fold(floor, f64::max);
-        chart.draw_series(std::iter::once(Text::new(
-            r.name.clone(),
-            (r.wall_s.max(wall_min), top * 1.25),
-            ("sans-serif", 13),
-        )))?;
+        let what = describe(&r.name);
+        let role = if r.name == caption.reference {
+            " (reference)"
+        } else {
+            ""
+        };
+        fig.notes.push(if what.is_empty() {
+            format!("{}{role}", r.name)
+        } else {
+            format!("{}{role}: {what}", r.name)
+        });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
-    area.present()?;
-    Ok(())
+    fig
+}
+
+/// p to two significant figures: `0.34`, `0.001`.
+fn format_p(p: f64) -> String {
+    if p >= 0.01 {
+        format!("{p:.2}")
+    } else {
+        format!("{p:.3}")
+    }
+}
+
+/// Draws `<stem>.png` and `<stem>.svg`.
+pub fn draw(
+    stem: &Path,
+    rows: &[Row],
+    caption: &Caption,
+    describe: &dyn Fn(&str) -> String,
+) -> Result<(), String> {
+    figure(rows, caption, describe)
+        .save(stem)
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -166,37 +198,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_wall_axis_has_ticks_at_one_two_and_five_of_each_decade_it_spans() {
-        assert_eq!(
-            one_two_five(1_000.0, 13_200.0),
-            [1_000.0, 2_000.0, 5_000.0, 10_000.0]
-        );
-        assert_eq!(one_two_five(1.1, 4.0), [2.0]);
-        assert_eq!(
-            one_two_five(0.003, 0.3),
-            [0.005, 0.01, 0.02, 0.05, 0.1, 0.2]
-        );
-        assert_eq!(tick_label(2_000.0), "2000");
-        assert_eq!(tick_label(0.05), "0.05");
-    }
-
-    #[test]
-    fn the_wall_range_is_finite_without_candidate_rows() {
-        let row = |wall_s: f64| Row {
-            name: "c".into(),
-            threads: Some(1),
-            wall_s,
-            steps: 1,
-            mean_dt_s: 1e-9,
-            max_z: [0.0; 4],
-            max_gap_diff_m: 0.0,
-        };
-        assert_eq!(wall_range(&[]), (1.0, 10.0));
-        assert_eq!(wall_range(&[row(f64::NAN)]), (1.0, 10.0));
-        assert_eq!(
-            wall_range(&[row(1_516.4), row(1_551.8)]),
-            (1_516.4, 3_032.8)
-        );
-        assert_eq!(wall_range(&[row(0.0), row(5.0)]), (5.0, 10.0));
+    fn the_caption_names_the_seeds_as_a_range_or_a_list() {
+        assert_eq!(seed_text(&[1, 2, 3, 4]), "4 seeds (1-4)");
+        assert_eq!(seed_text(&[17]), "seed 17");
+        assert_eq!(seed_text(&[1, 3]), "seeds 1, 3");
+        assert_eq!(format_p(0.3367), "0.34");
+        assert_eq!(format_p(0.000999), "0.001");
     }
 }

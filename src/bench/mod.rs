@@ -2,11 +2,14 @@
 //!
 //! Speed is never reported without its error: every configuration is run on the same seeds as
 //! a reference configuration and its metric trajectories are compared with the reference
-//! ensemble ([`work_precision`]). Results go to a CSV and a log-log figure ([`figure`]).
+//! ensemble ([`comparison`]). Results go to a table and CSV ([`report_table`]) and a figure
+//! ([`figure`]), which can be redrawn from the CSV alone.
 
+pub mod comparison;
 pub mod configs;
 pub mod ensemble;
 pub mod figure;
+pub mod report_table;
 pub mod run_store;
 pub mod save_cost;
 pub mod work_precision;

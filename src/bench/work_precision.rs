@@ -23,11 +23,12 @@
 //! says how many of all the runs are stored; the same command without `--shard` then reports
 //! from the stored runs (running any that are still missing).
 
+use super::comparison::{PERMUTATIONS, compare, ensemble_stats, permutation_p};
 use super::configs::{self, Config};
 use super::ensemble::{Trajectory, run_one};
 use super::figure;
+use super::report_table::{self, Row};
 use super::run_store::{self, RunStore, Shard, Stored};
-use crate::analysis::Metrics;
 use crate::model::IntegratorKind;
 use crate::presets::{self, InputError};
 use rayon::prelude::*;
@@ -86,192 +87,72 @@ pub struct WorkPrecisionArgs {
     /// then reports from them.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
-    /// Only redraw the figure from the work_precision.csv already in --out.
+    /// Only redraw the figure from the work_precision.csv already in --out (the caption's
+    /// preset, seeds, duration, checkpoints and reference are this command's flags: give the
+    /// benchmark's).
     #[arg(long)]
     pub replot: bool,
+    /// Only redraw the figure of a work-precision CSV, as FILE.png and FILE.svg beside it (the
+    /// caption from this command's flags, as for --replot).
+    #[arg(long, value_name = "FILE.csv", conflicts_with = "replot")]
+    pub replot_from: Option<PathBuf>,
+    /// What a configuration is, for the figure's legend (default: a shipped configuration's
+    /// description, a custom one's assignments).
+    #[arg(long = "describe", value_name = "NAME=TEXT")]
+    pub describe: Vec<String>,
 }
 
-/// Per-configuration result.
-#[derive(Clone, Debug)]
-pub struct Row {
-    /// Configuration name.
-    pub name: String,
-    /// Threads of each of its runs (the benchmark runs as many runs at a time as it has cores);
-    /// None for a row read from a CSV written before the column.
-    pub threads: Option<usize>,
-    /// Total wall time over the seeds, s.
-    pub wall_s: f64,
-    /// Total steps over the seeds.
-    pub steps: u64,
-    /// Mean step, s.
-    pub mean_dt_s: f64,
-    /// Largest z over checkpoints, per metric (singlet, CN, fragment, gap).
-    pub max_z: [f64; 4],
-    /// Largest |difference of means| of the minimum surface gap over checkpoints, m.
-    pub max_gap_diff_m: f64,
+/// What a shipped configuration is, by name; empty for any other name.
+fn named_description(name: &str) -> String {
+    configs::NAMED
+        .iter()
+        .find(|(n, _, _)| *n == name)
+        .map_or_else(String::new, |(_, _, what)| (*what).to_string())
 }
 
-/// Names of the compared metrics, in [`Row::max_z`] order.
-pub const METRICS: [&str; 4] = [
-    "singlet_ratio",
-    "coordination_number",
-    "largest_fragment_ratio",
-    "min_surface_gap_m",
-];
-
-fn metric_values(m: &Metrics) -> [f64; 4] {
-    [
-        m.singlet_ratio,
-        m.coordination_number,
-        m.largest_fragment_ratio,
-        m.min_surface_gap_m,
-    ]
-}
-
-fn mean_sd(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = if xs.len() > 1 {
-        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (mean, var.sqrt())
-}
-
-/// Mean and standard error per checkpoint and metric.
-fn ensemble_stats(runs: &[Trajectory]) -> Vec<[(f64, f64); 4]> {
-    stats_of(&runs.iter().collect::<Vec<_>>())
-}
-
-/// [`ensemble_stats`] of borrowed runs (a relabelled group of the permutation test).
-fn stats_of(runs: &[&Trajectory]) -> Vec<[(f64, f64); 4]> {
-    let k = runs.len() as f64;
-    (0..runs[0].metrics.len())
-        .map(|c| {
-            std::array::from_fn(|m| {
-                let xs: Vec<f64> = runs
-                    .iter()
-                    .map(|r| metric_values(&r.metrics[c])[m])
-                    .collect();
-                let (mean, sd) = mean_sd(&xs);
-                (mean, sd / k.sqrt())
-            })
-        })
-        .collect()
-}
-
-/// Compares a configuration's runs with the reference statistics (see the module docs for z).
-pub fn compare(
-    name: &str,
-    threads: usize,
-    runs: &[Trajectory],
-    reference: &[[(f64, f64); 4]],
-    n_particles: usize,
-) -> Row {
-    let (max_z, max_gap_diff_m) =
-        largest_z(&ensemble_stats(runs), reference, runs.len(), n_particles);
-    Row {
-        name: name.to_string(),
-        threads: Some(threads),
-        wall_s: runs.iter().map(|r| r.wall.as_secs_f64()).sum(),
-        steps: runs.iter().map(|r| r.steps).sum(),
-        mean_dt_s: runs.iter().map(|r| r.mean_dt_s).sum::<f64>() / runs.len() as f64,
-        max_z,
-        max_gap_diff_m,
+/// What each prepared configuration is: `--describe NAME=TEXT` first, then a shipped
+/// configuration's description when its assignments are the shipped ones, else its
+/// assignments.
+fn describe_configs(
+    prepared: &[(Config, presets::Preset)],
+    flags: &[String],
+) -> Result<Vec<(String, String)>, WorkPrecisionError> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    for f in flags {
+        let (name, text) = f.split_once('=').ok_or_else(|| {
+            WorkPrecisionError::Output(format!("--describe {f}: expected NAME=TEXT"))
+        })?;
+        out.push((name.trim().to_string(), text.trim().to_string()));
     }
-}
-
-/// The largest z per metric over the checkpoints of `stats` against `reference`, and the largest
-/// difference of the minimum gap's means, m. The standard errors have the floors of a count
-/// metric's resolution, `1/(N sqrt K)` (2 for the coordination number) and 1 pm, with K the
-/// compared ensemble's runs.
-fn largest_z(
-    stats: &[[(f64, f64); 4]],
-    reference: &[[(f64, f64); 4]],
-    k: usize,
-    n_particles: usize,
-) -> ([f64; 4], f64) {
-    let n = n_particles as f64;
-    let root_k = (k as f64).sqrt();
-    let floor = [
-        1.0 / (n * root_k),
-        2.0 / (n * root_k),
-        1.0 / (n * root_k),
-        1e-12,
-    ];
-    let mut max_z = [0.0f64; 4];
-    let mut max_gap_diff_m = 0.0f64;
-    for (s, r) in stats.iter().zip(reference) {
-        for m in 0..4 {
-            let se = (r[m].1.max(floor[m]).powi(2) + s[m].1.max(floor[m]).powi(2)).sqrt();
-            let z = (s[m].0 - r[m].0).abs() / se;
-            max_z[m] = max_z[m].max(z);
+    for (c, _) in prepared {
+        if out.iter().any(|(n, _)| *n == c.name) {
+            continue;
         }
-        max_gap_diff_m = max_gap_diff_m.max((s[3].0 - r[3].0).abs());
+        let shipped = configs::NAMED.iter().find(|(n, a, _)| {
+            *n == c.name
+                && a.iter()
+                    .copied()
+                    .eq(c.assignments.iter().map(String::as_str))
+        });
+        let what = match shipped {
+            Some((_, _, what)) => (*what).to_string(),
+            None => c.assignments.join("; "),
+        };
+        out.push((c.name.clone(), what));
     }
-    (max_z, max_gap_diff_m)
-}
-
-/// Relabellings of the permutation test.
-pub const PERMUTATIONS: usize = 1000;
-
-/// How often a configuration no different from the reference would do as badly: the
-/// permutation p of the worst z over every checkpoint and metric. The runs of both are pooled
-/// and split at random into groups of the two sizes [`PERMUTATIONS`] times (a seeded generator:
-/// the same runs give the same p), and p = (1 + splits whose worst z is at least the observed
-/// one) / (1 + PERMUTATIONS). With 40 correlated z values the worst passes 2 for most
-/// configurations equal to their reference (`assets/speed-and-accuracy-log.md`, "An
-/// independent replication"), so p, not the worst z against 2, says whether a difference is
-/// real. None with fewer than 2 runs a side.
-pub fn permutation_p(
-    runs: &[Trajectory],
-    reference: &[Trajectory],
-    n_particles: usize,
-) -> Option<f64> {
-    use rand::SeedableRng;
-    use rand::seq::SliceRandom;
-    if runs.len() < 2 || reference.len() < 2 {
-        return None;
-    }
-    let worst = |group: &[&Trajectory], against: &[&Trajectory]| {
-        let (z, _) = largest_z(
-            &stats_of(group),
-            &stats_of(against),
-            group.len(),
-            n_particles,
-        );
-        z.into_iter().fold(0.0f64, f64::max)
-    };
-    let mut pooled: Vec<&Trajectory> = runs.iter().chain(reference).collect();
-    let observed = worst(&pooled[..runs.len()], &pooled[runs.len()..]);
-    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
-    let mut as_bad = 0usize;
-    for _ in 0..PERMUTATIONS {
-        pooled.shuffle(&mut rng);
-        let (group, against) = pooled.split_at(runs.len());
-        as_bad += usize::from(worst(group, against) >= observed);
-    }
-    Some((1 + as_bad) as f64 / (1 + PERMUTATIONS) as f64)
+    Ok(out)
 }
 
 /// The report's lines of permutation p, one per configuration other than the reference.
-fn permutation_lines(
-    results: &[(String, Vec<Trajectory>)],
-    reference: &str,
-    n_particles: usize,
-) -> String {
-    let Some((_, reference_runs)) = results.iter().find(|(n, _)| n == reference) else {
-        return String::new();
-    };
+fn permutation_lines(rows: &[Row]) -> String {
     let mut out = format!(
         "permutation p of the worst z ({PERMUTATIONS} relabellings of each configuration's and the \
          reference's runs; small p: a real difference):\n"
     );
     let mut any = false;
-    for (name, runs) in results.iter().filter(|(n, _)| n != reference) {
-        if let Some(p) = permutation_p(runs, reference_runs, n_particles) {
-            let _ = writeln!(out, "  {name:<20} p = {p:.3}");
+    for r in rows {
+        if let Some(p) = r.permutation_p {
+            let _ = writeln!(out, "  {:<20} p = {p:.3}", r.name);
             any = true;
         }
     }
@@ -288,16 +169,6 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         return Ok(out);
     }
     let mut preset = presets::load(&args.preset)?;
-    if args.replot {
-        let rows = read_csv(&args.out.join("work_precision.csv"))?;
-        figure::draw(&args.out, &preset.name, &args.reference, &rows)
-            .map_err(WorkPrecisionError::Output)?;
-        return Ok(format!(
-            "redrew {}/work_precision.{{png,svg}} from {} rows\n",
-            args.out.display(),
-            rows.len()
-        ));
-    }
     for a in &args.set {
         presets::apply_set(&mut preset, a)?;
     }
@@ -347,9 +218,6 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         let p = configs::apply(&preset, &half)?;
         prepared.push((half, p));
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", args.out.display())))?;
-
     let duration = preset.params.duration_s;
     let checkpoints: Vec<f64> = (1..=args.checkpoints.max(1))
         .map(|k| duration * k as f64 / args.checkpoints.max(1) as f64)
@@ -359,6 +227,48 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     } else {
         (args.first_seed..args.first_seed.saturating_add(args.seeds.max(2))).collect()
     };
+    let descriptions = describe_configs(&prepared, &args.describe)?;
+    let describe = |name: &str| {
+        descriptions
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or_else(|| named_description(name), |(_, d)| d.clone())
+    };
+    let caption = figure::Caption {
+        preset: &preset.name,
+        sets: &args.set,
+        seeds: &seeds,
+        duration_s: duration,
+        checkpoints: checkpoints.len(),
+        reference: &args.reference,
+        table: None,
+    };
+    let replot_from = args
+        .replot_from
+        .clone()
+        .or_else(|| args.replot.then(|| args.out.join("work_precision.csv")));
+    if let Some(table) = replot_from {
+        let rows = report_table::read_csv(&table).map_err(WorkPrecisionError::Output)?;
+        let stem = table.with_extension("");
+        figure::draw(
+            &stem,
+            &rows,
+            &figure::Caption {
+                table: Some(&table),
+                ..caption.clone()
+            },
+            &describe,
+        )
+        .map_err(WorkPrecisionError::Output)?;
+        return Ok(format!(
+            "redrew {}.{{png,svg}} from {} rows of {}\n",
+            stem.display(),
+            rows.len(),
+            table.display()
+        ));
+    }
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", args.out.display())))?;
     let store = RunStore::open(args.out.join("runs"))
         .map_err(|e| WorkPrecisionError::Output(format!("{}/runs: {e}", args.out.display())))?;
     let program = run_store::program_identity().map_err(|e| {
@@ -432,9 +342,13 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         let ref_stats = ensemble_stats(reference_runs);
         for ((name, runs), (_, p)) in results.iter().zip(&prepared) {
             let threads = p.params.resolved_threads();
-            rows.push(compare(name, threads, runs, &ref_stats, n));
+            let mut row = compare(name, threads, runs, &ref_stats, n);
+            if *name != args.reference {
+                row.permutation_p = permutation_p(runs, reference_runs, n);
+            }
+            rows.push(row);
         }
-        report.push_str(&table(&rows));
+        report.push_str(&report_table::table(&rows));
         let half_of_reference = rows.iter().find(|r| {
             r.name == half_name
                 || (args.reference == configs::REFERENCE && r.name == "reference-half-dt")
@@ -443,15 +357,16 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         if let (Some(half), Some(full)) = (half_of_reference, reference_row) {
             report.push_str(&convergence_line(half, full));
         }
-        write_csv(&args.out.join("work_precision.csv"), &rows)?;
-        figure::draw(&args.out, &preset.name, &args.reference, &rows)
+        report_table::write_csv(&args.out.join("work_precision.csv"), &rows)
+            .map_err(WorkPrecisionError::Output)?;
+        figure::draw(&args.out.join("work_precision"), &rows, &caption, &describe)
             .map_err(WorkPrecisionError::Output)?;
         let _ = writeln!(
             report,
             "wrote {}/work_precision.{{csv,png,svg}}",
             args.out.display()
         );
-        report.push_str(&permutation_lines(&results, &args.reference, n));
+        report.push_str(&permutation_lines(&rows));
     }
     Ok(report)
 }
@@ -641,95 +556,6 @@ fn convergence_line(half: &Row, reference: &Row) -> String {
     )
 }
 
-fn table(rows: &[Row]) -> String {
-    // Wide enough for the longest name (`default-half-drift-half-step` is 28 characters).
-    let width = rows.iter().map(|r| r.name.len()).fold(20, usize::max);
-    let mut out = format!(
-        "{:<width$} {:>7} {:>10} {:>12} {:>11} {:>8} {:>8} {:>8} {:>8} {:>12}\n",
-        "config",
-        "threads",
-        "wall_s",
-        "steps",
-        "mean_dt_s",
-        "z_single",
-        "z_cn",
-        "z_frag",
-        "z_gap",
-        "gap_diff_nm"
-    );
-    for r in rows {
-        let _ = writeln!(
-            out,
-            "{:<width$} {:>7} {:>10.2} {:>12} {:>11.3e} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>12.4}",
-            r.name,
-            r.threads.map_or_else(|| "-".to_string(), |t| t.to_string()),
-            r.wall_s,
-            r.steps,
-            r.mean_dt_s,
-            r.max_z[0],
-            r.max_z[1],
-            r.max_z[2],
-            r.max_z[3],
-            r.max_gap_diff_m * 1e9
-        );
-    }
-    out
-}
-
-fn write_csv(path: &std::path::Path, rows: &[Row]) -> Result<(), WorkPrecisionError> {
-    let io = |e: std::io::Error| WorkPrecisionError::Output(format!("{}: {e}", path.display()));
-    let mut w = csv::Writer::from_path(path)
-        .map_err(|e| WorkPrecisionError::Output(format!("{}: {e}", path.display())))?;
-    let mut header = vec![
-        "config".to_string(),
-        "wall_s".into(),
-        "steps".into(),
-        "mean_dt_s".into(),
-    ];
-    header.extend(METRICS.iter().map(|m| format!("max_z_{m}")));
-    header.push("max_gap_diff_m".into());
-    header.push("threads".into());
-    w.write_record(&header).map_err(|e| io(e.into()))?;
-    for r in rows {
-        let mut rec = vec![
-            r.name.clone(),
-            format!("{}", r.wall_s),
-            r.steps.to_string(),
-            format!("{:e}", r.mean_dt_s),
-        ];
-        rec.extend(r.max_z.iter().map(|z| format!("{z}")));
-        rec.push(format!("{:e}", r.max_gap_diff_m));
-        rec.push(r.threads.map_or_else(String::new, |t| t.to_string()));
-        w.write_record(&rec).map_err(|e| io(e.into()))?;
-    }
-    w.flush().map_err(io)
-}
-
-fn read_csv(path: &std::path::Path) -> Result<Vec<Row>, WorkPrecisionError> {
-    let bad = |m: String| WorkPrecisionError::Output(format!("{}: {m}", path.display()));
-    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
-    let mut rows = Vec::new();
-    for record in reader.records() {
-        let r = record.map_err(|e| bad(e.to_string()))?;
-        let num = |k: usize| {
-            r.get(k)
-                .and_then(|v| v.parse::<f64>().ok())
-                .ok_or_else(|| bad(format!("column {k} is not a number")))
-        };
-        rows.push(Row {
-            name: r.get(0).unwrap_or_default().to_string(),
-            // The last column, absent from CSVs written before it.
-            threads: r.get(9).and_then(|v| v.parse().ok()),
-            wall_s: num(1)?,
-            steps: num(2)? as u64,
-            mean_dt_s: num(3)?,
-            max_z: [num(4)?, num(5)?, num(6)?, num(7)?],
-            max_gap_diff_m: num(8)?,
-        });
-    }
-    Ok(rows)
-}
-
 /// Deterministic mode: rms position error of each configuration against the one with the
 /// smallest mean step, and the order fitted over the configurations.
 fn deterministic_report(
@@ -809,97 +635,6 @@ pub enum WorkPrecisionError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::time::Duration;
-
-    fn traj(seed: u64, singlet: &[f64]) -> Trajectory {
-        Trajectory {
-            seed,
-            metrics: singlet
-                .iter()
-                .map(|&s| Metrics {
-                    singlet_ratio: s,
-                    min_surface_gap_m: 1e-9,
-                    ..Metrics::default()
-                })
-                .collect(),
-            final_positions_m: vec![],
-            wall: Duration::from_secs(1),
-            steps: 10,
-            mean_dt_s: 1e-9,
-        }
-    }
-
-    #[test]
-    fn identical_ensembles_have_zero_error_and_shifted_ones_the_shift() {
-        let reference: Vec<Trajectory> = [0.4, 0.5, 0.6, 0.5]
-            .iter()
-            .enumerate()
-            .map(|(k, &s)| traj(k as u64, &[1.0, s]))
-            .collect();
-        let stats = ensemble_stats(&reference);
-        let same = compare("same", 1, &reference, &stats, 1_000_000);
-        assert_eq!(same.max_z, [0.0; 4]);
-        // Shift every run by 0.1: sd = 0.0816, SE = 0.0408 for both, z = 0.1 / (0.0408 sqrt 2) = 1.73.
-        let shifted: Vec<Trajectory> = reference
-            .iter()
-            .map(|t| traj(t.seed, &[1.0, t.metrics[1].singlet_ratio + 0.1]))
-            .collect();
-        let row = compare("shifted", 1, &shifted, &stats, 1_000_000);
-        let se = (0.02f64 / 3.0).sqrt() / 2.0;
-        assert!(
-            (row.max_z[0] - 0.1 / (se * 2f64.sqrt())).abs() < 1e-9,
-            "{:?}",
-            row.max_z
-        );
-        assert_eq!(row.steps, 40);
-    }
-
-    #[test]
-    fn the_permutation_p_is_large_for_the_same_law_and_smallest_for_a_clear_shift() {
-        // Two ensembles from the same spread of values, and one shifted far beyond it.
-        let values = [0.40, 0.47, 0.52, 0.55, 0.45, 0.60, 0.50, 0.43];
-        let ensemble = |offset: f64, values: &[f64]| -> Vec<Trajectory> {
-            values
-                .iter()
-                .enumerate()
-                .map(|(k, &s)| traj(k as u64, &[1.0, s + offset]))
-                .collect()
-        };
-        let reference = ensemble(0.0, &values[..4]);
-        let same_law = ensemble(0.0, &values[4..]);
-        let p = permutation_p(&same_law, &reference, 1_000_000).unwrap();
-        assert!(p > 0.2, "p = {p} for runs of the same law");
-        let shifted = ensemble(1.0, &values[4..]);
-        let p = permutation_p(&shifted, &reference, 1_000_000).unwrap();
-        // Only the observed split (and its mirror) is as bad: 2 of C(8, 4) = 70 splits.
-        assert!(p < 0.06, "p = {p} for a shift of ten spreads");
-        // The same runs give the same p.
-        assert_eq!(permutation_p(&shifted, &reference, 1_000_000), Some(p));
-        assert_eq!(permutation_p(&shifted[..1], &reference, 1_000_000), None);
-    }
-
-    #[test]
-    fn the_table_columns_line_up_under_a_long_configuration_name() {
-        let row = |name: &str| Row {
-            name: name.to_string(),
-            threads: Some(1),
-            wall_s: 12.5,
-            steps: 1_000,
-            mean_dt_s: 1e-9,
-            max_z: [0.5; 4],
-            max_gap_diff_m: 1e-12,
-        };
-        let text = table(&[row("a"), row("default-half-drift-half-step")]);
-        let lengths: Vec<usize> = text.lines().map(str::len).collect();
-        assert_eq!(lengths.len(), 3, "{text}");
-        assert!(lengths.iter().all(|&l| l == lengths[0]), "{text}");
-        // Every column starts where the header's does.
-        let header_threads = text.lines().next().unwrap().find(" threads").unwrap();
-        assert!(
-            text.lines().all(|l| l.as_bytes()[header_threads] == b' '),
-            "{text}"
-        );
-    }
 
     #[test]
     fn slope_of_a_power_law() {

@@ -158,7 +158,7 @@ pub fn figure(rows: &[Row], caption: &Caption, describe: &dyn Fn(&str) -> String
     }
     for r in rows {
         let what = describe(&r.name);
-        let role = if r.name == caption.reference {
+        let role = if r.name == caption.reference && r.name != "reference" {
             " (reference)"
         } else {
             ""

@@ -131,12 +131,16 @@ fn error_bar<DB: DrawingBackend>(
 
 fn text_at<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
+    bitmap: bool,
     s: &str,
     size: f64,
     x: f64,
     y: f64,
     anchor: HPos,
 ) -> DrawResult {
+    // plotters' bitmap text sits about a fifth of its size higher than the SVG's (its glyphs
+    // hang from half the size above the baseline, not from the ascent).
+    let y = if bitmap { y + 0.2 * size } else { y };
     area.draw(&Text::new(s.to_string(), ip(x, y), font(size, anchor)))
         .map_err(err)
 }
@@ -145,9 +149,10 @@ fn plot_rect(r: &Rect) -> [(i32, i32); 2] {
     [ip(r.x0, r.y0), ip(r.x1, r.y1)]
 }
 
-/// Draws one layer of the figure.
+/// Draws one layer of the figure (`bitmap`: for the PNG).
 fn layer<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
+    bitmap: bool,
     fig: &Figure,
     l: &Layout,
     name: &str,
@@ -158,10 +163,10 @@ fn layer<DB: DrawingBackend>(
         "background" => {
             area.fill(&WHITE).map_err(err)?;
             for (t, y) in &l.title {
-                text_at(area, t, TITLE_SIZE, cx, *y, HPos::Center)?;
+                text_at(area, bitmap, t, TITLE_SIZE, cx, *y, HPos::Center)?;
             }
             for (t, y) in &l.caption {
-                text_at(area, t, CAPTION_SIZE, cx, *y, HPos::Center)?;
+                text_at(area, bitmap, t, CAPTION_SIZE, cx, *y, HPos::Center)?;
             }
         }
         "bands" => {
@@ -268,6 +273,7 @@ fn layer<DB: DrawingBackend>(
             for t in &l.x_ticks {
                 text_at(
                     area,
+                    bitmap,
                     &t.label,
                     TICK_SIZE,
                     t.px,
@@ -280,6 +286,7 @@ fn layer<DB: DrawingBackend>(
             for t in &l.y_ticks {
                 text_at(
                     area,
+                    bitmap,
                     &t.label,
                     TICK_SIZE,
                     t.text_box.x1,
@@ -290,7 +297,7 @@ fn layer<DB: DrawingBackend>(
         }
         "x-axis-title" => {
             let (t, x, y) = &l.x_title;
-            text_at(area, t, AXIS_TITLE_SIZE, *x, *y, HPos::Center)?;
+            text_at(area, bitmap, t, AXIS_TITLE_SIZE, *x, *y, HPos::Center)?;
         }
         "y-axis-title" => {
             let (t, x, y) = &l.y_title;
@@ -300,7 +307,15 @@ fn layer<DB: DrawingBackend>(
         }
         "annotations" => {
             for a in &l.annotations {
-                text_at(area, &a.text, ANNOTATION_SIZE, a.at.0, a.at.1, HPos::Left)?;
+                text_at(
+                    area,
+                    bitmap,
+                    &a.text,
+                    ANNOTATION_SIZE,
+                    a.at.0,
+                    a.at.1,
+                    HPos::Left,
+                )?;
             }
         }
         "legend" => {
@@ -339,7 +354,7 @@ fn layer<DB: DrawingBackend>(
                     Symbol::ErrorBar => error_bar(area, sx, sy - 6.0, sy + 6.0, GREY)?,
                     Symbol::None => {}
                 }
-                text_at(area, &e.text, LEGEND_SIZE, tx, ty, HPos::Left)?;
+                text_at(area, bitmap, &e.text, LEGEND_SIZE, tx, ty, HPos::Left)?;
             }
         }
         other => return Err(format!("no layer {other}")),
@@ -355,7 +370,7 @@ pub fn svg(fig: &Figure, l: &Layout) -> Result<String, PlotError> {
         let mut part = String::new();
         {
             let area = SVGBackend::with_string(&mut part, l.size).into_drawing_area();
-            layer(&area, fig, l, name).map_err(PlotError::Draw)?;
+            layer(&area, false, fig, l, name).map_err(PlotError::Draw)?;
             area.present().map_err(|e| PlotError::Draw(err(e)))?;
         }
         let (head, rest) = part
@@ -381,7 +396,7 @@ pub fn png(fig: &Figure, l: &Layout, path: &Path) -> Result<(), PlotError> {
     };
     let area = BitMapBackend::new(path, l.size).into_drawing_area();
     for name in LAYERS {
-        layer(&area, fig, l, name).map_err(PlotError::Draw)?;
+        layer(&area, true, fig, l, name).map_err(PlotError::Draw)?;
     }
     area.present().map_err(|e| io(err(e)))
 }

@@ -273,10 +273,16 @@ fn choose_ticks(
     place: impl Fn(&str, f64) -> Rect + Copy,
     horizontal: bool,
 ) -> (Vec<Tick>, Vec<f64>) {
+    let mut chosen_index = candidates.len().saturating_sub(1);
     let chosen = candidates
         .iter()
-        .filter(|set| set.len() >= 2 || candidates.iter().all(|s| s.len() < 2))
-        .find_map(|set| try_labels(set, map, unit, place, horizontal))
+        .enumerate()
+        .filter(|(_, set)| set.len() >= 2 || candidates.iter().all(|s| s.len() < 2))
+        .find_map(|(k, set)| {
+            let ticks = try_labels(set, map, unit, place, horizontal)?;
+            chosen_index = k;
+            Some(ticks)
+        })
         .or_else(|| {
             candidates
                 .last()
@@ -284,8 +290,12 @@ fn choose_ticks(
                 .unwrap_or_default()
         })
         .unwrap_or_default();
-    let minor = candidates
-        .first()
+    // A log axis keeps every 1-2-5 value as a minor tick; a linear one the next denser step.
+    let minor_set = match map.scale {
+        Scale::Log => candidates.first(),
+        Scale::Linear => chosen_index.checked_sub(1).and_then(|k| candidates.get(k)),
+    };
+    let minor = minor_set
         .map(|set| {
             set.iter()
                 .filter_map(|&v| map.px(v))
@@ -674,7 +684,8 @@ pub fn layout(fig: &Figure) -> Layout {
         .fold(0.0, f64::max);
     let y_title_w = AXIS_TITLE_SIZE * 1.3;
     let plot_x0 = MARGIN + y_title_w + 10.0 + y_label_w + 8.0;
-    let plot_x1 = w - MARGIN - 10.0;
+    // Room right of the plot for half the last x label.
+    let plot_x1 = w - MARGIN - 35.0;
     let plot = Rect {
         x0: plot_x0,
         y0: top,

@@ -244,7 +244,11 @@ fn try_labels(
         .iter()
         .filter_map(|&v| {
             let px = map.px(v)?;
-            let label = format_value(v, unit);
+            // A unit that takes no prefix is said once, in the axis title.
+            let label = match unit {
+                ticks::Unit::Fixed(_) => ticks::format_number(v),
+                _ => format_value(v, unit),
+            };
             let text_box = place(&label, px);
             Some(Tick {
                 px,

@@ -4,7 +4,8 @@
 //! or 5 times a power of ten. Layout offers the candidate sets densest first
 //! ([`log_candidates`], [`linear_candidates`]) and labels the densest whose labels do not
 //! collide; the rest of the densest set stay as unlabelled minor ticks. Labels are written for
-//! their range ([`format_value`]): `1 000 s`, `2 ms`, `0.05`, `1e-5`, never a trailing `.0`.
+//! their range ([`format_value`]): `1 000 s`, `2 ms`, `0.05`, `1e-5`, never a trailing `.0`; a
+//! unit without prefixes (`mC/m^2`) is left to the axis title.
 
 /// What an axis measures, for its title and tick labels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -110,7 +110,7 @@ pub const PERMUTATIONS: usize = 1000;
 /// and split at random into groups of the two sizes [`PERMUTATIONS`] times (a seeded generator:
 /// the same runs give the same p), and p = (1 + splits whose worst z is at least the observed
 /// one) / (1 + PERMUTATIONS). With 40 correlated z values the worst passes 2 for most
-/// configurations equal to their reference (`assets/speed-and-accuracy-log.md`, "An
+/// configurations equal to their reference (`docs/history.md`, "An
 /// independent replication"), so p, not the worst z against 2, says whether a difference is
 /// real. None with fewer than 2 runs a side.
 pub fn permutation_p(

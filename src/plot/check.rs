@@ -94,11 +94,12 @@ pub fn parse(svg: &str) -> Vec<Element> {
             continue;
         }
         let mut text = String::new();
-        if tag == "text" && !self_closing {
-            if let Some(close) = rest.find("</text>") {
-                text = unescape(rest[..close].trim());
-                rest = &rest[close + "</text>".len()..];
-            }
+        if tag == "text"
+            && !self_closing
+            && let Some(close) = rest.find("</text>")
+        {
+            text = unescape(rest[..close].trim());
+            rest = &rest[close + "</text>".len()..];
         }
         out.push(Element {
             tag: tag.to_string(),
@@ -275,13 +276,13 @@ pub fn problems(svg: &str) -> Vec<String> {
         None => out.push("the figure has no legend frame".into()),
         Some(frame) => {
             for e in elements.iter().filter(|e| e.group == "data") {
-                if let Some(b) = shape_box(e) {
-                    if frame.overlaps(&b) {
-                        out.push(format!(
+                if let Some(b) = shape_box(e)
+                    && frame.overlaps(&b)
+                {
+                    out.push(format!(
                             "the legend frame ({:.0}, {:.0})-({:.0}, {:.0}) covers a data {} at ({:.0}, {:.0})-({:.0}, {:.0})",
                             frame.x0, frame.y0, frame.x1, frame.y1, e.tag, b.x0, b.y0, b.x1, b.y1
                         ));
-                    }
                 }
             }
         }

@@ -108,7 +108,7 @@ impl AxisMap {
                 (v.ln() - self.low.ln()) / (self.high.ln() - self.low.ln())
             }
         };
-        t.is_finite().then(|| self.p0 + t * (self.p1 - self.p0))
+        t.is_finite().then_some(self.p0 + t * (self.p1 - self.p0))
     }
     /// The pixel of `v`, clamped to the axis.
     pub fn px_clamped(&self, v: f64) -> f64 {

@@ -107,7 +107,7 @@ pub fn format_value(v: f64, unit: Unit) -> String {
         Unit::Fixed(s) => format!("{} {s}", format_number(v)),
         Unit::Si(s) => {
             let a = v.abs();
-            if v == 0.0 || a >= 1.0 || a < 1e-15 {
+            if v == 0.0 || !(1e-15..1.0).contains(&a) {
                 return format!("{} {s}", format_number(v));
             }
             let prefixes = ["m", "µ", "n", "p", "f"];
@@ -221,7 +221,8 @@ pub fn nice_range(low: f64, high: f64, scale: Scale) -> (f64, f64) {
         }
         Scale::Linear => {
             let (mut low, mut high) = (low, high);
-            if !(high > low) {
+            // Also when either is NaN.
+            if high.partial_cmp(&low) != Some(std::cmp::Ordering::Greater) {
                 low -= 1.0;
                 high += 1.0;
             }

@@ -103,6 +103,8 @@ fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
         let svg = std::fs::read_to_string(whole.join(format!("tiny-{metric}.svg"))).unwrap();
         assert!(svg.contains("surface_charge_mC_per_m2"), "{metric}");
         assert!(svg.contains("aligned chains"), "{metric}");
+        let problems = coreshell_view::plot::check::problems(&svg);
+        assert!(problems.is_empty(), "{metric}: {problems:?}");
         let png = std::fs::read(whole.join(format!("tiny-{metric}.png"))).unwrap();
         let decoder = png::Decoder::new(std::io::Cursor::new(png));
         let mut reader = decoder.read_info().unwrap();

@@ -74,8 +74,13 @@ fn hash(key: &str) -> usize {
     h as usize
 }
 
+/// Prefix of a key for the aligned-chain version of a case's curve (`aligned:06-C05`): the case's
+/// colour, with the aligned-chain marker.
+pub const ALIGNED_PREFIX: &str = "aligned:";
+
 /// The colour of `key` in every figure.
 pub fn colour(key: &str) -> RGBColor {
+    let key = key.strip_prefix(ALIGNED_PREFIX).unwrap_or(key);
     let index = FIXED
         .iter()
         .find(|(k, _)| *k == key)
@@ -91,7 +96,7 @@ pub fn marker(key: &str) -> Marker {
         "coordination_number" => Marker::Square,
         "largest_fragment_ratio" => Marker::Triangle,
         "min_surface_gap_m" => Marker::Diamond,
-        k if k.starts_with("aligned_") => Marker::Dot,
+        k if k.starts_with("aligned_") || k.starts_with(ALIGNED_PREFIX) => Marker::Dot,
         k => MARKERS[hash(k) % MARKERS.len()],
     }
 }
@@ -123,6 +128,8 @@ mod tests {
             marker("aligned_coordination_number")
         );
         assert_eq!(colour("my-case"), colour("my-case"));
+        assert_eq!(colour("aligned:120-C40"), colour("120-C40"));
+        assert_eq!(marker("aligned:120-C40"), Marker::Dot);
         // Yellow is kept for nothing by default: it is too pale for a marker on white.
         assert_ne!(colour("my-case"), OKABE_ITO[7]);
     }

@@ -5,10 +5,16 @@ use crate::viewer::args::ViewerArgs;
 use clap::Parser;
 use std::path::PathBuf;
 
+/// The exit codes, as `--help` lists them.
+pub const EXIT_CODES: &str = "Exit codes: 0 done; 2 bad input (nothing written); 3 numerical \
+blow-up (rows so far kept); 4 an output could not be written (the file and the error are named, \
+complete CSV rows kept, summary printed); 129, 130, 143 stopped by SIGHUP, SIGINT, SIGTERM \
+(130 also by the quit key), with the recording and CSV complete.";
+
 /// Simulate magnetic core-shell colloids (iron cores, silica shells) with DEM and stream the run
 /// to the Rerun viewer or save it as an .rrd recording.
 #[derive(Parser, Debug)]
-#[command(name = "coreshell-view", version, about, long_about = None)]
+#[command(name = "coreshell-view", version, about, long_about = None, after_help = EXIT_CODES)]
 pub struct Cli {
     /// Shipped preset name (see --list-presets) or path to a preset .toml file.
     #[arg(long, default_value = "06-C05", value_name = "NAME|PATH")]
@@ -49,7 +55,8 @@ pub struct Cli {
     #[arg(long)]
     pub fast: bool,
 
-    /// Run exactly this many steps of the case's time step (overrides the duration); with
+    /// Run exactly this many steps (the duration becomes this many of the case's time step, the
+    /// adaptive step's cap on the adaptive paths, and the run ends after the last step); with
     /// integrator = auto the step is BAOAB's fixed one.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: Option<u64>,

@@ -1,8 +1,14 @@
 //! coreshell-view: parse the command line, load the preset, start the simulation and logger
 //! threads, join them, and map the outcome to an exit code:
-//! 0 done, 2 bad input (nothing written), 3 numerical blow-up (rows so far kept),
-//! 130 / 143 stopped by SIGINT / SIGTERM, or 130 by the live controls' quit key or Ctrl-C
-//! (recording and CSV complete).
+//! - 0: done;
+//! - 2: bad input (nothing written), including a run that would take no step and a sample or
+//!   frame interval finer than the time step;
+//! - 3: numerical blow-up (rows so far kept);
+//! - 4: an output could not be written (the message names the file and the error; every
+//!   complete CSV row is kept, the summary still prints, and a recording cut short is never
+//!   reported as complete); it wins over 0, 129, 130 and 143;
+//! - 129 / 130 / 143: stopped by SIGHUP / SIGINT / SIGTERM, or 130 by the live controls' quit
+//!   key or Ctrl-C (recording and CSV complete, summary printed).
 //!
 //! The live controls are on when a presenter is at the terminal (standard input and standard
 //! error are the terminal, not a background job) or with `--controls-from`; the session restores
@@ -15,9 +21,11 @@ use coreshell_view::cli::{Cli, Command};
 use coreshell_view::controls;
 use coreshell_view::model::IntegratorKind;
 use coreshell_view::presets::{self, InputError, Preset, keys};
-use coreshell_view::run::RunEnd;
-use coreshell_view::session::{SessionOptions, SessionOutcome, run_session_with_controls};
+use coreshell_view::run::{RunEnd, RunError, WriteFailure};
+use coreshell_view::session::{SessionOptions, SessionOutcome, run_session};
 use coreshell_view::simulation::Simulation;
+use coreshell_view::viewer::SinkPlan;
+use std::io::Write as _;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
@@ -26,51 +34,213 @@ use std::sync::atomic::AtomicUsize;
 const EXIT_INPUT: u8 = 2;
 /// Exit code for a numerical blow-up.
 const EXIT_BLOWUP: u8 = 3;
+/// Exit code for an output that could not be written.
+const EXIT_WRITE: u8 = 4;
 /// Exit code for the quit key: the same as for SIGINT.
 const EXIT_QUIT: u8 = 130;
+/// The signals that stop a run cleanly (summary, complete CSV, `.rrd` footer); the exit code is
+/// 128 + the signal's number.
+const STOP_SIGNALS: [i32; 3] = [
+    signal_hook::consts::SIGHUP,
+    signal_hook::consts::SIGINT,
+    signal_hook::consts::SIGTERM,
+];
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    if let Some(Command::Bench(BenchCommand::SaveCost(args))) = &cli.command {
-        return match save_cost::run(args) {
-            Ok(report) => {
-                print!("{report}");
-                ExitCode::SUCCESS
-            }
+    match &cli.command {
+        Some(Command::Bench(BenchCommand::SaveCost(args))) => match save_cost::run(args) {
+            Ok(report) => printed(&report),
             Err(e) => input_error(e),
-        };
-    }
-    if let Some(Command::Bench(BenchCommand::WorkPrecision(args))) = &cli.command {
-        return match work_precision::run(args) {
-            Ok(report) => {
-                print!("{report}");
-                ExitCode::SUCCESS
+        },
+        Some(Command::Bench(BenchCommand::WorkPrecision(args))) => {
+            match work_precision::run(args) {
+                Ok(report) => printed(&report),
+                Err(e) => {
+                    say(format!("error: {e}"));
+                    ExitCode::from(match e {
+                        WorkPrecisionError::BlowUp(_) => EXIT_BLOWUP,
+                        _ => EXIT_INPUT,
+                    })
+                }
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(match e {
-                    WorkPrecisionError::BlowUp(_) => EXIT_BLOWUP,
-                    _ => EXIT_INPUT,
-                })
-            }
-        };
+        }
+        None if cli.list_presets => printed(&list_presets()),
+        None => simulate(&cli),
     }
-    if cli.list_presets {
-        print!("{}", list_presets());
-        return ExitCode::SUCCESS;
-    }
-    let preset = match load_preset(&cli) {
+}
+
+/// The main command: one run of the preset, recorded as the viewer flags say.
+fn simulate(cli: &Cli) -> ExitCode {
+    let preset = match load_preset(cli) {
         Ok(p) => p,
         Err(e) => return input_error(e),
     };
     if cli.list_params {
-        print!("{}", keys::describe(&preset.params));
-        return ExitCode::SUCCESS;
+        return printed(&keys::describe(&preset.params));
     }
-    if let Some(path) = &cli.metrics
-        && let Err(e) = check_output_path(path)
-    {
+    if let Err(e) = check_inputs(cli) {
         return input_error(e);
+    }
+    let plan = match cli.viewer.sink_plan() {
+        Ok(plan) => plan,
+        Err(e) => {
+            say(format!("error: {e}"));
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
+    if let Some(notice) = &plan.notice {
+        say(notice);
+    }
+    let sim = match set_up(cli, &preset) {
+        Ok(sim) => sim,
+        Err(e) => return input_error(e),
+    };
+    let stop_signal = stop_on_signals();
+    if !cli.quiet {
+        say(banner(&preset, &sim, &plan));
+    }
+    let options = SessionOptions {
+        metrics_path: cli.metrics.clone(),
+        frame_every_s: cli.viewer.frame_every,
+        progress: !cli.quiet,
+        stop_signal,
+        controls: controls::input::choose(cli.controls_from.as_deref(), cli.no_controls),
+        max_steps: cli.steps,
+    };
+    match run_session(&preset, sim, &plan, options) {
+        Ok(outcome) => finish(cli, &plan, outcome),
+        Err(e) => {
+            say(format!("error: {e}"));
+            ExitCode::from(EXIT_INPUT)
+        }
+    }
+}
+
+/// The simulation of the preset; with `--steps N` its duration is N of its steps.
+fn set_up(cli: &Cli, preset: &Preset) -> Result<Simulation, InputError> {
+    let mut sim = Simulation::new(
+        preset.params.clone(),
+        preset.initial_positions_dp.as_deref(),
+    )
+    .map_err(|e| InputError::new(&preset.source, e.to_string()))?;
+    if let Some(steps) = cli.steps {
+        let duration_s = steps as f64 * sim.dt_s();
+        sim.change_parameters(|p| {
+            p.duration_s = duration_s;
+            p.sample_interval_s = p.sample_interval_s.min(duration_s);
+        });
+    }
+    Ok(sim)
+}
+
+/// The stop flag, set to the signal's number by SIGHUP, SIGINT and SIGTERM; the simulation
+/// thread reads it every step.
+fn stop_on_signals() -> Arc<AtomicUsize> {
+    let stop_signal = Arc::new(AtomicUsize::new(0));
+    for sig in STOP_SIGNALS {
+        if let Err(e) =
+            signal_hook::flag::register_usize(sig, Arc::clone(&stop_signal), sig as usize)
+        {
+            say(format!(
+                "warning: cannot install the handler for signal {sig}: {e}"
+            ));
+        }
+    }
+    stop_signal
+}
+
+/// The first line of a run: the preset, the scene, the step and where the recording goes.
+fn banner(preset: &Preset, sim: &Simulation, plan: &SinkPlan) -> String {
+    format!(
+        "{} ({}): N = {}, box {:.4e} m, dt = {:.3e} s, {}; {}",
+        preset.name,
+        preset.description,
+        sim.state().len(),
+        sim.periodic_box().length_m,
+        sim.dt_s(),
+        sim.params().integrator_in_use().name(),
+        plan.describe()
+    )
+}
+
+/// Reports the run (logger problems, the summary, the error that ended it) and maps how it
+/// ended to the exit code.
+fn finish(cli: &Cli, plan: &SinkPlan, outcome: SessionOutcome) -> ExitCode {
+    let SessionOutcome {
+        sim,
+        summary,
+        logger,
+    } = outcome;
+    for e in logger.iter().flat_map(|r| &r.errors) {
+        say(format!("viewer: {e}"));
+    }
+    let incomplete = logger
+        .and_then(|r| r.incomplete_recording)
+        .map(|reason| WriteFailure {
+            path: plan.save.clone().unwrap_or_default(),
+            error: reason,
+        });
+    let mut summary = match summary {
+        Ok(s) => s,
+        Err(e) => {
+            say(format!("error: {e}"));
+            if let Some(failure) = &incomplete {
+                say(format!("error: {failure}"));
+            }
+            return ExitCode::from(match e {
+                RunError::CreateMetrics(_) => EXIT_WRITE,
+                _ => EXIT_INPUT,
+            });
+        }
+    };
+    if let (Some(failure), RunEnd::Completed) = (&incomplete, &summary.end) {
+        // The run simulated everything, but its recording is not whole: not "completed".
+        summary.end = RunEnd::WriteFailed(failure.clone());
+    }
+    if !cli.quiet {
+        say(summary.report(&sim));
+    }
+    if let Some(failure) = &incomplete {
+        say(format!("error: {failure}"));
+    }
+    let code = match &summary.end {
+        RunEnd::Completed => ExitCode::SUCCESS,
+        RunEnd::Signal(s) => ExitCode::from(128u8.saturating_add(*s as u8)),
+        RunEnd::Quit => ExitCode::from(EXIT_QUIT),
+        RunEnd::BlowUp(b) => {
+            say(format!("error: {b}"));
+            return ExitCode::from(EXIT_BLOWUP);
+        }
+        RunEnd::WriteFailed(f) => {
+            if incomplete.as_ref() != Some(f) {
+                say(format!("error: {f}"));
+            }
+            return ExitCode::from(EXIT_WRITE);
+        }
+    };
+    if incomplete.is_some() {
+        ExitCode::from(EXIT_WRITE)
+    } else {
+        code
+    }
+}
+
+/// Prints a report to standard output.
+fn printed(text: &str) -> ExitCode {
+    print!("{text}");
+    ExitCode::SUCCESS
+}
+
+/// A line on standard error; a terminal that is gone (SIGHUP) loses it rather than panicking.
+fn say(text: impl std::fmt::Display) {
+    let _ = writeln!(std::io::stderr(), "{text}");
+}
+
+/// The checks of the command line's files before anything is created.
+fn check_inputs(cli: &Cli) -> Result<(), InputError> {
+    if let Some(path) = &cli.metrics {
+        check_output_path(path)?;
     }
     if let Some(path) = cli
         .controls_from
@@ -79,105 +249,13 @@ fn main() -> ExitCode {
     {
         // Only checked here: a FIFO is opened by the input thread, which may wait for a writer.
         if !path.exists() {
-            return input_error(InputError::new(
+            return Err(InputError::new(
                 path.display().to_string(),
                 "--controls-from: no such file or FIFO",
             ));
         }
     }
-    let plan = match cli.viewer.sink_plan() {
-        Ok(plan) => plan,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(EXIT_INPUT);
-        }
-    };
-    if let Some(notice) = &plan.notice {
-        eprintln!("{notice}");
-    }
-    let mut sim = match Simulation::new(
-        preset.params.clone(),
-        preset.initial_positions_dp.as_deref(),
-    ) {
-        Ok(sim) => sim,
-        Err(e) => return input_error(InputError::new(&preset.source, e.to_string())),
-    };
-
-    if let Some(steps) = cli.steps {
-        let duration_s = steps as f64 * sim.dt_s();
-        sim.change_parameters(|p| {
-            p.duration_s = duration_s;
-            p.sample_interval_s = p.sample_interval_s.min(duration_s);
-        });
-    }
-
-    let stop_signal = Arc::new(AtomicUsize::new(0));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        // The handler only stores the signal number; the simulation thread reads it every step.
-        if let Err(e) =
-            signal_hook::flag::register_usize(sig, Arc::clone(&stop_signal), sig as usize)
-        {
-            eprintln!("warning: cannot install the handler for signal {sig}: {e}");
-        }
-    }
-
-    if !cli.quiet {
-        eprintln!(
-            "{} ({}): N = {}, box {:.4e} m, dt = {:.3e} s, {}; {}",
-            preset.name,
-            preset.description,
-            sim.state().len(),
-            sim.periodic_box().length_m,
-            sim.dt_s(),
-            sim.params().integrator_in_use().name(),
-            plan.describe()
-        );
-    }
-    let options = SessionOptions {
-        metrics_path: cli.metrics.clone(),
-        frame_every_s: cli.viewer.frame_every,
-        progress: !cli.quiet,
-        stop_signal: Arc::clone(&stop_signal),
-    };
-    let controls = controls::input::choose(cli.controls_from.as_deref(), cli.no_controls);
-    let SessionOutcome {
-        sim,
-        summary,
-        logger,
-    } = match run_session_with_controls(&preset, sim, &plan, options, controls) {
-        Ok(outcome) => outcome,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(EXIT_INPUT);
-        }
-    };
-    for e in logger.iter().flat_map(|r| &r.errors) {
-        eprintln!("viewer: {e}");
-    }
-    let summary = match summary {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!(
-                "error: writing {}: {e}",
-                cli.metrics
-                    .as_ref()
-                    .map_or("output".into(), |p| p.display().to_string())
-            );
-            return ExitCode::from(EXIT_INPUT);
-        }
-    };
-    if !cli.quiet {
-        eprintln!("{}", summary.report(&sim));
-    }
-    match &summary.end {
-        RunEnd::Completed => ExitCode::SUCCESS,
-        RunEnd::Signal(s) => ExitCode::from(128u8.saturating_add(*s as u8)),
-        RunEnd::Quit => ExitCode::from(EXIT_QUIT),
-        RunEnd::BlowUp(b) => {
-            eprintln!("error: {b}");
-            ExitCode::from(EXIT_BLOWUP)
-        }
-    }
+    Ok(())
 }
 
 fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
@@ -199,7 +277,7 @@ fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
 }
 
 fn input_error(e: InputError) -> ExitCode {
-    eprintln!("error: {e}");
+    say(format!("error: {e}"));
     ExitCode::from(EXIT_INPUT)
 }
 

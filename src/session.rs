@@ -2,15 +2,16 @@
 //! frames through a bounded channel; the logger thread owns the Rerun stream. Used by the binary
 //! and by the benchmarks, so both measure the same thing.
 //!
-//! With live controls ([`run_session_with_controls`]) a third thread reads the keys; their
+//! With live controls ([`SessionOptions::controls`]) a third thread reads the keys; their
 //! records reach the logger on a channel of their own that never drops. The terminal is put in
 //! raw mode only after the logger has started and is restored as soon as the simulation thread
 //! is done, whatever ended the run.
 
 use crate::controls::{self, CheckpointTarget, ControlState, LiveControls, Source};
 use crate::presets::{Preset, keys};
-use crate::run::{self, RunConfig, RunSummary};
+use crate::run::{self, RunError, RunOptions, RunSummary};
 use crate::simulation::Simulation;
+use crate::viewer::logger::LoggerOptions;
 use crate::viewer::{self, LoggerReport, RunInfo, SinkPlan, ViewerError};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -19,7 +20,9 @@ use std::sync::atomic::AtomicUsize;
 /// Frames that may wait in the channel before new ones are dropped.
 pub const FRAME_CHANNEL_CAPACITY: usize = 64;
 
-/// How a session runs.
+/// How a session runs. [`Default`]: no CSV, the preset's frame cadence, no progress bar, no
+/// stop signal shared, no live controls, to the preset's duration.
+#[derive(Default)]
 pub struct SessionOptions {
     /// Metrics CSV path.
     pub metrics_path: Option<PathBuf>,
@@ -29,23 +32,20 @@ pub struct SessionOptions {
     pub progress: bool,
     /// Set by the signal handler to the signal number.
     pub stop_signal: Arc<AtomicUsize>,
+    /// Where the live-control keys come from, if the controls are on.
+    pub controls: Option<Source>,
+    /// End after exactly this many steps instead of at the duration (`--steps`).
+    pub max_steps: Option<u64>,
 }
 
 /// What a session did.
 pub struct SessionOutcome {
     /// The simulation at the end.
     pub sim: Simulation,
-    /// The run summary (or the error writing the CSV).
-    pub summary: std::io::Result<RunSummary>,
+    /// The run summary (or why the run did not start: the CSV could not be created).
+    pub summary: Result<RunSummary, RunError>,
     /// The logger's report, when something was recorded.
     pub logger: Option<LoggerReport>,
-}
-
-/// The frame interval used: the flag, else the preset's, else about 200 frames per run.
-pub fn frame_interval_s(flag: Option<f64>, sim: &Simulation) -> f64 {
-    let p = sim.params();
-    flag.or((p.frame_interval_s > 0.0).then_some(p.frame_interval_s))
-        .unwrap_or_else(|| run::default_frame_interval_s(p.duration_s))
 }
 
 /// Static description of the run for the recording.
@@ -67,31 +67,55 @@ pub fn run_info(preset: &Preset, sim: &Simulation) -> RunInfo {
     }
 }
 
-/// Runs `sim` (set up from `preset`) to its end, recording to `plan`. The logger is started
-/// first; an error there is returned before any step is taken.
-pub fn run_session(
-    preset: &Preset,
-    sim: Simulation,
-    plan: &SinkPlan,
-    opts: SessionOptions,
-) -> Result<SessionOutcome, ViewerError> {
-    run_session_with_controls(preset, sim, plan, opts, None)
+/// Why a session did not start (nothing was simulated).
+#[derive(Debug)]
+pub enum SessionError {
+    /// The run would be refused ([`RunOptions::check`]); nothing was created.
+    Run(RunError),
+    /// The logger could not start.
+    Viewer(ViewerError),
 }
 
-/// [`run_session`] with live controls read from `controls` (none: exactly [`run_session`]).
+impl std::fmt::Display for SessionError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Run(e) => e.fmt(f),
+            Self::Viewer(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for SessionError {}
+
+/// Runs `sim` (set up from `preset`) to its end, recording to `plan`. The run is checked and
+/// the logger started first; an error there is returned before anything is simulated (and, for
+/// a refused run, before the recording is created).
 ///
-/// The progress bar is not drawn while the controls are on (their lines would garble it).
+/// With live controls the progress bar is not drawn (their lines would garble it).
 /// Checkpoints go next to the recording, else the metrics CSV, else the working directory. If
 /// the controls cannot start (raw mode refused), a line says so and the run goes on without.
-pub fn run_session_with_controls(
+pub fn run_session(
     preset: &Preset,
     mut sim: Simulation,
     plan: &SinkPlan,
     opts: SessionOptions,
-    controls: Option<Source>,
-) -> Result<SessionOutcome, ViewerError> {
-    let frame_interval_s = frame_interval_s(opts.frame_every_s, &sim);
+) -> Result<SessionOutcome, SessionError> {
+    let controls = opts.controls;
     let recorded = !plan.is_headless();
+    let mut config = RunOptions {
+        schedule: preset.schedule.clone(),
+        metrics_path: opts.metrics_path,
+        frame_interval_s: opts.frame_every_s,
+        progress: opts.progress,
+        stop_signal: opts.stop_signal,
+        max_steps: opts.max_steps,
+        ..RunOptions::default()
+    };
+    if recorded {
+        // A stand-in for the channel, so that the frame cadence is checked too.
+        config.frames = Some(viewer::channel::frame_channel(0).0);
+    }
+    config.check(&sim).map_err(SessionError::Run)?;
     let (records_tx, records_rx) = match (&controls, recorded) {
         (Some(_), true) => {
             let (tx, rx) = crossbeam_channel::unbounded();
@@ -104,34 +128,25 @@ pub fn run_session_with_controls(
     } else {
         let (tx, rx) = viewer::channel::frame_channel(FRAME_CHANNEL_CAPACITY);
         let info = run_info(preset, &sim);
-        let handle = match records_rx {
-            Some(records) => viewer::logger::spawn_logger_with_controls(
-                plan.clone(),
-                info,
-                rx,
-                tx.dropped_counter(),
-                records,
-            )?,
-            None => viewer::logger::spawn_logger_with_drops(
-                plan.clone(),
-                info,
-                rx,
-                tx.dropped_counter(),
-            )?,
-        };
+        let mut logger =
+            LoggerOptions::new(plan.clone(), info, rx).with_drops(tx.dropped_counter());
+        if let Some(records) = records_rx {
+            logger = logger.with_controls(records);
+        }
+        let handle = viewer::logger::spawn_logger(logger).map_err(SessionError::Viewer)?;
         (Some(tx), Some(handle))
     };
     let mut input = None;
     let mut live = None;
     if let Some(source) = controls {
         let state = Arc::new(ControlState::new());
-        match controls::input::start(source, Arc::clone(&state), Arc::clone(&opts.stop_signal)) {
+        match controls::input::start(source, Arc::clone(&state), Arc::clone(&config.stop_signal)) {
             Ok(handle) => {
                 let console = handle.console();
                 console.line(controls::HELP);
                 let checkpoints = CheckpointTarget::next_to(
                     plan.save.as_deref(),
-                    opts.metrics_path.as_deref(),
+                    config.metrics_path.as_deref(),
                     preset,
                 );
                 live = Some(LiveControls::new(
@@ -148,18 +163,13 @@ pub fn run_session_with_controls(
             }
         }
     }
-    let config = RunConfig {
-        schedule: preset.schedule.clone(),
-        metrics_path: opts.metrics_path,
-        frames,
-        frame_interval_s,
-        progress: opts.progress && live.is_none(),
-        stop_signal: opts.stop_signal,
-    };
+    config.frames = frames;
+    config.progress &= live.is_none();
+    config.controls = live;
     let sim_thread = std::thread::Builder::new()
         .name("simulation".into())
         .spawn(move || {
-            let summary = run::run_with_controls(&mut sim, config, live);
+            let summary = run::run(&mut sim, config);
             (sim, summary)
         })
         .expect("spawn the simulation thread");
@@ -174,6 +184,10 @@ pub fn run_session_with_controls(
             frames_received: 0,
             frames_logged: 0,
             errors: vec!["the logger thread panicked".into()],
+            incomplete_recording: plan
+                .save
+                .as_ref()
+                .map(|_| "the logger thread panicked".to_string()),
         })
     });
     Ok(SessionOutcome {

@@ -7,14 +7,12 @@ use coreshell_view::initial::random_positions_dp;
 use coreshell_view::model::{IntegratorKind, Parameters, PeriodicBox};
 use coreshell_view::neighbours::{NeighbourList, brute_force_pairs};
 use coreshell_view::presets;
-use coreshell_view::run::{RunConfig, run};
+use coreshell_view::run::{RunOptions, run};
 use coreshell_view::simulation::Simulation;
 use coreshell_view::workers::Workers;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use std::sync::Arc;
-use std::sync::atomic::AtomicUsize;
 
 fn random_box(n: usize, l: f64, seed: u64) -> Vec<DVec3> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
@@ -280,13 +278,9 @@ fn metrics_csv(seed: u64, steps: f64) -> String {
     sim.change_parameters(|p| *p = preset.params.clone());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("m.csv");
-    let cfg = RunConfig {
-        schedule: vec![],
+    let cfg = RunOptions {
         metrics_path: Some(path.clone()),
-        frames: None,
-        frame_interval_s: 1.0,
-        progress: false,
-        stop_signal: Arc::new(AtomicUsize::new(0)),
+        ..RunOptions::default()
     };
     run(&mut sim, cfg).unwrap();
     // Drop the wall-clock column, the only one allowed to differ.

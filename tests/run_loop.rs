@@ -5,11 +5,9 @@
 mod common;
 
 use coreshell_view::presets;
-use coreshell_view::run::{RunConfig, RunEnd, run};
+use coreshell_view::run::{RunEnd, RunOptions, run};
 use coreshell_view::simulation::Simulation;
 use coreshell_view::viewer::frame_channel;
-use std::sync::Arc;
-use std::sync::atomic::AtomicUsize;
 use std::time::Duration;
 
 #[test]
@@ -41,13 +39,12 @@ fn events_survive_dropped_frames_and_every_row_is_written() {
     let csv = dir.path().join("m.csv");
     let summary = run(
         &mut sim,
-        RunConfig {
+        RunOptions {
             schedule: preset.schedule.clone(),
             metrics_path: Some(csv.clone()),
             frames: Some(tx),
-            frame_interval_s: 1e-8,
-            progress: false,
-            stop_signal: Arc::new(AtomicUsize::new(0)),
+            frame_interval_s: Some(1e-8),
+            ..RunOptions::default()
         },
     )
     .unwrap();
@@ -195,13 +192,11 @@ fn frames_and_checkpoints_leave_the_trajectory_and_its_metrics_alone() {
         let drain = std::thread::spawn(move || rx.iter().count());
         let summary = run(
             &mut sim,
-            RunConfig {
-                schedule: Vec::new(),
+            RunOptions {
                 metrics_path: Some(csv.to_owned()),
                 frames: frame_interval_s.map(|_| tx),
-                frame_interval_s: frame_interval_s.unwrap_or(1.0),
-                progress: false,
-                stop_signal: Arc::new(AtomicUsize::new(0)),
+                frame_interval_s,
+                ..RunOptions::default()
             },
         )
         .unwrap();

@@ -1,6 +1,9 @@
-//! SIGINT and SIGTERM during a run: the simulation stops, the logger flushes and drops the stream
-//! so the `.rrd` has its footer (verified by the real Rerun CLI), the CSV is complete, and the exit
-//! code is 130 or 143.
+//! SIGHUP, SIGINT and SIGTERM during a run: the simulation stops, the logger flushes and drops
+//! the stream so the `.rrd` has its footer (verified by the real Rerun CLI), the CSV is complete,
+//! the summary prints, and the exit code is 129, 130 or 143.
+//!
+//! SIGHUP (the terminal or the SSH session closed) used to kill the run at once: exit 129 with
+//! no summary and an `.rrd` without its footer.
 
 mod common;
 
@@ -8,7 +11,7 @@ use std::io::Read;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn interrupted_run(signal: &str, expected_code: i32) {
+fn interrupted_run(signal: &str, expected_code: i32, signal_number: u32) {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("run.rrd");
     let csv = dir.path().join("run.csv");
@@ -24,7 +27,7 @@ fn interrupted_run(signal: &str, expected_code: i32) {
             // so a signal sent 0.5 s after the first rows could arrive after a clean exit).
             "--duration",
             "1",
-            "--quiet",
+            "--no-controls",
         ])
         .arg("--save")
         .arg(&rrd)
@@ -61,6 +64,10 @@ fn interrupted_run(signal: &str, expected_code: i32) {
         .read_to_string(&mut err)
         .unwrap();
     assert_eq!(status.code(), Some(expected_code), "{err}");
+    assert!(
+        err.contains(&format!("stopped by signal {signal_number}: ")),
+        "the summary prints: {err}"
+    );
 
     let (ok, text) = common::rerun(&["rrd", "verify"], &rrd);
     assert!(ok, "the recording must verify with its footer: {text}");
@@ -89,10 +96,15 @@ fn interrupted_run(signal: &str, expected_code: i32) {
 
 #[test]
 fn sigint_leaves_a_verified_recording_and_a_complete_csv() {
-    interrupted_run("-INT", 130);
+    interrupted_run("-INT", 130, 2);
 }
 
 #[test]
 fn sigterm_leaves_a_verified_recording_and_a_complete_csv() {
-    interrupted_run("-TERM", 143);
+    interrupted_run("-TERM", 143, 15);
+}
+
+#[test]
+fn sighup_finalises_like_sigterm() {
+    interrupted_run("-HUP", 129, 1);
 }

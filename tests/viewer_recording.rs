@@ -17,8 +17,8 @@ use std::time::{Duration, Instant};
 
 use coreshell_view::analysis::Metrics;
 use coreshell_view::viewer::{
-    ChainId, Event, EventLevel, Frame, LoggerReport, MetricsSample, RunInfo, SendOutcome,
-    ViewerArgs, chain_color, frame_channel, spawn_logger_with_drops,
+    ChainId, Event, EventLevel, Frame, LoggerOptions, LoggerReport, MetricsSample, RunInfo,
+    SendOutcome, ViewerArgs, chain_color, frame_channel, spawn_logger,
 };
 
 const N: usize = 24;
@@ -145,7 +145,8 @@ fn record_with(
     let plan = args.sink_plan().expect("valid flags");
     let (tx, rx) = frame_channel(frames as usize);
     let logger =
-        spawn_logger_with_drops(plan, run_info(), rx, tx.dropped_counter()).expect("logger starts");
+        spawn_logger(LoggerOptions::new(plan, run_info(), rx).with_drops(tx.dropped_counter()))
+            .expect("logger starts");
     for k in 0..frames {
         before_frame(k);
         assert_eq!(tx.try_send(frame(k)), SendOutcome::Queued, "frame {k}");
@@ -485,7 +486,9 @@ fn dropped_frames_are_recorded_in_the_file() {
         let _ = tx.try_send(frame(k));
     }
     assert_eq!(tx.dropped(), 3);
-    let logger = spawn_logger_with_drops(plan, run_info(), rx, tx.dropped_counter()).unwrap();
+    let logger =
+        spawn_logger(LoggerOptions::new(plan, run_info(), rx).with_drops(tx.dropped_counter()))
+            .unwrap();
     drop(tx);
     let report = logger.join().unwrap();
     assert_eq!(report.frames_logged, 2);

@@ -3,10 +3,10 @@
 use crate::analysis::Metrics;
 use crate::integrate::guard::BlowUp;
 use crate::model::Parameters;
-use crate::run::{SampleTimes, due_tolerance_s};
+use crate::run::{RunEnd, RunError, RunOptions, run};
 use crate::simulation::Simulation;
 use glam::DVec3;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// One run: metrics at each checkpoint, and its cost.
 #[derive(Clone, Debug)]
@@ -25,54 +25,57 @@ pub struct Trajectory {
     pub mean_dt_s: f64,
 }
 
-/// Runs `params` with the given seed, sampling at `checkpoints_s` (ascending, the last one is
-/// the end of the run); `at_checkpoint(k, wall)` is called after checkpoint `k` (from 0) with
-/// the wall time so far. The adaptive steps land where the run loop's do (its sample times,
-/// [`SampleTimes`], and the end) and on any checkpoint between them, so with checkpoints on
-/// sample times the trajectory is the main command's for the same seed and threads.
+/// Why a run of [`run_one`] gave no trajectory.
+#[derive(Debug)]
+pub enum RunOneError {
+    /// The stability guard stopped it.
+    BlowUp(BlowUp),
+    /// The run loop refused it (a cadence finer than the step, or no step at all).
+    Refused(RunError),
+}
+
+impl std::fmt::Display for RunOneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::BlowUp(b) => b.fmt(f),
+            Self::Refused(e) => e.fmt(f),
+        }
+    }
+}
+
+/// Runs `params` with the given seed through the run loop ([`crate::run::run`]), observing the
+/// metrics at `checkpoints_s` (ascending, the last one is the end of the run);
+/// `at_checkpoint(k, wall)` is called after checkpoint `k` (from 0) with the wall time so far.
+/// The loop's adaptive steps land on its sample times and on any checkpoint between them, so
+/// with checkpoints on sample times the trajectory is the main command's for the same seed and
+/// threads. The preset's schedule is not applied.
 pub fn run_one(
     params: &Parameters,
     initial_dp: Option<&[DVec3]>,
     seed: u64,
     checkpoints_s: &[f64],
-    at_checkpoint: impl Fn(usize, Duration),
-) -> Result<Trajectory, BlowUp> {
+    at_checkpoint: impl Fn(usize, Duration) + Send,
+) -> Result<Trajectory, RunOneError> {
     let params = Parameters {
         seed,
         ..params.clone()
     };
     let mut sim =
         Simulation::new(params, initial_dp).expect("placement was checked when the preset loaded");
-    let start = Instant::now();
-    let mut metrics = Vec::with_capacity(checkpoints_s.len());
-    // Adaptive steps land on the run loop's sample times, as the main command's do, so a seed
-    // here is the main command's run of that seed; a checkpoint off those times is landed on too.
-    let mut samples = SampleTimes::default();
-    for (k, &t) in checkpoints_s.iter().enumerate() {
-        loop {
-            let now = sim.time_s();
-            let tolerance = due_tolerance_s(&sim);
-            samples.pass(now, tolerance, sim.params().sample_interval());
-            if now + tolerance >= t {
-                break;
-            }
-            // A checkpoint that falls on the next sample time (to round-off) is taken there.
-            let next_sample = samples.landing_s(sim.params().duration_s);
-            sim.set_horizon_s(if t < next_sample - tolerance {
-                t
-            } else {
-                next_sample
-            });
-            sim.step()?;
-        }
-        metrics.push(sim.analyse().metrics);
-        at_checkpoint(k, start.elapsed());
+    let options = RunOptions {
+        observe_at_s: checkpoints_s.to_vec(),
+        on_observation: Some(Box::new(at_checkpoint)),
+        ..RunOptions::default()
+    };
+    let summary = run(&mut sim, options).map_err(RunOneError::Refused)?;
+    if let RunEnd::BlowUp(b) = summary.end {
+        return Err(RunOneError::BlowUp(b));
     }
     Ok(Trajectory {
         seed,
-        metrics,
+        metrics: summary.observed,
         final_positions_m: sim.state().position_m.clone(),
-        wall: start.elapsed(),
+        wall: summary.wall,
         steps: sim.step_count(),
         mean_dt_s: sim.time_s() / sim.step_count().max(1) as f64,
     })

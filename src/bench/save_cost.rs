@@ -22,8 +22,6 @@ use crate::session::{SessionOptions, run_session};
 use crate::simulation::Simulation;
 use crate::viewer::SinkPlan;
 use std::fmt::Write as _;
-use std::sync::Arc;
-use std::sync::atomic::AtomicUsize;
 use std::time::Instant;
 
 /// Arguments of `bench save-cost`.
@@ -140,11 +138,9 @@ pub fn measure(args: &SaveCostArgs) -> Result<Measurement, InputError> {
             )
             .map_err(|e| InputError::new(&preset.source, e.to_string()))?;
             let opts = SessionOptions {
-                metrics_path: None,
                 // A frame interval past the end: the first and the last frame only.
                 frame_every_s: (kind == Kind::SaveOneFrame).then_some(2.0 * args.duration),
-                progress: false,
-                stop_signal: Arc::new(AtomicUsize::new(0)),
+                ..SessionOptions::default()
             };
             let start = Instant::now();
             let outcome = run_session(&preset, sim, &plan, opts)

@@ -1,11 +1,15 @@
-//! The metrics table: one CSV row per sample interval, flushed row by row so that a run stopped
-//! by a signal or the stability guard keeps every row written so far. Non-finite values are never
-//! written: the guard stops the run first, and a missing quantity is an empty cell.
+//! The metrics table: one CSV row per sample interval, written whole and flushed row by row so
+//! that a run stopped by a signal or the stability guard keeps every row written so far.
+//! Non-finite values are never written: the guard stops the run first, and a missing quantity is
+//! an empty cell.
+//!
+//! A row that cannot be written whole (a full disk) is cut off again, so the file ends with the
+//! last complete row, and the error is returned; the run reports it (exit code 4).
 
 use crate::analysis::Metrics;
 use crate::model::Parameters;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::Write as _;
 use std::path::Path;
 
 /// Column names, in order.
@@ -32,17 +36,37 @@ pub const COLUMNS: [&str; 18] = [
 
 /// A metrics CSV being written.
 pub struct MetricsCsv {
-    writer: csv::Writer<BufWriter<File>>,
+    file: File,
+    /// Bytes of the header and the complete rows.
+    complete_bytes: u64,
     rows: u64,
 }
 
 impl MetricsCsv {
     /// Creates (truncates) the file and writes the header.
     pub fn create(path: &Path) -> std::io::Result<Self> {
-        let mut writer = csv::Writer::from_writer(BufWriter::new(File::create(path)?));
-        writer.write_record(COLUMNS)?;
-        writer.flush()?;
-        Ok(Self { writer, rows: 0 })
+        let mut csv = Self {
+            file: File::create(path)?,
+            complete_bytes: 0,
+            rows: 0,
+        };
+        csv.append(&COLUMNS.map(String::from))?;
+        Ok(csv)
+    }
+
+    /// Writes one record whole; on an error, cuts off what part of it reached the file (where
+    /// the file can be cut: not a device such as `/dev/full`).
+    fn append(&mut self, record: &[String]) -> std::io::Result<()> {
+        let mut line = csv::Writer::from_writer(Vec::new());
+        line.write_record(record)?;
+        let bytes = line.into_inner().map_err(|e| e.into_error())?;
+        let written = self.file.write_all(&bytes).and_then(|()| self.file.flush());
+        if let Err(e) = written {
+            let _ = self.file.set_len(self.complete_bytes);
+            return Err(e);
+        }
+        self.complete_bytes += bytes.len() as u64;
+        Ok(())
     }
 
     /// Appends one row and flushes it.
@@ -82,8 +106,7 @@ impl MetricsCsv {
             p.field_on.to_string(),
             format!("{wall_s:.3}"),
         ];
-        self.writer.write_record(&record)?;
-        self.writer.flush()?;
+        self.append(&record)?;
         self.rows += 1;
         Ok(())
     }

@@ -4,13 +4,15 @@
 //! Timelines are set here, on the thread that logs (Rerun keeps the current time per thread):
 //! `step` from [`Frame::step`] and `sim_time` from [`Frame::time_s`] in seconds.
 //!
-//! With live controls ([`spawn_logger_with_controls`]) the thread also waits on a second channel
+//! With live controls ([`LoggerOptions::with_controls`]) the thread also waits on a second channel
 //! of [`ControlRecord`]s and logs each at its own step and time, at once, even while no frame
 //! comes (a paused run): events, the `controls/*` series and snapshots.
 //!
 //! Shutdown: when the channel closes, the thread logs a final event (frames logged and, when the
 //! drop counter was passed in, frames the channel dropped), flushes with a timeout and drops the
-//! stream, which is what writes the `.rrd` footer. Nothing the viewer does can stop the run: a
+//! stream, which is what writes the `.rrd` footer; then it reads the footer back
+//! ([`check_footer`]), so a recording cut short by a failed write is reported
+//! ([`LoggerReport::incomplete_recording`]), never taken for a complete one. Nothing the viewer does can stop the run: a
 //! viewer that never answers or goes away only makes the flush fail, which is recorded in
 //! [`LoggerReport::errors`], and the file sink beside it is unaffected.
 
@@ -46,11 +48,54 @@ pub struct LoggerReport {
     pub frames_logged: u64,
     /// Non-fatal problems (viewer not started, logging or flush failures), first ones verbatim.
     pub errors: Vec<String>,
+    /// With `--save`: why the recording could not be written completely (it does not end with
+    /// its footer), if it could not.
+    pub incomplete_recording: Option<String>,
 }
 
-/// Starts the logger thread for `plan`. It records until the last [`FrameSender`] is dropped.
-///
-/// Use [`spawn_logger_with_drops`] to also record how many frames the channel dropped.
+/// What the logger thread records and from where. Built with [`Self::new`], then
+/// [`Self::with_drops`] and [`Self::with_controls`] as needed.
+pub struct LoggerOptions {
+    /// Where the recording goes.
+    pub plan: SinkPlan,
+    /// The static description of the run.
+    pub info: RunInfo,
+    /// The frames from the simulation thread; the thread records until every sender is gone.
+    pub frames: Receiver<Frame>,
+    /// The channel's drop count, logged as the `metrics/frames_dropped` series every frame and
+    /// in the final event.
+    pub dropped: Option<DroppedFrames>,
+    /// The live controls' records, logged as they arrive, even while no frame comes.
+    pub controls: Option<Receiver<ControlRecord>>,
+}
+
+impl LoggerOptions {
+    /// Frames from `frames` recorded to `plan`, without a drop count or live controls.
+    pub fn new(plan: SinkPlan, info: RunInfo, frames: Receiver<Frame>) -> Self {
+        Self {
+            plan,
+            info,
+            frames,
+            dropped: None,
+            controls: None,
+        }
+    }
+
+    /// Also logs the channel's drop count.
+    pub fn with_drops(mut self, dropped: DroppedFrames) -> Self {
+        self.dropped = Some(dropped);
+        self
+    }
+
+    /// Also logs the live controls' records from `controls`. The thread ends when the frame
+    /// channel closes, after logging the records sent so far.
+    pub fn with_controls(mut self, controls: Receiver<ControlRecord>) -> Self {
+        self.controls = Some(controls);
+        self
+    }
+}
+
+/// Starts the logger thread. It records until the last [`FrameSender`] is dropped.
 ///
 /// Errors (all before anything is simulated): the `.rrd` cannot be created, the stream cannot
 /// start, or the thread cannot be spawned. A viewer that cannot be spawned is only a warning,
@@ -58,44 +103,14 @@ pub struct LoggerReport {
 /// thread just drains the channel.
 ///
 /// [`FrameSender`]: super::channel::FrameSender
-pub fn spawn_logger(
-    plan: SinkPlan,
-    info: RunInfo,
-    rx: Receiver<Frame>,
-) -> Result<JoinHandle<LoggerReport>, ViewerError> {
-    start(plan, info, rx, None, None)
-}
-
-/// [`spawn_logger`], also logging the channel's drop count: as the `metrics/frames_dropped`
-/// series every frame and in the final event.
-pub fn spawn_logger_with_drops(
-    plan: SinkPlan,
-    info: RunInfo,
-    rx: Receiver<Frame>,
-    dropped: DroppedFrames,
-) -> Result<JoinHandle<LoggerReport>, ViewerError> {
-    start(plan, info, rx, Some(dropped), None)
-}
-
-/// [`spawn_logger_with_drops`], also logging the live controls' records from `controls` as they
-/// arrive. The thread ends when the frame channel closes, after logging the records sent so far.
-pub fn spawn_logger_with_controls(
-    plan: SinkPlan,
-    info: RunInfo,
-    rx: Receiver<Frame>,
-    dropped: DroppedFrames,
-    controls: Receiver<ControlRecord>,
-) -> Result<JoinHandle<LoggerReport>, ViewerError> {
-    start(plan, info, rx, Some(dropped), Some(controls))
-}
-
-fn start(
-    plan: SinkPlan,
-    info: RunInfo,
-    rx: Receiver<Frame>,
-    dropped: Option<DroppedFrames>,
-    controls: Option<Receiver<ControlRecord>>,
-) -> Result<JoinHandle<LoggerReport>, ViewerError> {
+pub fn spawn_logger(options: LoggerOptions) -> Result<JoinHandle<LoggerReport>, ViewerError> {
+    let LoggerOptions {
+        plan,
+        info,
+        frames: rx,
+        dropped,
+        controls,
+    } = options;
     let opened = recording::open(&plan, &info)?;
     for warning in &opened.warnings {
         eprintln!("coreshell-view: {warning}");
@@ -125,6 +140,10 @@ fn start(
                 },
             };
             report.errors = errors.finish();
+            // The stream is gone: the file sink has written all it could.
+            if let Some(path) = &plan.save {
+                report.incomplete_recording = check_footer(path).err();
+            }
             report
         })
         .map_err(ViewerError::Thread)
@@ -234,6 +253,77 @@ fn record(
     report
 }
 
+/// Checks that the `.rrd` at `path` ends with its footer: the stream footer at the end points
+/// at the footer payload just before it, whose checksum matches. A failed write makes Rerun's
+/// file writer stop before the footer, so this is what tells a complete recording from one cut
+/// short (by a full disk, say), whose writer reports its error only to Rerun's own log.
+pub fn check_footer(path: &std::path::Path) -> Result<(), String> {
+    use rerun::external::re_log_encoding::{Decodable as _, StreamFooter};
+    use std::io::{Read as _, Seek as _, SeekFrom};
+    let mut file = std::fs::File::open(path).map_err(|e| format!("cannot read it back: {e}"))?;
+    let len = file
+        .metadata()
+        .map_err(|e| format!("cannot read it back: {e}"))?
+        .len();
+    let footer_len = StreamFooter::ENCODED_SIZE_BYTES as u64;
+    let cut_short = |what: &str| {
+        let free = free_space(path).map_or(String::new(), |b| {
+            format!("; {b} bytes are free on its file system")
+        });
+        format!("the recording could not be written completely ({what}, {len} bytes){free}")
+    };
+    if len < footer_len {
+        return Err(cut_short("it is too short for a footer"));
+    }
+    let mut read_at = |offset: u64, n: usize| -> std::io::Result<Vec<u8>> {
+        let mut buf = vec![0; n];
+        file.seek(SeekFrom::Start(offset))?;
+        file.read_exact(&mut buf)?;
+        Ok(buf)
+    };
+    let tail = read_at(len - footer_len, footer_len as usize).map_err(|e| e.to_string())?;
+    let Ok(footer) = StreamFooter::from_rrd_bytes(&tail) else {
+        return Err(cut_short("it does not end with a footer"));
+    };
+    let Some(entry) = footer.entries.first() else {
+        return Err(cut_short("its footer is empty"));
+    };
+    let span = entry.rrd_footer_byte_span_from_start_excluding_header;
+    if span
+        .start
+        .checked_add(span.len)
+        .and_then(|e| e.checked_add(footer_len))
+        != Some(len)
+    {
+        return Err(cut_short("its footer does not match its length"));
+    }
+    let payload = read_at(span.start, span.len as usize).map_err(|e| e.to_string())?;
+    if StreamFooter::compute_crc(&payload) != entry.crc_excluding_header {
+        return Err(cut_short("its footer's checksum does not match"));
+    }
+    Ok(())
+}
+
+/// Bytes free for an unprivileged writer on the file system holding `path`.
+fn free_space(path: &std::path::Path) -> Option<u64> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::unix::ffi::OsStrExt as _;
+        let c_path = std::ffi::CString::new(path.as_os_str().as_bytes()).ok()?;
+        // SAFETY: `statvfs` is a plain C struct of integers, for which all zeros is valid.
+        let mut stats: libc::statvfs = unsafe { std::mem::zeroed() };
+        // SAFETY: `statvfs` reads the NUL-terminated path and writes only into `stats`.
+        let rc = unsafe { libc::statvfs(c_path.as_ptr(), &mut stats) };
+        #[allow(clippy::unnecessary_cast)]
+        (rc == 0).then(|| (stats.f_bavail as u64).saturating_mul(stats.f_frsize as u64))
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = path;
+        None
+    }
+}
+
 /// The last line of the event log.
 fn final_event(frames_logged: u64, dropped: Option<&DroppedFrames>) -> Event {
     match dropped.map(DroppedFrames::get) {
@@ -300,7 +390,7 @@ mod tests {
     #[test]
     fn headless_drains_the_channel_and_logs_nothing() {
         let (tx, rx) = frame_channel(8);
-        let handle = spawn_logger(SinkPlan::headless(), info(), rx).unwrap();
+        let handle = spawn_logger(LoggerOptions::new(SinkPlan::headless(), info(), rx)).unwrap();
         for step in 0..5 {
             let frame = Frame {
                 step,

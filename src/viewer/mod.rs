@@ -1,7 +1,7 @@
 //! The only code that knows rerun: frame messages, the logger thread and the entity layout.
 //!
 //! The simulation thread sends owned [`Frame`]s through a bounded [`frame_channel`] that never
-//! blocks it; the logger thread ([`spawn_logger_with_drops`]) owns the Rerun recording stream,
+//! blocks it; the logger thread ([`spawn_logger`]) owns the Rerun recording stream,
 //! tracks chain identities for stable colours ([`chain_identity`]) and writes the entities of
 //! [`layout`] to the sinks chosen by [`ViewerArgs::sink_plan`]. Lengths arrive in metres and are
 //! shown in micrometres; times are seconds.
@@ -22,4 +22,4 @@ pub use chain_identity::{ChainEvent, ChainId, ChainTracker, chain_color};
 pub use channel::{DroppedFrames, FrameSender, SendOutcome, frame_channel};
 pub use error::ViewerError;
 pub use frame::{Event, EventLevel, Frame, MetricsSample, RunInfo};
-pub use logger::{LoggerReport, spawn_logger, spawn_logger_with_drops};
+pub use logger::{LoggerOptions, LoggerReport, spawn_logger};

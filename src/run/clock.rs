@@ -56,7 +56,7 @@ fn move_past(next_s: &mut f64, until_s: f64, interval_s: f64) {
             let skipped = ((until_s - *next_s) / interval_s).floor() + 1.0;
             *next_s += skipped.max(1.0) * interval_s;
             // An interval below the resolution of the time (or not a number) cannot move it.
-            if !(*next_s > until_s) {
+            if (*next_s).partial_cmp(&until_s) != Some(std::cmp::Ordering::Greater) {
                 *next_s = until_s.next_up();
             }
             return;

@@ -56,7 +56,7 @@ fn main() -> ExitCode {
         };
     }
     if cli.list_presets {
-        print!("{}", list_presets());
+        print!("{}", presets::listing::list_presets());
         return ExitCode::SUCCESS;
     }
     let preset = match load_preset(&cli) {
@@ -222,40 +222,4 @@ fn check_output_path(path: &std::path::Path) -> Result<(), InputError> {
         ));
     }
     Ok(())
-}
-
-fn list_presets() -> String {
-    let mut out = format!(
-        "{:<16} {:>8} {:>8} {:>6} {:>14}  {}\n",
-        "name", "d_p_um", "d_c_um", "RST", "sigma_mC_m2", "description"
-    );
-    let mut shipped = presets::shipped();
-    // Paper cases by core, then particle diameter, then charge; demos last.
-    shipped.sort_by(|a, b| {
-        let key = |p: &Preset| {
-            (
-                p.case.is_none(),
-                p.params.core_diameter_m,
-                p.params.particle_diameter_m,
-                p.params.surface_charge_c_per_m2,
-            )
-        };
-        key(a)
-            .partial_cmp(&key(b))
-            .unwrap_or(std::cmp::Ordering::Equal)
-            .then_with(|| a.name.cmp(&b.name))
-    });
-    for p in shipped {
-        let q = &p.params;
-        out.push_str(&format!(
-            "{:<16} {:>8.2} {:>8.2} {:>6.3} {:>14.2}  {}\n",
-            p.name,
-            q.particle_diameter_m * 1e6,
-            q.core_diameter_m * 1e6,
-            q.relative_shell_thickness(),
-            q.surface_charge_c_per_m2 * 1e3,
-            p.description
-        ));
-    }
-    out
 }

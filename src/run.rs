@@ -25,7 +25,9 @@ use crate::output::metrics_csv::MetricsCsv;
 use crate::presets::ScheduleEntry;
 use crate::simulation::{Simulation, StageTimers};
 use crate::viewer::channel::{FrameSender, SendOutcome};
-use crate::viewer::frame::{Event, EventLevel, Frame, MetricsSample};
+use crate::viewer::frame::{
+    ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, MetricsSample,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -265,10 +267,18 @@ pub fn run_with_controls(
         .transpose()?;
     let progress = progress_bar(cfg.progress, duration);
     let start = Instant::now();
+    let has_schedule = !cfg.schedule.is_empty();
     let mut schedule = cfg.schedule.into_iter().peekable();
     let mut samples = SampleTimes::default();
     let mut next_frame = 0.0;
     let mut events: Vec<Event> = Vec::new();
+    // Without live controls the values a schedule changes ride on the frames (the live
+    // controls send their own): at the start and after every schedule entry.
+    let carry_values = controls.is_none() && cfg.frames.is_some() && has_schedule;
+    let mut control_values: Vec<ControlRecord> = Vec::new();
+    if carry_values {
+        control_values.push(values_record(sim, frame_interval_s));
+    }
     let mut pending_metrics: Option<MetricsSample> = None;
     let mut last_metrics: Option<Metrics> = None;
     let mut frames_sent = 0u64;
@@ -300,6 +310,9 @@ pub fn run_with_controls(
                 .then(|| last_metrics.map_or(0, |m| m.n_contacts));
             if let Some(c) = &controls {
                 c.record_values(sim, frame_interval_s);
+            }
+            if carry_values {
+                control_values.push(values_record(sim, frame_interval_s));
             }
         }
         let sample_due = samples.is_due(t, half_dt);
@@ -361,8 +374,10 @@ pub fn run_with_controls(
                         .map(|p| p.as_vec3().to_array())
                         .collect(),
                     cluster_of: analysis.cluster_of,
+                    aligned_cluster_of: analysis.aligned_cluster_of,
                     metrics: pending_metrics.take(),
                     events: std::mem::take(&mut events),
+                    control_values: std::mem::take(&mut control_values),
                 };
                 // A dropped frame loses its positions only: its events and metrics ride on the
                 // next frame, so the event log and the plots stay complete.
@@ -370,11 +385,15 @@ pub fn run_with_controls(
                 if finished {
                     tx.send_final(frame);
                 } else {
-                    let (carried_events, carried_metrics) =
-                        (frame.events.clone(), frame.metrics.clone());
+                    let (carried_events, carried_metrics, carried_values) = (
+                        frame.events.clone(),
+                        frame.metrics.clone(),
+                        frame.control_values.clone(),
+                    );
                     if tx.try_send(frame) == SendOutcome::Dropped {
                         events = carried_events;
                         pending_metrics = carried_metrics;
+                        control_values = carried_values;
                     }
                 }
                 frames_sent += 1;
@@ -436,8 +455,10 @@ pub fn run_with_controls(
                     time_s: b.time_s,
                     positions_m: Vec::new(),
                     cluster_of: Vec::new(),
+                    aligned_cluster_of: Vec::new(),
                     metrics: pending_metrics.take(),
                     events: std::mem::take(&mut events),
+                    control_values: std::mem::take(&mut control_values),
                 });
             }
             end = RunEnd::BlowUp(b);
@@ -460,6 +481,23 @@ pub fn run_with_controls(
         frames_dropped: cfg.frames.as_ref().map_or(0, |f| f.dropped()),
         last_metrics,
     })
+}
+
+/// The values in force now, as a record for the `controls/*` series of a run without live
+/// controls (never paused).
+fn values_record(sim: &Simulation, frame_interval_s: f64) -> ControlRecord {
+    let p = sim.params();
+    ControlRecord {
+        step: sim.step_count(),
+        time_s: sim.time_s(),
+        change: ControlChange::Values(ControlValues {
+            surface_charge_c_per_m2: p.surface_charge_c_per_m2,
+            debye_length_m: p.debye_length_m,
+            field_on: p.field_on,
+            paused: false,
+            frame_interval_s,
+        }),
+    }
 }
 
 fn metrics_sample(m: &Metrics, dt_s: f64, steps_per_s: f64) -> MetricsSample {

@@ -78,6 +78,7 @@ fn events_survive_dropped_frames_and_every_row_is_written() {
 #[test]
 fn a_preset_samples_a_hundred_times_per_run_unless_the_interval_is_set() {
     let mut preset = presets::load("06-C05").unwrap();
+    presets::apply_duration(&mut preset, "1e-3", "--duration").unwrap();
     assert_eq!(preset.params.sample_interval_s, 0.0);
     assert!((preset.params.sample_interval() - 1e-5).abs() < 1e-18);
     presets::apply_duration(&mut preset, "1", "--duration").unwrap();

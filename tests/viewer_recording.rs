@@ -51,7 +51,8 @@ fn run_info() -> RunInfo {
 fn frame(k: u64) -> Frame {
     let joined_a = (k / 3).min(12) as usize;
     let joined_b = (k.saturating_sub(10) / 3).min(8) as usize;
-    let (positions, cluster_of) = (0..N).map(|i| particle(i, k, joined_a, joined_b)).unzip();
+    let (positions, cluster_of): (Vec<_>, Vec<_>) =
+        (0..N).map(|i| particle(i, k, joined_a, joined_b)).unzip();
     // A "chain" of one particle (frames 3 to 5) is a singlet to the tracker.
     let in_chains = joined_a + joined_b;
     let metrics = k.is_multiple_of(2).then(|| MetricsSample {
@@ -87,9 +88,11 @@ fn frame(k: u64) -> Frame {
         step: k * 1000,
         time_s: k as f64 * 1e-3,
         positions_m: positions,
+        aligned_cluster_of: cluster_of.clone(),
         cluster_of,
         metrics,
         events,
+        control_values: Vec::new(),
     }
 }
 
@@ -245,15 +248,22 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
     assert!(cores.contains("index_name: sim_time"), "{cores}");
     assert!(!cores.contains("index_name: log_time"), "{cores}");
 
-    // The event log holds the chain story and the engine's events, each at its step.
+    // The event log holds the chain story and the engine's events, each at its step: a chain
+    // is reported once it has had three particles for three frames, the transient changes are
+    // summarised every 40 frames and at the end.
     let (ok, events) = rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &file);
     assert!(ok, "{events}");
     let expected = [
         (0, "field on"),
-        (9_000, "chain #1 formed (3 particles)"),
-        (19_000, "chain #2 formed (3 particles)"),
-        (40_000, "chain #2 broke into #2 (4) + #3 (4)"),
+        (11_000, "t = 9.0000e-3 s: chain #1 formed (3 particles)"),
+        (21_000, "t = 1.9000e-2 s: chain #2 formed (3 particles)"),
+        (39_000, "2 chains formed, 0 broke, 0 merged, 0 dissolved"),
         (40_000, "EDL on: surface charge 10 mC/m2"),
+        (
+            42_000,
+            "t = 4.0000e-2 s: chain #3 split off #2 (4 particles)",
+        ),
+        (47_000, "0 chains formed, 1 broke, 0 merged, 0 dissolved"),
         (47_000, "run ended: 48 frames logged, none dropped"),
     ];
     for (step, text) in expected {

@@ -73,14 +73,17 @@ pub struct Metrics {
     pub aligned_n_chains: usize,
 }
 
-/// Metrics plus the per-particle contact-cluster label (None for singlets; otherwise the
-/// smallest particle index of the cluster).
+/// Metrics plus the per-particle contact-cluster and aligned-cluster labels (None for singlets;
+/// otherwise the smallest particle index of the cluster).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Analysis {
     /// The scalar observables.
     pub metrics: Metrics,
     /// Contact-cluster label per particle.
     pub cluster_of: Vec<Option<u32>>,
+    /// Aligned-cluster label per particle (None for particles without an aligned bond; labelled
+    /// like `cluster_of`).
+    pub aligned_cluster_of: Vec<Option<u32>>,
 }
 
 /// Analyses a configuration using the pairs of a valid neighbour list whose cut-off is at least
@@ -216,6 +219,7 @@ fn analyse_pairs(
             aligned_n_chains: a.clusters,
         },
         cluster_of: contacts.labels(),
+        aligned_cluster_of: aligned.labels(),
     }
 }
 

@@ -130,8 +130,7 @@ pub fn measure(args: &SaveCostArgs) -> Result<Measurement, InputError> {
             } else {
                 SinkPlan {
                     save: Some(path.clone()),
-                    live: None,
-                    notice: None,
+                    ..SinkPlan::headless()
                 }
             };
             let sim = Simulation::new(

@@ -36,6 +36,9 @@ pub enum Command {
     FrameCadence(Step),
     /// Write a checkpoint (a loadable preset) and log the current positions as a static entity.
     Snapshot,
+    /// Colour the particles by the next chain kind: contact, aligned, both (the viewer's
+    /// colouring only; the simulation is untouched).
+    NextColouring,
     /// Show the keys and the current values.
     Help,
     /// End the run cleanly, with the guarantees of Ctrl-C (exit code 130).

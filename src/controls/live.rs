@@ -180,6 +180,11 @@ impl LiveControls {
                 }
             }
             Command::Snapshot => self.snapshot(sim, &here),
+            Command::NextColouring => {
+                self.console
+                    .line("chain colouring: next of contact / aligned / both (see the Legend)");
+                self.record(sim, ControlChange::NextColouring);
+            }
             Command::Help => {
                 self.console.line(HELP);
                 self.console.line(&self.status(sim, *frame_interval_s));

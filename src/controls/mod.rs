@@ -19,6 +19,7 @@
 //! | `f`            | field off / on                                                    |
 //! | `]`, `[`       | frames faster / slower (x2 in simulated time between frames)       |
 //! | `c`            | snapshot: checkpoint preset + static entity in the recording      |
+//! | `a`            | chain colouring: contact / aligned / both (the legend follows)     |
 //! | `q`            | quit cleanly, as Ctrl-C (exit code 130)                            |
 //! | `?`            | help and the current values                                       |
 //! | Ctrl-C         | as SIGINT (exit code 130)                                         |
@@ -49,4 +50,4 @@ pub use state::ControlState;
 
 /// The one-line help, shown at the start and on `?`.
 pub const HELP: &str = "keys: space/p pause | e EDL on/off | +/- sigma up/down x sqrt2 | s<value>Enter set sigma (mC/m^2) | \
-                        d/D Debye length down/up | f field | ]/[ frames faster/slower | c snapshot | q quit | ? help";
+                        d/D Debye length down/up | f field | ]/[ frames faster/slower | c snapshot | a colouring | q quit | ? help";

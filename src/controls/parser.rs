@@ -12,6 +12,7 @@
 //! | `f`            | field off / on                                              |
 //! | `]`, `[`       | frames faster / slower (x2)                                 |
 //! | `c`            | snapshot                                                    |
+//! | `a`            | chain colouring: contact / aligned / both                   |
 //! | `q`            | quit                                                        |
 //! | `?`, `h`       | help                                                        |
 //! | Ctrl-C (0x03)  | interrupt, as SIGINT                                        |
@@ -160,6 +161,7 @@ impl KeyParser {
             b']' => Command::FrameCadence(Step::Up),
             b'[' => Command::FrameCadence(Step::Down),
             b'c' => Command::Snapshot,
+            b'a' => Command::NextColouring,
             b'q' => Command::Quit,
             b'?' | b'h' => Command::Help,
             b's' => {
@@ -192,7 +194,7 @@ mod tests {
     fn single_keys_map_to_their_commands() {
         use Command::*;
         assert_eq!(
-            parse(b" pe+=-dDf][cq?h"),
+            parse(b" pe+=-dDf][caq?h"),
             [
                 TogglePause,
                 TogglePause,
@@ -206,6 +208,7 @@ mod tests {
                 FrameCadence(Step::Up),
                 FrameCadence(Step::Down),
                 Snapshot,
+                NextColouring,
                 Quit,
                 Help,
                 Help,

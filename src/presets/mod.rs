@@ -20,6 +20,7 @@
 
 pub mod error;
 pub mod keys;
+pub mod listing;
 
 use crate::model::{IntegratorKind, Parameters};
 pub use error::InputError;

@@ -10,7 +10,9 @@
 //! | `--save` + `--connect`/`--spawn` | both at once: the file survives a dead viewer           |
 //! | `--headless`                   | record nothing                                            |
 //!
-//! `--frame-every SECONDS` is simulation time (s) between two frames sent to the viewer.
+//! `--frame-every SECONDS` is simulation time (s) between two frames sent to the viewer;
+//! `--colour-by contact|aligned|both` (default `both`) chooses the chain colouring
+//! ([`super::colouring`]).
 //! [`ViewerArgs::sink_plan`] checks everything it can (save path, URL, viewer on `PATH`) before
 //! anything is written, so a bad flag costs nothing.
 
@@ -19,6 +21,7 @@ use std::path::{Path, PathBuf};
 
 use rerun::external::re_uri::ProxyUri;
 
+use super::colouring::ChainColouring;
 use super::error::{INSTALL_HINT, ViewerError};
 
 /// The URL `--connect` uses when given without a value (the viewer's default gRPC port).
@@ -55,6 +58,11 @@ pub struct ViewerArgs {
     /// Simulation time between two frames sent to the viewer, in seconds [default: chosen per preset].
     #[arg(long, value_name = "SECONDS", value_parser = parse_positive_seconds)]
     pub frame_every: Option<f64>,
+
+    /// Colour particles by contact chains, by aligned chains (touching or not), or both
+    /// (contact chains saturated, aligned chains without contact pale); the `a` key cycles.
+    #[arg(long = "colour-by", value_enum, value_name = "MODE", default_value_t = ChainColouring::Both)]
+    pub colour_by: ChainColouring,
 }
 
 /// The live half of a [`SinkPlan`]: a viewer that receives the stream as it is produced.
@@ -77,6 +85,8 @@ pub struct SinkPlan {
     pub live: Option<LiveViewer>,
     /// One line for the user about a choice made on their behalf (print it to stderr).
     pub notice: Option<String>,
+    /// How the particles are coloured at the start.
+    pub colouring: ChainColouring,
 }
 
 impl SinkPlan {
@@ -86,6 +96,7 @@ impl SinkPlan {
             save: None,
             live: None,
             notice: None,
+            colouring: ChainColouring::default(),
         }
     }
 
@@ -136,7 +147,10 @@ impl ViewerArgs {
                     "--headless cannot be combined with --save, --connect or --spawn".to_owned(),
                 ));
             }
-            return Ok(SinkPlan::headless());
+            return Ok(SinkPlan {
+                colouring: self.colour_by,
+                ..SinkPlan::headless()
+            });
         }
         if self.spawn && self.connect.is_some() {
             return Err(ViewerError::ConflictingFlags(
@@ -171,7 +185,12 @@ impl ViewerArgs {
             let notice = format!("no Rerun viewer on PATH, running headless; {INSTALL_HINT}");
             (None, Some(notice))
         };
-        Ok(SinkPlan { save, live, notice })
+        Ok(SinkPlan {
+            save,
+            live,
+            notice,
+            colouring: self.colour_by,
+        })
     }
 }
 
@@ -470,11 +489,20 @@ mod tests {
     }
 
     #[test]
+    fn colour_by_defaults_to_both_and_reaches_the_plan() {
+        assert_eq!(parse(&[]).unwrap().colour_by, ChainColouring::Both);
+        let args = parse(&["--colour-by", "aligned", "--headless"]).unwrap();
+        assert_eq!(args.sink_plan().unwrap().colouring, ChainColouring::Aligned);
+        assert!(parse(&["--colour-by", "rainbow"]).is_err());
+    }
+
+    #[test]
     fn describe_names_both_sinks() {
         let plan = SinkPlan {
             save: Some(PathBuf::from("run.rrd")),
             live: Some(LiveViewer::Spawn),
             notice: None,
+            colouring: ChainColouring::Both,
         };
         assert_eq!(
             plan.describe(),

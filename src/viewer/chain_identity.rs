@@ -349,15 +349,27 @@ pub const SINGLET_COLOR: [u8; 3] = [150, 150, 150];
 /// the same id always gets the same colour. Saturation and value are fixed and high enough that
 /// no chain can be mistaken for the grey singlets.
 pub fn chain_color(chain: Option<ChainId>) -> [u8; 3] {
-    const GOLDEN_RATIO_CONJUGATE: f64 = 0.618_033_988_749_895;
     match chain {
         None => SINGLET_COLOR,
-        Some(ChainId(id)) => {
-            // Offset so chain #1 is orange, away from the viewer's blue selection highlight.
-            let hue = (0.46 + f64::from(id) * GOLDEN_RATIO_CONJUGATE).fract();
-            hsv_to_rgb(hue, 0.75, 0.95)
-        }
+        Some(id) => hsv_to_rgb(chain_hue(id), 0.75, 0.95),
     }
+}
+
+/// The pale shade of a chain's colour (sRGB): the colour of an aligned chain whose bonds are
+/// open (aligned within the gap threshold, not in contact).
+///
+/// Same hue as [`chain_color`], so a chain keeps its identity when the double layer opens its
+/// contacts; saturation 0.35 at full value reads as a pastel, well apart from both the saturated
+/// contact colours and the grey singlets.
+pub fn open_chain_color(chain: ChainId) -> [u8; 3] {
+    hsv_to_rgb(chain_hue(chain), 0.35, 1.0)
+}
+
+/// Hue of a chain's colour, in [0, 1).
+fn chain_hue(ChainId(id): ChainId) -> f64 {
+    const GOLDEN_RATIO_CONJUGATE: f64 = 0.618_033_988_749_895;
+    // Offset so chain #1 is orange, away from the viewer's blue selection highlight.
+    (0.46 + f64::from(id) * GOLDEN_RATIO_CONJUGATE).fract()
 }
 
 /// HSV (each in [0, 1]) to 8-bit sRGB.
@@ -625,6 +637,39 @@ mod tests {
                 assert!(dist > 30, "{c:?} and {d:?} are too close");
             }
         }
+    }
+
+    #[test]
+    fn open_shades_keep_the_hue_and_read_apart_from_contacts_and_singlets() {
+        let spread = |c: [u8; 3]| c.iter().max().unwrap() - c.iter().min().unwrap();
+        for i in 1..=12 {
+            let (full, pale) = (chain_color(Some(ChainId(i))), open_chain_color(ChainId(i)));
+            let (hue_full, hue_pale) = (rgb_hue(full), rgb_hue(pale));
+            let d = (hue_full - hue_pale).abs();
+            assert!(d.min(1.0 - d) < 0.02, "chain {i}: {full:?} vs {pale:?}");
+            assert!(spread(pale) > 60, "chain {i}: {pale:?} is too grey");
+            assert!(
+                spread(full) > spread(pale) + 60,
+                "chain {i}: {full:?} vs {pale:?}"
+            );
+            let lightness = |c: [u8; 3]| c.iter().map(|&v| u32::from(v)).sum::<u32>();
+            assert!(lightness(pale) > lightness(SINGLET_COLOR) + 150, "{pale:?}");
+        }
+    }
+
+    /// Hue in [0, 1) of an sRGB colour.
+    fn rgb_hue([r, g, b]: [u8; 3]) -> f64 {
+        let [r, g, b] = [r, g, b].map(|c| f64::from(c) / 255.0);
+        let (max, min) = (r.max(g).max(b), r.min(g).min(b));
+        let delta = max - min;
+        let sector = if max == r {
+            ((g - b) / delta).rem_euclid(6.0)
+        } else if max == g {
+            (b - r) / delta + 2.0
+        } else {
+            (r - g) / delta + 4.0
+        };
+        sector / 6.0
     }
 
     #[test]

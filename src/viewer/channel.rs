@@ -100,8 +100,10 @@ mod tests {
             time_s: step as f64,
             positions_m: vec![[0.0; 3]],
             cluster_of: vec![None],
+            aligned_cluster_of: Vec::new(),
             metrics: None,
             events: Vec::new(),
+            control_values: Vec::new(),
         }
     }
 

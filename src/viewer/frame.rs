@@ -68,10 +68,18 @@ pub struct Frame {
     /// Contact-cluster label per particle: `None` for a singlet, otherwise an arbitrary cluster
     /// index that is only meaningful within this frame (the logger gives chains stable colours).
     pub cluster_of: Vec<Option<u32>>,
+    /// Aligned-cluster label per particle, labelled like `cluster_of` (empty: not analysed;
+    /// every particle then counts as in no aligned chain).
+    pub aligned_cluster_of: Vec<Option<u32>>,
     /// Metrics, when this frame falls on the metrics cadence.
     pub metrics: Option<MetricsSample>,
     /// Events since the previous frame.
     pub events: Vec<Event>,
+    /// The values in force at the start and after every schedule entry since the previous
+    /// frame, each at its own step, for a run without live controls (with live controls they
+    /// travel on the controls' channel instead). Like `events` they ride on the next frame when
+    /// this one is dropped.
+    pub control_values: Vec<ControlRecord>,
 }
 
 /// The values the live controls act on, as the `controls/*` series show them (SI, like the rest
@@ -103,6 +111,9 @@ pub enum ControlChange {
         /// Particle centres, m, wrapped into the box.
         positions_m: Vec<[f32; 3]>,
     },
+    /// The presenter asked for the next chain colouring (contact, aligned, both); the logger
+    /// knows the mode in force and recolours at once.
+    NextColouring,
 }
 
 /// One [`ControlChange`] at the step and time it was applied.

@@ -9,13 +9,18 @@
 //!     ├── shells              Ellipsoids3D, translucent, shell radius; centres every frame
 //!     └── cores               Points3D, solid, core radius; positions every frame
 //! run/parameters              TextDocument (markdown) of every run parameter (static)
+//! run/legend                  TextDocument (markdown): what the particle colours mean, logged at
+//!                             the start and at every change of the colouring mode
 //! metrics/<quantity>[_unit]   Scalars on the metrics cadence (see METRICS)
+//! └── change                  SeriesPoints (diamonds): the metric's last values again at every
+//!                             change of sigma, Debye length or field, so each plot marks it
 //! metrics/frames_dropped      Scalars every frame: frames the channel dropped so far
-//! events                      TextLog: chain formed / merged / broken / dissolved, engine events,
-//!                             live-control changes (with the new value) and refusals
-//! controls/<value>[_unit]     Scalars, live controls only: the values they act on, one point at the
-//!                             start, two at every change (before and after, so the plot is a step)
-//!                             and one at the end (see CONTROL_SERIES)
+//! events                      TextLog: lasting chain changes and summaries of the transient ones
+//!                             ([`super::chain_log`]), engine events, live-control changes (with
+//!                             the new value) and refusals
+//! controls/<value>[_unit]     Scalars: the values a schedule or the live controls act on, one
+//!                             point at the start, two at every change (before and after, so the
+//!                             plot is a step) and one at the end (see CONTROL_SERIES)
 //! snapshots                   view coordinates and the box, once the first snapshot is taken (static)
 //! └── step_<N>                Points3D, the particle centres at step N, shell radius (static)
 //! ```
@@ -25,8 +30,9 @@
 //! times in seconds. Metric series carry their unit in the path or the series name
 //! (`min_surface_gap_nm`, `dt_s`, `steps_per_s`); the others are dimensionless.
 //!
-//! Both particle entities get the chain colours (singlets grey) and can be toggled separately
-//! in the viewer. Shells are ellipsoids rather than points because Rerun 0.36 ignores the alpha
+//! Both particle entities get the chain colours ([`super::colouring`]: contact chains saturated,
+//! aligned chains without contact pale, singlets grey) and can be toggled separately in the
+//! viewer. Shells are ellipsoids rather than points because Rerun 0.36 ignores the alpha
 //! of `Points3D` colours (it only darkens them) while a solid-filled ellipsoid honours it.
 //!
 //! **Timelines**: `step` (sequence, the engine's step index) and `sim_time` (duration, simulated
@@ -62,6 +68,8 @@ pub const SHELLS: &str = "world/particles/shells";
 pub const CORES: &str = "world/particles/cores";
 /// The run's parameters as a text document.
 pub const PARAMETERS: &str = "run/parameters";
+/// What the particle colours mean, as a text document.
+pub const LEGEND: &str = "run/legend";
 /// The event log.
 pub const EVENTS: &str = "events";
 /// Frames the channel dropped so far (the logger's own series, not a [`MetricsSample`] field).
@@ -134,9 +142,9 @@ pub fn to_viewer_length(length_m: f64) -> f32 {
     (length_m * VIEWER_UNITS_PER_M) as f32
 }
 
-/// Particles a chain needs before the event log announces it (and then reports its merges,
-/// splits and end). Contacts open and close under Brownian motion, so pairs come and go by the
-/// hundred in a run; from three particles on, a chain is worth a line.
+/// Particles a chain needs before the event log reports it ([`super::chain_log`]). Contacts open
+/// and close under Brownian motion, so pairs come and go by the hundred in a run; from three
+/// particles on, a lasting chain is worth a line.
 pub const MIN_REPORTED_CHAIN_SIZE: usize = 3;
 
 /// Opacity of the shells, 0–255 (cores are opaque).
@@ -212,16 +220,22 @@ pub const METRICS: &[MetricSeries] = &[
     },
 ];
 
+/// The entity marking changes of the control values on the plot of `metric`.
+pub fn change_marker_path(metric: &MetricSeries) -> String {
+    format!("{}/change", metric.path)
+}
+
 /// Title of the plot of [`FRAMES_DROPPED`].
 const FRAMES_DROPPED_PLOT: &str = "Frames dropped";
 
 /// The default layout: the 3D scene large on the left, the metric plots in a grid beside it, the
-/// event log (with the parameters and the snapshots in further tabs) below, and beside it the
-/// live controls' plots in tabs (empty when the run had no controls). The side panels and the
+/// event log (with the parameters and the snapshots in further tabs) below, the colour legend
+/// beside it, and the control values' plots in tabs (surface charge first). The side panels and the
 /// time panel start collapsed to leave the room to the data; time follows the newest frame on
 /// `sim_time`.
 pub fn default_blueprint() -> Blueprint {
-    let scene = Spatial3DView::new("Particles").with_origin(format!("/{WORLD}"));
+    let scene =
+        Spatial3DView::new("Particles (colours: see Legend)").with_origin(format!("/{WORLD}"));
     let plots = Grid::new(metric_views()).with_grid_columns(2);
     let top = Horizontal::new([scene.into(), plots.into()]).with_column_shares([3.0, 2.0]);
     let log = Tabs::new([
@@ -235,8 +249,9 @@ pub fn default_blueprint() -> Blueprint {
             .with_origin(format!("/{SNAPSHOTS}"))
             .into(),
     ]);
-    let bottom = Horizontal::new([log.into(), Tabs::new(control_views()).into()])
-        .with_column_shares([3.0, 2.0]);
+    let legend = TextDocumentView::new("Legend").with_origin(format!("/{LEGEND}"));
+    let bottom = Horizontal::new([log.into(), legend.into(), Tabs::new(control_views()).into()])
+        .with_column_shares([3.0, 1.2, 2.0]);
     let root = Vertical::new([top.into(), bottom.into()]).with_row_shares([3.0, 1.0]);
     let time = TimePanel::new()
         .with_timeline(SIM_TIME_TIMELINE)
@@ -274,8 +289,8 @@ fn metric_views() -> Vec<ContainerLike> {
     let mut plots: Vec<(&str, Vec<String>)> = Vec::new();
     let all = METRICS
         .iter()
-        .map(|m| (m.plot, m.path))
-        .chain([(FRAMES_DROPPED_PLOT, FRAMES_DROPPED)]);
+        .flat_map(|m| [(m.plot, m.path.to_owned()), (m.plot, change_marker_path(m))])
+        .chain([(FRAMES_DROPPED_PLOT, FRAMES_DROPPED.to_owned())]);
     for (plot, path) in all {
         let entity = format!("/{path}");
         match plots.iter_mut().find(|(title, _)| *title == plot) {

@@ -22,11 +22,12 @@ use rerun::{RecordingStream, Scalars};
 
 use super::args::SinkPlan;
 use super::channel::DroppedFrames;
+use super::colouring::ChainColouring;
 use super::error::ViewerError;
 use super::frame::{ControlRecord, Event, EventLevel, Frame, RunInfo};
 use super::layout::{self, SIM_TIME_TIMELINE, STEP_TIMELINE};
 use super::recording;
-use super::scene::{ControlsLogger, SceneLogger, log_event, log_statics};
+use super::scene::{SceneLogger, log_event, log_statics};
 
 /// Longest wait for the sinks to take the last data before the stream is dropped.
 ///
@@ -97,6 +98,7 @@ fn start(
     controls: Option<Receiver<ControlRecord>>,
 ) -> Result<JoinHandle<LoggerReport>, ViewerError> {
     let opened = recording::open(&plan, &info)?;
+    let colouring = plan.colouring;
     for warning in &opened.warnings {
         eprintln!("coreshell-view: {warning}");
     }
@@ -114,6 +116,7 @@ fn start(
                         frames: &rx,
                         controls: controls.as_ref(),
                         dropped: dropped.as_ref(),
+                        colouring,
                     },
                     &info,
                     &opened.warnings,
@@ -135,6 +138,7 @@ struct Inputs<'a> {
     frames: &'a Receiver<Frame>,
     controls: Option<&'a Receiver<ControlRecord>>,
     dropped: Option<&'a DroppedFrames>,
+    colouring: ChainColouring,
 }
 
 /// The logging loop; returns when the frame channel closes, after the stream is flushed and
@@ -150,6 +154,7 @@ fn record(
         frames: rx,
         controls,
         dropped,
+        colouring,
     } = inputs;
     if let Err(err) = log_statics(&rec, info) {
         errors.push(format!("logging the static scene: {err}"));
@@ -164,17 +169,16 @@ fn record(
         }
     }
 
-    let mut scene = SceneLogger::default();
-    let mut controls_scene = ControlsLogger::new(info);
-    let mut log_control = |record: ControlRecord, errors: &mut Errors| {
+    let mut scene = SceneLogger::new(info, colouring);
+    let log_control = |scene: &mut SceneLogger, record: ControlRecord, errors: &mut Errors| {
         rec.set_time_sequence(
             STEP_TIMELINE,
             i64::try_from(record.step).unwrap_or(i64::MAX),
         );
         rec.set_duration_secs(SIM_TIME_TIMELINE, record.time_s);
-        if let Err(err) = controls_scene.log(&rec, &record) {
+        if let Err(err) = scene.log_control(&rec, &record) {
             errors.push(format!(
-                "logging a live control at step {}: {err}",
+                "logging a control record at step {}: {err}",
                 record.step
             ));
         }
@@ -183,23 +187,26 @@ fn record(
     let mut controls_rx = controls.unwrap_or(&never);
     let mut report = LoggerReport::default();
     loop {
-        let frame = select! {
+        let mut frame = select! {
             recv(rx) -> frame => match frame {
                 Ok(frame) => frame,
                 Err(_) => break,
             },
             recv(controls_rx) -> record => {
                 match record {
-                    Ok(record) => log_control(record, errors),
+                    Ok(record) => log_control(&mut scene, record, errors),
                     // The controls are gone; frames may still come.
                     Err(_) => controls_rx = &never,
                 }
                 continue;
             }
         };
-        // Records sent before this frame are logged before it.
+        // Records sent before this frame are logged before it, each at its own time.
         for record in controls_rx.try_iter() {
-            log_control(record, errors);
+            log_control(&mut scene, record, errors);
+        }
+        for record in std::mem::take(&mut frame.control_values) {
+            log_control(&mut scene, record, errors);
         }
         report.frames_received += 1;
         rec.set_time_sequence(STEP_TIMELINE, i64::try_from(frame.step).unwrap_or(i64::MAX));
@@ -218,9 +225,12 @@ fn record(
 
     // Every record was sent before the frame channel closed.
     for record in controls_rx.try_iter() {
-        log_control(record, errors);
+        log_control(&mut scene, record, errors);
     }
     // At the time of the last frame (or of the last record after it).
+    if let Err(err) = scene.finish(&rec) {
+        errors.push(format!("logging the end of the run: {err}"));
+    }
     if let Err(err) = log_event(&rec, &final_event(report.frames_logged, dropped)) {
         errors.push(format!("logging the final event: {err}"));
     }
@@ -307,8 +317,10 @@ mod tests {
                 time_s: 0.0,
                 positions_m: vec![[0.0; 3]; 2],
                 cluster_of: vec![None; 2],
+                aligned_cluster_of: Vec::new(),
                 metrics: None,
                 events: Vec::new(),
+                control_values: Vec::new(),
             };
             while tx.try_send(frame.clone()) != crate::viewer::channel::SendOutcome::Queued {
                 std::thread::yield_now();
@@ -343,8 +355,10 @@ mod tests {
             time_s: 0.0,
             positions_m: Vec::new(),
             cluster_of: Vec::new(),
+            aligned_cluster_of: Vec::new(),
             metrics: None,
             events: Vec::new(),
+            control_values: Vec::new(),
         };
         let _ = tx.try_send(frame);
         let event = final_event(4, Some(&counter));

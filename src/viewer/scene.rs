@@ -1,22 +1,30 @@
 //! Turns [`RunInfo`] and [`Frame`]s into Rerun archetypes on the entities of [`layout`].
 //!
 //! Static data (box, field, parameters, series names, particle sizes) is logged once; each frame
-//! logs only what changes: positions, the chain colours when chain membership changed, metrics
-//! when the frame carries a sample, and events. Lengths arrive in metres and are logged in
-//! micrometres ([`layout::to_viewer_length`]). The caller sets the timelines before
-//! [`SceneLogger::log_frame`] and [`ControlsLogger::log`]; this module never touches time.
+//! logs only what changes: positions, the particle colours when they changed (chain membership
+//! or the colouring mode, [`ChainColouring`]), metrics when the frame carries a sample, the
+//! lasting chain changes ([`ChainLog`]) and events. A change of sigma, Debye length or field,
+//! from a schedule or a key, is a step of the `controls/*` series and a marker on every metric
+//! plot. Lengths arrive in metres and are logged in micrometres ([`layout::to_viewer_length`]).
+//! The caller sets the timelines before [`SceneLogger::log_frame`] and
+//! [`SceneLogger::log_control`]; this module never touches time.
 
 use rerun::{
     Arrows3D, Boxes3D, Color, Ellipsoids3D, FillMode, Points3D, RecordingStream,
-    RecordingStreamResult, Scalars, SeriesLines, TextDocument, TextLog, ViewCoordinates,
-    components::{MediaType, Radius, TextLogLevel},
+    RecordingStreamResult, Scalars, SeriesLines, SeriesPoints, TextDocument, TextLog,
+    ViewCoordinates,
+    components::{MarkerShape, MediaType, Radius, TextLogLevel},
 };
 
-use super::chain_identity::{ChainEvent, ChainId, ChainTracker, chain_color};
+use super::chain_identity::{ChainTracker, chain_color};
+use super::chain_log::{ChainLine, ChainLog, PERSISTENCE_FRAMES, SUMMARY_EVERY_FRAMES};
+use super::colouring::ChainColouring;
 use super::frame::{
-    ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, RunInfo,
+    ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, MetricsSample, RunInfo,
 };
-use super::layout::{self, CONTROL_SERIES, METRICS, SHELL_ALPHA, to_viewer_length};
+use super::layout::{
+    self, CONTROL_SERIES, METRICS, SHELL_ALPHA, change_marker_path, to_viewer_length,
+};
 
 /// Colour of the box edges (sRGB).
 const BOX_COLOR: [u8; 3] = [170, 170, 170];
@@ -29,6 +37,10 @@ const INFO_TEXT_COLOR: [u8; 3] = [215, 215, 215];
 const WARN_TEXT_COLOR: [u8; 3] = [255, 170, 60];
 /// Colour of the particles of a snapshot (sRGB).
 const SNAPSHOT_COLOR: [u8; 3] = [120, 200, 160];
+/// Colour of the markers of a change of sigma, Debye length or field on the metric plots.
+const CHANGE_MARKER_COLOR: [u8; 3] = [255, 255, 255];
+/// Name of those markers in the plots' legends.
+const CHANGE_MARKER_NAME: &str = "sigma / Debye length / field changed";
 
 /// Logs everything that is the same for the whole run, as static data.
 pub(crate) fn log_statics(rec: &RecordingStream, info: &RunInfo) -> RecordingStreamResult<()> {
@@ -50,6 +62,17 @@ pub(crate) fn log_statics(rec: &RecordingStream, info: &RunInfo) -> RecordingStr
         rec.log_static(
             metric.path,
             &SeriesLines::new().with_names(metric.names.iter().copied()),
+        )?;
+    }
+    for metric in METRICS {
+        let k = metric.names.len();
+        rec.log_static(
+            change_marker_path(metric),
+            &SeriesPoints::new()
+                .with_names(vec![CHANGE_MARKER_NAME; k])
+                .with_markers(vec![MarkerShape::Diamond; k])
+                .with_marker_sizes(vec![6.0; k])
+                .with_colors(vec![CHANGE_MARKER_COLOR; k]),
         )?;
     }
     rec.log_static(
@@ -115,53 +138,101 @@ fn parameters_markdown(info: &RunInfo) -> String {
     )
 }
 
-/// Per-run state of the frame logging: the chain identities and what was last coloured.
+/// Per-run state of the frame logging: chain identities, the chain log, the colouring, what was
+/// last coloured and the control values.
 #[derive(Debug)]
 pub(crate) struct SceneLogger {
+    /// Contact chains (every chain of two or more, for the colours and the chain log).
     tracker: ChainTracker,
-    /// Chain of each particle when the colours were last logged.
-    coloured: Option<Vec<Option<ChainId>>>,
-}
-
-impl Default for SceneLogger {
-    fn default() -> Self {
-        Self {
-            tracker: ChainTracker::with_min_event_size(layout::MIN_REPORTED_CHAIN_SIZE),
-            coloured: None,
-        }
-    }
+    /// Aligned chains (for the colours only).
+    aligned: ChainTracker,
+    chain_log: ChainLog,
+    colouring: ChainColouring,
+    /// Colours last logged, and whether the legend of the mode in force is logged.
+    coloured: Option<Vec<[u8; 3]>>,
+    legend_logged: bool,
+    /// The last metric sample (for the change markers).
+    last_sample: Option<MetricsSample>,
+    controls: ControlsLogger,
 }
 
 impl SceneLogger {
-    /// Logs positions and chain colours; returns the chain events of this frame.
+    /// For the run described by `info`, colouring by `colouring` until a key changes it.
+    pub(crate) fn new(info: &RunInfo, colouring: ChainColouring) -> Self {
+        Self {
+            tracker: ChainTracker::new(),
+            aligned: ChainTracker::new(),
+            chain_log: ChainLog::new(
+                layout::MIN_REPORTED_CHAIN_SIZE,
+                PERSISTENCE_FRAMES,
+                SUMMARY_EVERY_FRAMES,
+            ),
+            colouring,
+            coloured: None,
+            legend_logged: false,
+            last_sample: None,
+            controls: ControlsLogger::new(info),
+        }
+    }
+
+    /// Logs positions and the particle colours; returns the chain log's lines of this frame.
     fn log_particles(
         &mut self,
         rec: &RecordingStream,
         frame: &Frame,
-    ) -> RecordingStreamResult<Vec<ChainEvent>> {
+    ) -> RecordingStreamResult<Vec<ChainLine>> {
         let positions: Vec<[f32; 3]> = frame
             .positions_m
             .iter()
             .map(|p| p.map(|c| (f64::from(c) * layout::VIEWER_UNITS_PER_M) as f32))
             .collect();
         let chain_events = self.tracker.update(&frame.cluster_of);
+        if frame.aligned_cluster_of.len() == frame.cluster_of.len() {
+            self.aligned.update(&frame.aligned_cluster_of);
+        }
+        let lines = self
+            .chain_log
+            .update(self.tracker.chain_of(), &chain_events, frame.time_s);
 
-        let mut cores = Points3D::update_fields().with_positions(positions.iter().copied());
-        let mut shells = Ellipsoids3D::update_fields().with_centers(positions.iter().copied());
-        let chains = self.tracker.chain_of();
-        if self.coloured.as_deref() != Some(chains) {
-            let colours: Vec<[u8; 3]> = chains.iter().map(|&c| chain_color(c)).collect();
+        let cores = Points3D::update_fields().with_positions(positions.iter().copied());
+        let shells = Ellipsoids3D::update_fields().with_centers(positions.iter().copied());
+        self.log_colours(rec, cores, shells)?;
+        Ok(lines)
+    }
+
+    /// Logs `cores` and `shells`, with the particle colours when they changed.
+    fn log_colours(
+        &mut self,
+        rec: &RecordingStream,
+        mut cores: Points3D,
+        mut shells: Ellipsoids3D,
+    ) -> RecordingStreamResult<()> {
+        let colours = self
+            .colouring
+            .colours(self.tracker.chain_of(), self.aligned.chain_of());
+        if self.coloured.as_ref() != Some(&colours) {
             cores = cores.with_colors(colours.iter().map(|&[r, g, b]| Color::from_rgb(r, g, b)));
             shells = shells.with_colors(
                 colours
                     .iter()
                     .map(|&[r, g, b]| Color::from_unmultiplied_rgba(r, g, b, SHELL_ALPHA)),
             );
-            self.coloured = Some(chains.to_vec());
+            self.coloured = Some(colours);
+        }
+        if !self.legend_logged {
+            self.log_legend(rec)?;
         }
         rec.log(layout::CORES, &cores)?;
-        rec.log(layout::SHELLS, &shells)?;
-        Ok(chain_events)
+        rec.log(layout::SHELLS, &shells)
+    }
+
+    /// Logs the legend of the colouring in force.
+    fn log_legend(&mut self, rec: &RecordingStream) -> RecordingStreamResult<()> {
+        self.legend_logged = true;
+        rec.log(
+            layout::LEGEND,
+            &TextDocument::new(self.colouring.legend()).with_media_type(MediaType::markdown()),
+        )
     }
 
     /// Logs one frame at the time the caller has set.
@@ -171,7 +242,7 @@ impl SceneLogger {
         frame: &Frame,
     ) -> RecordingStreamResult<()> {
         // A frame without positions carries only events and metrics (e.g. the guard's stop).
-        let chain_events = if frame.positions_m.is_empty() {
+        let chain_lines = if frame.positions_m.is_empty() {
             Vec::new()
         } else {
             self.log_particles(rec, frame)?
@@ -181,19 +252,98 @@ impl SceneLogger {
             for metric in METRICS {
                 rec.log(metric.path, &Scalars::new((metric.values)(sample)))?;
             }
+            self.last_sample = Some(sample.clone());
         }
-        for event in &chain_events {
-            let [r, g, b] = chain_color(Some(event.chain()));
-            let line = TextLog::new(event.to_string())
-                .with_level(TextLogLevel::INFO)
-                .with_color(Color::from_rgb(r, g, b));
-            rec.log(layout::EVENTS, &line)?;
+        for line in &chain_lines {
+            log_chain_line(rec, line)?;
         }
         for event in &frame.events {
             log_event(rec, event)?;
         }
         Ok(())
     }
+
+    /// Logs one control record at the time the caller has set: a change of the values in force
+    /// is also marked on every metric plot, a colouring request recolours at once.
+    pub(crate) fn log_control(
+        &mut self,
+        rec: &RecordingStream,
+        record: &ControlRecord,
+    ) -> RecordingStreamResult<()> {
+        match &record.change {
+            ControlChange::NextColouring => {
+                self.colouring = self.colouring.next();
+                log_event(
+                    rec,
+                    &Event {
+                        level: EventLevel::Info,
+                        text: format!(
+                            "t = {:.4e} s: live control: colouring by {} chains",
+                            record.time_s,
+                            self.colouring.name()
+                        ),
+                    },
+                )?;
+                self.log_legend(rec)?;
+                if self.coloured.is_some() {
+                    self.log_colours(
+                        rec,
+                        Points3D::update_fields(),
+                        Ellipsoids3D::update_fields(),
+                    )?;
+                }
+                Ok(())
+            }
+            ControlChange::Values(values) => {
+                let physics_changed = self.controls.last.is_some_and(|last| {
+                    (
+                        last.surface_charge_c_per_m2,
+                        last.debye_length_m,
+                        last.field_on,
+                    ) != (
+                        values.surface_charge_c_per_m2,
+                        values.debye_length_m,
+                        values.field_on,
+                    )
+                });
+                if physics_changed && let Some(sample) = &self.last_sample {
+                    for metric in METRICS {
+                        rec.log(
+                            change_marker_path(metric),
+                            &Scalars::new((metric.values)(sample)),
+                        )?;
+                    }
+                }
+                self.controls.log(rec, record)
+            }
+            _ => self.controls.log(rec, record),
+        }
+    }
+
+    /// Logs the end of the run at the time the caller has set: the summary of the transient
+    /// chain changes not yet summarised, and the values in force once more (the series' last
+    /// point).
+    pub(crate) fn finish(&mut self, rec: &RecordingStream) -> RecordingStreamResult<()> {
+        if let Some(line) = self.chain_log.finish() {
+            log_chain_line(rec, &line)?;
+        }
+        if let Some(last) = self.controls.last {
+            log_control_values(rec, &last)?;
+        }
+        Ok(())
+    }
+}
+
+/// Logs one line of the chain log, in the colour of its chain (summaries as engine events).
+fn log_chain_line(rec: &RecordingStream, line: &ChainLine) -> RecordingStreamResult<()> {
+    let [r, g, b] = match line.chain {
+        Some(id) => chain_color(Some(id)),
+        None => INFO_TEXT_COLOR,
+    };
+    let text = TextLog::new(line.text.as_str())
+        .with_level(TextLogLevel::INFO)
+        .with_color(Color::from_rgb(r, g, b));
+    rec.log(layout::EVENTS, &text)
 }
 
 /// Logs the live controls' records: events, the `controls/*` series and snapshots.
@@ -243,6 +393,8 @@ impl ControlsLogger {
                 self.last = Some(*values);
             }
             ControlChange::Event(event) => log_event(rec, event)?,
+            // Handled by the scene logger, which knows the colours.
+            ControlChange::NextColouring => {}
             ControlChange::Snapshot { positions_m } => {
                 if !self.snapshot_scene {
                     rec.log_static(layout::SNAPSHOTS, &ViewCoordinates::RIGHT_HAND_Z_UP())?;

@@ -67,8 +67,11 @@ fn rows(file: &Path, entity: &str) -> Vec<Row> {
     rows
 }
 
-/// An ISO 8601 duration as Rerun prints it (`PT0.0002S`), in seconds.
+/// An ISO 8601 duration as Rerun prints it (`PT0.0002S`, zero as `P0D`), in seconds.
 fn parse_duration_s(text: &str) -> Option<f64> {
+    if text == "P0D" {
+        return Some(0.0);
+    }
     text.strip_prefix("PT")?.strip_suffix('S')?.parse().ok()
 }
 
@@ -104,6 +107,40 @@ fn shade(rgba: u32) -> Shade {
     } else {
         Shade::Grey
     }
+}
+
+/// The colour updates of `entity`, read in full by Rerun's own Python reader
+/// (`tests/data/rrd_colours.py`, run by the Python beside the `rerun` CLI): `rrd print`
+/// truncates long lists.
+fn colour_rows(file: &Path, entity: &str) -> Vec<Row> {
+    let bin = common::rerun_bin();
+    let python = bin.with_file_name("python");
+    let output = Command::new(&python)
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/data/rrd_colours.py"
+        ))
+        .arg(file)
+        .arg(entity)
+        .output()
+        .unwrap_or_else(|e| panic!("{} runs: {e}", python.display()));
+    let text = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    text.lines()
+        .map(|line| {
+            let mut words = line.split_whitespace();
+            let ns: f64 = words.next().unwrap().parse().unwrap();
+            Row {
+                time_s: ns * 1e-9,
+                step: 0,
+                cells: words.map(str::to_owned).collect(),
+            }
+        })
+        .collect()
 }
 
 /// The shades of the particles in the last colour update at or before `time_s`.
@@ -178,10 +215,7 @@ fn the_breakup_demo_plots_the_sigma_step_and_keeps_its_open_chains_coloured() {
 
     // Before the step the chains are in contact (saturated); after it the double layer has
     // opened the contacts, and the chains, still aligned, are pale rather than grey.
-    let colours: Vec<Row> = rows(&file, "/world/particles/cores")
-        .into_iter()
-        .filter(|r| r.cells.iter().any(|c| numbers(c).len() > 1))
-        .collect();
+    let colours = colour_rows(&file, "/world/particles/cores");
     let before = shades_at(&colours, STEP_S - 1e-9);
     let after = shades_at(&colours, 1.0);
     let n = before.len();

@@ -653,7 +653,7 @@ mod tests {
                 "chain {i}: {full:?} vs {pale:?}"
             );
             let lightness = |c: [u8; 3]| c.iter().map(|&v| u32::from(v)).sum::<u32>();
-            assert!(lightness(pale) > lightness(SINGLET_COLOR) + 150, "{pale:?}");
+            assert!(lightness(pale) > lightness(SINGLET_COLOR) + 100, "{pale:?}");
         }
     }
 

@@ -106,8 +106,10 @@ pub fn wall_text(wall_s: f64) -> String {
     }
 }
 
-/// The `--list-presets` table: paper cases by core, then particle diameter, then charge; demos
-/// last.
+/// The `--list-presets` table, one line per preset after the header (no footnote: scripts take
+/// the first word of every line as a name): paper cases by core, then particle diameter, then
+/// charge; demos last. `est_wall` and `est_1s` are the estimates of the default duration and of
+/// the paper's 1 s ([`estimated_wall_s`]).
 pub fn list_presets() -> String {
     let mut out = format!(
         "{:<16} {:>8} {:>8} {:>6} {:>14} {:>10} {:>9} {:>9}  {}\n",
@@ -155,12 +157,6 @@ pub fn list_presets() -> String {
             p.description
         ));
     }
-    out.push_str(
-        "est_wall, est_1s: the wall time of the default duration and of the paper's 1 s, estimated \
-         as N x steps x a measured cost per particle-step of the preset's path on both cores \
-         (adaptive steps scaled from 06-C05's 1 s run; rough for other cases); see \
-         `coreshell_view::presets::listing`\n",
-    );
     out
 }
 
@@ -205,6 +201,6 @@ mod tests {
         let one_second: f64 = cols[8].parse().unwrap();
         assert!((60.0..150.0).contains(&one_second), "{line}");
         assert_eq!(cols[9], "s", "{line}");
-        assert_eq!(table.lines().count(), shipped().len() + 2);
+        assert_eq!(table.lines().count(), shipped().len() + 1);
     }
 }

@@ -26,12 +26,13 @@ pub struct Cli {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
 
-    /// Simulated time in seconds (same as --set duration_s=...).
-    #[arg(long, value_name = "SECONDS")]
+    /// Simulated time in seconds (same as --set duration_s=...: a longer sample interval is
+    /// shortened to it).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub duration: Option<String>,
 
     /// Seed of the arrangement and the noise (same as --set seed=...).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
     pub seed: Option<String>,
 
     /// Use the reference configuration (BAOAB at the automatic step, the full dipole sum every
@@ -88,6 +89,10 @@ pub enum Command {
     /// Benchmarks: run time against error.
     #[command(subcommand)]
     Bench(crate::bench::BenchCommand),
+    /// The paper's studies (or a sweep file's) as many runs: parallel, resumable, shardable.
+    Sweep(crate::sweep::SweepArgs),
+    /// The reproduction report, from a sweep's stored runs.
+    Report(crate::sweep::report::ReportArgs),
 }
 
 impl Cli {

@@ -10,7 +10,7 @@
 
 use clap::Parser;
 use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
-use coreshell_view::bench::{BenchCommand, save_cost};
+use coreshell_view::bench::{BenchCommand, save_cost, stress};
 use coreshell_view::cli::{Cli, Command};
 use coreshell_view::controls;
 use coreshell_view::model::IntegratorKind;
@@ -18,6 +18,7 @@ use coreshell_view::presets::{self, InputError, Preset, keys};
 use coreshell_view::run::RunEnd;
 use coreshell_view::session::{SessionOptions, SessionOutcome, run_session_with_controls};
 use coreshell_view::simulation::Simulation;
+use coreshell_view::sweep::{self, SweepError};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicUsize;
@@ -40,6 +41,19 @@ fn main() -> ExitCode {
             Err(e) => input_error(e),
         };
     }
+    if let Some(Command::Bench(BenchCommand::Stress(args))) = &cli.command {
+        return match stress::run(args) {
+            Ok(outcome) if args.list => {
+                print!("{}", outcome.summary);
+                ExitCode::SUCCESS
+            }
+            Ok(outcome) => {
+                eprint!("{}", outcome.summary);
+                ExitCode::from(if outcome.clean { 0 } else { 1 })
+            }
+            Err(e) => input_error(e),
+        };
+    }
     if let Some(Command::Bench(BenchCommand::WorkPrecision(args))) = &cli.command {
         return match work_precision::run(args) {
             Ok(report) => {
@@ -55,6 +69,12 @@ fn main() -> ExitCode {
             }
         };
     }
+    if let Some(Command::Sweep(args)) = &cli.command {
+        return sweep_exit(sweep::run(args));
+    }
+    if let Some(Command::Report(args)) = &cli.command {
+        return sweep_exit(sweep::report::run(args));
+    }
     if cli.list_presets {
         print!("{}", presets::listing::list_presets());
         return ExitCode::SUCCESS;
@@ -67,9 +87,7 @@ fn main() -> ExitCode {
         print!("{}", keys::describe(&preset.params));
         return ExitCode::SUCCESS;
     }
-    if let Some(path) = &cli.metrics
-        && let Err(e) = check_output_path(path)
-    {
+    if let Err(e) = coreshell_view::output::preflight::check_run(&cli) {
         return input_error(e);
     }
     if let Some(path) = cli
@@ -123,9 +141,8 @@ fn main() -> ExitCode {
 
     if !cli.quiet {
         eprintln!(
-            "{} ({}): N = {}, box {:.4e} m, dt = {:.3e} s, {}; {}",
-            preset.name,
-            preset.description,
+            "{}: N = {}, box {:.4e} m, dt = {:.3e} s, {}; {}",
+            preset.title(),
             sim.state().len(),
             sim.periodic_box().length_m,
             sim.dt_s(),
@@ -180,6 +197,23 @@ fn main() -> ExitCode {
     }
 }
 
+fn sweep_exit(result: Result<String, SweepError>) -> ExitCode {
+    match result {
+        Ok(report) => {
+            print!("{report}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(match e {
+                SweepError::Input(_) => EXIT_INPUT,
+                SweepError::BlowUp(_) => EXIT_BLOWUP,
+                SweepError::Output(_) => EXIT_INPUT,
+            })
+        }
+    }
+}
+
 fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
     let mut preset = presets::load(&cli.preset)?;
     if let Some(d) = &cli.duration {
@@ -201,25 +235,4 @@ fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
 fn input_error(e: InputError) -> ExitCode {
     eprintln!("error: {e}");
     ExitCode::from(EXIT_INPUT)
-}
-
-fn check_output_path(path: &std::path::Path) -> Result<(), InputError> {
-    let shown = path.display().to_string();
-    if path.is_dir() {
-        return Err(InputError::new(
-            shown,
-            "is a directory; --metrics needs a file path",
-        ));
-    }
-    let parent = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    if !parent.is_dir() {
-        return Err(InputError::new(
-            shown,
-            format!("the directory {} does not exist", parent.display()),
-        ));
-    }
-    Ok(())
 }

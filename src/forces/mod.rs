@@ -11,6 +11,7 @@
 pub mod brownian;
 pub mod contact;
 pub mod dipole_split;
+pub mod dipole_switch;
 pub mod dipole_x4;
 pub mod drag;
 pub mod edl;
@@ -19,15 +20,16 @@ pub mod magnetic;
 pub mod pair_law;
 pub mod pair_sum;
 
+use crate::model::periodic_box::wrapped_minimum_image;
 use crate::model::{IntegratorKind, PairConstants, Parameters, PeriodicBox, Species};
 use crate::neighbours::NeighbourList;
 use crate::workers::Workers;
-use dipole_split::Switch;
+use dipole_switch::Switch;
 use glam::DVec3;
 
-/// From this many listed pairs on, the pass over the Verlet list is split between the threads
-/// (below it the pass takes under about 20 us here, and a join, about 5 us, would eat most of
-/// what the split saves).
+/// From this many listed pairs on, the pass over the Verlet list is split between the threads:
+/// a shorter pass takes under about 20 us, and a join ([`crate::workers`], about 5 us) would eat
+/// most of what the split saves.
 pub const PARALLEL_PAIRS: usize = 1024;
 
 /// One thread's share of the pass over the Verlet list: a range of the list, the forces it
@@ -228,35 +230,54 @@ impl ForceField {
         workers: &Workers,
     ) -> ForceReport {
         force_n.fill(DVec3::ZERO);
+        let report = self.short_range_any(position_m, bx, nlist, force_n, workers);
+        if self.magnetic {
+            self.add_dipole_forces(position_m, bx, far, force_n, workers);
+        }
+        report
+    }
+
+    /// The pass over the Verlet list with the kernel of the forces it carries (contact, EDL
+    /// unless implicit, near dipoles of a split sum), chosen at compile time.
+    fn short_range_any(
+        &self,
+        position_m: &[DVec3],
+        bx: &PeriodicBox,
+        nlist: &NeighbourList,
+        force_n: &mut [DVec3],
+        workers: &Workers,
+    ) -> ForceReport {
         let near = self.near_switch().is_some();
         let edl = self.edl && !self.stiff_pairs_implicit;
-        let report = match (self.contact, edl, near) {
-            (true, true, true) => {
-                self.short_range::<true, true, true>(position_m, bx, nlist, force_n, workers)
-            }
-            (true, true, false) => {
-                self.short_range::<true, true, false>(position_m, bx, nlist, force_n, workers)
-            }
-            (true, false, true) => {
-                self.short_range::<true, false, true>(position_m, bx, nlist, force_n, workers)
-            }
-            (true, false, false) => {
-                self.short_range::<true, false, false>(position_m, bx, nlist, force_n, workers)
-            }
-            (false, true, true) => {
-                self.short_range::<false, true, true>(position_m, bx, nlist, force_n, workers)
-            }
-            (false, true, false) => {
-                self.short_range::<false, true, false>(position_m, bx, nlist, force_n, workers)
-            }
-            (false, false, true) => {
-                self.short_range::<false, false, true>(position_m, bx, nlist, force_n, workers)
-            }
-            (false, false, false) => ForceReport::default(),
-        };
-        if !self.magnetic {
-            return report;
+        // One monomorphised pass per combination of forces, so the pair loop never tests a flag.
+        macro_rules! pass {
+            ($contact:literal, $edl:literal, $near:literal) => {
+                self.short_range::<$contact, $edl, $near>(position_m, bx, nlist, force_n, workers)
+            };
         }
+        match (self.contact, edl, near) {
+            (true, true, true) => pass!(true, true, true),
+            (true, true, false) => pass!(true, true, false),
+            (true, false, true) => pass!(true, false, true),
+            (true, false, false) => pass!(true, false, false),
+            (false, true, true) => pass!(false, true, true),
+            (false, true, false) => pass!(false, true, false),
+            (false, false, true) => pass!(false, false, true),
+            (false, false, false) => ForceReport::default(),
+        }
+    }
+
+    /// Adds the dipole forces: all pairs every step, or the near part (already in the list pass)
+    /// and the far part, recomputed into `far` when it is stale (age, drift, particle count) and
+    /// held otherwise.
+    fn add_dipole_forces(
+        &self,
+        position_m: &[DVec3],
+        bx: &PeriodicBox,
+        far: &mut FarFieldCache,
+        force_n: &mut [DVec3],
+        workers: &Workers,
+    ) {
         match self.dipole {
             DipoleSum::Direct { cutoff_m } => {
                 magnetic::add_all_pair_forces(
@@ -315,7 +336,6 @@ impl ForceField {
                 }
             }
         }
-        report
     }
 
     /// The pass over the Verlet list, split between `workers` when it is long enough to pay.
@@ -407,11 +427,7 @@ impl ForceField {
         for &[i, j] in pairs {
             let (i, j) = (i as usize, j as usize);
             run.enter(i, force_n);
-            let r_vec = crate::model::periodic_box::wrapped_minimum_image(
-                position_m[j] - position_m[i],
-                half,
-                l,
-            );
+            let r_vec = wrapped_minimum_image(position_m[j] - position_m[i], half, l);
             let r2 = r_vec.length_squared();
             if r2 >= reach2 {
                 continue;

@@ -76,7 +76,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Sweep(args)) => sweep_exit(sweep::run(args)),
         Some(Command::Report(args)) => sweep_exit(sweep::report::run(args)),
-        None if cli.list_presets => printed(&list_presets()),
+        None if cli.list_presets => printed(&presets::listing::list_presets()),
         None => simulate(&cli),
     }
 }
@@ -302,40 +302,4 @@ fn load_preset(cli: &Cli) -> Result<Preset, InputError> {
 fn input_error(e: InputError) -> ExitCode {
     say(format!("error: {e}"));
     ExitCode::from(EXIT_INPUT)
-}
-
-fn list_presets() -> String {
-    let mut out = format!(
-        "{:<16} {:>8} {:>8} {:>6} {:>14}  {}\n",
-        "name", "d_p_um", "d_c_um", "RST", "sigma_mC_m2", "description"
-    );
-    let mut shipped = presets::shipped();
-    // Paper cases by core, then particle diameter, then charge; demos last.
-    shipped.sort_by(|a, b| {
-        let key = |p: &Preset| {
-            (
-                p.case.is_none(),
-                p.params.core_diameter_m,
-                p.params.particle_diameter_m,
-                p.params.surface_charge_c_per_m2,
-            )
-        };
-        key(a)
-            .partial_cmp(&key(b))
-            .unwrap_or(std::cmp::Ordering::Equal)
-            .then_with(|| a.name.cmp(&b.name))
-    });
-    for p in shipped {
-        let q = &p.params;
-        out.push_str(&format!(
-            "{:<16} {:>8.2} {:>8.2} {:>6.3} {:>14.2}  {}\n",
-            p.name,
-            q.particle_diameter_m * 1e6,
-            q.core_diameter_m * 1e6,
-            q.relative_shell_thickness(),
-            q.surface_charge_c_per_m2 * 1e3,
-            p.description
-        ));
-    }
-    out
 }

@@ -20,6 +20,7 @@
 
 pub mod error;
 pub mod keys;
+pub mod listing;
 pub mod round_values;
 
 use crate::model::{IntegratorKind, Parameters};

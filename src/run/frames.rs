@@ -1,5 +1,5 @@
-//! Frames out to the logger thread: the positions and chain labels of a step, with the events
-//! and the metrics sample gathered since the last frame.
+//! Frames out to the logger thread: the positions and chain labels of a step, with the events,
+//! the metrics sample and the schedule's parameter values gathered since the last frame.
 //!
 //! Frames go through the bounded channel with `try_send`: a slow viewer loses frames (counted),
 //! never events or metrics, which ride on the next frame. The last frame of a run waits for room
@@ -8,13 +8,18 @@
 use crate::integrate::guard::BlowUp;
 use crate::simulation::Simulation;
 use crate::viewer::channel::{FrameSender, SendOutcome};
-use crate::viewer::frame::{Event, EventLevel, Frame, MetricsSample};
+use crate::viewer::frame::{
+    ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, MetricsSample,
+};
 
 /// The simulation thread's end of the frame channel and what waits for the next frame.
 pub(super) struct FrameOut {
     tx: Option<FrameSender>,
     events: Vec<Event>,
     pending_metrics: Option<MetricsSample>,
+    /// The values a schedule set, for the `controls/*` series of a run without live controls
+    /// (the live controls send their own).
+    control_values: Vec<ControlRecord>,
     sent: u64,
 }
 
@@ -25,6 +30,7 @@ impl FrameOut {
             tx,
             events: Vec::new(),
             pending_metrics: None,
+            control_values: Vec::new(),
             sent: 0,
         }
     }
@@ -46,6 +52,25 @@ impl FrameOut {
         self.pending_metrics = Some(sample);
     }
 
+    /// Records the values in force now (sigma, Debye length, field), sent with the next frame.
+    pub(super) fn record_values(&mut self, sim: &Simulation, frame_interval_s: f64) {
+        if !self.is_on() {
+            return;
+        }
+        let p = sim.params();
+        self.control_values.push(ControlRecord {
+            step: sim.step_count(),
+            time_s: sim.time_s(),
+            change: ControlChange::Values(ControlValues {
+                surface_charge_c_per_m2: p.surface_charge_c_per_m2,
+                debye_length_m: p.debye_length_m,
+                field_on: p.field_on,
+                paused: false,
+                frame_interval_s,
+            }),
+        });
+    }
+
     /// Sends the frame of the current state at `time_s` with its chain labels. A dropped frame
     /// loses its positions only: its events and metrics ride on the next one. The `last` frame
     /// of a run waits for room.
@@ -54,6 +79,7 @@ impl FrameOut {
         sim: &Simulation,
         time_s: f64,
         cluster_of: Vec<Option<u32>>,
+        aligned_cluster_of: Vec<Option<u32>>,
         last: bool,
     ) {
         let Some(tx) = &self.tx else {
@@ -69,16 +95,23 @@ impl FrameOut {
                 .map(|p| p.as_vec3().to_array())
                 .collect(),
             cluster_of,
+            aligned_cluster_of,
             metrics: self.pending_metrics.take(),
             events: std::mem::take(&mut self.events),
+            control_values: std::mem::take(&mut self.control_values),
         };
         if last {
             tx.send_final(frame);
         } else {
-            let (carried_events, carried_metrics) = (frame.events.clone(), frame.metrics.clone());
+            let (carried_events, carried_metrics, carried_values) = (
+                frame.events.clone(),
+                frame.metrics.clone(),
+                frame.control_values.clone(),
+            );
             if tx.try_send(frame) == SendOutcome::Dropped {
                 self.events = carried_events;
                 self.pending_metrics = carried_metrics;
+                self.control_values = carried_values;
             }
         }
         self.sent += 1;
@@ -99,8 +132,10 @@ impl FrameOut {
             time_s: b.time_s,
             positions_m: Vec::new(),
             cluster_of: Vec::new(),
+            aligned_cluster_of: Vec::new(),
             metrics: self.pending_metrics.take(),
             events: std::mem::take(&mut self.events),
+            control_values: std::mem::take(&mut self.control_values),
         });
     }
 

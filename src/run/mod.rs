@@ -207,6 +207,12 @@ pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary,
         start,
     };
     let mut schedule = std::mem::take(&mut opts.schedule).into_iter().peekable();
+    // Without live controls the values a schedule changes ride on the frames (the live controls
+    // send their own): at the start and after every schedule entry.
+    let carry_values = opts.controls.is_none() && schedule.peek().is_some();
+    if carry_values {
+        state.out.record_values(sim, clock.frames.interval_s());
+    }
     let end = loop {
         let t = sim.time_s();
         let tolerance = due_tolerance_s(sim);
@@ -214,6 +220,9 @@ pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary,
             state.apply_entry(sim, &entry, t);
             if let Some(c) = &opts.controls {
                 c.record_values(sim, clock.frames.interval_s());
+            }
+            if carry_values {
+                state.out.record_values(sim, clock.frames.interval_s());
             }
         }
         let finished = clock.is_finished(sim, tolerance);
@@ -331,7 +340,13 @@ impl LoopState {
             }
         }
         if frame_due {
-            self.out.send(sim, t, analysis.cluster_of, finished);
+            self.out.send(
+                sim,
+                t,
+                analysis.cluster_of,
+                analysis.aligned_cluster_of,
+                finished,
+            );
             clock.frames.pass(t, tolerance);
         }
         Ok(())

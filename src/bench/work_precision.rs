@@ -168,56 +168,8 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         }
         return Ok(out);
     }
-    let mut preset = presets::load(&args.preset)?;
-    for a in &args.set {
-        presets::apply_set(&mut preset, a)?;
-    }
-    if let Some(d) = args.duration {
-        presets::apply_duration(&mut preset, &d.to_string(), "--duration")?;
-    }
-    if args.deterministic {
-        presets::apply_set(&mut preset, "brownian_force=false")?;
-    }
-    if preset.params.threads == 0 {
-        // The seeds run in parallel, one per core: a run of its own threads would only have its
-        // workers spin against the other runs.
-        presets::apply_set(&mut preset, "threads=1")?;
-    }
-    if preset.params.integrator == IntegratorKind::Auto {
-        // The configurations are defined against the faithful path (`default` asks for auto).
-        presets::apply_set(&mut preset, "integrator=langevin")?;
-    }
-    let specs: Vec<String> = if args.configs.is_empty() {
-        configs::DEFAULT_SET.iter().map(|s| s.to_string()).collect()
-    } else {
-        args.configs.clone()
-    };
-    let mut list: Vec<Config> = specs
-        .iter()
-        .map(|s| configs::parse(s))
-        .collect::<Result<_, _>>()?;
-    // The stochastic comparison needs the reference ensemble; the deterministic mode compares
-    // against its own finest step.
-    if !args.deterministic && !list.iter().any(|c| c.name == args.reference) {
-        list.insert(0, configs::parse(&args.reference)?);
-    }
-    let mut prepared: Vec<(Config, presets::Preset)> = list
-        .into_iter()
-        .map(|c| configs::apply(&preset, &c).map(|p| (c, p)))
-        .collect::<Result<_, _>>()?;
+    let (preset, prepared) = prepare(args)?;
     let half_name = configs::half_step_name(&args.reference);
-    if args.check_reference
-        && !args.deterministic
-        && !prepared.iter().any(|(c, _)| c.name == half_name)
-    {
-        let (reference, applied) = prepared
-            .iter()
-            .find(|(c, _)| c.name == args.reference)
-            .expect("the reference was added");
-        let half = configs::half_step(reference, applied);
-        let p = configs::apply(&preset, &half)?;
-        prepared.push((half, p));
-    }
     let out = crate::output::preflight::Output {
         flag: "--out",
         path: &args.out,
@@ -306,6 +258,94 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     };
     let n = preset.params.n_particles;
 
+    let mut report = report_header(
+        args,
+        &preset,
+        &seeds,
+        &checkpoints,
+        reused,
+        prepared.len(),
+        &store,
+    );
+    if args.deterministic {
+        report.push_str(&deterministic_report(&results, &preset.params));
+    } else {
+        report.push_str(&compare_to_reference(
+            args, &results, &prepared, n, &half_name, &caption, &describe,
+        )?);
+    }
+    Ok(report)
+}
+
+/// The preset with the benchmark's settings and every configuration applied to it (the
+/// reference first if `--configs` leaves it out, and its half step with `--check-reference`).
+fn prepare(
+    args: &WorkPrecisionArgs,
+) -> Result<(presets::Preset, Vec<(Config, presets::Preset)>), WorkPrecisionError> {
+    let mut preset = presets::load(&args.preset)?;
+    for a in &args.set {
+        presets::apply_set(&mut preset, a)?;
+    }
+    if let Some(d) = args.duration {
+        presets::apply_duration(&mut preset, &d.to_string(), "--duration")?;
+    }
+    if args.deterministic {
+        presets::apply_set(&mut preset, "brownian_force=false")?;
+    }
+    if preset.params.threads == 0 {
+        // The seeds run in parallel, one per core: a run of its own threads would only have its
+        // workers spin against the other runs.
+        presets::apply_set(&mut preset, "threads=1")?;
+    }
+    if preset.params.integrator == IntegratorKind::Auto {
+        // The configurations are defined against the faithful path (`default` asks for auto).
+        presets::apply_set(&mut preset, "integrator=langevin")?;
+    }
+    let specs: Vec<String> = if args.configs.is_empty() {
+        configs::DEFAULT_SET.iter().map(|s| s.to_string()).collect()
+    } else {
+        args.configs.clone()
+    };
+    let mut list: Vec<Config> = specs
+        .iter()
+        .map(|s| configs::parse(s))
+        .collect::<Result<_, _>>()?;
+    // The stochastic comparison needs the reference ensemble; the deterministic mode compares
+    // against its own finest step.
+    if !args.deterministic && !list.iter().any(|c| c.name == args.reference) {
+        list.insert(0, configs::parse(&args.reference)?);
+    }
+    let mut prepared: Vec<(Config, presets::Preset)> = list
+        .into_iter()
+        .map(|c| configs::apply(&preset, &c).map(|p| (c, p)))
+        .collect::<Result<_, _>>()?;
+    let half_name = configs::half_step_name(&args.reference);
+    if args.check_reference
+        && !args.deterministic
+        && !prepared.iter().any(|(c, _)| c.name == half_name)
+    {
+        let (reference, applied) = prepared
+            .iter()
+            .find(|(c, _)| c.name == args.reference)
+            .expect("the reference was added");
+        let half = configs::half_step(reference, applied);
+        let p = configs::apply(&preset, &half)?;
+        prepared.push((half, p));
+    }
+    Ok((preset, prepared))
+}
+
+/// The report's first lines: what ran, how many at a time, the reference, what was reused.
+fn report_header(
+    args: &WorkPrecisionArgs,
+    preset: &presets::Preset,
+    seeds: &[u64],
+    checkpoints: &[f64],
+    reused: usize,
+    configurations: usize,
+    store: &RunStore,
+) -> String {
+    let duration = preset.params.duration_s;
     let mut report = String::new();
     let _ = writeln!(
         report,
@@ -332,48 +372,59 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         let _ = writeln!(
             report,
             "{reused} of {} runs were stored by an earlier benchmark in {} (same program and settings; wall times as measured then)",
-            prepared.len() * seeds.len(),
+            configurations * seeds.len(),
             store.dir().display()
         );
     }
+    report
+}
+
+/// Every configuration against the reference ensemble: the table, the convergence line, the CSV,
+/// the figure and the permutation tests.
+fn compare_to_reference(
+    args: &WorkPrecisionArgs,
+    results: &[(String, Vec<Trajectory>)],
+    prepared: &[(Config, presets::Preset)],
+    n: usize,
+    half_name: &str,
+    caption: &figure::Caption<'_>,
+    describe: &dyn Fn(&str) -> String,
+) -> Result<String, WorkPrecisionError> {
+    let mut report = String::new();
     let mut rows = Vec::new();
-    if args.deterministic {
-        report.push_str(&deterministic_report(&results, &preset.params));
-    } else {
-        let reference_runs = &results
-            .iter()
-            .find(|(n, _)| *n == args.reference)
-            .expect("reference present")
-            .1;
-        let ref_stats = ensemble_stats(reference_runs);
-        for ((name, runs), (_, p)) in results.iter().zip(&prepared) {
-            let threads = p.params.resolved_threads();
-            let mut row = compare(name, threads, runs, &ref_stats, n);
-            if *name != args.reference {
-                row.permutation_p = permutation_p(runs, reference_runs, n);
-            }
-            rows.push(row);
+    let reference_runs = &results
+        .iter()
+        .find(|(n, _)| *n == args.reference)
+        .expect("reference present")
+        .1;
+    let ref_stats = ensemble_stats(reference_runs);
+    for ((name, runs), (_, p)) in results.iter().zip(prepared) {
+        let threads = p.params.resolved_threads();
+        let mut row = compare(name, threads, runs, &ref_stats, n);
+        if *name != args.reference {
+            row.permutation_p = permutation_p(runs, reference_runs, n);
         }
-        report.push_str(&report_table::table(&rows));
-        let half_of_reference = rows.iter().find(|r| {
-            r.name == half_name
-                || (args.reference == configs::REFERENCE && r.name == "reference-half-dt")
-        });
-        let reference_row = rows.iter().find(|r| r.name == args.reference);
-        if let (Some(half), Some(full)) = (half_of_reference, reference_row) {
-            report.push_str(&convergence_line(half, full));
-        }
-        report_table::write_csv(&args.out.join("work_precision.csv"), &rows)
-            .map_err(WorkPrecisionError::Output)?;
-        figure::draw(&args.out.join("work_precision"), &rows, &caption, &describe)
-            .map_err(WorkPrecisionError::Output)?;
-        let _ = writeln!(
-            report,
-            "wrote {}/work_precision.{{csv,png,svg}}",
-            args.out.display()
-        );
-        report.push_str(&permutation_lines(&rows));
+        rows.push(row);
     }
+    report.push_str(&report_table::table(&rows));
+    let half_of_reference = rows.iter().find(|r| {
+        r.name == half_name
+            || (args.reference == configs::REFERENCE && r.name == "reference-half-dt")
+    });
+    let reference_row = rows.iter().find(|r| r.name == args.reference);
+    if let (Some(half), Some(full)) = (half_of_reference, reference_row) {
+        report.push_str(&convergence_line(half, full));
+    }
+    report_table::write_csv(&args.out.join("work_precision.csv"), &rows)
+        .map_err(WorkPrecisionError::Output)?;
+    figure::draw(&args.out.join("work_precision"), &rows, caption, describe)
+        .map_err(WorkPrecisionError::Output)?;
+    let _ = writeln!(
+        report,
+        "wrote {}/work_precision.{{csv,png,svg}}",
+        args.out.display()
+    );
+    report.push_str(&permutation_lines(&rows));
     Ok(report)
 }
 

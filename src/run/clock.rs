@@ -48,6 +48,14 @@ pub fn frame_interval_s(flag: Option<f64>, p: &Parameters) -> f64 {
 /// Moves `next_s` past `until_s`, `interval_s` at a time as a running sum; after
 /// [`MAX_CATCH_UP`] additions in one call it jumps to the first due time after `until_s`.
 fn move_past(next_s: &mut f64, until_s: f64, interval_s: f64) {
+    // An interval that is not a positive number cannot move the time: the next due time is the
+    // first one after `until_s`.
+    if !(interval_s > 0.0) {
+        if !(*next_s > until_s) {
+            *next_s = until_s.next_up();
+        }
+        return;
+    }
     let mut added = 0;
     while *next_s <= until_s {
         *next_s += interval_s;

@@ -47,24 +47,7 @@ pub fn run_all(
     progress: bool,
     cost: &CostModel,
 ) -> Result<Outcome, QueueError> {
-    let mut runs: Vec<Option<Trajectory>> = vec![None; all.len()];
-    let mut to_run = Vec::new();
-    for run in all {
-        match store.load(&run.name, run.seed, &run.fingerprint) {
-            Stored::Reusable(t) => runs[run.index] = Some(t),
-            Stored::Missing => {
-                if mine(run) {
-                    to_run.push(run)
-                }
-            }
-            Stored::Stale(why) => {
-                if mine(run) {
-                    eprintln!("rerunning {} seed {}: {why}", run.name, run.seed);
-                    to_run.push(run);
-                }
-            }
-        }
-    }
+    let (mut runs, to_run) = load_stored(all, &mine, store);
     let reused = runs.iter().flatten().count();
     let measured = Mutex::new(cost.clone());
     for (run, t) in all.iter().zip(&runs) {
@@ -146,6 +129,28 @@ pub fn run_all(
         runs[k] = Some(t);
     }
     Ok(Outcome { runs, reused, ran })
+}
+
+/// The runs the store holds under their fingerprints, and those of `mine` still to run.
+fn load_stored<'a>(
+    all: &'a [Run],
+    mine: &impl Fn(&Run) -> bool,
+    store: &RunStore,
+) -> (Vec<Option<Trajectory>>, Vec<&'a Run>) {
+    let mut runs: Vec<Option<Trajectory>> = vec![None; all.len()];
+    let mut to_run = Vec::new();
+    for run in all {
+        match store.load(&run.name, run.seed, &run.fingerprint) {
+            Stored::Reusable(t) => runs[run.index] = Some(t),
+            Stored::Missing if mine(run) => to_run.push(run),
+            Stored::Stale(why) if mine(run) => {
+                eprintln!("rerunning {} seed {}: {why}", run.name, run.seed);
+                to_run.push(run);
+            }
+            Stored::Missing | Stored::Stale(_) => {}
+        }
+    }
+    (runs, to_run)
 }
 
 fn progress_bar(len: usize, shown: bool) -> ProgressBar {

@@ -337,3 +337,31 @@ fn a_legend_with_no_free_corner_goes_below_the_plot_and_a_log_axis_says_what_it_
     assert_eq!(check::problems(&svg), Vec::<String>::new());
     assert!(svg.contains("1 value(s) of 0 or below not drawn on the log axis"));
 }
+
+/// Every figure committed beside the documents (the work-precision figures in `assets/` and
+/// `docs/history/`, any sweep figures in `docs/`) is drawn by the plotting module and passes its
+/// check, so a figure redrawn by hand or by an older build cannot slip in.
+#[test]
+fn every_committed_figure_passes_the_figure_check() {
+    let mut checked = 0;
+    let mut dirs = vec![std::path::PathBuf::from("assets"), "docs".into()];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().is_some_and(|e| e == "svg") {
+                let svg = std::fs::read_to_string(&path).unwrap();
+                let problems = coreshell_view::plot::check::problems(&svg);
+                assert!(problems.is_empty(), "{}: {problems:?}", path.display());
+                assert!(
+                    path.with_extension("png").is_file(),
+                    "{}: no PNG beside it",
+                    path.display()
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 8, "only {checked} committed figures found");
+}

@@ -219,6 +219,40 @@ pub fn shape_box(e: &Element) -> Option<Rect> {
     }
 }
 
+/// Whether `frame` covers the shape `e` (whose box is `b`): a polyline is judged by its segments,
+/// sampled every pixel, since the box of a line across the plot overlaps every corner.
+fn covers(frame: &Rect, e: &Element, b: &Rect) -> bool {
+    if !frame.overlaps(b) {
+        return false;
+    }
+    if e.tag != "polyline" {
+        return true;
+    }
+    let pts: Vec<(f64, f64)> = e
+        .attr("points")
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|p| {
+            let (x, y) = p.split_once(',')?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect();
+    let inside = |(x, y): (f64, f64)| {
+        (frame.x0..=frame.x1).contains(&x) && (frame.y0..=frame.y1).contains(&y)
+    };
+    if pts.len() == 1 {
+        return inside(pts[0]);
+    }
+    pts.windows(2).any(|w| {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        let n = ((x1 - x0).hypot(y1 - y0).ceil() as usize).max(1);
+        (0..=n).any(|k| {
+            let t = k as f64 / n as f64;
+            inside((x0 + t * (x1 - x0), y0 + t * (y1 - y0)))
+        })
+    })
+}
+
 fn texts<'a>(elements: &'a [Element], group: &'a str) -> impl Iterator<Item = &'a Element> {
     elements
         .iter()
@@ -277,7 +311,7 @@ pub fn problems(svg: &str) -> Vec<String> {
         Some(frame) => {
             for e in elements.iter().filter(|e| e.group == "data") {
                 if let Some(b) = shape_box(e)
-                    && frame.overlaps(&b)
+                    && covers(&frame, e, &b)
                 {
                     out.push(format!(
                             "the legend frame ({:.0}, {:.0})-({:.0}, {:.0}) covers a data {} at ({:.0}, {:.0})-({:.0}, {:.0})",
@@ -343,6 +377,31 @@ mod tests {
         );
         let untitled = clean.replace(&label(200.0, "wall time (s)"), "");
         assert!(problems(&untitled).contains(&"the x axis has no title".to_string()));
+    }
+
+    #[test]
+    fn a_line_is_judged_by_its_segments_not_by_its_box() {
+        let with_line = |points: &str| {
+            figure(
+                &label(100.0, "1 s"),
+                "<rect x=\"300\" y=\"20\" width=\"80\" height=\"40\"/>\n",
+            )
+            .replace(
+                "</g>\n<g class=\"legend\">",
+                &format!(
+                    "<polyline points=\"{points}\" fill=\"none\"/>\n</g>\n<g class=\"legend\">"
+                ),
+            )
+        };
+        // From the bottom left to the top right under the legend's corner: its box holds the
+        // legend, the line itself passes below it.
+        assert_eq!(problems(&with_line("100,200 400,70")), Vec::<String>::new());
+        // Through the legend.
+        let p = problems(&with_line("100,200 340,40"));
+        assert!(
+            p.iter().any(|m| m.contains("covers a data polyline")),
+            "{p:?}"
+        );
     }
 
     #[test]

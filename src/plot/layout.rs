@@ -342,8 +342,10 @@ pub fn data_boxes(fig: &Figure, x: &AxisMap, y: &AxisMap) -> Vec<Rect> {
             boxes.push(b);
             if s.line {
                 if let Some((qx, qy)) = previous {
-                    for k in 1..8 {
-                        let t = f64::from(k) / 8.0;
+                    // Boxes 4 px wide every 3 px along the segment, so no legend fits between.
+                    let n = (((px - qx).hypot(py - qy) / 3.0).ceil() as u32).max(2);
+                    for k in 1..n {
+                        let t = f64::from(k) / f64::from(n);
                         let (cx, cy) = (qx + t * (px - qx), qy + t * (py - qy));
                         boxes.push(Rect {
                             x0: cx - 2.0,

@@ -20,7 +20,8 @@ pub struct Cli {
     #[arg(long, default_value = "06-C05", value_name = "NAME|PATH")]
     pub preset: String,
 
-    /// List the shipped presets (name, d_p, d_c, RST, sigma) and exit.
+    /// List the shipped presets (name, d_p, d_c, RST, sigma, default duration, estimated wall
+    /// time) and exit.
     #[arg(long)]
     pub list_presets: bool,
 

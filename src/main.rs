@@ -161,15 +161,21 @@ fn stop_on_signals() -> Arc<AtomicUsize> {
     stop_signal
 }
 
-/// The first line of a run: the preset, the scene, the step and where the recording goes.
+/// The first line of a run: the preset, the scene, the step and where the recording goes. On
+/// the adaptive paths the step is a cap: each step ends where the stepper's limits say.
 fn banner(preset: &Preset, sim: &Simulation, plan: &SinkPlan) -> String {
+    let integrator = sim.params().integrator_in_use();
+    let step = if integrator.is_adaptive() {
+        format!("adaptive dt <= {:.3e} s", sim.dt_s())
+    } else {
+        format!("dt = {:.3e} s", sim.dt_s())
+    };
     format!(
-        "{}: N = {}, box {:.4e} m, dt = {:.3e} s, {}; {}",
+        "{}: N = {}, box {:.4e} m, {step}, {}; {}",
         preset.title(),
         sim.state().len(),
         sim.periodic_box().length_m,
-        sim.dt_s(),
-        sim.params().integrator_in_use().name(),
+        integrator.name(),
         plan.describe()
     )
 }

@@ -54,7 +54,8 @@ impl RunSummary {
             RunEnd::Completed => "completed".to_string(),
             RunEnd::Signal(s) => format!("stopped by signal {s}"),
             RunEnd::Quit => "stopped by the quit key".to_string(),
-            RunEnd::BlowUp(b) => format!("stopped: {b}"),
+            // The guard's message follows as the error line; the summary says where.
+            RunEnd::BlowUp(b) => format!("stopped by the stability guard at step {}", b.step),
             RunEnd::WriteFailed(e) => format!("failed: {e}"),
         };
         let far = sim.params().dipole_far_every_steps;

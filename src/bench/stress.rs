@@ -177,8 +177,7 @@ pub fn rows(long: bool) -> Result<Vec<Row>, InputError> {
             for factor in [10.0f64, 100.0] {
                 let mut args = strings(&["--preset", name, "--set", "n_particles=200"]);
                 args.extend(set(format!("integrator={integrator}")));
-                let what;
-                if adaptive {
+                let what = if adaptive {
                     // The adaptive steppers choose their step under a cap and two limits: all
                     // three raised (the limits to at most their largest allowed value, 0.1 d_p).
                     let drift = (0.01 * factor).min(0.1);
@@ -187,15 +186,15 @@ pub fn rows(long: bool) -> Result<Vec<Row>, InputError> {
                     args.extend(set(format!("hard_sphere_max_drift_dp={drift}")));
                     args.extend(set(format!("hard_sphere_max_noise_dp={noise}")));
                     args.extend(strings(&["--duration", "1e-5"]));
-                    what = format!("{factor}x the step cap and limits, 1e-5 s");
+                    format!("{factor}x the step cap and limits, 1e-5 s")
                 } else {
                     args.extend(set(format!("time_step_s={:e}", dt * factor)));
                     args.extend(strings(&[
                         "--duration",
                         &format!("{:e}", 200.0 * dt * factor),
                     ]));
-                    what = format!("{factor}x the stable step ({dt:.3e} s), 200 steps");
-                }
+                    format!("{factor}x the stable step ({dt:.3e} s), 200 steps")
+                };
                 out.push(Row {
                     name: format!("step-x{factor}-{name}-{integrator}"),
                     what,

@@ -50,8 +50,8 @@ pub fn frame_interval_s(flag: Option<f64>, p: &Parameters) -> f64 {
 fn move_past(next_s: &mut f64, until_s: f64, interval_s: f64) {
     // An interval that is not a positive number cannot move the time: the next due time is the
     // first one after `until_s`.
-    if !(interval_s > 0.0) {
-        if !(*next_s > until_s) {
+    if interval_s.is_nan() || interval_s <= 0.0 {
+        if next_s.is_nan() || *next_s <= until_s {
             *next_s = until_s.next_up();
         }
         return;

@@ -13,8 +13,11 @@ use crate::bench::ensemble::Trajectory;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// How a metric is read from a sample.
+pub type MetricOf = fn(&Metrics) -> f64;
+
 /// The metrics a sweep reports, by CSV name, with how to read each from a sample.
-pub const METRICS: [(&str, fn(&Metrics) -> f64); 9] = [
+pub const METRICS: [(&str, MetricOf); 9] = [
     ("singlet_ratio", |m| m.singlet_ratio),
     ("coordination_number", |m| m.coordination_number),
     ("largest_fragment_ratio", |m| m.largest_fragment_ratio),

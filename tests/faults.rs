@@ -137,14 +137,6 @@ fn a_viewer_that_dies_mid_run_does_not_stop_the_run() {
     assert!(table.ends_with('\n'), "the last row is complete");
     // 2e-5 s sampled every 1e-7 s: t = 0 and 200 more rows, the last at the full duration.
     assert_eq!(complete_rows(&table), 201, "{err}");
-    let last_time: f64 = table
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let last_time = common::last_row_time_s(&table);
     assert!((last_time - 2e-5).abs() < 1e-12, "{last_time}");
 }

@@ -79,15 +79,7 @@ fn interrupted_run(signal: &str, expected_code: i32, signal_number: u32) {
     }
     let rows = table.lines().count() - 1;
     assert!(rows >= 5, "{rows} rows");
-    let last_time: f64 = table
-        .lines()
-        .last()
-        .unwrap()
-        .split(',')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    let last_time = common::last_row_time_s(&table);
     assert!(
         last_time < 0.1,
         "the run was stopped long before its end at 1 s: t = {last_time}"

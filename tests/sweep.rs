@@ -51,6 +51,17 @@ fn sweep(file: &Path, out: &Path, extra: &[&str]) -> Output {
     run(&args)
 }
 
+/// `coreshell-view report --from FROM --to TO`.
+fn report_of(from: &Path, to: &Path) -> Output {
+    run(&[
+        "report",
+        "--from",
+        from.to_str().unwrap(),
+        "--to",
+        to.to_str().unwrap(),
+    ])
+}
+
 fn stored_runs(out: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(out.join("runs"))
         .map(|d| {
@@ -137,13 +148,7 @@ fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
     // The report, from the stored runs.
     let report = dir.path().join("docs/reproduction.md");
     std::fs::create_dir_all(report.parent().unwrap()).unwrap();
-    let o = run(&[
-        "report",
-        "--from",
-        whole.to_str().unwrap(),
-        "--to",
-        report.to_str().unwrap(),
-    ]);
+    let o = report_of(&whole, &report);
     assert!(o.status.success(), "{}", text(&o));
     let md = std::fs::read_to_string(&report).unwrap();
     assert!(md.contains("2 of 2"), "{md}");
@@ -156,13 +161,7 @@ fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
             .is_file()
     );
     // A report is remade over its own file, but never over a file it did not write.
-    let o = run(&[
-        "report",
-        "--from",
-        whole.to_str().unwrap(),
-        "--to",
-        report.to_str().unwrap(),
-    ]);
+    let o = report_of(&whole, &report);
     assert!(o.status.success(), "{}", text(&o));
     let mine = dir.path().join("notes.md");
     std::fs::write(&mine, "my notes\n").unwrap();

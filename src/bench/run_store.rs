@@ -135,6 +135,33 @@ pub enum Stored {
     Stale(String),
 }
 
+/// A name as a file-name stem: characters other than letters, digits, `.`, `-` and `_` become
+/// `_`.
+pub fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Writes `text` to a temporary file beside `path` and renames it into place, so a reader (or a
+/// run resumed after a kill) never sees half a file; the temporary file is removed on failure.
+pub fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".tmp-{}", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .inspect_err(|_| {
+            let _ = std::fs::remove_file(&tmp);
+        })
+}
+
 /// The directory of stored runs.
 #[derive(Clone, Debug)]
 pub struct RunStore {
@@ -156,17 +183,8 @@ impl RunStore {
     /// Where the run of `config` on `seed` is kept. Characters other than letters, digits, `.`,
     /// `-` and `_` in the name become `_` (the file records the real name).
     pub fn path(&self, config: &str, seed: u64) -> PathBuf {
-        let safe: String = config
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect();
-        self.dir.join(format!("{safe}-seed{seed}.toml"))
+        self.dir
+            .join(format!("{}-seed{seed}.toml", file_stem(config)))
     }
 
     /// The stored run of `config` on `seed`, if its fingerprint is `fingerprint`.
@@ -228,12 +246,7 @@ impl RunStore {
         };
         let text = toml::to_string(&file).map_err(std::io::Error::other)?;
         let path = self.path(config, run.seed);
-        let tmp = path.with_extension(format!("toml.tmp-{}", std::process::id()));
-        std::fs::write(&tmp, text)
-            .and_then(|()| std::fs::rename(&tmp, &path))
-            .inspect_err(|_| {
-                let _ = std::fs::remove_file(&tmp);
-            })?;
+        write_atomically(&path, &text)?;
         Ok(path)
     }
 }

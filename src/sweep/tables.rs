@@ -10,6 +10,7 @@
 use super::plan::{Plan, Point, Run};
 use crate::analysis::Metrics;
 use crate::bench::ensemble::Trajectory;
+use crate::bench::run_store;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -169,8 +170,11 @@ pub fn write_all(
             per_run.push('\n');
         }
         write_atomically(
-            &out.join("runs")
-                .join(format!("{}-seed{}.csv", file_safe(&run.name), run.seed)),
+            &out.join("runs").join(format!(
+                "{}-seed{}.csv",
+                run_store::file_stem(&run.name),
+                run.seed
+            )),
             &per_run,
         )?;
     }
@@ -203,27 +207,9 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-/// The run store's file-name form of a name.
-pub fn file_safe(name: &str) -> String {
-    name.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
-}
-
-/// Writes `text` to a temporary file beside `path`, then renames it into place.
+/// Writes `text` atomically ([`run_store::write_atomically`]), naming the file in the error.
 pub fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-    std::fs::write(&tmp, text)
-        .and_then(|()| std::fs::rename(&tmp, path))
-        .inspect_err(|_| {
-            let _ = std::fs::remove_file(&tmp);
-        })
+    run_store::write_atomically(path, text)
         .map_err(|e| std::io::Error::new(e.kind(), format!("writing {}: {e}", path.display())))
 }
 

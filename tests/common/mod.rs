@@ -10,6 +10,15 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
 use std::time::{Duration, Instant};
 
+/// The `time_s` (first column) of a metrics CSV's last row.
+pub fn last_row_time_s(table: &str) -> f64 {
+    let last = table.lines().last().expect("a row");
+    let first = last.split(',').next().expect("a column");
+    first
+        .parse()
+        .unwrap_or_else(|e| panic!("time_s of the last row {last:?}: {e}"))
+}
+
 /// Waits for `child` to exit, at most `patience`; None when it had not, after killing it (the
 /// caller fails with what it knows of the run).
 pub fn wait_within(child: &mut Child, patience: Duration) -> Option<ExitStatus> {

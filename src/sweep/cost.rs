@@ -7,17 +7,26 @@
 //! only the start of a run, before chains form; on the adaptive paths the step then shrinks as
 //! bundles grow, so a probe's figure is a lower bound there. The fixed-step inertial paths cost
 //! the same per step throughout.
+//!
+//! The model is kept in `<out>/costs.toml` ([`CostModel::load`], [`CostModel::save`]): a dry run
+//! adds its probes, a sweep its measured runs, and the report prices the points not yet run from
+//! it (a measured figure where one exists, else a probe).
 
 use super::plan::Run;
 use crate::bench::ensemble::run_one;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::path::Path;
 use std::time::Duration;
+
+/// File name of the kept cost model in a sweep's `--out`.
+pub const COSTS_FILE: &str = "costs.toml";
 
 /// Simulated time of a probe run, s.
 pub const PROBE_S: f64 = 1e-4;
 
 /// Measured and probed costs, by kind of run.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CostModel {
     /// Wall seconds per simulated second, with how many runs measured it.
     measured: BTreeMap<String, (f64, usize)>,
@@ -31,6 +40,27 @@ pub fn kind(run: &Run) -> String {
 }
 
 impl CostModel {
+    /// The model kept in `out` (empty when there is none or it cannot be read: costs are only
+    /// estimates).
+    pub fn load(out: &Path) -> Self {
+        std::fs::read_to_string(out.join(COSTS_FILE))
+            .ok()
+            .and_then(|t| toml::from_str(&t).ok())
+            .unwrap_or_default()
+    }
+
+    /// Keeps the model in `out` (atomically).
+    pub fn save(&self, out: &Path) -> std::io::Result<()> {
+        let text = toml::to_string(self).map_err(std::io::Error::other)?;
+        crate::bench::run_store::write_atomically(&out.join(COSTS_FILE), &text)
+    }
+
+    /// Forgets the measured figures (they are recomputed from the stored runs).
+    pub fn without_measured(mut self) -> Self {
+        self.measured.clear();
+        self
+    }
+
     /// Records a finished run's wall time.
     pub fn record(&mut self, run: &Run, wall: Duration) {
         let per_s = wall.as_secs_f64() / run.params.duration_s;

@@ -117,6 +117,20 @@ fn figures_of(plan: &Plan, values: &[PointValue], series: &str) -> Vec<(String, 
                     ""
                 }
             ));
+            let in_series: Vec<usize> = (0..plan.points.len())
+                .filter(|&k| plan.points[k].series == series)
+                .collect();
+            let not_run = in_series
+                .iter()
+                .filter(|&&k| !values.iter().any(|v| v.point == k && v.metric == *contact))
+                .count();
+            if not_run > 0 {
+                fig.caption.push(format!(
+                    "{not_run} of {} points not run yet (listed with their estimated cost in the \
+                     report)",
+                    in_series.len()
+                ));
+            }
             if !aligned.is_empty() {
                 fig.caption.push(
                     "open markers: contacts (overlap > 0, the paper's metric); dots: aligned \

@@ -17,12 +17,15 @@ pub mod figures;
 pub mod plan;
 pub mod queue;
 pub mod report;
+pub mod select;
 pub mod series;
 pub mod tables;
+pub mod thermal;
 
 use crate::bench::run_store::{RunStore, Shard, program_identity};
 use crate::presets::InputError;
 use plan::Plan;
+use select::Selection;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -55,6 +58,12 @@ pub struct SweepArgs {
     /// --shard then writes the tables and figures from the stored runs.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
+    /// Run only these cases: a comma list of case names (`10-C05`, every series' points of that
+    /// preset) or `SERIES:CASE` (`edl:15-C05`). The plan stays the whole series, so the runs are
+    /// the ones (same fingerprints) a later full sweep on the same --out reuses, and the tables,
+    /// figures and report list what did not run.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub cases: Option<Vec<String>>,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -150,12 +159,13 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
     let program = program_identity()
         .map_err(|e| SweepError::Output(format!("reading the program to fingerprint runs: {e}")))?;
     let runs = plan.runs(&program)?;
+    let selection = Selection::parse(args.cases.as_deref(), &plan)?;
     let jobs = args.jobs.map_or_else(
         || std::thread::available_parallelism().map_or(1, |n| n.get()),
         |j| j as usize,
     );
     if args.dry_run {
-        return Ok(dry_run(&plan, &runs, jobs));
+        return dry_run(&plan, &runs, &selection, jobs, &args.out);
     }
     if args.out.is_file() {
         return Err(InputError::new(
@@ -187,13 +197,14 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
     let started = std::time::Instant::now();
     let outcome = queue::run_all(
         &runs,
-        |r| args.shard.is_none_or(|s| s.owns(r.index)),
+        |r| args.shard.is_none_or(|s| s.owns(r.index)) && selection.selects(&plan.points[r.point]),
         &store,
         jobs,
         !args.quiet,
-        &cost::CostModel::default(),
+        &cost::CostModel::load(&args.out).without_measured(),
     )?;
     let stored = outcome.runs.iter().flatten().count();
+    store_costs(&args.out, &runs, &outcome.runs);
     let mut text = format!(
         "sweep {}: {} points x {} seeds = {} runs of {:e} s; {} run now in {} ({} at a time), {} \
          stored before\n",
@@ -207,6 +218,15 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
         jobs,
         outcome.reused
     );
+    if stored < runs.len() && args.shard.is_none() {
+        let _ = writeln!(
+            text,
+            "{} of {} runs are not stored (not selected by --cases, or left to a later sweep); \
+             the tables and figures show the stored ones and the report lists the rest",
+            runs.len() - stored,
+            runs.len()
+        );
+    }
     if let Some(shard) = args.shard {
         let _ = writeln!(
             text,
@@ -234,14 +254,65 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
     Ok(text)
 }
 
-/// The runs of a plan and their estimated cost, by kind of run.
-fn dry_run(plan: &Plan, runs: &[plan::Run], jobs: usize) -> String {
-    let mut model = cost::CostModel::default();
+/// Keeps the cost of every stored run in `<out>/costs.toml` (beside the probes kept there), for
+/// the next ETA and for the report's prices of the points not run. A failure to write it is
+/// reported, not fatal: costs are estimates.
+fn store_costs(
+    out: &Path,
+    runs: &[plan::Run],
+    results: &[Option<crate::bench::ensemble::Trajectory>],
+) {
+    let mut model = cost::CostModel::load(out).without_measured();
+    for (r, t) in runs.iter().zip(results) {
+        if let Some(t) = t {
+            model.record(r, t.wall);
+        }
+    }
+    if let Err(e) = model.save(out) {
+        eprintln!("warning: keeping the runs' costs in {}: {e}", out.display());
+    }
+}
+
+/// The runs of a plan and their estimated cost, by kind of run: measured where `out` holds runs
+/// of that kind or a kept figure, else a probe (kept in `<out>/costs.toml` when `out` is a
+/// directory). With a selection, the listing and the total are the selected runs'.
+fn dry_run(
+    plan: &Plan,
+    runs: &[plan::Run],
+    selection: &Selection,
+    jobs: usize,
+    out: &Path,
+) -> Result<String, SweepError> {
+    let mut model = cost::CostModel::load(out).without_measured();
+    let mut stored = vec![false; runs.len()];
+    if out.join("runs").is_dir()
+        && let Ok(store) = RunStore::open(out.join("runs"))
+    {
+        for r in runs {
+            if let Some(t) = store.load_any(&r.name, r.seed) {
+                model.record(r, t.wall);
+                stored[r.index] = true;
+            }
+        }
+    }
+    let selected: Vec<plan::Run> = runs
+        .iter()
+        .filter(|r| selection.selects(&plan.points[r.point]) && !stored[r.index])
+        .cloned()
+        .collect();
+    let n_stored = stored.iter().filter(|s| **s).count();
     eprintln!(
-        "probing every kind of run for {:e} s of simulated time to estimate its cost ...",
+        "probing every kind of run not yet measured for {:e} s of simulated time to estimate its \
+         cost ...",
         cost::PROBE_S
     );
-    model.probe(runs);
+    model.probe(&selected);
+    if out.is_dir()
+        && let Err(e) = model.save(out)
+    {
+        eprintln!("warning: keeping the probes in {}: {e}", out.display());
+    }
+    let runs = &selected[..];
     let mut by_kind: BTreeMap<String, (usize, f64, f64, &'static str)> = BTreeMap::new();
     for r in runs {
         let (per_s, source) = model.per_simulated_s(r);
@@ -252,16 +323,22 @@ fn dry_run(plan: &Plan, runs: &[plan::Run], jobs: usize) -> String {
         e.2 += per_s * r.params.duration_s;
     }
     let mut out = format!(
-        "sweep {}: {} points x {} seeds = {} runs of {:e} s{}\n\n",
+        "sweep {}: {} points x {} seeds = {} runs of {:e} s{}; {n_stored} stored, {} to run{}\n\n",
         plan.name,
         plan.points.len(),
         plan.seeds.len(),
-        runs.len(),
+        stored.len(),
         plan.duration_s,
         if plan.paper_duration {
             " (the paper's duration)"
         } else {
             " (not the paper's 1 s)"
+        },
+        runs.len(),
+        if selection.is_all() {
+            ""
+        } else {
+            " (selected by --cases)"
         }
     );
     let width = by_kind.keys().map(|k| k.len()).max().unwrap_or(4).max(4);
@@ -293,5 +370,5 @@ fn dry_run(plan: &Plan, runs: &[plan::Run], jobs: usize) -> String {
     for r in runs {
         let _ = writeln!(out, "{:>5}  {}  seed {}", r.index, r.name, r.seed);
     }
-    out
+    Ok(out)
 }

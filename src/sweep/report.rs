@@ -15,6 +15,7 @@
 //! - the growth exponent z of the mean chain size, S(t) ~ t^z, fitted per run over the second
 //!   half of the run on log-log axes, as the mean and standard error over seeds.
 
+use super::cost::CostModel;
 use super::plan::{Plan, Run};
 use super::queue::human_duration;
 use super::tables::{PointValue, mean_se, point_values};
@@ -34,22 +35,68 @@ pub const GENERATED: &str =
 /// `coreshell-view report`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ReportArgs {
-    /// The sweep's --out directory.
-    #[arg(long)]
-    pub from: PathBuf,
+    /// The sweep's --out directory; repeat it (or give a comma list) to add further studies
+    /// (e.g. an attribution sweep), each reported in sections of its own after the first.
+    #[arg(long, required = true, value_delimiter = ',')]
+    pub from: Vec<PathBuf>,
     /// Where the report goes; its figures go to a folder beside it named after it.
     #[arg(long, default_value = "docs/reproduction.md")]
     pub to: PathBuf,
 }
 
+/// One study the report is made from: its plan, runs, stored results and costs.
+pub struct Study {
+    /// The `--out` directory it was read from.
+    pub dir: PathBuf,
+    /// Its plan.
+    pub plan: Plan,
+    /// Its runs (fingerprints not computed: every readable stored run counts).
+    pub runs: Vec<Run>,
+    /// The stored result of every run, if any.
+    pub results: Vec<Option<Trajectory>>,
+    /// Costs per kind: measured from the stored runs, else the kept probes.
+    pub costs: CostModel,
+}
+
+impl Study {
+    /// Reads the study stored in `dir`.
+    pub fn load(dir: &Path) -> Result<Self, SweepError> {
+        let plan = stored_plan(dir)?.ok_or_else(|| {
+            InputError::new(
+                dir.display().to_string(),
+                "--from: no sweep.toml here; give the --out directory of a sweep",
+            )
+        })?;
+        let runs = plan.runs("")?;
+        let store = RunStore::open(dir.join("runs"))
+            .map_err(|e| SweepError::Output(format!("{}: {e}", dir.display())))?;
+        let results: Vec<Option<Trajectory>> = runs
+            .iter()
+            .map(|r| store.load_any(&r.name, r.seed))
+            .collect();
+        let mut costs = CostModel::load(dir).without_measured();
+        for (r, t) in runs.iter().zip(&results) {
+            if let Some(t) = t {
+                costs.record(r, t.wall);
+            }
+        }
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            plan,
+            runs,
+            results,
+            costs,
+        })
+    }
+}
+
 /// Writes the report; returns a one-line summary.
 pub fn run(args: &ReportArgs) -> Result<String, SweepError> {
-    let plan = stored_plan(&args.from)?.ok_or_else(|| {
-        InputError::new(
-            args.from.display().to_string(),
-            "--from: no sweep.toml here; give the --out directory of a sweep",
-        )
-    })?;
+    let studies = args
+        .from
+        .iter()
+        .map(|d| Study::load(d))
+        .collect::<Result<Vec<_>, _>>()?;
     if let Ok(text) = std::fs::read_to_string(&args.to)
         && !text.starts_with(GENERATED)
     {
@@ -59,19 +106,16 @@ pub fn run(args: &ReportArgs) -> Result<String, SweepError> {
         )
         .into());
     }
-    let runs = plan.runs("")?;
-    let store = RunStore::open(args.from.join("runs"))
-        .map_err(|e| SweepError::Output(format!("{}: {e}", args.from.display())))?;
-    let results: Vec<Option<Trajectory>> = runs
-        .iter()
-        .map(|r| store.load_any(&r.name, r.seed))
-        .collect();
     let fig_dir = args.to.with_extension("");
     std::fs::create_dir_all(&fig_dir)
         .map_err(|e| SweepError::Output(format!("{}: {e}", fig_dir.display())))?;
-    let figures =
-        super::figures::draw_all(&fig_dir, &plan, &runs, &results).map_err(SweepError::Output)?;
-    let text = write(&plan, &runs, &results, &fig_dir, &args.to);
+    let mut figures = 0;
+    for s in &studies {
+        figures += super::figures::draw_all(&fig_dir, &s.plan, &s.runs, &s.results)
+            .map_err(SweepError::Output)?;
+    }
+    figures += super::thermal::draw(&fig_dir, &studies).map_err(SweepError::Output)?;
+    let text = write(&studies, &fig_dir, &args.to);
     super::tables::write_atomically(&args.to, &text)
         .map_err(|e| SweepError::Output(e.to_string()))?;
     Ok(format!(
@@ -90,27 +134,33 @@ fn link(fig_dir: &Path, to: &Path, stem: &str) -> String {
     format!("![{stem}]({}/{stem}.png)", rel.display())
 }
 
-/// The report's text.
-pub fn write(
-    plan: &Plan,
-    runs: &[Run],
-    results: &[Option<Trajectory>],
-    fig_dir: &Path,
-    to: &Path,
-) -> String {
-    let values = point_values(plan, runs, results);
+/// The report's text: the first study's sections (the paper's figures), the thermal bond
+/// opening, then every further study's sections.
+pub fn write(studies: &[Study], fig_dir: &Path, to: &Path) -> String {
     let mut out = format!("{GENERATED}\n# Reproduction of Neville & Moreno-Atanasio (2018)\n\n");
-    cost_section(&mut out, plan, runs, results);
+    for (k, study) in studies.iter().enumerate() {
+        write_study(&mut out, study, fig_dir, to);
+        if k == 0 {
+            super::thermal::section(&mut out, studies, fig_dir, to);
+        }
+    }
+    out
+}
+
+fn write_study(out: &mut String, study: &Study, fig_dir: &Path, to: &Path) {
+    let (plan, runs, results) = (&study.plan, &study.runs[..], &study.results[..]);
+    let values = point_values(plan, runs, results);
+    cost_section(out, study);
     let has = |s: &str| plan.points.iter().any(|p| p.series == s);
     if has("rst") {
-        rst_section(&mut out, plan, &values, fig_dir, to);
-        kinetics_section(&mut out, plan, runs, results);
+        rst_section(out, plan, &values, fig_dir, to);
+        kinetics_section(out, plan, runs, results);
     }
     if has("edl") {
-        edl_section(&mut out, plan, &values, fig_dir, to);
+        edl_section(out, plan, &values, fig_dir, to);
     }
     if has("gap") {
-        gap_section(&mut out, plan, &values, fig_dir, to);
+        gap_section(out, plan, &values, fig_dir, to);
     }
     let mut users: Vec<&str> = plan
         .points
@@ -120,9 +170,8 @@ pub fn write(
         .collect();
     users.dedup();
     for s in users {
-        user_section(&mut out, plan, &values, s, fig_dir, to);
+        user_section(out, plan, &values, s, fig_dir, to);
     }
-    out
 }
 
 /// A user sweep's points: every contact metric and its aligned twin, and the minimum gap.
@@ -175,13 +224,15 @@ fn user_section(
     }
 }
 
-fn cost_section(out: &mut String, plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) {
+fn cost_section(out: &mut String, study: &Study) {
+    let (plan, runs, results) = (&study.plan, &study.runs[..], &study.results[..]);
     let done = results.iter().flatten().count();
     let _ = writeln!(
         out,
-        "## The sweep\n\n`coreshell-view sweep {}`: {} points x {} seeds, {:e} s of simulated time \
-         per run{}. Values are at the end of the run (the minimum surface distance of Fig. 8: the \
-         mean over its last 80 %), as the mean over seeds with its standard error.\n",
+        "## The sweep `{}`\n\n`coreshell-view sweep {}`: {} points x {} seeds, {:e} s of simulated \
+         time per run{}. Values are at the end of the run (the minimum surface distance of Fig. 8: \
+         the mean over its last 80 %), as the mean over seeds with its standard error.\n",
+        plan.name,
         plan.name,
         plan.points.len(),
         plan.seeds.len(),
@@ -197,44 +248,70 @@ fn cost_section(out: &mut String, plan: &Plan, runs: &[Run], results: &[Option<T
     );
     let _ = writeln!(
         out,
-        "| series | runs stored | wall time (sum over runs, one thread each) | steps |\n|---|---|---|---|"
+        "| series | runs stored | wall time (sum over runs, one thread each) | steps | not run: \
+         estimated cost |\n|---|---|---|---|---|"
     );
     let mut series: Vec<&str> = plan.points.iter().map(|p| p.series.as_str()).collect();
     series.dedup();
     for s in series {
-        let (mut n, mut total, mut wall, mut steps) = (0, 0, 0.0, 0u64);
+        let (mut n, mut total, mut wall, mut steps, mut left) = (0, 0, 0.0, 0u64, 0.0);
         for (r, t) in runs.iter().zip(results) {
             if plan.points[r.point].series != s {
                 continue;
             }
             total += 1;
-            if let Some(t) = t {
-                n += 1;
-                wall += t.wall.as_secs_f64();
-                steps += t.steps;
+            match t {
+                Some(t) => {
+                    n += 1;
+                    wall += t.wall.as_secs_f64();
+                    steps += t.steps;
+                }
+                None => left += study.costs.estimate_s(r),
             }
         }
         let _ = writeln!(
             out,
-            "| {s} | {n} of {total} | {} | {steps} |",
-            human_duration(wall)
+            "| {s} | {n} of {total} | {} | {steps} | {} |",
+            human_duration(wall),
+            if n == total {
+                "none left".to_string()
+            } else {
+                human_duration(left)
+            }
         );
     }
     let _ = writeln!(out, "\nMachine: {}.\n", machine());
-    let missing: Vec<String> = plan
-        .points
-        .iter()
-        .enumerate()
-        .filter_map(|(k, p)| {
-            let got = runs
-                .iter()
-                .zip(results)
-                .filter(|(r, t)| r.point == k && t.is_some())
-                .count();
-            (got < plan.seeds.len())
-                .then(|| format!("{} ({got} of {} seeds)", p.id(), plan.seeds.len()))
-        })
-        .collect();
+    let mut missing = Vec::new();
+    for (k, p) in plan.points.iter().enumerate() {
+        let mine: Vec<(&Run, &Option<Trajectory>)> = runs
+            .iter()
+            .zip(results)
+            .filter(|(r, _)| r.point == k)
+            .collect();
+        let got = mine.iter().filter(|(_, t)| t.is_some()).count();
+        if got == plan.seeds.len() {
+            continue;
+        }
+        let left: Vec<&Run> = mine
+            .iter()
+            .filter(|(_, t)| t.is_none())
+            .map(|(r, _)| *r)
+            .collect();
+        let (per_s, source) = study.costs.per_simulated_s(left[0]);
+        let cost = left.len() as f64 * per_s * plan.duration_s;
+        missing.push(format!(
+            "| {} | {got} of {} | not run (estimated cost {}, {}) |",
+            p.id(),
+            plan.seeds.len(),
+            human_duration(cost),
+            match source {
+                "measured" => "measured on its stored runs",
+                "probe" => "from a probe of its first 1e-4 s",
+                "unknown" => "no estimate: run `sweep --dry-run` on this --out",
+                _ => "mean of the measured kinds",
+            }
+        ));
+    }
     if missing.is_empty() {
         let _ = writeln!(
             out,
@@ -244,8 +321,12 @@ fn cost_section(out: &mut String, plan: &Plan, runs: &[Run], results: &[Option<T
     } else {
         let _ = writeln!(
             out,
-            "Points without all their runs (left out where they have none): {}.\n",
-            missing.join(", ")
+            "{} of {} points lack runs; their values below are over the seeds stored, and the \
+             figures leave out the points with none:\n\n| point | seeds stored | runs left |\n\
+             |---|---|---|\n{}\n",
+            missing.len(),
+            plan.points.len(),
+            missing.join("\n")
         );
     }
     if done == 0 {
@@ -290,7 +371,7 @@ fn curve(
 
 fn pm(v: Option<&(f64, f64, f64)>, digits: usize) -> String {
     match v {
-        None => "no runs".into(),
+        None => "not run".into(),
         Some((_, m, se)) if se.is_finite() => format!("{m:.digits$} ± {se:.digits$}"),
         Some((_, m, _)) => format!("{m:.digits$} (one seed)"),
     }
@@ -314,11 +395,35 @@ pub fn crossing(c: &[(f64, f64, f64)], level: f64, log: bool) -> Option<f64> {
     })
 }
 
-fn onset(c: &[(f64, f64, f64)], log: bool) -> String {
+/// The onset (where the mean singlet ratio reaches [`ONSET_SINGLETS`]) of a curve whose plan
+/// starts at `first_planned` (when its first stored point is later, the onset is only bounded).
+fn onset(c: &[(f64, f64, f64)], log: bool, first_planned: f64) -> String {
     match crossing(c, ONSET_SINGLETS, log) {
+        Some(x) if c[0].0 > first_planned && c[0].1 >= ONSET_SINGLETS => {
+            format!("≤ {x:.3} (reached at the first point run; thinner points not run)")
+        }
         Some(x) => format!("{x:.3}"),
-        None if c.is_empty() => "no runs".into(),
+        None if c.is_empty() => "not run".into(),
         None => format!("not reached (up to {:.3})", c.last().map_or(0.0, |p| p.0)),
+    }
+}
+
+/// The smallest x planned on a curve.
+fn first_planned(plan: &Plan, series: &str, curve: &str) -> f64 {
+    plan.points
+        .iter()
+        .filter(|p| p.series == series && p.curve == curve)
+        .map(|p| p.x)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// `pm` of the first stored point, saying where it is when it is not the first planned one.
+fn at_first(c: &[(f64, f64, f64)], digits: usize, first_planned: f64, x_name: &str) -> String {
+    match c.first() {
+        Some(v) if v.0 > first_planned => {
+            format!("{} (at {x_name} {:.3})", pm(Some(v), digits), v.0)
+        }
+        v => pm(v, digits),
     }
 }
 
@@ -341,15 +446,16 @@ fn rst_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
         let acn = get("aligned_coordination_number");
         let lf = get("largest_fragment_ratio");
         let alf = get("aligned_largest_fragment_ratio");
+        let x0 = first_planned(plan, "rst", core);
         let _ = writeln!(
             out,
             "| {core} | {} | {} | {} | {} | {} | {} |",
-            pm(cn.first(), 2),
-            pm(acn.first(), 2),
-            pm(lf.first(), 3),
-            pm(alf.first(), 3),
-            onset(&get("singlet_ratio"), false),
-            onset(&get("aligned_singlet_ratio"), false)
+            at_first(&cn, 2, x0, "RST"),
+            at_first(&acn, 2, x0, "RST"),
+            at_first(&lf, 3, x0, "RST"),
+            at_first(&alf, 3, x0, "RST"),
+            onset(&get("singlet_ratio"), false, x0),
+            onset(&get("aligned_singlet_ratio"), false, x0)
         );
     }
     let _ = writeln!(
@@ -395,6 +501,10 @@ fn kinetics_section(out: &mut String, plan: &Plan, runs: &[Run], results: &[Opti
         if p.series != "rst" || p.curve != "C05" {
             continue;
         }
+        let stored = runs
+            .iter()
+            .zip(results)
+            .any(|(r, t)| r.point == k && t.is_some());
         let zs: Vec<f64> = runs
             .iter()
             .zip(results)
@@ -402,7 +512,9 @@ fn kinetics_section(out: &mut String, plan: &Plan, runs: &[Run], results: &[Opti
             .filter_map(|(r, t)| t.as_ref().and_then(|t| growth_exponent(r, t)))
             .filter(|z| z.is_finite())
             .collect();
-        let z = if zs.is_empty() {
+        let z = if !stored {
+            "not run".into()
+        } else if zs.is_empty() {
             "no chains".into()
         } else {
             let (m, se) = mean_se(&zs);
@@ -427,15 +539,16 @@ fn edl_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
     );
     for case in ["06-C05", "41-C40", "48-C40", "15-C05", "120-C40"] {
         let get = |m: &str| curve(plan, values, "edl", case, m);
+        let x0 = first_planned(plan, "edl", case);
         let _ = writeln!(
             out,
             "| {case} | {} | {} | {} | {} | {} | {} |",
-            pm(get("coordination_number").first(), 2),
-            pm(get("aligned_coordination_number").first(), 2),
-            pm(get("singlet_ratio").first(), 2),
-            pm(get("largest_fragment_ratio").first(), 3),
-            onset(&get("singlet_ratio"), true),
-            onset(&get("aligned_singlet_ratio"), true)
+            at_first(&get("coordination_number"), 2, x0, "sigma"),
+            at_first(&get("aligned_coordination_number"), 2, x0, "sigma"),
+            at_first(&get("singlet_ratio"), 2, x0, "sigma"),
+            at_first(&get("largest_fragment_ratio"), 3, x0, "sigma"),
+            onset(&get("singlet_ratio"), true, x0),
+            onset(&get("aligned_singlet_ratio"), true, x0)
         );
     }
     let _ = writeln!(
@@ -487,7 +600,7 @@ fn gap_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
         let gaps = curve(plan, values, "gap", case, "min_surface_gap_m");
         let contacts = curve(plan, values, "gap", case, "n_contacts");
         if gaps.is_empty() {
-            let _ = writeln!(out, "| {case} | no runs | | | |");
+            let _ = writeln!(out, "| {case} | not run | | | |");
             continue;
         }
         let listed: Vec<String> = gaps

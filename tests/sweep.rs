@@ -262,3 +262,80 @@ fn the_dry_run_lists_runs_and_costs_and_bad_input_is_refused() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("holds another sweep"), "{}", text(&o));
 }
+
+#[test]
+fn a_partial_sweep_stores_runs_of_the_whole_plan_and_the_report_lists_what_did_not_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let rst = |cases: &str, extra: &[&str]| {
+        let mut args = vec!["--cases", cases, "--seeds", "1", "--duration", "2e-4"];
+        args.extend_from_slice(extra);
+        sweep(Path::new("rst"), &out, &args)
+    };
+    let o = rst("210-C40", &["--dry-run"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("0 stored, 1 to run (selected by --cases)"),
+        "{}",
+        text(&o)
+    );
+    let o = rst("210-C40", &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("1 run now"), "{}", text(&o));
+    assert_eq!(stored_runs(&out), ["rst-210-C40-seed1.toml"]);
+    // The stored plan is the whole series, so another part (or the full sweep) on this --out is
+    // the same study, and the run already stored is reused under the same fingerprint.
+    let plan = std::fs::read_to_string(out.join("sweep.toml")).unwrap();
+    assert!(
+        plan.contains("05-C05") && plan.contains("210-C40"),
+        "{plan}"
+    );
+    let o = rst("rst:150-C40,210-C40", &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("1 run now") && text(&o).contains("1 stored before"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(stored_runs(&out).len(), 2);
+    let o = rst("210-C4", &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("210-C40"), "{}", text(&o));
+    // The cost of the runs is kept for the report's estimates.
+    assert!(out.join("costs.toml").is_file());
+
+    // The report of the partial store: every figure of the series, and every point without runs
+    // listed with its estimated cost, never dropped.
+    let report = dir.path().join("docs/reproduction.md");
+    std::fs::create_dir_all(report.parent().unwrap()).unwrap();
+    let o = report_of(&out, &report);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(&report).unwrap();
+    let figs = report.with_extension("");
+    for stem in [
+        "fig2-singlet_ratio",
+        "fig3-coordination_number",
+        "fig4-largest_fragment_ratio",
+        "thermal-bond-opening",
+    ] {
+        assert!(md.contains(&format!("(reproduction/{stem}.png)")), "{stem}");
+        assert!(figs.join(format!("{stem}.png")).is_file(), "{stem}");
+    }
+    let planned = plan.matches("[[points]]").count();
+    assert!(planned > 30, "{planned}");
+    let not_run: Vec<&str> = md
+        .lines()
+        .filter(|l| l.contains("| 0 of 1 | not run (estimated cost "))
+        .collect();
+    assert_eq!(not_run.len(), planned - 2, "{md}");
+    assert!(md.contains("| rst-05-C05 | 0 of 1 | not run"), "{md}");
+    assert!(md.contains("| rst | 2 of "), "{md}");
+    let svg = std::fs::read_to_string(figs.join("fig2-singlet_ratio.svg")).unwrap();
+    assert!(
+        svg.contains("points not run yet"),
+        "the figure says what it leaves out"
+    );
+    // The thermal section: the faithful pairs follow the Boltzmann weight.
+    assert!(md.contains("## Thermal bond opening"), "{md}");
+    assert!(md.contains("| 210-C40 | "), "{md}");
+}

@@ -338,4 +338,36 @@ fn a_partial_sweep_stores_runs_of_the_whole_plan_and_the_report_lists_what_did_n
     // The thermal section: the faithful pairs follow the Boltzmann weight.
     assert!(md.contains("## Thermal bond opening"), "{md}");
     assert!(md.contains("| 210-C40 | "), "{md}");
+
+    // An attribution study (the Brownian force off) as a second --from: its points stand next to
+    // the RST series' points of the same particle.
+    let file = dir.path().join("attr.toml");
+    std::fs::write(
+        &file,
+        "name = \"attr\"\nbase = \"210-C40\"\nseeds = [1]\nduration_s = 2e-4\n\
+         x = \"particle_diameter_um\"\n[axes]\nparticle_diameter_um = [21.0]\n\
+         brownian_force = [false]\n",
+    )
+    .unwrap();
+    let attr = dir.path().join("attr");
+    let o = sweep(&file, &attr, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = run(&[
+        "report",
+        "--from",
+        out.to_str().unwrap(),
+        "--from",
+        attr.to_str().unwrap(),
+        "--to",
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(&report).unwrap();
+    let row = md
+        .lines()
+        .skip_while(|l| !l.starts_with("### Attribution: `attr`"))
+        .find(|l| l.starts_with("| 210-C40 | "))
+        .unwrap_or_else(|| panic!("{md}"));
+    assert!(row.ends_with("| 1 / 1 |"), "{row}");
+    assert!(!row.contains("not run"), "{row}");
 }

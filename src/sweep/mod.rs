@@ -59,7 +59,7 @@ pub struct SweepArgs {
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
     /// Run only these cases: a comma list of case names (`10-C05`, every series' points of that
-    /// preset) or `SERIES:CASE` (`edl:15-C05`). The plan stays the whole series, so the runs are
+    /// preset), `SERIES:CASE` (`edl:15-C05`) or a point's id as --dry-run lists it. The plan stays the whole series, so the runs are
     /// the ones (same fingerprints) a later full sweep on the same --out reuses, and the tables,
     /// figures and report list what did not run.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]

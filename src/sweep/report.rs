@@ -142,9 +142,83 @@ pub fn write(studies: &[Study], fig_dir: &Path, to: &Path) -> String {
         write_study(&mut out, study, fig_dir, to);
         if k == 0 {
             super::thermal::section(&mut out, studies, fig_dir, to);
+        } else {
+            attribution_section(&mut out, &studies[0], study);
         }
     }
     out
+}
+
+/// A further study whose points switch the Brownian force off, next to the first study's RST
+/// points of the same particle: the contact and aligned-chain metrics with Brownian motion (the
+/// paper's model) and the metrics without it (where no bond opens thermally, so both coincide).
+fn attribution_section(out: &mut String, main: &Study, study: &Study) {
+    let off: Vec<(usize, &super::plan::Point)> = study
+        .plan
+        .points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.assignments.iter().any(|a| a == "brownian_force=false"))
+        .collect();
+    if off.is_empty() {
+        return;
+    }
+    let main_values = point_values(&main.plan, &main.runs, &main.results);
+    let values = point_values(&study.plan, &study.runs, &study.results);
+    let get = |vals: &[PointValue], k: usize, m: &str| {
+        vals.iter()
+            .find(|v| v.point == k && v.metric == m)
+            .map(|v| (0.0, v.mean, v.se))
+    };
+    let _ = writeln!(
+        out,
+        "### Attribution: `{}`, the Brownian force off\n\nEach point next to the RST series' \
+         point of the same particle. With the Brownian force on (the paper's model) the contact \
+         metric counts a bond only while it is overlapped; the aligned-chain metric counts it \
+         open or closed, so their difference is thermal bond opening. With the Brownian force \
+         off there is no thermal motion in the kinetics and no bond opens, so contact and \
+         aligned metrics coincide: the difference between the aligned metric with Brownian \
+         motion and the metric without it is what the thermal kinetics do to the structure.\n\n\
+         | particle | RST | singlets: contact, Brownian on | aligned, Brownian on | Brownian \
+         off | CN: contact, Brownian on | aligned, Brownian on | Brownian off | seeds on / off \
+         |\n|---|---|---|---|---|---|---|---|---|",
+        study.plan.name
+    );
+    for (k, p) in off {
+        let Ok(preset) = p.preset(study.plan.duration_s, study.plan.duration_s / 100.0) else {
+            continue;
+        };
+        let (dp, dc) = (
+            preset.params.particle_diameter_m,
+            preset.params.core_diameter_m,
+        );
+        let twin = main.plan.points.iter().position(|q| {
+            q.series == "rst"
+                && crate::presets::load(&q.preset).is_ok_and(|m| {
+                    m.params.particle_diameter_m == dp && m.params.core_diameter_m == dc
+                })
+        });
+        let seeds = |vals: &[PointValue], k: Option<usize>| {
+            k.and_then(|k| vals.iter().find(|v| v.point == k).map(|v| v.seeds))
+                .unwrap_or(0)
+        };
+        let on = |m: &str, d: usize| pm(twin.and_then(|t| get(&main_values, t, m)).as_ref(), d);
+        let _ = writeln!(
+            out,
+            "| {} | {:.3} | {} | {} | {} | {} | {} | {} | {} / {} |",
+            twin.map_or_else(|| p.id(), |t| main.plan.points[t].preset.clone()),
+            preset.params.relative_shell_thickness(),
+            on("singlet_ratio", 3),
+            on("aligned_singlet_ratio", 3),
+            pm(get(&values, k, "singlet_ratio").as_ref(), 3),
+            on("coordination_number", 2),
+            on("aligned_coordination_number", 2),
+            pm(get(&values, k, "coordination_number").as_ref(), 2),
+            seeds(&main_values, twin),
+            seeds(&values, Some(k))
+        );
+    }
+    out.push('\n');
 }
 
 fn write_study(out: &mut String, study: &Study, fig_dir: &Path, to: &Path) {

@@ -1,7 +1,8 @@
 //! `--cases`: the part of a series a sweep runs now.
 //!
-//! A selection names cases (`10-C05`: that preset's points in every series of the plan) or a
-//! case within one series (`edl:15-C05`). It filters which runs are run, never the plan: the plan
+//! A selection names cases (`10-C05`: that preset's points in every series of the plan), a
+//! case within one series (`edl:15-C05`), or one point by its id (as `--dry-run` lists it,
+//! `edl-15-C05-debye_length_nm=3-surface_charge_mC_per_m2=20`). It filters which runs are run, never the plan: the plan
 //! written to `<out>/sweep.toml` stays the whole series, so every run a partial sweep stores has
 //! the fingerprint a later full sweep on the same `--out` computes and reuses, and the tables,
 //! figures and report made from the store list the points that did not run. A name that matches
@@ -63,7 +64,8 @@ impl Selection {
     pub fn selects(&self, point: &Point) -> bool {
         self.entries.is_empty()
             || self.entries.iter().any(|(series, case)| {
-                series.as_ref().is_none_or(|s| *s == point.series) && *case == case_of(point)
+                series.as_ref().is_none_or(|s| *s == point.series)
+                    && (*case == case_of(point) || *case == point.id())
             })
     }
 
@@ -122,6 +124,15 @@ mod tests {
                 .any(|p| p == "gap:15-C05" || p == "rst:15-C05")
         );
         assert!(Selection::parse(None, &plan).unwrap().is_all());
+        let id = "edl-15-C05-debye_length_nm=3-surface_charge_mC_per_m2=20";
+        let s = Selection::parse(Some(&[id.into()]), &plan).unwrap();
+        let picked: Vec<String> = plan
+            .points
+            .iter()
+            .filter(|p| s.selects(p))
+            .map(|p| p.id())
+            .collect();
+        assert_eq!(picked, [id]);
     }
 
     #[test]

@@ -195,7 +195,8 @@ fn attribution_section(out: &mut String, main: &Study, study: &Study) {
         let twin = main.plan.points.iter().position(|q| {
             q.series == "rst"
                 && crate::presets::load(&q.preset).is_ok_and(|m| {
-                    m.params.particle_diameter_m == dp && m.params.core_diameter_m == dc
+                    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+                    same(m.params.particle_diameter_m, dp) && same(m.params.core_diameter_m, dc)
                 })
         });
         let seeds = |vals: &[PointValue], k: Option<usize>| {
@@ -303,10 +304,11 @@ fn cost_section(out: &mut String, study: &Study) {
     let done = results.iter().flatten().count();
     let _ = writeln!(
         out,
-        "## The sweep `{}`\n\n`coreshell-view sweep {}`: {} points x {} seeds, {:e} s of simulated \
-         time per run{}. Values are at the end of the run (the minimum surface distance of Fig. 8: \
-         the mean over its last 80 %), as the mean over seeds with its standard error.\n",
-        plan.name,
+        "## The sweep `{}`\n\n{} points x {} seeds, {:e} s of simulated time per run{}, stored in \
+         `{}` (`coreshell-view sweep SERIES --out DIR --seeds N [--cases ...]` adds runs to it; \
+         the same command without --cases runs the rest). Values are at the end of the run (the \
+         minimum surface distance of Fig. 8: the mean over its last 80 %), as the mean over \
+         seeds with its standard error.\n",
         plan.name,
         plan.points.len(),
         plan.seeds.len(),
@@ -318,7 +320,8 @@ fn cost_section(out: &mut String, study: &Study) {
                 " (**not the paper's 1 s**: every statement below is about t = {:e} s)",
                 plan.duration_s
             )
-        }
+        },
+        study.dir.display()
     );
     let _ = writeln!(
         out,
@@ -512,7 +515,8 @@ fn rst_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
          (abstract).\n\n\
          | core | CN at the thinnest shell (paper ≈ 2) | aligned CN | largest fragment there \
          (paper ≈ 0.08) | aligned | onset RST, singlets ≥ {ONSET_SINGLETS} (paper: 0.4 for C05, \
-         0.6 for C40) | onset, aligned |\n|---|---|---|---|---|---|---|"
+         0.6 for C40) | onset, aligned | contact onset minus the paper's |\n\
+         |---|---|---|---|---|---|---|---|"
     );
     for core in ["C05", "C10", "C20", "C40"] {
         let get = |m: &str| curve(plan, values, "rst", core, m);
@@ -521,14 +525,28 @@ fn rst_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
         let lf = get("largest_fragment_ratio");
         let alf = get("aligned_largest_fragment_ratio");
         let x0 = first_planned(plan, "rst", core);
+        let singlets = get("singlet_ratio");
+        let paper = match core {
+            "C05" => Some(0.4),
+            "C40" => Some(0.6),
+            _ => None,
+        };
+        let difference = match (paper, crossing(&singlets, ONSET_SINGLETS, false)) {
+            (Some(p), Some(x)) if singlets[0].0 > x0 && singlets[0].1 >= ONSET_SINGLETS => {
+                format!("≤ {:+.3}", x - p)
+            }
+            (Some(p), Some(x)) => format!("{:+.3}", x - p),
+            (Some(_), None) => "no onset to compare".into(),
+            (None, _) => "no published value".into(),
+        };
         let _ = writeln!(
             out,
-            "| {core} | {} | {} | {} | {} | {} | {} |",
+            "| {core} | {} | {} | {} | {} | {} | {} | {difference} |",
             at_first(&cn, 2, x0, "RST"),
             at_first(&acn, 2, x0, "RST"),
             at_first(&lf, 3, x0, "RST"),
             at_first(&alf, 3, x0, "RST"),
-            onset(&get("singlet_ratio"), false, x0),
+            onset(&singlets, false, x0),
             onset(&get("aligned_singlet_ratio"), false, x0)
         );
     }

@@ -184,6 +184,8 @@ fn attribution_section(out: &mut String, main: &Study, study: &Study) {
          |\n|---|---|---|---|---|---|---|---|---|",
         study.plan.name
     );
+    // Largest shifts of the singlet ratio: (thermal opening, kinetics, SE of the kinetics').
+    let (mut opening, mut kinetics, mut kinetics_se) = (0.0_f64, 0.0_f64, 0.0_f64);
     for (k, p) in off {
         let Ok(preset) = p.preset(study.plan.duration_s, study.plan.duration_s / 100.0) else {
             continue;
@@ -204,6 +206,19 @@ fn attribution_section(out: &mut String, main: &Study, study: &Study) {
                 .unwrap_or(0)
         };
         let on = |m: &str, d: usize| pm(twin.and_then(|t| get(&main_values, t, m)).as_ref(), d);
+        if let Some(t) = twin
+            && let (Some(c), Some(a), Some(o)) = (
+                get(&main_values, t, "singlet_ratio"),
+                get(&main_values, t, "aligned_singlet_ratio"),
+                get(&values, k, "singlet_ratio"),
+            )
+        {
+            opening = opening.max((c.1 - a.1).abs());
+            if (a.1 - o.1).abs() >= kinetics {
+                kinetics = (a.1 - o.1).abs();
+                kinetics_se = (a.2.powi(2) + o.2.powi(2)).sqrt();
+            }
+        }
         let _ = writeln!(
             out,
             "| {} | {:.3} | {} | {} | {} | {} | {} | {} | {} / {} |",
@@ -219,7 +234,13 @@ fn attribution_section(out: &mut String, main: &Study, study: &Study) {
             seeds(&values, Some(k))
         );
     }
-    out.push('\n');
+    let _ = writeln!(
+        out,
+        "\nOver these points thermal bond opening (contact minus aligned, Brownian on) moves the \
+         singlet ratio by up to {opening:.3}; the thermal kinetics (aligned with the Brownian force \
+         on minus the metric without it) by at most {kinetics:.3} (± {kinetics_se:.3}, the \
+         standard errors combined).\n"
+    );
 }
 
 fn write_study(out: &mut String, study: &Study, fig_dir: &Path, to: &Path) {

@@ -98,6 +98,11 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
         ],
         "the implicit path at a quarter of its drift limit and half its Brownian step",
     ),
+    (
+        "implicit-unscaled",
+        &["integrator=overdamped-implicit", "implicit_limit_scale=1"],
+        "the implicit path at the hard-sphere path's step limits (implicit_limit_scale = 1)",
+    ),
 ];
 
 /// The configurations run when none are named.

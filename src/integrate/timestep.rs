@@ -14,7 +14,8 @@
 //!   its diameter under the head-to-tail contact force, and never more than the step whose
 //!   Brownian displacement per component is a tenth of the stability guard's per-step limit.
 //! * Hard-sphere: the largest step is the one whose rms Brownian displacement per component is
-//!   `hard_sphere_max_noise_dp` (or `hard_sphere_max_step_s`, or the sample interval); the stepper
+//!   `hard_sphere_max_noise_dp` (times `implicit_limit_scale` on the implicit path; or
+//!   `hard_sphere_max_step_s`, or the sample interval); the stepper
 //!   shortens each step to its drift limit. The guard's per-step limit is widened to 12 such
 //!   displacements plus the drift limit, so it never trips on a Gaussian tail.
 
@@ -136,7 +137,7 @@ fn hard_sphere_longest_step_s(p: &Parameters, s: &Species) -> f64 {
     };
     let by_noise = if p.brownian_on() {
         let d = p.thermal_energy_j() / s.friction_kg_per_s;
-        (p.hard_sphere_max_noise_dp * p.particle_diameter_m).powi(2) / (2.0 * d)
+        (p.adaptive_max_noise_dp() * p.particle_diameter_m).powi(2) / (2.0 * d)
     } else {
         f64::INFINITY
     };

@@ -317,6 +317,12 @@ pub struct Parameters {
     /// below this (at both ends of the step) is explicit (its force joins the dipoles) instead of
     /// a member of the implicit solve. Default 0.5.
     pub implicit_weak_relaxation: f64,
+    /// Overdamped-implicit integrator: its adaptive step limits are this many times the
+    /// hard-sphere path's (`hard_sphere_max_drift_dp` and `hard_sphere_max_noise_dp`, so its
+    /// longest step is this factor squared times as long). The stiff pairs are L-stable under
+    /// backward Euler at any step; what the limits bound is the error of the explicit forces and
+    /// of the free approach. Default 2 (against 1 over 1 s: `docs/speed-and-accuracy.md`).
+    pub implicit_limit_scale: f64,
 
     // --- run ---
     /// Simulated time, s. Default 1e-5.
@@ -396,6 +402,7 @@ impl Default for Parameters {
             hard_sphere_max_step_s: 0.0,
             implicit_load_tolerance: 1e-4,
             implicit_weak_relaxation: 0.5,
+            implicit_limit_scale: 2.0,
             duration_s: 1e-5,
             sample_interval_s: 0.0,
             seed: 1,
@@ -467,6 +474,28 @@ impl Parameters {
     /// and below 0.09 for every shipped case but the large cores with thin shells (20-C20,
     /// 40-C40, 41-C40, 48-C40, 60-C40: 0.13-1.3), whose collisions are ballistic.
     pub const INERTIAL_STOKES_NUMBER: f64 = 0.1;
+
+    /// The factor of the adaptive step limits: `implicit_limit_scale` on the implicit path, 1 on
+    /// the hard-sphere path.
+    pub fn adaptive_limit_scale(&self) -> f64 {
+        if self.integrator_in_use() == IntegratorKind::OverdampedImplicit {
+            self.implicit_limit_scale
+        } else {
+            1.0
+        }
+    }
+
+    /// The largest drift in one adaptive step, particle diameters: `hard_sphere_max_drift_dp`,
+    /// times `implicit_limit_scale` on the implicit path.
+    pub fn adaptive_max_drift_dp(&self) -> f64 {
+        self.hard_sphere_max_drift_dp * self.adaptive_limit_scale()
+    }
+
+    /// The rms Brownian displacement per component in the longest adaptive step, particle
+    /// diameters: `hard_sphere_max_noise_dp`, times `implicit_limit_scale` on the implicit path.
+    pub fn adaptive_max_noise_dp(&self) -> f64 {
+        self.hard_sphere_max_noise_dp * self.adaptive_limit_scale()
+    }
 
     /// The integrator this parameter set runs: `integrator`, or for `auto` the scene's fastest
     /// validated choice at these parameters:

@@ -576,6 +576,19 @@ pub static KEYS: &[Key] = &[
         1.0
     ),
     real_key!(
+        "implicit_limit_scale",
+        "",
+        "overdamped-implicit: its adaptive step limits (hard_sphere_max_drift_dp, hard_sphere_max_noise_dp) times this (1: the hard-sphere path's)",
+        Kind::Real {
+            min: 1.0,
+            max: 8.0,
+            min_exclusive: false
+        },
+        false,
+        implicit_limit_scale,
+        1.0
+    ),
+    real_key!(
         "duration_s",
         "s",
         "simulated time",

@@ -81,7 +81,7 @@ impl RunSummary {
             format!(
                 "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p, {} noise); \
                  dipole far field ({far_sum}) every {far} steps or {} d_p of drift",
-                sim.params().hard_sphere_max_drift_dp,
+                sim.params().adaptive_max_drift_dp(),
                 noise.name(),
                 sim.params().dipole_far_max_drift_dp
             )

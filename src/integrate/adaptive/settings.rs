@@ -2,7 +2,8 @@
 //! around it must allow for: the neighbour-list cutoff that holds every candidate pair and the
 //! largest displacement a step may legitimately make.
 //!
-//! The drift limit is `hard_sphere_max_drift_dp` particle diameters per step, the longest step
+//! The drift limit is `hard_sphere_max_drift_dp` particle diameters per step (times
+//! `implicit_limit_scale` on the implicit path, [`Parameters::adaptive_max_drift_dp`]), the longest step
 //! the one in force (the Brownian limit or `time_step_s`). A step can close a gap by the drift of
 //! both particles with margin plus an 8-sigma Brownian step, so every pair within that of the
 //! pair law's range (or of the bond reach) is a candidate, and the list holds them all. Units: SI.
@@ -83,11 +84,10 @@ impl AdaptiveSetup {
         } else {
             0.0
         };
-        let drift_m =
-            2.0 * PREDICTED_DRIFT_OVERSHOOT * p.hard_sphere_max_drift_dp * p.particle_diameter_m;
+        let max_drift_m = p.adaptive_max_drift_dp() * p.particle_diameter_m;
+        let drift_m = 2.0 * PREDICTED_DRIFT_OVERSHOOT * max_drift_m;
         let largest_step_m = drift_m + 12.0 * 3f64.sqrt() * noise_m;
         let d = 2.0 * species.radius_m;
-        let max_drift_m = p.hard_sphere_max_drift_dp * p.particle_diameter_m;
         let bond_reach_m = if p.hard_sphere_bond_reach_dp > 0.0 {
             p.hard_sphere_bond_reach_dp * p.particle_diameter_m
         } else {

@@ -87,7 +87,7 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
     (
         "implicit",
         &["integrator=overdamped-implicit"],
-        "overdamped, Hertz and EDL implicit per pair, adaptive step (drift <= 0.01 d_p), Boltzmann-sampled well gaps",
+        "overdamped, Hertz and EDL implicit per pair, adaptive step (drift <= 0.02 d_p at the default implicit_limit_scale), Boltzmann-sampled well gaps",
     ),
     (
         "implicit-tight",

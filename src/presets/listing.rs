@@ -40,6 +40,15 @@ pub const COST_PER_PARTICLE_STEP_S: [(PathCost, f64); 3] = [
 /// cost more per simulated second than this estimate says.
 pub const ADAPTIVE_MEAN_STEP_RATIO: f64 = (1.0 / 671_680.0) / 1.545e-6;
 
+/// The same ratio for the implicit path: the main command's 1 s of 06-C05-sigma15 at the default
+/// `implicit_limit_scale` (1 s / 379,755 steps) over its longest step, 6.182e-6 s. Its drift
+/// limit binds for most steps, so the ratio is lower than the hard-sphere path's. The cost per
+/// step ([`COST_PER_PARTICLE_STEP_S`]) is that measured at the hard-sphere path's limits.
+pub const IMPLICIT_MEAN_STEP_RATIO: f64 = (1.0 / IMPLICIT_STEPS) / 6.182e-6;
+
+/// Steps of the main command's 1 s of 06-C05-sigma15 at the default `implicit_limit_scale`.
+const IMPLICIT_STEPS: f64 = 379_755.0;
+
 /// Which measured cost applies to a path.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PathCost {
@@ -81,7 +90,9 @@ pub fn estimated_wall_s(preset: &Preset, duration_s: f64) -> Option<f64> {
     .ok()?;
     let kind = sim.params().integrator_in_use();
     let path = PathCost::of(kind);
-    let mean_step_s = if kind.is_adaptive() {
+    let mean_step_s = if kind == IntegratorKind::OverdampedImplicit {
+        IMPLICIT_MEAN_STEP_RATIO * sim.dt_s()
+    } else if kind.is_adaptive() {
         ADAPTIVE_MEAN_STEP_RATIO * sim.dt_s()
     } else {
         sim.dt_s()
@@ -180,6 +191,19 @@ mod tests {
         // 06-C05 is the calibration case: the estimate is its measured 94.5 s as long as its
         // longest step is the 1.545e-6 s the ratio was taken against.
         assert!((60.0..150.0).contains(&wall), "{wall} s");
+    }
+
+    #[test]
+    fn the_implicit_estimate_is_its_measured_step_count_at_the_measured_cost() {
+        let preset = super::super::load("06-C05-sigma15").unwrap();
+        let wall = estimated_wall_s(&preset, 1.0).unwrap();
+        // Its steps at the implicit path's cost per particle-step (both cores): the estimate
+        // holds as long as its longest step is the 6.182e-6 s the ratio was taken against.
+        let expected = IMPLICIT_STEPS * 500.0 * PathCost::Implicit.per_particle_step_s();
+        assert!(
+            (wall / expected - 1.0).abs() < 1e-3,
+            "{wall} s against {expected} s"
+        );
     }
 
     #[test]

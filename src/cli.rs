@@ -67,6 +67,24 @@ pub struct Cli {
     #[arg(long, value_name = "FILE.csv")]
     pub metrics: Option<PathBuf>,
 
+    /// Write a checkpoint of the whole run (state, RNG streams, CSV position) every SECONDS of
+    /// wall-clock time, and once more when a signal stops the run, to --checkpoint; --resume
+    /// continues from it bit for bit (same seed and thread count).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = positive_seconds)]
+    pub checkpoint_every: Option<f64>,
+
+    /// The checkpoint file, replaced atomically at each checkpoint (default: beside --metrics,
+    /// else beside --save, with the extension .ckpt; else coreshell.ckpt; with --resume, the
+    /// file resumed from).
+    #[arg(long, value_name = "FILE", requires = "checkpoint_every")]
+    pub checkpoint: Option<PathBuf>,
+
+    /// Continue the run this checkpoint holds: repeat the interrupted run's command line and add
+    /// --resume FILE. --metrics continues that CSV (rows after the checkpoint are written again);
+    /// --save records the resumed part to a new file.
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
+
     /// No progress bar and no summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -118,5 +136,16 @@ impl Cli {
         }
         out.extend(self.set.iter().map(|a| ("--set", a.clone())));
         out
+    }
+}
+
+/// A wall-clock interval in seconds: a positive finite number.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s <= 1e9 => Ok(s),
+        _ => Err(format!(
+            "expected a number of seconds from above 0 to 1e9, got '{}'",
+            crate::presets::error::cut(text)
+        )),
     }
 }

@@ -25,6 +25,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod checkpoint;
 pub mod cli;
 pub mod controls;
 pub mod forces;

@@ -17,6 +17,7 @@
 use clap::Parser;
 use coreshell_view::bench::work_precision::{self, WorkPrecisionError};
 use coreshell_view::bench::{BenchCommand, save_cost, stress};
+use coreshell_view::checkpoint;
 use coreshell_view::cli::{Cli, Command};
 use coreshell_view::controls;
 use coreshell_view::model::IntegratorKind;
@@ -103,13 +104,20 @@ fn simulate(cli: &Cli) -> ExitCode {
     if let Some(notice) = &plan.notice {
         say(notice);
     }
-    let sim = match set_up(cli, &preset) {
+    let mut sim = match set_up(cli, &preset) {
         Ok(sim) => sim,
+        Err(e) => return input_error(e),
+    };
+    let checkpoints = match checkpoint::command::prepare(cli, &preset, &mut sim) {
+        Ok(c) => c,
         Err(e) => return input_error(e),
     };
     let stop_signal = stop_on_signals();
     if !cli.quiet {
         say(banner(&preset, &sim, &plan));
+        if let Some(notice) = &checkpoints.notice {
+            say(notice);
+        }
     }
     let options = SessionOptions {
         metrics_path: cli.metrics.clone(),
@@ -118,6 +126,8 @@ fn simulate(cli: &Cli) -> ExitCode {
         stop_signal,
         controls: controls::input::choose(cli.controls_from.as_deref(), cli.no_controls),
         max_steps: cli.steps,
+        checkpoints: checkpoints.plan,
+        resume: checkpoints.resume,
     };
     match run_session(&preset, sim, &plan, options) {
         Ok(outcome) => finish(cli, &plan, outcome),

@@ -36,6 +36,10 @@ pub struct SessionOptions {
     pub controls: Option<Source>,
     /// End after exactly this many steps instead of at the duration (`--steps`).
     pub max_steps: Option<u64>,
+    /// Checkpoints to write (`--checkpoint-every`).
+    pub checkpoints: Option<run::CheckpointPlan>,
+    /// The loop state of the checkpoint `sim` was restored from (`--resume`).
+    pub resume: Option<run::LoopMark>,
 }
 
 /// What a session did.
@@ -109,6 +113,8 @@ pub fn run_session(
         progress: opts.progress,
         stop_signal: opts.stop_signal,
         max_steps: opts.max_steps,
+        checkpoints: opts.checkpoints,
+        resume: opts.resume,
         ..RunOptions::default()
     };
     if recorded {

@@ -51,6 +51,8 @@ use rand::{RngCore, SeedableRng};
 use rand_xoshiro::{SplitMix64, Xoshiro256PlusPlus};
 use std::time::{Duration, Instant};
 
+mod saved_state;
+
 /// The thermal states an adaptive step damps, drawn at each analysis.
 #[derive(Clone, Debug, PartialEq)]
 enum DampedStates {
@@ -282,11 +284,16 @@ impl Simulation {
 
     /// Recomputes everything derived from the parameters (after a change), keeps the state.
     fn derive_from_parameters(&mut self) {
+        let in_force = (self.step > 0).then(|| self.stepper.step_in_force_s());
+        self.derive_with_step_in_force(in_force);
+    }
+
+    /// [`Self::derive_from_parameters`] with the step in force given (a resumed run's).
+    fn derive_with_step_in_force(&mut self, in_force: Option<f64>) {
         let threads = self.params.resolved_threads();
         if self.workers.threads() != threads {
             self.workers = Workers::new(threads);
         }
-        let in_force = (self.step > 0).then(|| self.stepper.step_in_force_s());
         let derived = Derived::of(&self.params, &self.workers, in_force);
         self.species = derived.species;
         self.field = derived.field;

@@ -47,3 +47,20 @@ impl NoiseSource {
         }
     }
 }
+
+// Checkpoints: the stream's state, so a resumed run draws the same numbers.
+impl crate::checkpoint::SavedState for NoiseSource {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        w.json(&self.rng)
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        self.rng = r.json()?;
+        Ok(())
+    }
+}

@@ -469,3 +469,30 @@ impl ForceField {
         report
     }
 }
+
+// Checkpoints: the held far field, its reference positions and age. The Ewald plan is scratch,
+// but its real-space pair list orders a float sum by the positions it was built at, which are
+// not saved: a run with the Ewald far field is refused
+// ([`crate::simulation::Simulation::checkpoint_blocker`]).
+impl crate::checkpoint::SavedState for FarFieldCache {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        w.vec3s(&self.force_n);
+        w.vec3s(&self.position_m);
+        w.u32(self.age_steps);
+        w.bool(self.valid);
+        Ok(())
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        self.force_n = r.vec3s()?;
+        self.position_m = r.vec3s()?;
+        self.age_steps = r.u32()?;
+        self.valid = r.bool()?;
+        Ok(())
+    }
+}

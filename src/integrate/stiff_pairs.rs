@@ -389,3 +389,10 @@ mod tests {
         }
     }
 }
+
+impl StiffScratch {
+    /// Whether a kept factorisation is held (checkpoints: such a state is not resumable).
+    pub fn keeps_factorisations(&self) -> bool {
+        self.tree.keeps_factorisations()
+    }
+}

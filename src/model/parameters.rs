@@ -19,7 +19,7 @@ pub const BOLTZMANN: f64 = 1.380649e-23;
 pub const ZETA3: f64 = 1.202056903159594;
 
 /// The time integrator.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum IntegratorKind {
     /// The paper's explicit scheme: symplectic (semi-implicit) Euler on m dv/dt = F, with Stokes
     /// drag and the eq. 4 Brownian force held constant over the step.
@@ -95,7 +95,7 @@ impl IntegratorKind {
 /// Where it is implicit (backward Euler, the overdamped-implicit step's Hertz and EDL pairs),
 /// Euler samples `1 / (1 + a/2)` and Leimkuhler-Matthews `1 / (1 + a)`, further from 1: its
 /// draw shared with the next step is damped by the implicit solve before it is added again.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum NoiseIncrement {
     /// Euler-Maruyama: `sqrt(2 kT dt / gamma) xi_n`, a fresh draw per step. The stiff bending
     /// and rolling modes of bonded clusters are hot at long steps of the hard-sphere path.
@@ -141,7 +141,7 @@ impl NoiseIncrement {
 }
 
 /// How the far part of the split dipole sum is evaluated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum DipoleFarSum {
     /// All pairs with the minimum image, O(N^2) (`forces::dipole_split`).
     MinimumImage,
@@ -183,7 +183,7 @@ impl DipoleFarSum {
 }
 
 /// All parameters of a run (SI units).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Parameters {
     // --- particles (Table 1, Table 2) ---
     /// Particle (core + shell) diameter d_p, m. Default 0.6 um (case 06-C05).

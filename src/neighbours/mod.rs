@@ -148,3 +148,26 @@ pub fn brute_force_pairs(position_m: &[DVec3], bx: &PeriodicBox, distance_m: f64
     }
     out
 }
+
+// Checkpoints: the pairs (their order fixes the force sums), the reference positions of the
+// buffer rule and the build count the sub-lists compare against; the grid is scratch.
+impl crate::checkpoint::SavedState for NeighbourList {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        w.pairs(&self.pairs);
+        w.vec3s(&self.reference_position_m);
+        w.u64(self.builds);
+        Ok(())
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        self.pairs = r.pairs()?;
+        self.reference_position_m = r.vec3s()?;
+        self.builds = r.u64()?;
+        Ok(())
+    }
+}

@@ -153,7 +153,24 @@ pub fn check_run(cli: &Cli) -> Result<(), InputError> {
             kind: OutputKind::File,
         });
     }
+    let checkpoint = crate::checkpoint::command::checkpoint_path(cli);
+    if cli.checkpoint_every.is_some() {
+        outputs.push(Output {
+            flag: "--checkpoint",
+            path: &checkpoint,
+            kind: OutputKind::File,
+        });
+    }
     let mut inputs = Vec::new();
+    // The checkpoint resumed from may be the one the run goes on writing (replaced whole).
+    if let Some(p) = cli.resume.as_deref().filter(|p| {
+        cli.checkpoint_every.is_none() || identity(p) != identity(&checkpoint)
+    }) {
+        inputs.push(Input {
+            flag: "--resume",
+            path: p,
+        });
+    }
     let preset = Path::new(&cli.preset);
     if preset.is_file() {
         inputs.push(Input {

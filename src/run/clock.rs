@@ -98,6 +98,16 @@ impl SampleTimes {
     pub fn pass(&mut self, t_s: f64, tolerance_s: f64, interval_s: f64) {
         move_past(&mut self.next_s, t_s + tolerance_s, interval_s);
     }
+
+    /// The next sample time, s.
+    pub fn next_s(&self) -> f64 {
+        self.next_s
+    }
+
+    /// Continues from a checkpoint's next sample time.
+    pub fn resume_at(&mut self, next_s: f64) {
+        self.next_s = next_s;
+    }
 }
 
 /// The frame times of a run, s: 0, then every frame interval (which the live controls may
@@ -142,6 +152,17 @@ impl FrameTimes {
     pub fn pass(&mut self, t_s: f64, tolerance_s: f64) {
         move_past(&mut self.next_s, t_s + tolerance_s, self.interval_s);
     }
+
+    /// The next frame time, s.
+    pub fn next_s(&self) -> f64 {
+        self.next_s
+    }
+
+    /// Continues from a checkpoint's next frame time and interval.
+    pub fn resume_at(&mut self, next_s: f64, interval_s: f64) {
+        self.next_s = next_s;
+        self.interval_s = interval_s;
+    }
 }
 
 /// The due times of one run: samples, frames, observations and its end.
@@ -185,6 +206,11 @@ impl RunClock {
         self.observe_at_s
             .get(self.observed)
             .is_some_and(|&o| finished || t_s + tolerance_s >= o)
+    }
+
+    /// Continues after `n` observations (a checkpoint's).
+    pub(super) fn set_observed(&mut self, n: usize) {
+        self.observed = n;
     }
 
     /// Marks the next observation taken; returns its index.

@@ -20,12 +20,18 @@
 //! run with [`RunEnd::WriteFailed`] keeping every complete row; with a step limit the run takes
 //! exactly that many steps; a run that would take no step, or a cadence finer than the step, is
 //! refused before anything is written ([`RunOptions::check`]).
+//!
+//! With [`RunOptions::checkpoints`] the loop writes a checkpoint of the whole run between two
+//! steps when the wall-clock interval has passed, and once more when a signal or the quit key
+//! stops it; with [`RunOptions::resume`] it continues from one ([`resume`], [`crate::checkpoint`]).
 
 pub mod clock;
 mod frames;
+pub mod resume;
 pub mod summary;
 
 pub use clock::{CadenceError, SampleTimes, due_tolerance_s};
+pub use resume::{CheckpointPlan, LoopMark};
 pub use summary::RunSummary;
 
 use crate::analysis::Metrics;
@@ -75,6 +81,11 @@ pub struct RunOptions<'a> {
     pub observe_at_s: Vec<f64>,
     /// Called after each observation.
     pub on_observation: Option<ObservationCallback<'a>>,
+    /// Write checkpoints of the run.
+    pub checkpoints: Option<CheckpointPlan>,
+    /// Continue from a checkpoint's loop state (the simulation was restored from the same
+    /// checkpoint); the metrics CSV, if any, is continued from its mark.
+    pub resume: Option<LoopMark>,
 }
 
 /// How a run ended.
@@ -173,16 +184,23 @@ impl RunOptions<'_> {
 pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary, RunError> {
     opts.check(sim)?;
     let duration = sim.params().duration_s;
+    let resume = opts.resume.take();
     let csv = match opts.metrics_path.as_deref() {
-        Some(path) => Some((
-            MetricsCsv::create(path).map_err(|e| {
-                RunError::CreateMetrics(WriteFailure {
-                    path: path.to_owned(),
-                    error: e.to_string(),
-                })
-            })?,
-            path.to_owned(),
-        )),
+        Some(path) => {
+            let opened = match resume.as_ref().and_then(|m| m.csv.as_ref()) {
+                Some(mark) => MetricsCsv::resume(path, mark),
+                None => MetricsCsv::create(path),
+            };
+            Some((
+                opened.map_err(|e| {
+                    RunError::CreateMetrics(WriteFailure {
+                        path: path.to_owned(),
+                        error: e.to_string(),
+                    })
+                })?,
+                path.to_owned(),
+            ))
+        }
         None => None,
     };
     let mut clock = RunClock::new(
@@ -190,6 +208,11 @@ pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary,
         std::mem::take(&mut opts.observe_at_s),
         opts.max_steps,
     );
+    if let Some(mark) = &resume {
+        mark.restore_clock(&mut clock);
+    }
+    let mut checkpointer = opts.checkpoints.take().map(resume::Checkpointer::new);
+    let mut notes = Vec::new();
     if let Some(c) = &opts.controls {
         c.record_values(sim, clock.frames.interval_s());
     }
@@ -205,8 +228,22 @@ pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary,
         contacts_at_change: None,
         guard_warned: false,
         start,
+        wall_before_s: 0.0,
     };
+    let first_step = sim.step_count();
     let mut schedule = std::mem::take(&mut opts.schedule).into_iter().peekable();
+    let mut applied = 0;
+    if let Some(mark) = resume {
+        for _ in 0..mark.schedule_applied {
+            schedule.next();
+        }
+        applied = mark.schedule_applied;
+        state.observed = mark.observed;
+        state.last_sample_step = mark.last_sample_step;
+        state.contacts_at_change = mark.contacts_at_change;
+        state.guard_warned = mark.guard_warned;
+        state.wall_before_s = mark.wall_s;
+    }
     // Without live controls the values a schedule changes ride on the frames (the live controls
     // send their own): at the start and after every schedule entry.
     let carry_values = opts.controls.is_none() && schedule.peek().is_some();
@@ -217,6 +254,7 @@ pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary,
         let t = sim.time_s();
         let tolerance = due_tolerance_s(sim);
         while let Some(entry) = schedule.next_if(|e| e.time_s <= t + tolerance) {
+            applied += 1;
             state.apply_entry(sim, &entry, t);
             if let Some(c) = &opts.controls {
                 c.record_values(sim, clock.frames.interval_s());
@@ -233,12 +271,28 @@ pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary,
         if finished {
             break RunEnd::Completed;
         }
-        if let Some(c) = opts.controls.as_mut()
-            && apply_controls(c, sim, &mut clock, &mut state, &opts.stop_signal)
+        let quit = opts.controls.as_mut().is_some_and(|c| {
+            apply_controls(c, sim, &mut clock, &mut state, &opts.stop_signal)
+        });
+        let signal = opts.stop_signal.load(Ordering::Relaxed);
+        let stopping = quit || signal != 0;
+        if let Some(ck) = checkpointer.as_mut()
+            && (stopping || ck.is_due())
         {
+            match ck.take(sim, &state.mark(&clock, applied)) {
+                Ok(resume::Taken::Written) => {}
+                Ok(resume::Taken::Postponed(note)) => {
+                    if !note.is_empty() {
+                        state.out.event(EventLevel::Warn, note.clone());
+                        notes.push(note);
+                    }
+                }
+                Err(failure) => break RunEnd::WriteFailed(failure),
+            }
+        }
+        if quit {
             break RunEnd::Quit;
         }
-        let signal = opts.stop_signal.load(Ordering::Relaxed);
         if signal != 0 {
             break RunEnd::Signal(signal);
         }
@@ -264,6 +318,9 @@ pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary,
         frames_dropped: state.out.dropped(),
         last_metrics: state.last_metrics,
         observed: state.observed,
+        first_step,
+        checkpoints_written: checkpointer.map_or(0, |c| c.written),
+        notes,
     })
 }
 
@@ -280,9 +337,27 @@ struct LoopState {
     /// The guard's near-limit warning is logged once per run.
     guard_warned: bool,
     start: Instant,
+    /// Wall time before this loop started (a resumed run's), s.
+    wall_before_s: f64,
 }
 
 impl LoopState {
+    /// The loop's state for a checkpoint, with `applied` schedule entries applied.
+    fn mark(&self, clock: &RunClock, applied: usize) -> LoopMark {
+        LoopMark {
+            samples_next_s: clock.samples.next_s(),
+            frames_next_s: clock.frames.next_s(),
+            frames_interval_s: clock.frames.interval_s(),
+            observed: self.observed.clone(),
+            schedule_applied: applied,
+            last_sample_step: self.last_sample_step,
+            contacts_at_change: self.contacts_at_change,
+            guard_warned: self.guard_warned,
+            wall_s: self.wall_before_s + self.start.elapsed().as_secs_f64(),
+            csv: self.csv.as_ref().map(|(c, _)| c.mark()),
+        }
+    }
+
     /// Applies a due schedule entry at `t_s` and logs it.
     fn apply_entry(&mut self, sim: &mut Simulation, entry: &ScheduleEntry, t_s: f64) {
         let sigma_before = sim.params().surface_charge_c_per_m2;
@@ -361,7 +436,7 @@ impl LoopState {
         self.last_sample_wall = now;
         self.last_sample_step = sim.step_count();
         if let Some((w, path)) = self.csv.as_mut() {
-            let wall_s = self.start.elapsed().as_secs_f64();
+            let wall_s = self.wall_before_s + self.start.elapsed().as_secs_f64();
             if let Err(e) = w.write_row(t, sim.step_count(), sim.dt_s(), m, sim.params(), wall_s) {
                 let failure = WriteFailure {
                     path: path.clone(),

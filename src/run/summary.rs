@@ -31,12 +31,18 @@ pub struct RunSummary {
     pub last_metrics: Option<Metrics>,
     /// The metrics at each observation time ([`super::RunOptions::observe_at_s`]), in order.
     pub observed: Vec<Metrics>,
+    /// The step the loop started at (0, or a checkpoint's step when resumed).
+    pub first_step: u64,
+    /// Checkpoints written.
+    pub checkpoints_written: u64,
+    /// Notices to print with the summary (a checkpoint postponed).
+    pub notes: Vec<String>,
 }
 
 impl RunSummary {
     /// Steps per wall-clock second.
     pub fn steps_per_s(&self) -> f64 {
-        self.steps as f64 / self.wall.as_secs_f64().max(1e-9)
+        (self.steps - self.first_step.min(self.steps)) as f64 / self.wall.as_secs_f64().max(1e-9)
     }
 
     /// The human-readable summary printed at the end of a run.
@@ -125,11 +131,27 @@ impl RunSummary {
         } else {
             format!("dt = {:.3e} s", sim.dt_s())
         };
+        let mut checkpoints = String::new();
+        if self.first_step > 0 {
+            checkpoints.push_str(&format!(
+                "; resumed at step {} (wall time since)",
+                self.first_step
+            ));
+        }
+        if self.checkpoints_written > 0 {
+            checkpoints.push_str(&format!(
+                "; checkpoints written: {}",
+                self.checkpoints_written
+            ));
+        }
+        for note in &self.notes {
+            checkpoints.push_str(&format!("\n{note}"));
+        }
         format!(
             "{end}: {} steps, t = {:.4e} s, {step} ({}), {} neighbour builds\n\
              configuration: {configuration}\n\
              wall {:.2} s, {:.0} steps/s; stages: {}, {}, {}, {}\n\
-             metrics rows: {}; frames: {} sent, {} dropped",
+             metrics rows: {}; frames: {} sent, {} dropped{checkpoints}",
             self.steps,
             self.sim_time_s,
             kind.name(),

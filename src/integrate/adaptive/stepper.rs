@@ -489,3 +489,86 @@ pub(super) fn solve(
     )
     .0
 }
+
+// Checkpoints: what one adaptive step leaves for the next (the warm loads, the carried
+// Leimkuhler-Matthews draws, the predicted step, the counters, the pairs near contact, the
+// overlap the guard reads, the deal between threads); the rest is scratch of one step.
+impl AdaptiveStepper {
+    /// Why this state cannot be saved now, if it cannot: a kept factorisation of the load solve
+    /// would make the next step's bits differ from a fresh solver's.
+    pub fn checkpoint_blocker(&self) -> Option<String> {
+        (self.loads.keeps_factorisations() || self.stiff.keeps_factorisations()).then(|| {
+            "the contact-load solve holds a kept loop factorisation (not saved in checkpoints)"
+                .to_string()
+        })
+    }
+}
+
+impl crate::checkpoint::SavedState for AdaptiveStepper {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        if let Some(why) = self.checkpoint_blocker() {
+            return Err(crate::checkpoint::StateError::Unsupported(why));
+        }
+        w.section("adaptive");
+        w.usize(self.warm_loads.len());
+        for &(key, load) in &self.warm_loads {
+            w.u64(key);
+            w.f64(load);
+        }
+        w.vec3s(&self.carried_normals);
+        w.f64(self.predicted_step_s);
+        let s = self.last;
+        w.f64(s.dt_s);
+        w.u64s(&[
+            s.total_steps,
+            s.total_sweeps,
+            s.total_halvings,
+            s.total_unconverged,
+        ]);
+        self.near_contact.save_state(w)?;
+        w.bool(self.overlap_after_step.is_some());
+        let (overlap_m, particle) = self.overlap_after_step.unwrap_or((0.0, 0));
+        w.f64(overlap_m);
+        w.usize(particle);
+        self.loads.save_state(w)
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        r.section("adaptive")?;
+        let n = r.usize()?;
+        if n.saturating_mul(16) > r.remaining() {
+            return Err(crate::checkpoint::StateError::Truncated(format!(
+                "{n} warm loads"
+            )));
+        }
+        self.warm_loads = (0..n)
+            .map(|_| Ok((r.u64()?, r.f64()?)))
+            .collect::<Result<_, crate::checkpoint::StateError>>()?;
+        self.carried_normals = r.vec3s()?;
+        self.predicted_step_s = r.f64()?;
+        let dt_s = r.f64()?;
+        let totals = r.u64s()?;
+        let [total_steps, total_sweeps, total_halvings, total_unconverged] = totals[..] else {
+            return Err(crate::checkpoint::StateError::Corrupt(
+                "the adaptive counters".into(),
+            ));
+        };
+        self.last = AdaptiveStats {
+            dt_s,
+            total_steps,
+            total_sweeps,
+            total_halvings,
+            total_unconverged,
+        };
+        self.near_contact.load_state(r)?;
+        let some = r.bool()?;
+        let overlap = (r.f64()?, r.usize()?);
+        self.overlap_after_step = some.then_some(overlap);
+        self.loads.load_state(r)
+    }
+}

@@ -200,6 +200,22 @@ impl LoadSolverState {
         self.solve_counts.fill(0);
     }
 
+    /// Whether a kept factorisation (a loop's Schur complement, a bundle's sparse solve) is
+    /// held: the next solve's bits then depend on it, and it is not saved in a checkpoint.
+    pub fn keeps_factorisations(&self) -> bool {
+        !self.schur_cache.is_empty() || !self.loop_solver.cache.is_empty()
+    }
+
+    /// The solve counts by lowest particle (checkpoints: they steer the deal between threads).
+    pub fn solve_counts(&self) -> &[u16] {
+        &self.solve_counts
+    }
+
+    /// Sets the solve counts read from a checkpoint.
+    pub fn set_solve_counts(&mut self, counts: Vec<u16>) {
+        self.solve_counts = counts;
+    }
+
     /// The constrained velocities of the last [`solve_exact`] when it converged (its last round
     /// flipped no pair, so its loads are the exact solution), None when its rounds ran out.
     pub fn converged_velocities(&self) -> Option<&[DVec3]> {

@@ -1,0 +1,326 @@
+//! Checkpoints through the real binary: a run killed with SIGKILL after a checkpoint and resumed
+//! with `--resume` writes the same metrics rows (every column but the wall time) as the same run
+//! uninterrupted, on every integrator family, with a schedule, and on two threads; and a
+//! checkpoint that is truncated, damaged, or made for another preset or other parameters is
+//! refused with exit code 2, leaving the files as they were.
+//!
+//! Why: long runs take hours and cluster nodes get preempted; a resumed run that drifted from
+//! the uninterrupted one (a lost RNG state, warm start, neighbour-list order, clock) would make a
+//! study depend on where its jobs were cut.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_coreshell-view"));
+    c.arg("--headless").arg("--no-controls");
+    c
+}
+
+fn run(args: &[String]) -> Output {
+    let mut child = bin()
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = common::wait_within(&mut child, Duration::from_secs(300));
+    let out = child.wait_with_output().unwrap();
+    assert!(status.is_some(), "{args:?} did not exit within 300 s");
+    Output {
+        status: status.unwrap(),
+        ..out
+    }
+}
+
+fn text(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn s(p: &Path) -> String {
+    p.to_str().unwrap().to_string()
+}
+
+/// The CSV without its last column (the wall time).
+fn rows_sans_wall(csv: &Path) -> Vec<String> {
+    let t = std::fs::read_to_string(csv).unwrap();
+    assert!(t.ends_with('\n'), "a cut line in {}", csv.display());
+    t.lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect()
+}
+
+/// Runs `args` uninterrupted, then again with checkpoints, SIGKILLed after the first one, then
+/// resumed; asserts the two CSVs agree and returns the step resumed at.
+fn killed_and_resumed_matches(name: &str, args: &[&str]) -> u64 {
+    let dir = tempfile::tempdir().unwrap();
+    let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+    let a_csv = dir.path().join("a.csv");
+    let b_csv = dir.path().join("b.csv");
+    let ckpt = dir.path().join("b.ckpt");
+    let mut a_args = args.clone();
+    a_args.extend(["--metrics".into(), s(&a_csv), "-q".into()]);
+    let a = run(&a_args);
+    assert!(a.status.success(), "{name} A: {}", text(&a));
+
+    let mut b_args = args.clone();
+    b_args.extend([
+        "--metrics".into(),
+        s(&b_csv),
+        "--checkpoint-every".into(),
+        "0.05".into(),
+        "--checkpoint".into(),
+        s(&ckpt),
+        "-q".into(),
+    ]);
+    let mut child = bin()
+        .args(&b_args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !ckpt.exists() && child.try_wait().unwrap().is_none() {
+        assert!(start.elapsed() < Duration::from_secs(300), "{name}: no checkpoint");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    // SIGKILL: nothing of the run's own ending happens.
+    let _ = child.kill();
+    let b = child.wait_with_output().unwrap();
+    assert!(
+        ckpt.exists(),
+        "{name}: the run ended before its first checkpoint (make it longer): {}",
+        text(&b)
+    );
+
+    let mut r_args = args.clone();
+    r_args.extend([
+        "--metrics".into(),
+        s(&b_csv),
+        "--resume".into(),
+        s(&ckpt),
+        "--checkpoint-every".into(),
+        "0.05".into(),
+    ]);
+    let r = run(&r_args);
+    let err = text(&r);
+    assert!(r.status.success(), "{name} resumed: {err}");
+    let step: u64 = err
+        .split("resuming ")
+        .nth(1)
+        .and_then(|t| t.split("step ").nth(1))
+        .and_then(|t| t.split(',').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{name}: no resume notice: {err}"));
+    let (ra, rb) = (rows_sans_wall(&a_csv), rows_sans_wall(&b_csv));
+    assert_eq!(ra.len(), rb.len(), "{name}: row counts");
+    for (k, (x, y)) in ra.iter().zip(&rb).enumerate() {
+        assert_eq!(x, y, "{name}: row {k} differs (resumed at step {step})");
+    }
+    step
+}
+
+#[test]
+fn a_resumed_langevin_run_is_the_uninterrupted_run() {
+    let step = killed_and_resumed_matches(
+        "langevin",
+        &[
+            "--preset",
+            "06-C05",
+            "--set",
+            "integrator=langevin",
+            "--set",
+            "n_particles=60",
+            "--set",
+            "threads=1",
+            "--duration",
+            "2e-5",
+        ],
+    );
+    assert!(step > 0);
+}
+
+#[test]
+fn a_resumed_euler_run_is_the_uninterrupted_run() {
+    killed_and_resumed_matches(
+        "euler",
+        &[
+            "--preset",
+            "06-C05",
+            "--set",
+            "integrator=euler",
+            "--set",
+            "n_particles=60",
+            "--set",
+            "threads=1",
+            "--duration",
+            "2e-5",
+        ],
+    );
+}
+
+#[test]
+fn a_resumed_overdamped_run_is_the_uninterrupted_run() {
+    killed_and_resumed_matches(
+        "overdamped",
+        &[
+            "--preset",
+            "06-C05",
+            "--set",
+            "integrator=overdamped",
+            "--set",
+            "n_particles=60",
+            "--set",
+            "threads=1",
+            "--steps",
+            "20000",
+        ],
+    );
+}
+
+#[test]
+fn a_resumed_hard_sphere_run_is_the_uninterrupted_run_on_one_and_two_threads() {
+    for threads in ["threads=1", "threads=2"] {
+        killed_and_resumed_matches(
+            &format!("hard-sphere {threads}"),
+            &[
+                "--preset",
+                "06-C05",
+                "--set",
+                "integrator=hard-sphere",
+                "--set",
+                "n_particles=80",
+                "--set",
+                threads,
+                "--duration",
+                "2e-3",
+            ],
+        );
+    }
+}
+
+#[test]
+fn a_resumed_overdamped_implicit_run_is_the_uninterrupted_run() {
+    killed_and_resumed_matches(
+        "overdamped-implicit",
+        &[
+            "--preset",
+            "06-C05-sigma10",
+            "--set",
+            "integrator=overdamped-implicit",
+            "--set",
+            "n_particles=60",
+            "--set",
+            "threads=1",
+            "--duration",
+            "1e-3",
+        ],
+    );
+}
+
+#[test]
+fn a_resumed_run_with_a_schedule_is_the_uninterrupted_run() {
+    killed_and_resumed_matches(
+        "schedule",
+        &[
+            "--preset",
+            "edl-breakup",
+            "--set",
+            "integrator=overdamped-implicit",
+            "--set",
+            "n_particles=60",
+            "--set",
+            "threads=1",
+        ],
+    );
+}
+
+/// A short run of 06-C05 with a checkpoint, stopped by SIGTERM (which writes one); returns the
+/// directory, the CSV and the checkpoint.
+fn a_checkpoint() -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("m.csv");
+    let ckpt = dir.path().join("m.ckpt");
+    let mut child = bin()
+        .args(["--preset", "06-C05", "--set", "n_particles=40", "--steps", "100000000"])
+        .args(["--metrics", &s(&csv), "--checkpoint-every", "1000", "-q"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(start.elapsed() < Duration::from_secs(120), "no rows");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(143), "{}", text(&out));
+    assert!(ckpt.exists(), "SIGTERM wrote no checkpoint: {}", text(&out));
+    (dir, csv, ckpt)
+}
+
+fn resume_args(csv: &Path, ckpt: &Path) -> Vec<String> {
+    ["--preset", "06-C05", "--set", "n_particles=40", "--steps", "100000000"]
+        .iter()
+        .map(|a| a.to_string())
+        .chain(["--metrics".into(), s(csv), "--resume".into(), s(ckpt)])
+        .collect()
+}
+
+#[test]
+fn a_truncated_or_damaged_checkpoint_is_refused_with_exit_2() {
+    let (_dir, csv, ckpt) = a_checkpoint();
+    let good = std::fs::read(&ckpt).unwrap();
+    let csv_before = std::fs::read(&csv).unwrap();
+    let mut damaged = good.clone();
+    let middle = damaged.len() / 2;
+    damaged[middle] ^= 0x40;
+    for (what, bytes, expected) in [
+        ("truncated", good[..good.len() - 100].to_vec(), "truncated"),
+        ("damaged", damaged, "damaged"),
+        ("empty", Vec::new(), "not a coreshell-view checkpoint"),
+    ] {
+        std::fs::write(&ckpt, &bytes).unwrap();
+        let out = run(&resume_args(&csv, &ckpt));
+        let err = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains(expected) && err.contains("--resume"), "{what}: {err}");
+        assert_eq!(std::fs::read(&csv).unwrap(), csv_before, "{what}: the CSV changed");
+    }
+}
+
+#[test]
+fn a_checkpoint_of_another_preset_or_other_parameters_is_refused_with_exit_2() {
+    let (_dir, csv, ckpt) = a_checkpoint();
+    let csv_before = std::fs::read(&csv).unwrap();
+    let mut other_preset = resume_args(&csv, &ckpt);
+    other_preset[1] = "10-C05".into();
+    let mut other_seed = resume_args(&csv, &ckpt);
+    other_seed.extend(["--seed".into(), "99".into()]);
+    for (what, args, expected) in [
+        ("preset", other_preset, "preset 06-C05"),
+        ("seed", other_seed, "'seed'"),
+    ] {
+        let out = run(&args);
+        let err = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains(expected), "{what}: {err}");
+        assert_eq!(std::fs::read(&csv).unwrap(), csv_before, "{what}: the CSV changed");
+    }
+    // A new run does not replace a checkpoint it was not resumed from.
+    let out = run(&[
+        "--preset".into(),
+        "06-C05".into(),
+        "--steps".into(),
+        "10".into(),
+        "--checkpoint-every".into(),
+        "1".into(),
+        "--checkpoint".into(),
+        s(&ckpt),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("--resume"), "{}", text(&out));
+}

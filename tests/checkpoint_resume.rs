@@ -53,9 +53,23 @@ fn rows_sans_wall(csv: &Path) -> Vec<String> {
         .collect()
 }
 
+/// How run B is interrupted.
+#[derive(Clone, Copy)]
+enum Cut {
+    /// SIGKILL as soon as the first checkpoint exists.
+    KillAfterFirstCheckpoint,
+    /// SIGTERM once the CSV has this many lines (the run writes a checkpoint as it stops).
+    TermAfterLines(usize),
+}
+
 /// Runs `args` uninterrupted, then again with checkpoints, SIGKILLed after the first one, then
 /// resumed; asserts the two CSVs agree and returns the step resumed at.
 fn killed_and_resumed_matches(name: &str, args: &[&str]) -> u64 {
+    cut_and_resumed_matches(name, args, Cut::KillAfterFirstCheckpoint)
+}
+
+/// [`killed_and_resumed_matches`] with the interruption `cut`.
+fn cut_and_resumed_matches(name: &str, args: &[&str], cut: Cut) -> u64 {
     let dir = tempfile::tempdir().unwrap();
     let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
     let a_csv = dir.path().join("a.csv");
@@ -83,12 +97,30 @@ fn killed_and_resumed_matches(name: &str, args: &[&str]) -> u64 {
         .spawn()
         .unwrap();
     let start = Instant::now();
-    while !ckpt.exists() && child.try_wait().unwrap().is_none() {
-        assert!(start.elapsed() < Duration::from_secs(300), "{name}: no checkpoint");
+    let lines = || std::fs::read_to_string(&b_csv).map_or(0, |t| t.lines().count());
+    loop {
+        let reached = match cut {
+            Cut::KillAfterFirstCheckpoint => ckpt.exists(),
+            Cut::TermAfterLines(n) => lines() >= n,
+        };
+        if reached || child.try_wait().unwrap().is_some() {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "{name}: no checkpoint"
+        );
         std::thread::sleep(Duration::from_millis(2));
     }
-    // SIGKILL: nothing of the run's own ending happens.
-    let _ = child.kill();
+    match cut {
+        // SIGKILL: nothing of the run's own ending happens.
+        Cut::KillAfterFirstCheckpoint => {
+            let _ = child.kill();
+        }
+        Cut::TermAfterLines(_) => unsafe {
+            libc::kill(child.id() as i32, libc::SIGTERM);
+        },
+    }
     let b = child.wait_with_output().unwrap();
     assert!(
         ckpt.exists(),
@@ -221,9 +253,11 @@ fn a_resumed_overdamped_implicit_run_is_the_uninterrupted_run() {
     );
 }
 
+/// Stopped by SIGTERM after the schedule's entry (t = 2e-4 s of 4e-4 s, row 101 of 201): the
+/// resumed run must not apply it again, and goes on with the charge it set.
 #[test]
 fn a_resumed_run_with_a_schedule_is_the_uninterrupted_run() {
-    killed_and_resumed_matches(
+    let step = cut_and_resumed_matches(
         "schedule",
         &[
             "--preset",
@@ -231,11 +265,76 @@ fn a_resumed_run_with_a_schedule_is_the_uninterrupted_run() {
             "--set",
             "integrator=overdamped-implicit",
             "--set",
-            "n_particles=60",
+            "n_particles=150",
             "--set",
             "threads=1",
         ],
+        Cut::TermAfterLines(130),
     );
+    assert!(step > 0);
+}
+
+/// A sweep killed while a run is in progress resumes that run from its checkpoint and stores
+/// the result an uninterrupted sweep stores (all but the wall time).
+#[test]
+fn a_killed_sweep_resumes_its_run_from_the_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("one.toml");
+    std::fs::write(
+        &file,
+        "name = \"one\"\nbase = \"06-C05\"\nseeds = [1]\nduration_s = 2e-2\n\
+         [axes]\nsurface_charge_mC_per_m2 = [0.0]\n",
+    )
+    .unwrap();
+    let sweep = |out: &Path| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_coreshell-view"));
+        c.args(["sweep", &s(&file), "--out", &s(out), "--jobs", "1", "-q"])
+            .env("CORESHELL_SWEEP_CHECKPOINT_S", "0.1");
+        c
+    };
+    let stored = |out: &Path| {
+        let runs = out.join("runs");
+        let toml = std::fs::read_dir(&runs)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| p.extension().is_some_and(|e| e == "toml"))
+            .expect("a stored run");
+        let text = std::fs::read_to_string(toml).unwrap();
+        text.lines()
+            .filter(|l| !l.starts_with("wall_s"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let a = dir.path().join("a");
+    assert!(sweep(&a).output().unwrap().status.success());
+    let b = dir.path().join("b");
+    let mut child = sweep(&b).stderr(Stdio::null()).spawn().unwrap();
+    let start = Instant::now();
+    let checkpoint = || {
+        std::fs::read_dir(b.join("runs")).ok().and_then(|d| {
+            d.map(|e| e.unwrap().path())
+                .find(|p| p.extension().is_some_and(|e| e == "ckpt"))
+        })
+    };
+    while checkpoint().is_none() && child.try_wait().unwrap().is_none() {
+        assert!(start.elapsed() < Duration::from_secs(300));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(
+        checkpoint().is_some(),
+        "the sweep finished before its first checkpoint"
+    );
+    let again = sweep(&b).output().unwrap();
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(again.status.success(), "{err}");
+    assert!(err.contains("resumed at step"), "{err}");
+    assert!(
+        checkpoint().is_none(),
+        "the checkpoint outlived the stored run"
+    );
+    assert_eq!(stored(&a), stored(&b));
 }
 
 /// A short run of 06-C05 with a checkpoint, stopped by SIGTERM (which writes one); returns the
@@ -244,8 +343,15 @@ fn a_checkpoint() -> (tempfile::TempDir, PathBuf, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("m.csv");
     let ckpt = dir.path().join("m.ckpt");
-    let mut child = bin()
-        .args(["--preset", "06-C05", "--set", "n_particles=40", "--steps", "100000000"])
+    let child = bin()
+        .args([
+            "--preset",
+            "06-C05",
+            "--set",
+            "n_particles=40",
+            "--steps",
+            "100000000",
+        ])
         .args(["--metrics", &s(&csv), "--checkpoint-every", "1000", "-q"])
         .stderr(Stdio::piped())
         .spawn()
@@ -263,11 +369,18 @@ fn a_checkpoint() -> (tempfile::TempDir, PathBuf, PathBuf) {
 }
 
 fn resume_args(csv: &Path, ckpt: &Path) -> Vec<String> {
-    ["--preset", "06-C05", "--set", "n_particles=40", "--steps", "100000000"]
-        .iter()
-        .map(|a| a.to_string())
-        .chain(["--metrics".into(), s(csv), "--resume".into(), s(ckpt)])
-        .collect()
+    [
+        "--preset",
+        "06-C05",
+        "--set",
+        "n_particles=40",
+        "--steps",
+        "100000000",
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .chain(["--metrics".into(), s(csv), "--resume".into(), s(ckpt)])
+    .collect()
 }
 
 #[test]
@@ -287,8 +400,15 @@ fn a_truncated_or_damaged_checkpoint_is_refused_with_exit_2() {
         let out = run(&resume_args(&csv, &ckpt));
         let err = text(&out);
         assert_eq!(out.status.code(), Some(2), "{what}: {err}");
-        assert!(err.contains(expected) && err.contains("--resume"), "{what}: {err}");
-        assert_eq!(std::fs::read(&csv).unwrap(), csv_before, "{what}: the CSV changed");
+        assert!(
+            err.contains(expected) && err.contains("--resume"),
+            "{what}: {err}"
+        );
+        assert_eq!(
+            std::fs::read(&csv).unwrap(),
+            csv_before,
+            "{what}: the CSV changed"
+        );
     }
 }
 
@@ -308,7 +428,11 @@ fn a_checkpoint_of_another_preset_or_other_parameters_is_refused_with_exit_2() {
         let err = text(&out);
         assert_eq!(out.status.code(), Some(2), "{what}: {err}");
         assert!(err.contains(expected), "{what}: {err}");
-        assert_eq!(std::fs::read(&csv).unwrap(), csv_before, "{what}: the CSV changed");
+        assert_eq!(
+            std::fs::read(&csv).unwrap(),
+            csv_before,
+            "{what}: the CSV changed"
+        );
     }
     // A new run does not replace a checkpoint it was not resumed from.
     let out = run(&[

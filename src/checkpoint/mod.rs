@@ -29,6 +29,7 @@
 //! step limit.
 
 pub mod command;
+pub mod resumable;
 pub mod state;
 
 pub use state::{SavedState, StateError, StateReader, StateWriter};
@@ -133,8 +134,7 @@ impl Origin {
                     &format!("'{name}' = {now}"),
                 ),
                 None => Err(
-                    "made with other parameters (a value differs below the precision shown)"
-                        .into(),
+                    "made with other parameters (a value differs below the precision shown)".into(),
                 ),
             };
         }
@@ -292,10 +292,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let name = path.file_name().map_or_else(
-        || "checkpoint".into(),
-        |n| n.to_string_lossy().into_owned(),
-    );
+    let name = path
+        .file_name()
+        .map_or_else(|| "checkpoint".into(), |n| n.to_string_lossy().into_owned());
     let tmp = dir.join(format!(".{name}.partial-{}", std::process::id()));
     let written = (|| {
         let mut f = std::fs::File::create(&tmp)?;

@@ -260,8 +260,7 @@ impl<'a> StateReader<'a> {
     /// A string.
     pub fn str(&mut self) -> Result<String, StateError> {
         let b = self.bytes()?;
-        String::from_utf8(b.to_vec())
-            .map_err(|_| StateError::Corrupt("a text is not UTF-8".into()))
+        String::from_utf8(b.to_vec()).map_err(|_| StateError::Corrupt("a text is not UTF-8".into()))
     }
     /// Vectors.
     pub fn vec3s(&mut self) -> Result<Vec<DVec3>, StateError> {
@@ -364,7 +363,14 @@ mod tests {
 
     #[test]
     fn every_value_reads_back_as_the_same_bits() {
-        let floats = [0.0, -0.0, 1e-300, f64::MIN_POSITIVE / 3.0, f64::INFINITY, f64::NAN];
+        let floats = [
+            0.0,
+            -0.0,
+            1e-300,
+            f64::MIN_POSITIVE / 3.0,
+            f64::INFINITY,
+            f64::NAN,
+        ];
         let mut w = StateWriter::new();
         w.section("s");
         w.f64s(&floats);
@@ -380,7 +386,10 @@ mod tests {
             back.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
             floats.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
         );
-        assert_eq!(r.vec3s().unwrap(), vec![DVec3::new(1.0 / 3.0, -2.5e-7, 7.0)]);
+        assert_eq!(
+            r.vec3s().unwrap(),
+            vec![DVec3::new(1.0 / 3.0, -2.5e-7, 7.0)]
+        );
         assert_eq!(r.pairs().unwrap(), vec![[1, 2], [3, u32::MAX]]);
         assert_eq!(r.opt_f64().unwrap(), None);
         assert_eq!(r.u64().unwrap(), u64::MAX);

@@ -163,9 +163,11 @@ pub fn check_run(cli: &Cli) -> Result<(), InputError> {
     }
     let mut inputs = Vec::new();
     // The checkpoint resumed from may be the one the run goes on writing (replaced whole).
-    if let Some(p) = cli.resume.as_deref().filter(|p| {
-        cli.checkpoint_every.is_none() || identity(p) != identity(&checkpoint)
-    }) {
+    if let Some(p) = cli
+        .resume
+        .as_deref()
+        .filter(|p| cli.checkpoint_every.is_none() || identity(p) != identity(&checkpoint))
+    {
         inputs.push(Input {
             flag: "--resume",
             path: p,

@@ -271,9 +271,10 @@ pub fn run(sim: &mut Simulation, mut opts: RunOptions<'_>) -> Result<RunSummary,
         if finished {
             break RunEnd::Completed;
         }
-        let quit = opts.controls.as_mut().is_some_and(|c| {
-            apply_controls(c, sim, &mut clock, &mut state, &opts.stop_signal)
-        });
+        let quit = opts
+            .controls
+            .as_mut()
+            .is_some_and(|c| apply_controls(c, sim, &mut clock, &mut state, &opts.stop_signal));
         let signal = opts.stop_signal.load(Ordering::Relaxed);
         let stopping = quit || signal != 0;
         if let Some(ck) = checkpointer.as_mut()

@@ -122,9 +122,7 @@ impl LoopMark {
         if n > r.remaining() {
             return Err(StateError::Truncated(format!("{n} observations")));
         }
-        let observed = (0..n)
-            .map(|_| load_metrics(r))
-            .collect::<Result<_, _>>()?;
+        let observed = (0..n).map(|_| load_metrics(r)).collect::<Result<_, _>>()?;
         let schedule_applied = r.usize()?;
         let last_sample_step = r.u64()?;
         let some = r.bool()?;
@@ -138,7 +136,11 @@ impl LoopMark {
                 .bytes()?
                 .try_into()
                 .map_err(|_| StateError::Corrupt("the CSV's digest".into()))?;
-            Some(CsvMark { rows, bytes, sha256 })
+            Some(CsvMark {
+                rows,
+                bytes,
+                sha256,
+            })
         } else {
             None
         };
@@ -159,7 +161,9 @@ impl LoopMark {
     /// Sets `clock` to the mark.
     pub(super) fn restore_clock(&self, clock: &mut RunClock) {
         clock.samples.resume_at(self.samples_next_s);
-        clock.frames.resume_at(self.frames_next_s, self.frames_interval_s);
+        clock
+            .frames
+            .resume_at(self.frames_next_s, self.frames_interval_s);
         clock.set_observed(self.observed.len());
     }
 }
@@ -222,11 +226,9 @@ impl Checkpointer {
             Ok(b) => b,
             Err(e) => return Ok(self.postponed(e.to_string())),
         };
-        checkpoint::write_atomically(&self.plan.path, &bytes).map_err(|e| {
-            super::WriteFailure {
-                path: self.plan.path.clone(),
-                error: e.to_string(),
-            }
+        checkpoint::write_atomically(&self.plan.path, &bytes).map_err(|e| super::WriteFailure {
+            path: self.plan.path.clone(),
+            error: e.to_string(),
         })?;
         self.last = Instant::now();
         self.written += 1;

@@ -1,6 +1,8 @@
 //! Runs a sweep's runs: each is loaded from the run store when a finished copy with its
 //! fingerprint is there, else run now, `jobs` at a time on one thread each, and stored atomically
 //! as it ends, so a killed sweep loses only the runs in progress and a re-run skips what finished.
+//! A run in progress writes a checkpoint beside its stored result
+//! ([`crate::checkpoint::resumable`]), so a re-run resumes it from there.
 //!
 //! The progress line counts runs done, running and left, and estimates the time left from the
 //! measured cost of the runs finished so far, per preset (a run costs what its case costs: the
@@ -9,8 +11,9 @@
 
 use super::cost::CostModel;
 use super::plan::Run;
-use crate::bench::ensemble::{Trajectory, run_one};
+use crate::bench::ensemble::Trajectory;
 use crate::bench::run_store::{RunStore, Stored};
+use crate::checkpoint::resumable::run_resumable;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use parking_lot::Mutex;
 use rayon::prelude::*;
@@ -86,16 +89,27 @@ pub fn run_all(
             .map(|(slot, run)| {
                 running.fetch_add(1, Ordering::Relaxed);
                 update(&bar);
-                let t = run_one(
+                // A checkpoint beside the stored run: a sweep killed mid-run resumes it.
+                let ckpt = store.path(&run.name, run.seed).with_extension("ckpt");
+                let (t, resumed_at) = run_resumable(
                     &run.params,
                     run.initial_dp.as_deref(),
                     run.seed,
                     &run.checkpoints_s,
-                    |_, _| {},
+                    &run.fingerprint,
+                    &ckpt,
                 )
                 .map_err(|b| QueueError::BlowUp(format!("{} seed {}: {b}", run.name, run.seed)))?;
+                if let Some(step) = resumed_at {
+                    bar.suspend(|| {
+                        eprintln!("{} seed {}: resumed at step {step}", run.name, run.seed)
+                    });
+                }
                 store
                     .save(&run.name, &run.fingerprint, &run.checkpoints_s, &t)
+                    .inspect(|_| {
+                        let _ = std::fs::remove_file(&ckpt);
+                    })
                     .map_err(|e| {
                         QueueError::Output(format!(
                             "storing {} seed {} in {}: {e}",

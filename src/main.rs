@@ -59,7 +59,7 @@ fn main() -> ExitCode {
             Ok(outcome) if args.list => printed(&outcome.summary),
             Ok(outcome) => {
                 say(&outcome.summary);
-                ExitCode::from(if outcome.clean { 0 } else { 1 })
+                ExitCode::from(outcome.exit_code())
             }
             Err(e) => input_error(e),
         },

@@ -56,3 +56,39 @@ fn a_subset_of_the_stress_rows_runs_clean_and_is_reported() {
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(std::fs::read_to_string(&report).unwrap(), "an older report");
 }
+
+/// `bench stress` stopped by SIGTERM (or SIGINT, SIGHUP) used to die at once and leave the row's
+/// run going; it now stops that run before it exits with 128 + the signal, and leaves the report
+/// it had not finished alone.
+#[test]
+fn a_stopped_stress_suite_stops_its_running_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("robustness.md");
+    std::fs::write(&report, "an older report").unwrap();
+    let mut suite = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+        .args(["bench", "stress", "--only", "n-100000", "--out"])
+        .arg(&report)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let children = format!("/proc/{0}/task/{0}/children", suite.id());
+    let start = std::time::Instant::now();
+    let row = loop {
+        let listed = std::fs::read_to_string(&children).unwrap_or_default();
+        if let Some(pid) = listed.split_whitespace().next() {
+            break pid.to_string();
+        }
+        assert!(start.elapsed().as_secs() < 60, "no row started");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    };
+    unsafe { libc::kill(suite.id() as i32, libc::SIGTERM) };
+    let out = suite.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(143), "{err}");
+    assert!(err.contains("stopped by signal 15"), "{err}");
+    assert!(
+        !std::path::Path::new(&format!("/proc/{row}")).exists(),
+        "the row's run {row} outlived the suite"
+    );
+    assert_eq!(std::fs::read_to_string(&report).unwrap(), "an older report");
+}

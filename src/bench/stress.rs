@@ -19,9 +19,15 @@
 //! The rows (see [`rows`]): steps of 10x and 100x the stable one on every integrator; sigma =
 //! 100 mC/m^2 with a 0.3 nm Debye length; volume fractions 0.1-0.4; N = 10^5; particles exactly
 //! on the periodic boundary; box-spanning chains; every integrator on every preset; each EDL
-//! preset soaked. The default keeps each row short in simulated time (1e-6 to 1e-5 s, the preset
-//! sweeps at N = 50) so the command runs in minutes; `--long` runs every preset at its own N for
-//! 1e-4 s and the soaks for 1 s. The command exits 0 when no row has a violation, else 1.
+//! preset soaked. The default keeps the suite to minutes: the preset rows at N = 50 for 1e-4 s
+//! (a fixed-step integrator for at most [`DEFAULT_STEP_BUDGET`] steps, which on the stiff
+//! double-layer and overdamped scenes is shorter), the soaks for 1e-5 s; `--long` runs every
+//! preset at its own N for 1e-4 s and the soaks for 1 s. The command exits 0 when no row has a
+//! violation, else 1.
+//!
+//! A stop by SIGINT, SIGTERM or SIGHUP stops the row's run (SIGTERM, then SIGKILL after
+//! [`CHILD_GRACE`]) before the command ends, with 128 + the signal's number; the report is not
+//! written.
 
 use crate::model::IntegratorKind;
 use crate::output::preflight::{self, Output, OutputKind};
@@ -30,6 +36,8 @@ use crate::simulation::Simulation;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 /// Arguments of `bench stress`.
@@ -163,6 +171,51 @@ fn step_scene(edl_preset: &str, integrator: &str) -> &'static str {
     }
 }
 
+/// How long a row's run has to finish after SIGTERM when the suite is stopped, before SIGKILL.
+pub const CHILD_GRACE: Duration = Duration::from_secs(3);
+
+/// Set by SIGINT, SIGTERM or SIGHUP (to the signal's number) once [`run`] has installed the
+/// handlers.
+fn stop_flag() -> &'static Arc<AtomicUsize> {
+    static STOP: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
+    STOP.get_or_init(|| {
+        let flag = Arc::new(AtomicUsize::new(0));
+        for sig in [
+            signal_hook::consts::SIGHUP,
+            signal_hook::consts::SIGINT,
+            signal_hook::consts::SIGTERM,
+        ] {
+            let _ = signal_hook::flag::register_usize(sig, Arc::clone(&flag), sig as usize);
+        }
+        flag
+    })
+}
+
+/// The signal that stopped the suite (0: none).
+fn stop_signal() -> usize {
+    stop_flag().load(Ordering::Relaxed)
+}
+
+/// Stops a row's run: SIGTERM (it finalises its outputs), SIGKILL after [`CHILD_GRACE`].
+fn stop_child(child: &mut std::process::Child) {
+    // SAFETY: kill(2) on the pid of a child not yet waited for.
+    unsafe {
+        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+    }
+    let start = Instant::now();
+    while start.elapsed() < CHILD_GRACE {
+        if let Ok(Some(_)) = child.try_wait() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+/// The most steps a fixed-step integrator takes in a default preset row (about a second each).
+pub const DEFAULT_STEP_BUDGET: f64 = 1e5;
+
 /// The rows of the suite; `long` adds the presets at their own N and the 1 s soaks.
 pub fn rows(long: bool) -> Result<Vec<Row>, InputError> {
     let mut out = Vec::new();
@@ -278,25 +331,40 @@ pub fn rows(long: bool) -> Result<Vec<Row>, InputError> {
             });
         }
     }
-    // Every integrator on every preset; each EDL preset soaked.
-    // The default keeps both short (N = 50, 1e-6 s and 1e-5 s: the explicit steppers take about
-    // 1e4 steps per 1e-6 s on the stiff double-layer scenes); --long runs them at the preset's
-    // own N for 1e-4 s and 1 s.
+    // Every integrator on every preset for 1e-4 s; each EDL preset soaked. The default runs the
+    // presets at N = 50, a fixed-step integrator for at most DEFAULT_STEP_BUDGET of its steps
+    // (the overdamped step of a double-layer scene is a few ps: 1e-4 s would be 1e7 steps), and
+    // soaks for 1e-5 s; --long runs them at the preset's own N, for 1e-4 s and 1 s.
     let sweep_n = (!long).then_some("n_particles=50");
-    let sweep_s = if long { "1e-4" } else { "1e-6" };
     for (name, _, _) in EMBEDDED {
         let preset = presets::load(name)?;
         for integrator in INTEGRATORS {
+            let adaptive = IntegratorKind::from_name(integrator).is_some_and(|k| k.is_adaptive());
+            let (sweep_s, length) = if long || adaptive {
+                ("1e-4".to_string(), "1e-4 s".to_string())
+            } else {
+                let budget_s = DEFAULT_STEP_BUDGET * automatic_dt_s(&preset, integrator)?;
+                if budget_s >= 1e-4 {
+                    ("1e-4".to_string(), "1e-4 s".to_string())
+                } else {
+                    (
+                        format!("{budget_s:.1e}"),
+                        format!(
+                            "{budget_s:.1e} s ({DEFAULT_STEP_BUDGET:.0e} steps; 1e-4 s with --long)"
+                        ),
+                    )
+                }
+            };
             let mut args = strings(&["--preset", name]);
             if let Some(n) = sweep_n {
                 args.extend(set(n.into()));
             }
             args.extend(set(format!("integrator={integrator}")));
-            args.extend(strings(&["--duration", sweep_s]));
+            args.extend(strings(&["--duration", &sweep_s]));
             out.push(Row {
                 name: format!("preset-{name}-{integrator}"),
                 what: format!(
-                    "every integrator on every preset, {sweep_s} s{}",
+                    "every integrator on every preset, {length}{}",
                     if long { "" } else { ", N = 50" }
                 ),
                 args,
@@ -435,6 +503,10 @@ pub fn run_row(exe: &Path, row: &Row, dir: &Path, timeout: Duration) -> RowResul
                         Some(c) => Outcome::Other(format!("exit {c}")),
                         None => Outcome::Other(format!("{status}")),
                     };
+                }
+                Ok(None) if stop_signal() != 0 => {
+                    stop_child(&mut child);
+                    break Outcome::Other(format!("stopped by signal {}", stop_signal()));
                 }
                 Ok(None) if start.elapsed() > timeout => {
                     let _ = child.kill();
@@ -595,6 +667,19 @@ pub struct StressOutcome {
     pub summary: String,
     /// No row had a violation.
     pub clean: bool,
+    /// The signal that stopped the suite before its last row (the report was not written).
+    pub stopped_by: Option<usize>,
+}
+
+impl StressOutcome {
+    /// The exit code: 0 clean, 1 a violation, 128 + the signal's number when stopped.
+    pub fn exit_code(&self) -> u8 {
+        match self.stopped_by {
+            Some(sig) => 128u8.saturating_add(sig as u8),
+            None if self.clean => 0,
+            None => 1,
+        }
+    }
 }
 
 /// Runs the rows (or lists them) and writes the report to `--out`.
@@ -621,6 +706,7 @@ pub fn run(args: &StressArgs) -> Result<StressOutcome, InputError> {
         return Ok(StressOutcome {
             summary,
             clean: true,
+            stopped_by: None,
         });
     }
     let out = Output {
@@ -633,10 +719,27 @@ pub fn run(args: &StressArgs) -> Result<StressOutcome, InputError> {
         .map_err(|e| InputError::new("bench stress", format!("cannot find the program: {e}")))?;
     let root = std::env::temp_dir().join(format!("coreshell-stress-{}", std::process::id()));
     let timeout = Duration::from_secs_f64(args.row_timeout);
+    // Installed before the first row, so a stop never leaves a row's run behind.
+    stop_flag();
     let mut results = Vec::new();
     for (n, row) in chosen.iter().enumerate() {
         let dir = root.join(format!("{n:03}"));
         let result = run_row(&exe, row, &dir, timeout);
+        if stop_signal() != 0 {
+            let _ = std::fs::remove_dir_all(&root);
+            return Ok(StressOutcome {
+                summary: format!(
+                    "bench stress: stopped by signal {} at row {} of {} ({}); its run was                      stopped, {} was not written\n",
+                    stop_signal(),
+                    n + 1,
+                    chosen.len(),
+                    row.name,
+                    args.out.display()
+                ),
+                clean: false,
+                stopped_by: Some(stop_signal()),
+            });
+        }
         eprintln!(
             "[{}/{}] {:<44} {} ({:.1} s){}",
             n + 1,
@@ -682,6 +785,7 @@ pub fn run(args: &StressArgs) -> Result<StressOutcome, InputError> {
     Ok(StressOutcome {
         summary,
         clean: bad.is_empty(),
+        stopped_by: None,
     })
 }
 

@@ -292,14 +292,10 @@ fn a_recording_cut_short_is_told_from_a_complete_one() {
     );
 }
 
-/// A full disk under `--save`: exit 4 naming the file, never "completed".
-///
-/// Ignored: with Rerun 0.36.3, once its file writer has failed, dropping the recording stream
-/// blocks forever (the program then hangs at exit, before and after this check was added), so
-/// the run never gets to report. Run it with `--ignored` to see whether a Rerun upgrade fixed
-/// that.
+/// A full disk under `--save`: exit 4 naming the file and the operating system's error, never
+/// "completed", the summary printed, and no hang (Rerun 0.36.3's own file sink blocked forever at
+/// exit once its writer had failed; the program now writes the `.rrd` through its own sink).
 #[test]
-#[ignore]
 fn a_recording_cut_short_by_a_full_disk_is_not_completed() {
     let Some(disk) = SmallDisk::mount("64k") else {
         return;
@@ -318,6 +314,10 @@ fn a_recording_cut_short_by_a_full_disk_is_not_completed() {
     assert!(
         err.contains(path_arg(&rrd)) && err.contains("could not be written completely"),
         "the file is named: {err}"
+    );
+    assert!(
+        err.contains("No space left on device"),
+        "the OS error is named: {err}"
     );
     assert!(
         !err.contains("completed:"),

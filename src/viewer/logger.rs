@@ -143,9 +143,13 @@ pub fn spawn_logger(options: LoggerOptions) -> Result<JoinHandle<LoggerReport>, 
                 },
             };
             report.errors = errors.finish();
-            // The stream is gone: the file sink has written all it could.
+            // The stream is gone: the file sink has written all it could, and says what failed.
             if let Some(path) = &plan.save {
-                report.incomplete_recording = check_footer(path).err();
+                report.incomplete_recording = opened
+                    .file_failure
+                    .as_ref()
+                    .and_then(|f| f.lock().clone())
+                    .or_else(|| check_footer(path).err());
             }
             report
         })

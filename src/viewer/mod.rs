@@ -18,6 +18,7 @@ pub mod layout;
 mod live_sink;
 pub mod logger;
 mod recording;
+mod rrd_sink;
 mod scene;
 
 pub use args::{LiveViewer, SinkPlan, ViewerArgs};

@@ -2,7 +2,8 @@
 //!
 //! | plan              | sink                                                          |
 //! |-------------------|---------------------------------------------------------------|
-//! | save              | `FileSink` (the `.rrd` gets its footer when the stream drops) |
+//! | save              | [`RrdFileSink`] (the footer when the stream drops; a failed   |
+//! |                   | write is kept, named and never waited on)                     |
 //! | connect           | [`LiveSink`] (non-blocking gRPC) to the given proxy URL       |
 //! | spawn             | start `rerun` from `PATH`, then a [`LiveSink`] to its port    |
 //! | save + live       | both, file first, through `set_sinks`: the file is complete   |
@@ -17,7 +18,7 @@
 use std::path::Path;
 
 use rerun::external::re_uri::ProxyUri;
-use rerun::sink::{FileSink, LogSink};
+use rerun::sink::LogSink;
 use rerun::{RecordingStream, RecordingStreamBuilder, SpawnOptions};
 
 use super::args::{LiveViewer, SinkPlan};
@@ -25,6 +26,7 @@ use super::error::ViewerError;
 use super::frame::RunInfo;
 use super::layout::{APPLICATION_ID, default_blueprint};
 use super::live_sink::LiveSink;
+use super::rrd_sink::{RecordingFailure, RrdFileSink};
 
 /// A freshly opened stream and the non-fatal problems met while opening it.
 pub(crate) struct Opened {
@@ -32,6 +34,8 @@ pub(crate) struct Opened {
     pub(crate) stream: Option<RecordingStream>,
     /// Problems that did not stop the run (e.g. the viewer could not be spawned).
     pub(crate) warnings: Vec<String>,
+    /// The file sink's failure, read once the stream is gone (None: no file).
+    pub(crate) file_failure: Option<RecordingFailure>,
 }
 
 /// Opens the stream the plan asks for; the default blueprint is embedded and made active.
@@ -57,8 +61,11 @@ pub(crate) fn open(plan: &SinkPlan, info: &RunInfo) -> Result<Opened, ViewerErro
             .with_blueprint(default_blueprint())
     };
     let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
+    let mut file_failure = None;
     if let Some(path) = &plan.save {
-        sinks.push(Box::new(file_sink(path)?));
+        let sink = file_sink(path)?;
+        file_failure = Some(sink.failure());
+        sinks.push(Box::new(sink));
     }
     if let Some(uri) = live {
         sinks.push(Box::new(LiveSink::new(uri)));
@@ -70,12 +77,16 @@ pub(crate) fn open(plan: &SinkPlan, info: &RunInfo) -> Result<Opened, ViewerErro
     if let Some(stream) = &stream {
         stream.set_log_time_enabled(false);
     }
-    Ok(Opened { stream, warnings })
+    Ok(Opened {
+        stream,
+        warnings,
+        file_failure,
+    })
 }
 
 /// Creates the `.rrd` file (truncating an old one).
-fn file_sink(path: &Path) -> Result<FileSink, ViewerError> {
-    FileSink::new(path).map_err(|err| ViewerError::CreateRecording {
+fn file_sink(path: &Path) -> Result<RrdFileSink, ViewerError> {
+    RrdFileSink::create(path).map_err(|err| ViewerError::CreateRecording {
         path: path.to_owned(),
         reason: err.to_string(),
     })

@@ -65,7 +65,7 @@ fn a_stopped_stress_suite_stops_its_running_row() {
     let dir = tempfile::tempdir().unwrap();
     let report = dir.path().join("robustness.md");
     std::fs::write(&report, "an older report").unwrap();
-    let mut suite = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+    let suite = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
         .args(["bench", "stress", "--only", "n-100000", "--out"])
         .arg(&report)
         .stderr(std::process::Stdio::piped())

@@ -9,7 +9,8 @@ use std::path::PathBuf;
 pub const EXIT_CODES: &str = "Exit codes: 0 done; 2 bad input (nothing written); 3 numerical \
 blow-up (rows so far kept); 4 an output could not be written (the file and the error are named, \
 complete CSV rows kept, summary printed); 129, 130, 143 stopped by SIGHUP, SIGINT, SIGTERM \
-(130 also by the quit key), with the recording and CSV complete.";
+(130 also by the quit key), with the recording and CSV complete (and a last checkpoint with \
+--checkpoint-every).";
 
 /// Simulate magnetic core-shell colloids (iron cores, silica shells) with DEM and stream the run
 /// to the Rerun viewer or save it as an .rrd recording.

@@ -398,9 +398,11 @@ mod tests {
 
     #[test]
     fn the_parameters_read_back_equal() {
-        let mut p = crate::model::Parameters::default();
-        p.seed = u64::MAX - 3;
-        p.surface_charge_c_per_m2 = 0.1 * 1e-3 / 3.0;
+        let p = crate::model::Parameters {
+            seed: u64::MAX - 3,
+            surface_charge_c_per_m2: 0.1 * 1e-3 / 3.0,
+            ..Default::default()
+        };
         let mut w = StateWriter::new();
         w.json(&p).unwrap();
         let bytes = w.into_bytes();

@@ -340,6 +340,61 @@ fn balance(components: &mut [Component], parts: usize, rebalance: bool) {
     }
 }
 
+// Checkpoints: the last deal between threads and the solve counts that steer the next one
+// (with one thread there is no deal). Kept factorisations are not saved: while one is held the
+// state is not resumable ([`LoadGroups::keeps_factorisations`]).
+impl LoadGroups {
+    /// Whether a part holds a kept factorisation (the next solve's bits depend on it).
+    pub fn keeps_factorisations(&self) -> bool {
+        self.parts.iter().any(|p| p.tree.keeps_factorisations())
+    }
+}
+
+impl crate::checkpoint::SavedState for LoadGroups {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        w.usize(self.parts.len());
+        for part in &self.parts {
+            w.u32s(&part.origin);
+            let counts: Vec<u32> = part.tree.solve_counts().iter().map(|&c| c.into()).collect();
+            w.u32s(&counts);
+        }
+        w.bytes(&self.last_part);
+        w.usize(self.deals_since_rebalance);
+        w.u64s(&self.dealt_keys);
+        w.bytes(&self.pair_part);
+        Ok(())
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        let parts = r.usize()?;
+        if parts != self.parts.len() {
+            return Err(crate::checkpoint::StateError::Corrupt(format!(
+                "the load solve has {parts} parts, the run {}",
+                self.parts.len()
+            )));
+        }
+        for part in &mut self.parts {
+            part.origin = r.u32s()?;
+            let counts = r.u32s()?;
+            let counts = counts
+                .into_iter()
+                .map(|c| u16::try_from(c).unwrap_or(u16::MAX))
+                .collect();
+            part.tree.set_solve_counts(counts);
+        }
+        self.last_part = r.bytes()?.to_vec();
+        self.deals_since_rebalance = r.usize()?;
+        self.dealt_keys = r.u64s()?;
+        self.pair_part = r.bytes()?.to_vec();
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -560,60 +615,5 @@ mod tests {
         balance(&mut c, 2, true);
         let parts: Vec<u8> = c.iter().map(|c| c.part).collect();
         assert_eq!(parts, [0, 1]);
-    }
-}
-
-// Checkpoints: the last deal between threads and the solve counts that steer the next one
-// (with one thread there is no deal). Kept factorisations are not saved: while one is held the
-// state is not resumable ([`LoadGroups::keeps_factorisations`]).
-impl LoadGroups {
-    /// Whether a part holds a kept factorisation (the next solve's bits depend on it).
-    pub fn keeps_factorisations(&self) -> bool {
-        self.parts.iter().any(|p| p.tree.keeps_factorisations())
-    }
-}
-
-impl crate::checkpoint::SavedState for LoadGroups {
-    fn save_state(
-        &self,
-        w: &mut crate::checkpoint::StateWriter,
-    ) -> Result<(), crate::checkpoint::StateError> {
-        w.usize(self.parts.len());
-        for part in &self.parts {
-            w.u32s(&part.origin);
-            let counts: Vec<u32> = part.tree.solve_counts().iter().map(|&c| c.into()).collect();
-            w.u32s(&counts);
-        }
-        w.bytes(&self.last_part);
-        w.usize(self.deals_since_rebalance);
-        w.u64s(&self.dealt_keys);
-        w.bytes(&self.pair_part);
-        Ok(())
-    }
-    fn load_state(
-        &mut self,
-        r: &mut crate::checkpoint::StateReader<'_>,
-    ) -> Result<(), crate::checkpoint::StateError> {
-        let parts = r.usize()?;
-        if parts != self.parts.len() {
-            return Err(crate::checkpoint::StateError::Corrupt(format!(
-                "the load solve has {parts} parts, the run {}",
-                self.parts.len()
-            )));
-        }
-        for part in &mut self.parts {
-            part.origin = r.u32s()?;
-            let counts = r.u32s()?;
-            let counts = counts
-                .into_iter()
-                .map(|c| u16::try_from(c).unwrap_or(u16::MAX))
-                .collect();
-            part.tree.set_solve_counts(counts);
-        }
-        self.last_part = r.bytes()?.to_vec();
-        self.deals_since_rebalance = r.usize()?;
-        self.dealt_keys = r.u64s()?;
-        self.pair_part = r.bytes()?.to_vec();
-        Ok(())
     }
 }

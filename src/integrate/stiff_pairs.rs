@@ -267,6 +267,13 @@ fn make_stiff_pairs_implicit(
     flipped
 }
 
+impl StiffScratch {
+    /// Whether a kept factorisation is held (checkpoints: such a state is not resumable).
+    pub fn keeps_factorisations(&self) -> bool {
+        self.tree.keeps_factorisations()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -387,12 +394,5 @@ mod tests {
         for c in &pairs {
             assert!((c.load_n - pull).abs() < 1e-6 * pull, "{c:?}");
         }
-    }
-}
-
-impl StiffScratch {
-    /// Whether a kept factorisation is held (checkpoints: such a state is not resumable).
-    pub fn keeps_factorisations(&self) -> bool {
-        self.tree.keeps_factorisations()
     }
 }

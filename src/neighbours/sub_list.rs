@@ -95,6 +95,35 @@ impl SubList {
     }
 }
 
+// Checkpoints: the filtered pairs, their reference positions and what they were filtered from.
+impl crate::checkpoint::SavedState for SubList {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        w.pairs(&self.pairs);
+        w.vec3s(&self.reference_position_m);
+        w.bool(self.filtered_from.is_some());
+        let (builds, length_m) = self.filtered_from.unwrap_or((0, 0.0));
+        w.u64(builds);
+        w.f64(length_m);
+        w.u64(self.filterings);
+        Ok(())
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        self.pairs = r.pairs()?;
+        self.reference_position_m = r.vec3s()?;
+        let some = r.bool()?;
+        let from = (r.u64()?, r.f64()?);
+        self.filtered_from = some.then_some(from);
+        self.filterings = r.u64()?;
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -171,34 +200,5 @@ mod tests {
         assert_eq!(sub.filterings(), 0);
         let mut short = SubList::new(1.0, 0.2);
         assert_eq!(short.pairs(&parent, &x, &bx), &[[0, 2]]);
-    }
-}
-
-// Checkpoints: the filtered pairs, their reference positions and what they were filtered from.
-impl crate::checkpoint::SavedState for SubList {
-    fn save_state(
-        &self,
-        w: &mut crate::checkpoint::StateWriter,
-    ) -> Result<(), crate::checkpoint::StateError> {
-        w.pairs(&self.pairs);
-        w.vec3s(&self.reference_position_m);
-        w.bool(self.filtered_from.is_some());
-        let (builds, length_m) = self.filtered_from.unwrap_or((0, 0.0));
-        w.u64(builds);
-        w.f64(length_m);
-        w.u64(self.filterings);
-        Ok(())
-    }
-    fn load_state(
-        &mut self,
-        r: &mut crate::checkpoint::StateReader<'_>,
-    ) -> Result<(), crate::checkpoint::StateError> {
-        self.pairs = r.pairs()?;
-        self.reference_position_m = r.vec3s()?;
-        let some = r.bool()?;
-        let from = (r.u64()?, r.f64()?);
-        self.filtered_from = some.then_some(from);
-        self.filterings = r.u64()?;
-        Ok(())
     }
 }

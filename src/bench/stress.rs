@@ -26,9 +26,10 @@
 //! violation, else 1.
 //!
 //! A stop by SIGINT, SIGTERM or SIGHUP stops the row's run (SIGTERM, then SIGKILL after
-//! [`CHILD_GRACE`]) before the command ends, with 128 + the signal's number; the report is not
+//! [`super::stress_stop::CHILD_GRACE`]) before the command ends, with 128 + the signal's number; the report is not
 //! written.
 
+use super::stress_stop::{stop_child, stop_flag, stop_signal};
 use crate::model::IntegratorKind;
 use crate::output::preflight::{self, Output, OutputKind};
 use crate::presets::{self, EMBEDDED, InputError, Preset};
@@ -36,8 +37,6 @@ use crate::simulation::Simulation;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
 /// Arguments of `bench stress`.
@@ -169,48 +168,6 @@ fn step_scene(edl_preset: &str, integrator: &str) -> &'static str {
         ("06-C05-sigma15", _) => "06-C05-sigma15",
         _ => "40-C40",
     }
-}
-
-/// How long a row's run has to finish after SIGTERM when the suite is stopped, before SIGKILL.
-pub const CHILD_GRACE: Duration = Duration::from_secs(3);
-
-/// Set by SIGINT, SIGTERM or SIGHUP (to the signal's number) once [`run`] has installed the
-/// handlers.
-fn stop_flag() -> &'static Arc<AtomicUsize> {
-    static STOP: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
-    STOP.get_or_init(|| {
-        let flag = Arc::new(AtomicUsize::new(0));
-        for sig in [
-            signal_hook::consts::SIGHUP,
-            signal_hook::consts::SIGINT,
-            signal_hook::consts::SIGTERM,
-        ] {
-            let _ = signal_hook::flag::register_usize(sig, Arc::clone(&flag), sig as usize);
-        }
-        flag
-    })
-}
-
-/// The signal that stopped the suite (0: none).
-fn stop_signal() -> usize {
-    stop_flag().load(Ordering::Relaxed)
-}
-
-/// Stops a row's run: SIGTERM (it finalises its outputs), SIGKILL after [`CHILD_GRACE`].
-fn stop_child(child: &mut std::process::Child) {
-    // SAFETY: kill(2) on the pid of a child not yet waited for.
-    unsafe {
-        libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
-    }
-    let start = Instant::now();
-    while start.elapsed() < CHILD_GRACE {
-        if let Ok(Some(_)) = child.try_wait() {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
 }
 
 /// The most steps a fixed-step integrator takes in a default preset row (about a second each).

@@ -4,8 +4,9 @@
 //! A step is: stepper first half -> wrap into the box -> neighbour update -> force pass ->
 //! stepper second half -> stability guard. The simulation holds one [`Stepper`], chosen from the
 //! integrator in use: a fixed-step [`Integrator`] (`euler`, `langevin`, `overdamped`) runs both
-//! halves; the [`AdaptiveStepper`] (`hard-sphere`, `overdamped-implicit`) takes its whole step in
-//! the first half, ending no later than the horizon the run loop sets, and its analysis draws the
+//! halves; the [`AdaptiveStepper`] (`hard-sphere`, `overdamped-implicit`, and with inertia
+//! `inertial-hard-sphere`, `inertial-implicit`, which also advance the velocities) takes its
+//! whole step in the first half, ending no later than the horizon the run loop sets, and its analysis draws the
 //! thermal states the step damps: the Hertz states of hard-sphere bonds, the gaps of implicit
 //! pairs in their wells. The analysis runs only when asked for (on its cadence). Stage times are
 //! accumulated in [`StageTimers`].
@@ -364,14 +365,26 @@ impl Simulation {
             Stepper::Adaptive(hs, _) => {
                 let left = self.horizon_s - self.time_s;
                 let horizon = if left > 0.0 { left } else { f64::INFINITY };
-                let stats = hs.advance(
-                    &mut self.state.position_m,
-                    &self.force_n,
-                    &self.bx,
-                    &self.nlist,
-                    &mut self.noise,
-                    horizon,
-                );
+                let stats = if hs.is_inertial() {
+                    hs.advance_inertial(
+                        &mut self.state.position_m,
+                        &mut self.state.velocity_m_per_s,
+                        &self.force_n,
+                        &self.bx,
+                        &self.nlist,
+                        &mut self.noise,
+                        horizon,
+                    )
+                } else {
+                    hs.advance(
+                        &mut self.state.position_m,
+                        &self.force_n,
+                        &self.bx,
+                        &self.nlist,
+                        &mut self.noise,
+                        horizon,
+                    )
+                };
                 stats.dt_s
             }
         };

@@ -90,6 +90,24 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
         "overdamped, Hertz and EDL implicit per pair, adaptive step (drift <= 0.01 d_p), Boltzmann-sampled well gaps",
     ),
     (
+        "inertial",
+        &["integrator=inertial-hard-sphere"],
+        "inertial hard spheres: exact drag and noise over an adaptive step (drift <= 0.01 d_p), contact loads as impulses, Boltzmann-sampled bonds (no EDL)",
+    ),
+    (
+        "inertial-tight",
+        &[
+            "integrator=inertial-hard-sphere",
+            "hard_sphere_max_drift_dp=0.0025",
+        ],
+        "the inertial hard-sphere path at a quarter of its drift limit",
+    ),
+    (
+        "inertial-implicit",
+        &["integrator=inertial-implicit"],
+        "inertial, Hertz and EDL implicit per pair, adaptive step (drift <= 0.01 d_p), Boltzmann-sampled well gaps",
+    ),
+    (
         "implicit-tight",
         &[
             "integrator=overdamped-implicit",

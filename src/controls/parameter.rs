@@ -10,7 +10,7 @@
 //!
 //! [`Kind::check`]: crate::presets::keys::Kind::check
 
-use crate::model::{IntegratorKind, Parameters};
+use crate::model::Parameters;
 use crate::presets::keys::{self, Key, Value};
 use crate::presets::round_values::tidy;
 
@@ -124,11 +124,13 @@ pub fn plan(
         .and_then(|change| {
             let mut after = p.clone();
             change.apply(&mut after);
-            if after.integrator == IntegratorKind::HardSphere && after.edl_on() {
+            if after.integrator.refuses_double_layer() && after.edl_on() {
                 Err(format!(
-                    "key '{}' = {proposed}: integrator = \"hard-sphere\" cannot resolve the \
-                     double layer (run with integrator = overdamped-implicit to switch it on)",
-                    key.name
+                    "key '{}' = {proposed}: integrator = \"{}\" cannot resolve the \
+                     double layer (run with integrator = {} to switch it on)",
+                    key.name,
+                    after.integrator.name(),
+                    crate::presets::stiff_counterpart(after.integrator).name()
                 ))
             } else {
                 Ok(change)
@@ -167,6 +169,7 @@ fn real(v: &Value) -> f64 {
 #[allow(clippy::approx_constant)]
 mod tests {
     use super::*;
+    use crate::model::IntegratorKind;
     use crate::presets;
 
     fn params(sigma_mc: f64) -> Parameters {

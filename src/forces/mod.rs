@@ -21,7 +21,7 @@ pub mod pair_law;
 pub mod pair_sum;
 
 use crate::model::periodic_box::wrapped_minimum_image;
-use crate::model::{IntegratorKind, PairConstants, Parameters, PeriodicBox, Species};
+use crate::model::{PairConstants, Parameters, PeriodicBox, Species};
 use crate::neighbours::NeighbourList;
 use crate::workers::Workers;
 use dipole_switch::Switch;
@@ -144,7 +144,7 @@ impl ForceField {
             // it by their contact loads, the implicit stepper solves it with the EDL.
             contact: p.contact_force && !kind.is_adaptive(),
             edl: p.edl_on(),
-            stiff_pairs_implicit: kind == IntegratorKind::OverdampedImplicit,
+            stiff_pairs_implicit: kind.solves_stiff_pairs(),
             magnetic: p.magnetic_on() && s.moment_a_m2 > 0.0,
             threads: p.resolved_threads(),
             vector_pairs: true,

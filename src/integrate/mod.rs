@@ -86,6 +86,8 @@ impl Integrator {
             IntegratorKind::Overdamped => FixedScheme::Overdamped,
             IntegratorKind::HardSphere
             | IntegratorKind::OverdampedImplicit
+            | IntegratorKind::InertialHardSphere
+            | IntegratorKind::InertialImplicit
             | IntegratorKind::Auto => {
                 panic!("`{}` has no fixed-step integrator", kind.name())
             }

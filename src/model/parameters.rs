@@ -38,6 +38,15 @@ pub enum IntegratorKind {
     /// well get their thermal state from its Boltzmann weight. The fast path for scenes with a
     /// double layer.
     OverdampedImplicit,
+    /// Inertial Langevin dynamics with hard-sphere contacts and an adaptive step not held to the
+    /// Hertz period: drag and noise integrated exactly over a step with the force held, the
+    /// contact loads solved as impulses (Moreau-Jean, no restitution); bonds get their Hertz
+    /// state from the Boltzmann weight of their load (`integrate::adaptive::inertia`). No double
+    /// layer.
+    InertialHardSphere,
+    /// The same inertial step with the stiff pair forces (Hertz, double layer) implicit per pair,
+    /// as `overdamped-implicit` solves them; the fast inertial path with a double layer.
+    InertialImplicit,
     /// The scene's fastest validated integrator, chosen from the current parameters by
     /// [`Parameters::integrator_in_use`]: `hard-sphere` without and `overdamped-implicit` with
     /// the double layer where inertia is negligible (last-approach Stokes number below
@@ -47,13 +56,15 @@ pub enum IntegratorKind {
 
 impl IntegratorKind {
     /// All integrators, in the order shown to users.
-    pub const ALL: [IntegratorKind; 6] = [
+    pub const ALL: [IntegratorKind; 8] = [
         Self::Auto,
         Self::Euler,
         Self::Langevin,
         Self::Overdamped,
         Self::HardSphere,
         Self::OverdampedImplicit,
+        Self::InertialHardSphere,
+        Self::InertialImplicit,
     ];
 
     /// The name used in presets and on the command line.
@@ -64,6 +75,8 @@ impl IntegratorKind {
             Self::Overdamped => "overdamped",
             Self::HardSphere => "hard-sphere",
             Self::OverdampedImplicit => "overdamped-implicit",
+            Self::InertialHardSphere => "inertial-hard-sphere",
+            Self::InertialImplicit => "inertial-implicit",
             Self::Auto => "auto",
         }
     }
@@ -73,17 +86,40 @@ impl IntegratorKind {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
-    /// True for the schemes that carry velocities (inertia). `auto` is neither inertial nor
-    /// adaptive: ask [`Parameters::integrator_in_use`] what it runs.
+    /// True for the fixed-step schemes that carry velocities (inertia), whose step resolves the
+    /// contact period. `auto` is neither inertial nor adaptive: ask
+    /// [`Parameters::integrator_in_use`] what it runs.
     pub fn is_inertial(self) -> bool {
         matches!(self, Self::Euler | Self::Langevin)
     }
 
-    /// True for the adaptive overdamped steppers (`integrate::adaptive`): they pick their own
-    /// step, end it on the horizon, and take the contact (and, implicit, the EDL) out of the
-    /// force pass.
+    /// True for the adaptive steppers (`integrate::adaptive`), overdamped or inertial: they pick
+    /// their own step, end it on the horizon, and take the contact (and, implicit, the EDL) out
+    /// of the force pass.
     pub fn is_adaptive(self) -> bool {
-        matches!(self, Self::HardSphere | Self::OverdampedImplicit)
+        matches!(
+            self,
+            Self::HardSphere
+                | Self::OverdampedImplicit
+                | Self::InertialHardSphere
+                | Self::InertialImplicit
+        )
+    }
+
+    /// True for the adaptive steppers that carry velocities (`integrate::adaptive::inertia`).
+    pub fn is_adaptive_inertial(self) -> bool {
+        matches!(self, Self::InertialHardSphere | Self::InertialImplicit)
+    }
+
+    /// True for the adaptive steppers that solve the stiff pair law (Hertz and double layer)
+    /// implicitly instead of hard-sphere contacts.
+    pub fn solves_stiff_pairs(self) -> bool {
+        matches!(self, Self::OverdampedImplicit | Self::InertialImplicit)
+    }
+
+    /// True for the hard-sphere steppers, which cannot resolve the double layer.
+    pub fn refuses_double_layer(self) -> bool {
+        matches!(self, Self::HardSphere | Self::InertialHardSphere)
     }
 }
 

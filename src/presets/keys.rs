@@ -462,6 +462,8 @@ pub static KEYS: &[Key] = &[
             "overdamped",
             "hard-sphere",
             "overdamped-implicit",
+            "inertial-hard-sphere",
+            "inertial-implicit",
         ]),
         schedulable: false,
         get: |p| Value::Text(p.integrator.name().to_string()),

@@ -55,7 +55,7 @@ impl PathCost {
     /// The cost class of `kind`.
     pub fn of(kind: IntegratorKind) -> Self {
         match kind {
-            IntegratorKind::OverdampedImplicit => Self::Implicit,
+            k if k.solves_stiff_pairs() => Self::Implicit,
             k if k.is_adaptive() => Self::HardSphere,
             _ => Self::FixedStep,
         }

@@ -282,6 +282,16 @@ pub fn apply_assignment(
     validate(preset, source)
 }
 
+/// The integrator that solves the double layer where `kind` (a hard-sphere stepper) cannot:
+/// `overdamped-implicit` for `hard-sphere`, `inertial-implicit` for `inertial-hard-sphere`.
+pub fn stiff_counterpart(kind: IntegratorKind) -> IntegratorKind {
+    if kind.is_adaptive_inertial() {
+        IntegratorKind::InertialImplicit
+    } else {
+        IntegratorKind::OverdampedImplicit
+    }
+}
+
 /// The fast path of a preset's scene: `hard-sphere` when the double layer stays off for the whole
 /// run (parameters and every schedule entry), `overdamped-implicit` otherwise.
 pub fn fast_integrator(preset: &Preset) -> IntegratorKind {
@@ -528,11 +538,13 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
             q.integrator.name()
         ));
     }
-    if q.integrator == IntegratorKind::HardSphere {
+    if q.integrator.refuses_double_layer() {
+        let name = q.integrator.name();
+        let instead = stiff_counterpart(q.integrator).name();
         if q.edl_on() {
             return err(format!(
-                "key 'integrator' = \"hard-sphere\": the double layer is on (surface_charge_mC_per_m2 = {}); \
-                 hard spheres cannot resolve its {} nm range: set the charge to 0 or use overdamped-implicit",
+                "key 'integrator' = \"{name}\": the double layer is on (surface_charge_mC_per_m2 = {}); \
+                 hard spheres cannot resolve its {} nm range: set the charge to 0 or use {instead}",
                 round_values::tidy(q.surface_charge_c_per_m2 * 1e3),
                 round_values::tidy(q.debye_length_m * 1e9)
             ));
@@ -544,7 +556,7 @@ fn validate(p: &Preset, source: &str) -> Result<(), InputError> {
             if after.edl_on() {
                 return err(format!(
                     "schedule[{n}] switches the double layer on (surface_charge_mC_per_m2 = {}) but \
-                     integrator = \"hard-sphere\" cannot resolve it: use overdamped-implicit for this preset",
+                     integrator = \"{name}\" cannot resolve it: use {instead} for this preset",
                     after.surface_charge_c_per_m2 * 1e3
                 ));
             }

@@ -71,18 +71,24 @@ impl RunSummary {
         let kind = sim.params().integrator_in_use();
         let path = if let Some(noise) = sim.hard_sphere_noise() {
             let reach = sim.params().hard_sphere_bond_reach_dp;
-            let pairs = if kind == IntegratorKind::OverdampedImplicit {
+            let pairs = if kind.solves_stiff_pairs() {
                 "Hertz and double layer implicit per pair, well states sampled".to_string()
             } else if reach > 0.0 {
                 format!("hard spheres, bond states sampled within {reach} d_p of contact")
             } else {
                 "hard spheres, bond states sampled".to_string()
             };
+            // The inertial step draws the exact Ornstein-Uhlenbeck pair, not an overdamped
+            // increment.
+            let (dynamics, noise) = if kind.is_adaptive_inertial() {
+                ("inertial, contact loads as impulses", "Ornstein-Uhlenbeck")
+            } else {
+                ("overdamped", noise.name())
+            };
             format!(
-                "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p, {} noise); \
+                "fast path: {dynamics}, {pairs}, adaptive step (drift <= {} d_p, {noise} noise); \
                  dipole far field ({far_sum}) every {far} steps or {} d_p of drift",
                 sim.params().hard_sphere_max_drift_dp,
-                noise.name(),
                 sim.params().dipole_far_max_drift_dp
             )
         } else if far > 1 {
@@ -103,7 +109,7 @@ impl RunSummary {
         let configuration = format!("{chosen}, {path}; {reference}");
         let step = if let Some(hs) = sim.hard_sphere_step() {
             let per_step = hs.total_sweeps as f64 / hs.total_steps.max(1) as f64;
-            let what = if kind == IntegratorKind::OverdampedImplicit {
+            let what = if kind.solves_stiff_pairs() {
                 "Newton iterations"
             } else {
                 "load sweeps"

@@ -56,13 +56,21 @@
 //! is projected. The step limits are the same; a pair counts as landing (and so limits the step
 //! by its free approach) when the step closes its gap by more than the drift limit. Its
 //! *well pairs* ([`AdaptiveStepper::well_pairs`]) get their thermal state from
-//! [`crate::analysis::thermal_well`]. Units: SI.
+//! [`crate::analysis::thermal_well`].
+//!
+//! With inertia ([`AdaptiveSettings::inertia`]: `inertial-hard-sphere`, `inertial-implicit`)
+//! the same candidates, load solves and step limits advance Langevin dynamics with inertia: the
+//! free motion over the step (drag and noise integrated exactly with the force held) enters the
+//! solve as an equivalent force at an effective mobility, and the loads act as impulses
+//! (`inertia`, [`AdaptiveStepper::advance_inertial`]). Units: SI.
 
 mod bonds;
+mod inertia;
 mod projection;
 mod settings;
 mod stepper;
 
 pub use bonds::{Bond, WellPair};
+pub use inertia::{InertiaSettings, LangevinStep};
 pub use settings::{AdaptiveSettings, AdaptiveSetup, PREDICTED_DRIFT_OVERSHOOT};
 pub use stepper::{AdaptiveStats, AdaptiveStepper, MAX_STEP_HALVINGS};

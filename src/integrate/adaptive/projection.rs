@@ -141,6 +141,7 @@ mod tests {
             predict_step: true,
             noise: NoiseIncrement::Euler,
             law: None,
+            inertia: None,
         };
         let mut hs = AdaptiveStepper::new(settings, Workers::serial());
         hs.candidates = pairs

@@ -9,8 +9,9 @@
 
 use crate::forces::ForceField;
 use crate::forces::pair_law::PairLaw;
+use super::inertia::InertiaSettings;
 use crate::integrate::stiff_pairs::StiffSettings;
-use crate::model::{IntegratorKind, NoiseIncrement, Parameters, Species};
+use crate::model::{NoiseIncrement, Parameters, Species};
 
 /// A predicted step is kept while the drift its solve finds is at most this many times the drift
 /// limit; beyond, it is shortened to the limit and solved again (once). So a step's drift can
@@ -49,6 +50,9 @@ pub struct AdaptiveSettings {
     /// The stiff pair forces, solved implicitly per pair instead of the hard contact
     /// (`overdamped-implicit`; [`super::stiff_pairs`]), and how. None: hard spheres.
     pub law: Option<(PairLaw, StiffSettings)>,
+    /// The inertial step (`inertial-hard-sphere`, `inertial-implicit`; [`super::inertia`]).
+    /// None: overdamped.
+    pub inertia: Option<InertiaSettings>,
 }
 
 /// An adaptive stepper's settings with what the simulation must allow for.
@@ -102,7 +106,8 @@ impl AdaptiveSetup {
         // What one step can close: the drift of both particles, with margin, and an 8-sigma
         // Brownian step (5.7 sigma of a pair's relative displacement).
         let closable_m = 3.0 * max_drift_m + 8.0 * noise_std;
-        let law = (kind == IntegratorKind::OverdampedImplicit)
+        let law = kind
+            .solves_stiff_pairs()
             .then(|| PairLaw::new(&field.pair, p.contact_force, field.edl));
         let pull = field.pair.head_to_tail_contact_force_n().max(1e-30);
         let mut cutoff = field_cutoff_m;
@@ -135,6 +140,9 @@ impl AdaptiveSetup {
                     weak_relaxation: p.implicit_weak_relaxation,
                 };
                 (law, stiff)
+            }),
+            inertia: kind.is_adaptive_inertial().then_some(InertiaSettings {
+                mass_kg: species.mass_kg,
             }),
         };
         Self {

@@ -1,6 +1,7 @@
 //! The adaptive step: candidates, the load solves that set and take the step, and the Brownian
 //! draws.
 
+use super::inertia::InertiaScratch;
 use super::settings::{AdaptiveSettings, PREDICTED_DRIFT_OVERSHOOT};
 use crate::forces::brownian::NoiseSource;
 use crate::integrate::contact_loads::{ContactPair, gauss_seidel};
@@ -56,6 +57,8 @@ pub struct AdaptiveStepper {
     /// The largest overlap after the last step and a particle of its pair, from the
     /// projection's last sweep (None: measured by [`Self::largest_overlap`]).
     pub(super) overlap_after_step: Option<(f64, usize)>,
+    /// Scratch of the inertial step (`super::inertia`; unused by the overdamped paths).
+    pub(super) inertia: InertiaScratch,
 }
 
 /// A step whose Newton solve of the implicit pair law does not converge is halved and solved
@@ -73,7 +76,10 @@ impl AdaptiveStepper {
     /// A stepper with no loads yet, solving independent pair groups on `workers`.
     pub fn new(settings: AdaptiveSettings, workers: Workers) -> Self {
         // `auto` resolved once: with a stiff pair law this is the overdamped-implicit path.
-        let integrator = if settings.law.is_some() {
+        // The inertial step draws fresh normals (the exact Ornstein-Uhlenbeck pair).
+        let integrator = if settings.inertia.is_some() {
+            IntegratorKind::InertialHardSphere
+        } else if settings.law.is_some() {
             IntegratorKind::OverdampedImplicit
         } else {
             IntegratorKind::HardSphere
@@ -104,6 +110,7 @@ impl AdaptiveStepper {
                 ..Default::default()
             },
             overlap_after_step: None,
+            inertia: InertiaScratch::default(),
         }
     }
 
@@ -252,7 +259,7 @@ impl AdaptiveStepper {
     /// Only held pairs (load > 0) are kept, without a branch: every candidate is written and the
     /// length advances by the test (whether a pair is held changes from pair to pair, so a
     /// filter's branch is hard to predict).
-    fn keep_warm_loads(&mut self) {
+    pub(super) fn keep_warm_loads(&mut self) {
         self.warm_loads.resize(self.candidates.len(), (0, 0.0));
         let mut kept = 0;
         for c in &self.candidates {
@@ -264,7 +271,7 @@ impl AdaptiveStepper {
 
     /// Moves the particles with the constrained velocities of the last solve and removes what
     /// overlap round-off left.
-    fn take_step(
+    pub(super) fn take_step(
         &mut self,
         position_m: &mut [DVec3],
         bx: &PeriodicBox,
@@ -349,7 +356,7 @@ impl AdaptiveStepper {
     /// limited by its free approach and arrivals are resolved to the drift limit. A hard pair is
     /// closed when its gap is within the drift limit; an implicit pair when the step `dt` closes
     /// its gap by less than the drift limit.
-    fn largest_unheld_speed(
+    pub(super) fn largest_unheld_speed(
         &mut self,
         force_n: &[DVec3],
         mobility: f64,
@@ -390,7 +397,7 @@ impl AdaptiveStepper {
     /// The loads at step `dt`; returns the sweeps (hard spheres) or Newton iterations, and
     /// whether the Newton solve converged (always true for hard spheres, whose Gauss-Seidel
     /// sweeps finish what the exact solves leave).
-    fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, bool) {
+    pub(super) fn solve_loads(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, bool) {
         if let Some((law, stiff)) = &self.settings.law {
             let result = solve_stiff(
                 &mut self.candidates,
@@ -422,7 +429,7 @@ impl AdaptiveStepper {
 
 /// The candidate pairs of a step: the listed pairs within `reach_m` of contact, with their gaps,
 /// normals and the last step's loads (`warm_loads`, by pair key) as warm starts.
-fn collect_candidates(
+pub(super) fn collect_candidates(
     candidates: &mut Vec<ContactPair>,
     warm_loads: &[(u64, f64)],
     settings: &AdaptiveSettings,

@@ -55,7 +55,18 @@ use glam::DVec3;
 pub struct InertiaSettings {
     /// Particle mass, kg.
     pub mass_kg: f64,
+    /// Newton's restitution of a collision faster than `capture_speed_m_per_s`: the undamped
+    /// Hertz collision of the faithful path (duration ~1e-7 s, far below tau) is elastic.
+    pub restitution: f64,
+    /// A pair that lands slower than this is captured (restitution 0), m/s: a rebound against
+    /// twice the contact pull `F_ht` of each particle, `u^2 m / (4 F_ht)`, would stay within the
+    /// drift limit, where the analysis counts the pair a bond anyway.
+    pub capture_speed_m_per_s: f64,
 }
+
+/// The restitution of the shipped inertial cases' collisions on the faithful path: 1.00-1.07 at
+/// approach speeds of 0.8-1.0 m/s (40-C40, `tests/inertial.rs`).
+pub const FAITHFUL_RESTITUTION: f64 = 1.0;
 
 /// Scratch space of the inertial step, kept between steps only to reuse its allocations.
 #[derive(Clone, Debug, Default)]
@@ -68,6 +79,8 @@ pub(super) struct InertiaScratch {
     deterministic_force: Vec<DVec3>,
     /// The net load on each particle, N.
     load_force: Vec<DVec3>,
+    /// The normal relative speed of each candidate at the start of the step, m/s.
+    start_speed: Vec<f64>,
 }
 
 /// The exact coefficients of one Langevin step of length `dt` with the force held.
@@ -207,6 +220,22 @@ impl AdaptiveStepper {
         }
         let tau = inertia.mass_kg / s.friction_kg_per_s;
         let kt_per_m = s.thermal_energy_j / inertia.mass_kg;
+        // The free flight `tau a v0` grows with the step only up to `tau v0`, so the drift speed a
+        // long step's solve finds (its displacement over dt) does not bound it: the step is
+        // capped where the fastest start velocity alone would move its particle by the drift
+        // limit, `a = max_drift / (tau v_max)` (no cap when `tau v_max` is within the limit).
+        let v0_max = velocity_m_per_s
+            .iter()
+            .map(|v| v.length_squared())
+            .fold(0.0f64, f64::max)
+            .sqrt();
+        let reach = s.max_drift_m / (tau * v0_max);
+        let by_flight = if reach < 1.0 {
+            -tau * (-reach).ln_1p()
+        } else {
+            f64::INFINITY
+        };
+        let dt0 = dt0.min(by_flight);
         let mut dt = dt0.min(self.predicted_step_s);
         let mut sweeps = 0;
         let mut halvings = 0;
@@ -243,7 +272,8 @@ impl AdaptiveStepper {
     }
 
     /// The end velocities `c (v0 + P / m) + a F / gamma + n_v` of the step just solved, with the
-    /// loads as impulses `P = lambda tau (h - a) / a`.
+    /// loads as impulses `P = lambda tau (h - a) / a`, then each held pair's normal relative
+    /// speed set by the restitution law.
     fn finish_velocities(
         &mut self,
         velocity_m_per_s: &mut [DVec3],
@@ -252,7 +282,13 @@ impl AdaptiveStepper {
         mass_kg: f64,
     ) {
         let s = self.settings;
+        let inertia = s.inertia.expect("an inertial stepper");
         let scratch = &mut self.inertia;
+        scratch.start_speed.clear();
+        scratch.start_speed.extend(self.candidates.iter().map(|c| {
+            c.normal
+                .dot(velocity_m_per_s[c.j as usize] - velocity_m_per_s[c.i as usize])
+        }));
         scratch.load_force.clear();
         scratch.load_force.resize(force_n.len(), DVec3::ZERO);
         for c in &self.candidates {
@@ -270,6 +306,26 @@ impl AdaptiveStepper {
                 v1 += step.velocity_std * *xi;
             }
             *v = v1;
+        }
+        // A pair the loads hold ends the step at rest along its normal (one pass over the pairs:
+        // in a chain the next step's loads take what is left); a pair that arrived faster than
+        // the capture speed leaves at its restitution times the arrival speed.
+        for (c, &u0) in self.candidates.iter().zip(&scratch.start_speed) {
+            if c.load_n <= 0.0 {
+                continue;
+            }
+            let (i, j) = (c.i as usize, c.j as usize);
+            let u1 = c.normal.dot(velocity_m_per_s[j] - velocity_m_per_s[i]);
+            let target = if -u0 > inertia.capture_speed_m_per_s {
+                -inertia.restitution * u0
+            } else {
+                0.0
+            };
+            if u1 < target {
+                let dv = c.normal * (0.5 * (target - u1));
+                velocity_m_per_s[j] += dv;
+                velocity_m_per_s[i] -= dv;
+            }
         }
     }
 

@@ -7,9 +7,9 @@
 //! both particles with margin plus an 8-sigma Brownian step, so every pair within that of the
 //! pair law's range (or of the bond reach) is a candidate, and the list holds them all. Units: SI.
 
+use super::inertia::{FAITHFUL_RESTITUTION, InertiaSettings};
 use crate::forces::ForceField;
 use crate::forces::pair_law::PairLaw;
-use super::inertia::InertiaSettings;
 use crate::integrate::stiff_pairs::StiffSettings;
 use crate::model::{NoiseIncrement, Parameters, Species};
 
@@ -143,6 +143,8 @@ impl AdaptiveSetup {
             }),
             inertia: kind.is_adaptive_inertial().then_some(InertiaSettings {
                 mass_kg: species.mass_kg,
+                restitution: FAITHFUL_RESTITUTION,
+                capture_speed_m_per_s: (0.4 * pull * max_drift_m / species.mass_kg).sqrt(),
             }),
         };
         Self {

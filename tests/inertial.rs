@@ -340,3 +340,62 @@ fn inertial_fast_path_aggregates_closer_to_the_faithful_path_than_overdamped() {
         }
     }
 }
+
+/// The time at which a 41-C40 pair at 20 mC/m^2 (double layer on, Debye length 3 nm), released at
+/// rest at 2 d_p with Brownian off, first comes within 10 nm of contact (three Debye lengths) on `integrator`, and its
+/// gap 40 tau later, m.
+fn edl_arrival(integrator: IntegratorKind) -> (f64, f64) {
+    let params = Parameters {
+        particle_diameter_m: 4.1e-6,
+        surface_charge_c_per_m2: 20e-3,
+        debye_length_m: 3e-9,
+        ..pair_40(integrator, false)
+    };
+    let tau = Species::from_parameters(&params).momentum_time_s();
+    let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, 2.0)];
+    let mut sim = Simulation::new(params, Some(&start)).unwrap();
+    let mut arrived = None;
+    while arrived.is_none_or(|t| sim.time_s() < t + 40.0 * tau) {
+        sim.step().expect("stable");
+        if arrived.is_none() && common::pair_gap_m(&sim) < 1e-8 {
+            arrived = Some(sim.time_s());
+        }
+        assert!(
+            arrived.is_some() || sim.time_s() < 1e-3,
+            "{}: no arrival, gap {:e} m",
+            integrator.name(),
+            common::pair_gap_m(&sim)
+        );
+    }
+    (arrived.unwrap(), common::pair_gap_m(&sim))
+}
+
+#[test]
+fn with_the_double_layer_the_inertial_implicit_path_arrives_with_the_faithful_path() {
+    let (t_faithful, gap_faithful) = edl_arrival(IntegratorKind::Langevin);
+    let (t_fast, gap_fast) = edl_arrival(IntegratorKind::InertialImplicit);
+    let (t_overdamped, gap_overdamped) = edl_arrival(IntegratorKind::OverdampedImplicit);
+    eprintln!(
+        "within 10 nm after: faithful {t_faithful:.4e} s, inertial-implicit {t_fast:.4e} s, \
+         overdamped-implicit {t_overdamped:.4e} s; gap 40 tau later {gap_faithful:.3e}, \
+         {gap_fast:.3e}, {gap_overdamped:.3e} m"
+    );
+    assert!(
+        (t_fast / t_faithful - 1.0).abs() < 0.03,
+        "arrival {t_fast} vs {t_faithful}"
+    );
+    assert!(
+        (t_overdamped / t_faithful - 1.0).abs() > 0.2,
+        "overdamped {t_overdamped}"
+    );
+    // At rest both implicit paths sit at the same force balance; the faithful pair still rings
+    // in its undamped well about it.
+    assert!(
+        (gap_fast - gap_overdamped).abs() < 1e-11,
+        "{gap_fast:e} vs {gap_overdamped:e}"
+    );
+    assert!(
+        (gap_fast - gap_faithful).abs() < 5e-10,
+        "{gap_fast:e} vs {gap_faithful:e}"
+    );
+}

@@ -320,7 +320,8 @@ fn inertial_fast_path_aggregates_closer_to_the_faithful_path_than_overdamped() {
     let faithful = run(IntegratorKind::Langevin);
     let inertial = run(IntegratorKind::InertialHardSphere);
     let overdamped = run(IntegratorKind::HardSphere);
-    let metrics: [(&str, fn(&Metrics) -> f64); 2] = [
+    type Read = fn(&Metrics) -> f64;
+    let metrics: [(&str, Read); 2] = [
         ("singlet ratio", |m| m.singlet_ratio),
         ("coordination number", |m| m.coordination_number),
     ];

@@ -454,7 +454,7 @@ pub static KEYS: &[Key] = &[
     Key {
         name: "integrator",
         unit: "",
-        help: "time integrator (auto: hard-sphere or overdamped-implicit where inertia is negligible, else langevin)",
+        help: "time integrator (auto: hard-sphere or overdamped-implicit where inertia is negligible, else langevin; inertial-hard-sphere and inertial-implicit: the adaptive inertial path, not yet a default)",
         kind: Kind::Choice(&[
             "auto",
             "euler",

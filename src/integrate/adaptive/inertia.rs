@@ -25,16 +25,24 @@
 //! (`super::super::stiff_pairs`). The loads act at the start of the step as impulses
 //! `P_b = lambda_b tau (h - a) / a` (a velocity-level impulse, Moreau-Jean): the displacement
 //! they cause is the one the solve found, and the end velocity is
-//! `v1 = c (v0 + P / m) + a F / gamma + n_v`. A pair the step lands at contact therefore ends it
-//! without a normal approach speed (restitution 0; the faithful path's restitution and why 0
-//! meets the accuracy bar: `docs/speed-and-accuracy.md`, "The inertial path"), and a bond held
-//! at contact keeps a relative speed of at most `F dt / 2m`, cancelled by the next step's load.
+//! `v1 = c (v0 + P / m) + a F / gamma + n_v`.
+//!
+//! **Restitution.** Then every pair the loads hold gets its normal relative speed set by
+//! Newton's law, one pass over the pairs (in a chain the next step's loads take what is left):
+//! a pair that started the step approaching faster than the capture speed leaves at
+//! `e |u0|` (`e` = [`FAITHFUL_RESTITUTION`]: the undamped Hertz collision lasts ~1e-7 s, far
+//! below `tau`, and is elastic on the faithful path), any other held pair ends the step at rest
+//! along its normal (a bond, whose thermal state the analysis draws). The capture speed is that
+//! of a rebound, against twice the contact pull `F_ht`, within a tenth of the drift limit:
+//! `u_c = sqrt(0.4 F_ht max_drift / m)` (0.073 m/s for 40-C40).
 //!
 //! **The step** is the overdamped path's: the longest is the Brownian limit
 //! (`hard_sphere_max_noise_dp`), shortened so that no particle's deterministic displacement
 //! (its inertial part `tau a v0` included, the noise `n_x` and the loads of landing pairs left
 //! out) exceeds the drift limit `hard_sphere_max_drift_dp`; a step is predicted from the last
-//! one's drift and solved again once at the limit when the drift passes it by half. The
+//! one's drift and solved again once at the limit when the drift passes it by half. Because the
+//! free flight `tau a v0` stops growing with the step at `tau v0`, the step is also capped where
+//! the fastest start velocity alone would reach the drift limit, `a <= max_drift / (tau v_max)`. The
 //! velocity of a ballistic approach is thereby resolved to a hundredth of a diameter, and a step
 //! longer than `tau` happens only where the drift is slow, where holding the force over the step
 //! is accurate whatever `dt / tau`.
@@ -58,9 +66,9 @@ pub struct InertiaSettings {
     /// Newton's restitution of a collision faster than `capture_speed_m_per_s`: the undamped
     /// Hertz collision of the faithful path (duration ~1e-7 s, far below tau) is elastic.
     pub restitution: f64,
-    /// A pair that lands slower than this is captured (restitution 0), m/s: a rebound against
-    /// twice the contact pull `F_ht` of each particle, `u^2 m / (4 F_ht)`, would stay within the
-    /// drift limit, where the analysis counts the pair a bond anyway.
+    /// A pair that lands slower than this is captured (restitution 0), m/s: its rebound
+    /// against twice the contact pull `F_ht`, `u^2 m / (4 F_ht)`, would stay within a tenth of
+    /// the drift limit.
     pub capture_speed_m_per_s: f64,
 }
 

@@ -96,10 +96,20 @@ impl RunSummary {
         } else {
             format!("accurate: full dipole sum ({far_sum}) every step")
         };
-        let chosen = if sim.params().integrator == IntegratorKind::Auto {
-            "scene default (integrator = auto)"
+        let stokes = sim.species().last_approach_stokes_number(sim.params());
+        let chosen = if sim.params().integrator != IntegratorKind::Auto {
+            "integrator as set".to_string()
+        } else if kind == IntegratorKind::Langevin
+            && stokes >= crate::model::Parameters::INERTIAL_STOKES_NUMBER
+        {
+            // Why auto keeps the faithful path where inertia matters.
+            format!(
+                "scene default (integrator = auto: last-approach Stokes number {stokes:.2} >= {}, \
+                 inertia matters and the inertial fast path is not yet within the accuracy bar)",
+                crate::model::Parameters::INERTIAL_STOKES_NUMBER
+            )
         } else {
-            "integrator as set"
+            "scene default (integrator = auto)".to_string()
         };
         let reference = if kind == IntegratorKind::Langevin && far <= 1 {
             "this is the reference"
@@ -150,5 +160,60 @@ impl RunSummary {
             self.frames_sent,
             self.frames_dropped,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Parameters;
+
+    fn summary_of(params: Parameters) -> String {
+        let sim = Simulation::new(params, None).expect("set up");
+        RunSummary {
+            end: RunEnd::Completed,
+            steps: 0,
+            sim_time_s: 0.0,
+            wall: Duration::from_secs(1),
+            timers: StageTimers::default(),
+            rows: 0,
+            frames_sent: 0,
+            frames_dropped: 0,
+            last_metrics: None,
+            observed: Vec::new(),
+        }
+        .report(&sim)
+    }
+
+    #[test]
+    fn the_summary_says_why_auto_keeps_the_faithful_path_where_inertia_matters() {
+        let inertial = Parameters {
+            particle_diameter_m: 4e-6,
+            core_diameter_m: 4e-6,
+            n_particles: 20,
+            ..Parameters::default()
+        };
+        let report = summary_of(inertial.clone());
+        assert!(
+            report.contains("last-approach Stokes number 1.29 >= 0.1")
+                && report.contains("inertial fast path is not yet within the accuracy bar"),
+            "{report}"
+        );
+        let fast = summary_of(Parameters {
+            integrator: IntegratorKind::InertialHardSphere,
+            ..inertial
+        });
+        assert!(
+            fast.contains("integrator as set, fast path: inertial, contact loads as impulses"),
+            "{fast}"
+        );
+        let overdamped = summary_of(Parameters {
+            n_particles: 20,
+            ..Parameters::default()
+        });
+        assert!(
+            overdamped.contains("scene default (integrator = auto), fast path: overdamped"),
+            "{overdamped}"
+        );
     }
 }

@@ -386,7 +386,8 @@ fn small_input_mistakes_get_one_clear_line() {
             &["--set", &long_set],
             &format!(
                 "error: --set: key 'integrator' = \"{}... (102400 characters in all)\": expected \
-                 one of auto, euler, langevin, overdamped, hard-sphere, overdamped-implicit",
+                 one of auto, euler, langevin, overdamped, hard-sphere, overdamped-implicit, \
+                 inertial-hard-sphere, inertial-implicit",
                 &long_value[..80]
             ),
         ),

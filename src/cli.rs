@@ -9,7 +9,8 @@ use std::path::PathBuf;
 pub const EXIT_CODES: &str = "Exit codes: 0 done; 2 bad input (nothing written); 3 numerical \
 blow-up (rows so far kept); 4 an output could not be written (the file and the error are named, \
 complete CSV rows kept, summary printed); 129, 130, 143 stopped by SIGHUP, SIGINT, SIGTERM \
-(130 also by the quit key), with the recording and CSV complete.";
+(130 also by the quit key), with the recording and CSV complete (and a last checkpoint with \
+--checkpoint-every).";
 
 /// Simulate magnetic core-shell colloids (iron cores, silica shells) with DEM and stream the run
 /// to the Rerun viewer or save it as an .rrd recording.
@@ -67,6 +68,24 @@ pub struct Cli {
     #[arg(long, value_name = "FILE.csv")]
     pub metrics: Option<PathBuf>,
 
+    /// Write a checkpoint of the whole run (state, RNG streams, CSV position) every SECONDS of
+    /// wall-clock time, and once more when a signal stops the run, to --checkpoint; --resume
+    /// continues from it bit for bit (same seed and thread count).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true, value_parser = positive_seconds)]
+    pub checkpoint_every: Option<f64>,
+
+    /// The checkpoint file, replaced atomically at each checkpoint (default: beside --metrics,
+    /// else beside --save, with the extension .ckpt; else coreshell.ckpt; with --resume, the
+    /// file resumed from).
+    #[arg(long, value_name = "FILE", requires = "checkpoint_every")]
+    pub checkpoint: Option<PathBuf>,
+
+    /// Continue the run this checkpoint holds: repeat the interrupted run's command line and add
+    /// --resume FILE. --metrics continues that CSV (rows after the checkpoint are written again);
+    /// --save records the resumed part to a new file.
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
+
     /// No progress bar and no summary.
     #[arg(long, short)]
     pub quiet: bool,
@@ -118,5 +137,16 @@ impl Cli {
         }
         out.extend(self.set.iter().map(|a| ("--set", a.clone())));
         out
+    }
+}
+
+/// A wall-clock interval in seconds: a positive finite number.
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s <= 1e9 => Ok(s),
+        _ => Err(format!(
+            "expected a number of seconds from above 0 to 1e9, got '{}'",
+            crate::presets::error::cut(text)
+        )),
     }
 }

@@ -19,7 +19,7 @@ pub const BOLTZMANN: f64 = 1.380649e-23;
 pub const ZETA3: f64 = 1.202056903159594;
 
 /// The time integrator.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum IntegratorKind {
     /// The paper's explicit scheme: symplectic (semi-implicit) Euler on m dv/dt = F, with Stokes
     /// drag and the eq. 4 Brownian force held constant over the step.
@@ -131,7 +131,7 @@ impl IntegratorKind {
 /// Where it is implicit (backward Euler, the overdamped-implicit step's Hertz and EDL pairs),
 /// Euler samples `1 / (1 + a/2)` and Leimkuhler-Matthews `1 / (1 + a)`, further from 1: its
 /// draw shared with the next step is damped by the implicit solve before it is added again.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum NoiseIncrement {
     /// Euler-Maruyama: `sqrt(2 kT dt / gamma) xi_n`, a fresh draw per step. The stiff bending
     /// and rolling modes of bonded clusters are hot at long steps of the hard-sphere path.
@@ -177,7 +177,7 @@ impl NoiseIncrement {
 }
 
 /// How the far part of the split dipole sum is evaluated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum DipoleFarSum {
     /// All pairs with the minimum image, O(N^2) (`forces::dipole_split`).
     MinimumImage,
@@ -219,7 +219,7 @@ impl DipoleFarSum {
 }
 
 /// All parameters of a run (SI units).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Parameters {
     // --- particles (Table 1, Table 2) ---
     /// Particle (core + shell) diameter d_p, m. Default 0.6 um (case 06-C05).
@@ -353,6 +353,12 @@ pub struct Parameters {
     /// below this (at both ends of the step) is explicit (its force joins the dipoles) instead of
     /// a member of the implicit solve. Default 0.5.
     pub implicit_weak_relaxation: f64,
+    /// Overdamped-implicit integrator: its adaptive step limits are this many times the
+    /// hard-sphere path's (`hard_sphere_max_drift_dp` and `hard_sphere_max_noise_dp`, so its
+    /// longest step is this factor squared times as long). The stiff pairs are L-stable under
+    /// backward Euler at any step; what the limits bound is the error of the explicit forces and
+    /// of the free approach. Default 2 (against 1 over 1 s: `docs/speed-and-accuracy.md`).
+    pub implicit_limit_scale: f64,
 
     // --- run ---
     /// Simulated time, s. Default 1e-5.
@@ -432,6 +438,7 @@ impl Default for Parameters {
             hard_sphere_max_step_s: 0.0,
             implicit_load_tolerance: 1e-4,
             implicit_weak_relaxation: 0.5,
+            implicit_limit_scale: 2.0,
             duration_s: 1e-5,
             sample_interval_s: 0.0,
             seed: 1,
@@ -503,6 +510,28 @@ impl Parameters {
     /// and below 0.09 for every shipped case but the large cores with thin shells (20-C20,
     /// 40-C40, 41-C40, 48-C40, 60-C40: 0.13-1.3), whose collisions are ballistic.
     pub const INERTIAL_STOKES_NUMBER: f64 = 0.1;
+
+    /// The factor of the adaptive step limits: `implicit_limit_scale` on the implicit path, 1 on
+    /// the hard-sphere path.
+    pub fn adaptive_limit_scale(&self) -> f64 {
+        if self.integrator_in_use() == IntegratorKind::OverdampedImplicit {
+            self.implicit_limit_scale
+        } else {
+            1.0
+        }
+    }
+
+    /// The largest drift in one adaptive step, particle diameters: `hard_sphere_max_drift_dp`,
+    /// times `implicit_limit_scale` on the implicit path.
+    pub fn adaptive_max_drift_dp(&self) -> f64 {
+        self.hard_sphere_max_drift_dp * self.adaptive_limit_scale()
+    }
+
+    /// The rms Brownian displacement per component in the longest adaptive step, particle
+    /// diameters: `hard_sphere_max_noise_dp`, times `implicit_limit_scale` on the implicit path.
+    pub fn adaptive_max_noise_dp(&self) -> f64 {
+        self.hard_sphere_max_noise_dp * self.adaptive_limit_scale()
+    }
 
     /// The integrator this parameter set runs: `integrator`, or for `auto` the scene's fastest
     /// validated choice at these parameters:

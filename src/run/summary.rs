@@ -203,6 +203,9 @@ mod tests {
             frames_dropped: 0,
             last_metrics: None,
             observed: Vec::new(),
+            first_step: 0,
+            checkpoints_written: 0,
+            notes: Vec::new(),
         }
         .report(&sim)
     }

@@ -454,7 +454,7 @@ pub static KEYS: &[Key] = &[
     Key {
         name: "integrator",
         unit: "",
-        help: "time integrator (auto: hard-sphere or overdamped-implicit where inertia is negligible, else langevin)",
+        help: "time integrator (auto: hard-sphere or overdamped-implicit where inertia is negligible, else langevin; inertial-hard-sphere and inertial-implicit: the adaptive inertial path, not yet a default)",
         kind: Kind::Choice(&[
             "auto",
             "euler",
@@ -462,6 +462,8 @@ pub static KEYS: &[Key] = &[
             "overdamped",
             "hard-sphere",
             "overdamped-implicit",
+            "inertial-hard-sphere",
+            "inertial-implicit",
         ]),
         schedulable: false,
         get: |p| Value::Text(p.integrator.name().to_string()),

@@ -77,18 +77,24 @@ impl RunSummary {
         let kind = sim.params().integrator_in_use();
         let path = if let Some(noise) = sim.hard_sphere_noise() {
             let reach = sim.params().hard_sphere_bond_reach_dp;
-            let pairs = if kind == IntegratorKind::OverdampedImplicit {
+            let pairs = if kind.solves_stiff_pairs() {
                 "Hertz and double layer implicit per pair, well states sampled".to_string()
             } else if reach > 0.0 {
                 format!("hard spheres, bond states sampled within {reach} d_p of contact")
             } else {
                 "hard spheres, bond states sampled".to_string()
             };
+            // The inertial step draws the exact Ornstein-Uhlenbeck pair, not an overdamped
+            // increment.
+            let (dynamics, noise) = if kind.is_adaptive_inertial() {
+                ("inertial, contact loads as impulses", "Ornstein-Uhlenbeck")
+            } else {
+                ("overdamped", noise.name())
+            };
             format!(
-                "fast path: overdamped, {pairs}, adaptive step (drift <= {} d_p, {} noise); \
+                "fast path: {dynamics}, {pairs}, adaptive step (drift <= {} d_p, {noise} noise); \
                  dipole far field ({far_sum}) every {far} steps or {} d_p of drift",
                 sim.params().adaptive_max_drift_dp(),
-                noise.name(),
                 sim.params().dipole_far_max_drift_dp
             )
         } else if far > 1 {
@@ -96,10 +102,20 @@ impl RunSummary {
         } else {
             format!("accurate: full dipole sum ({far_sum}) every step")
         };
-        let chosen = if sim.params().integrator == IntegratorKind::Auto {
-            "scene default (integrator = auto)"
+        let stokes = sim.species().last_approach_stokes_number(sim.params());
+        let chosen = if sim.params().integrator != IntegratorKind::Auto {
+            "integrator as set".to_string()
+        } else if kind == IntegratorKind::Langevin
+            && stokes >= crate::model::Parameters::INERTIAL_STOKES_NUMBER
+        {
+            // Why auto keeps the faithful path where inertia matters.
+            format!(
+                "scene default (integrator = auto: last-approach Stokes number {stokes:.2} >= {}, \
+                 inertia matters and the inertial fast path is not yet within the accuracy bar)",
+                crate::model::Parameters::INERTIAL_STOKES_NUMBER
+            )
         } else {
-            "integrator as set"
+            "scene default (integrator = auto)".to_string()
         };
         let reference = if kind == IntegratorKind::Langevin && far <= 1 {
             "this is the reference"
@@ -109,7 +125,7 @@ impl RunSummary {
         let configuration = format!("{chosen}, {path}; {reference}");
         let step = if let Some(hs) = sim.hard_sphere_step() {
             let per_step = hs.total_sweeps as f64 / hs.total_steps.max(1) as f64;
-            let what = if kind == IntegratorKind::OverdampedImplicit {
+            let what = if kind.solves_stiff_pairs() {
                 "Newton iterations"
             } else {
                 "load sweeps"
@@ -166,5 +182,63 @@ impl RunSummary {
             self.frames_sent,
             self.frames_dropped,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Parameters;
+
+    fn summary_of(params: Parameters) -> String {
+        let sim = Simulation::new(params, None).expect("set up");
+        RunSummary {
+            end: RunEnd::Completed,
+            steps: 0,
+            sim_time_s: 0.0,
+            wall: Duration::from_secs(1),
+            timers: StageTimers::default(),
+            rows: 0,
+            frames_sent: 0,
+            frames_dropped: 0,
+            last_metrics: None,
+            observed: Vec::new(),
+            first_step: 0,
+            checkpoints_written: 0,
+            notes: Vec::new(),
+        }
+        .report(&sim)
+    }
+
+    #[test]
+    fn the_summary_says_why_auto_keeps_the_faithful_path_where_inertia_matters() {
+        let inertial = Parameters {
+            particle_diameter_m: 4e-6,
+            core_diameter_m: 4e-6,
+            n_particles: 20,
+            ..Parameters::default()
+        };
+        let report = summary_of(inertial.clone());
+        assert!(
+            report.contains("last-approach Stokes number 1.29 >= 0.1")
+                && report.contains("inertial fast path is not yet within the accuracy bar"),
+            "{report}"
+        );
+        let fast = summary_of(Parameters {
+            integrator: IntegratorKind::InertialHardSphere,
+            ..inertial
+        });
+        assert!(
+            fast.contains("integrator as set, fast path: inertial, contact loads as impulses"),
+            "{fast}"
+        );
+        let overdamped = summary_of(Parameters {
+            n_particles: 20,
+            ..Parameters::default()
+        });
+        assert!(
+            overdamped.contains("scene default (integrator = auto), fast path: overdamped"),
+            "{overdamped}"
+        );
     }
 }

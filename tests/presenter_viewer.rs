@@ -5,8 +5,9 @@
 //!   and a marker on the metric plots, and after the step the chains whose contacts opened stay
 //!   coloured, pale in their hue, instead of turning grey;
 //! - the `a` key cycles the chain colouring, and the legend follows;
-//! - a recording of 06-C05 has an event log of lasting chain changes, the flicker of the fast
-//!   path's sampled bonds summarised.
+//! - a recording of 06-C05 at the defaults has a short event log (at most one line per two
+//!   frames), made of the changes of big chains (formed with 10 or more particles, split off,
+//!   merged, broken up), the flicker of the fast path's sampled bonds summarised.
 
 mod common;
 
@@ -289,15 +290,22 @@ fn the_colouring_key_cycles_the_modes_and_the_legend_follows() {
     );
 }
 
+/// The recording of 06-C05's event log test: the main command at its defaults, cut to 0.1 s
+/// (its 1 s costs about 95 s of wall time), which keeps the defaults' 200 frames.
+const EVENT_LOG_DURATION_S: &str = "0.1";
+
+/// The most lines the event log may have per frame on average: a presenter reads it live.
+const MAX_EVENT_LINES_PER_FRAME: f64 = 0.5;
+
 #[test]
-fn the_event_log_of_06_c05_is_made_of_lasting_chain_changes() {
+fn the_event_log_of_06_c05_is_short_and_made_of_big_chain_changes() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("06-C05.rrd");
     run_ok(&[
         "--preset",
         "06-C05",
         "--duration",
-        "2e-2",
+        EVENT_LOG_DURATION_S,
         "--no-controls",
         "--save",
         file.to_str().unwrap(),
@@ -305,17 +313,45 @@ fn the_event_log_of_06_c05_is_made_of_lasting_chain_changes() {
     let (ok, events) = rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &file);
     assert!(ok, "{events}");
     let lines: Vec<&str> = events.lines().filter(|l| l.contains("row_")).collect();
-    let lasting = lines.iter().filter(|l| l.contains("chain #")).count();
+    let chain_lines: Vec<&str> = lines
+        .iter()
+        .copied()
+        .filter(|l| l.contains(": chain #"))
+        .collect();
     let summaries = lines.iter().filter(|l| l.contains("chains formed")).count();
+    let frames = rows(&file, "/metrics/frames_dropped").len();
     eprintln!(
-        "{} lines: {lasting} lasting chain changes, {summaries} summaries",
+        "{} lines in {frames} frames: {} chain changes, {summaries} summaries",
+        lines.len(),
+        chain_lines.len()
+    );
+    assert!(frames >= 150, "{frames} frames");
+    assert!(
+        lines.len() as f64 <= MAX_EVENT_LINES_PER_FRAME * frames as f64,
+        "{} lines for {frames} frames:\n{events}",
         lines.len()
     );
-    assert!(lasting >= 5, "too few lasting changes to judge:\n{events}");
     assert!(
-        2 * lasting > lines.len(),
-        "the log is not dominated by lasting changes:\n{events}"
+        chain_lines.len() >= 5,
+        "too few chain changes to judge:\n{events}"
     );
+    assert!(
+        3 * chain_lines.len() > 2 * lines.len(),
+        "the log is not dominated by chain changes:\n{events}"
+    );
+    // Every chain line is about a big chain: the size it names is at least the reporting
+    // minimum (formed, split off, merged into), or, for a chain that ended, was.
+    for line in &chain_lines {
+        let size: usize = line
+            .split('(')
+            .nth(1)
+            .and_then(|rest| rest.split(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no size in {line}"));
+        let new_chain = line.contains(" formed ") || line.contains(" split off ");
+        let least = if new_chain { 10 } else { 5 };
+        assert!(size >= least, "a small chain reported: {line}");
+    }
     assert!(
         (1..=8).contains(&summaries),
         "{summaries} summaries:\n{events}"

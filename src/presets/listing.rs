@@ -4,11 +4,13 @@
 //! **The estimate** is `N x steps x cost per particle-step` of the path the preset runs on
 //! (`integrator = auto` picks it, [`crate::model::Parameters::integrator_in_use`]), on both cores:
 //!
-//! - steps: `duration / dt` for the fixed-step paths; for the adaptive fast paths `duration /
-//!   (r x dt)`, where `dt` is the path's longest step and `r` the ratio of the mean step to it
-//!   measured on the main command's run ([`ADAPTIVE_MEAN_STEP_RATIO`]): the drift limit is
-//!   assumed to shorten the steps of every case as it does those of 06-C05, so the estimate of
-//!   other adaptive cases is rough (a factor of a few either way);
+//! - steps: `duration / dt` for the fixed-step paths; for the adaptive fast paths the steps its
+//!   1 s run took ([`MEASURED_STEPS_1S`], scaled to the duration) where that was measured, and
+//!   never fewer than `duration / (r x dt)`, where `dt` is the path's longest step in a run of
+//!   that duration (the sample interval caps it) and `r` the ratio of the mean step to it on the
+//!   main command's run ([`ADAPTIVE_MEAN_STEP_RATIO`]). The drift limit, not the longest step,
+//!   sets most steps of the larger particles (80-C40 takes 38,814 steps in 1 s, where its
+//!   longest step alone would allow 100), so an unmeasured adaptive case is a lower bound;
 //! - cost per particle-step: measured per path ([`COST_PER_PARTICLE_STEP_S`]) on 06-C05's 500
 //!   particles; it grows with the neighbours and the bonds of a particle, which other cases
 //!   change only modestly.
@@ -39,6 +41,50 @@ pub const COST_PER_PARTICLE_STEP_S: [(PathCost, f64); 3] = [
 /// 1e-3 s averages 1.9e-7 s) and hardly at all afterwards, so runs much shorter than a second
 /// cost more per simulated second than this estimate says.
 pub const ADAPTIVE_MEAN_STEP_RATIO: f64 = (1.0 / 671_680.0) / 1.545e-6;
+
+/// Steps of the 1 s run of each adaptive preset at its scene default and the default seed
+/// (`coreshell-view --preset NAME --duration 1 --headless`, the `completed:` line of its
+/// summary): the count does not depend on the machine, only its cost does. Measured for every
+/// paper preset whose estimate from the longest step alone was under two minutes, and 06-C05;
+/// for 10-C10 a lower bound (its run was stopped after 265 s of CPU, at most 2.1e-4 s a step).
+pub const MEASURED_STEPS_1S: [(&str, u64); 28] = [
+    ("10-C10", 1_260_000),
+    ("06-C05", 671_680),
+    ("07-C05", 422_329),
+    ("08-C05", 284_455),
+    ("10-C05", 146_511),
+    ("12-C05", 84_223),
+    ("15-C05", 42_134),
+    ("15-C05-sigma3", 42_076),
+    ("20-C05", 17_500),
+    ("12-C10", 539_710),
+    ("15-C10", 152_379),
+    ("20-C10", 38_159),
+    ("25-C10", 23_311),
+    ("30-C10", 13_667),
+    ("40-C10", 4_336),
+    ("25-C20", 443_398),
+    ("30-C20", 137_441),
+    ("40-C20", 38_061),
+    ("60-C20", 13_067),
+    ("80-C20", 4_054),
+    ("100-C20", 1_423),
+    ("120-C20", 591),
+    ("80-C40", 38_814),
+    ("100-C40", 20_985),
+    ("120-C40", 13_271),
+    ("120-C40-sigma5", 13_070),
+    ("150-C40", 5_520),
+    ("210-C40", 1_135),
+];
+
+/// The measured steps of `name`'s 1 s run, if any ([`MEASURED_STEPS_1S`]).
+pub fn measured_steps_1s(name: &str) -> Option<u64> {
+    MEASURED_STEPS_1S
+        .iter()
+        .find(|(preset, _)| *preset == name)
+        .map(|&(_, steps)| steps)
+}
 
 /// Which measured cost applies to a path.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,11 +120,11 @@ impl PathCost {
 /// The estimated wall time of `preset` for `duration_s` of simulated time, s, or `None` when
 /// its simulation cannot be set up.
 pub fn estimated_wall_s(preset: &Preset, duration_s: f64) -> Option<f64> {
-    let sim = Simulation::new(
-        preset.params.clone(),
-        preset.initial_positions_dp.as_deref(),
-    )
-    .ok()?;
+    // The run of that duration: its sample interval (a hundredth of it unless the preset sets
+    // one) caps the adaptive step, so the preset's own duration would give another step.
+    let mut params = preset.params.clone();
+    params.duration_s = duration_s;
+    let sim = Simulation::new(params, preset.initial_positions_dp.as_deref()).ok()?;
     let kind = sim.params().integrator_in_use();
     let path = PathCost::of(kind);
     let mean_step_s = if kind.is_adaptive() {
@@ -86,7 +132,12 @@ pub fn estimated_wall_s(preset: &Preset, duration_s: f64) -> Option<f64> {
     } else {
         sim.dt_s()
     };
-    let steps = duration_s / mean_step_s;
+    let mut steps = duration_s / mean_step_s;
+    if kind.is_adaptive()
+        && let Some(measured) = measured_steps_1s(&preset.name)
+    {
+        steps = steps.max(measured as f64 * duration_s);
+    }
     Some(sim.state().len() as f64 * steps * path.per_particle_step_s())
 }
 
@@ -180,6 +231,32 @@ mod tests {
         // 06-C05 is the calibration case: the estimate is its measured 94.5 s as long as its
         // longest step is the 1.545e-6 s the ratio was taken against.
         assert!((60.0..150.0).contains(&wall), "{wall} s");
+    }
+
+    #[test]
+    fn the_measured_steps_name_shipped_adaptive_presets_at_their_defaults() {
+        for (name, _) in MEASURED_STEPS_1S {
+            let preset = super::super::load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let kind = preset.params.integrator_in_use();
+            assert!(kind.is_adaptive(), "{name}: {kind:?}");
+        }
+    }
+
+    #[test]
+    fn a_paper_preset_runs_1_s_by_default_exactly_when_its_1_s_is_estimated_at_a_minute_or_less() {
+        // 06-C05 is the main command: it runs 1 s at its 94 s.
+        let paper = |p: &Preset| !p.description.starts_with("Demo") && p.name != "06-C05";
+        for preset in shipped().into_iter().filter(paper) {
+            let wall_1s = estimated_wall_s(&preset, 1.0).unwrap();
+            let runs_1s = preset.params.duration_s == 1.0;
+            assert_eq!(
+                runs_1s,
+                wall_1s <= 60.0,
+                "{}: default {} s, 1 s estimated at {wall_1s:.0} s",
+                preset.name,
+                preset.params.duration_s
+            );
+        }
     }
 
     #[test]

@@ -1,37 +1,54 @@
-//! What the event log says about chains: lasting changes one line each, the flicker summarised.
+//! What the event log says about chains: the changes a presenter wants, one line each, the
+//! rest summarised.
 //!
-//! On the fast paths bond states are drawn afresh at every analysis, so small chains split and
-//! rejoin from one frame to the next; reporting every change of [`ChainTracker`] fills the log
-//! with `chain #1263 broke into #1263 (3) + #1801 (2)` lines that mean nothing. [`ChainLog`]
-//! reports a change only when it lasts, with a hysteresis counted in frames (the samples the
-//! logger sees):
+//! On the fast paths bond states are drawn afresh at every analysis, so chains split and rejoin
+//! from one frame to the next; reporting every change of [`ChainTracker`] fills the log with
+//! `chain #1263 broke into #1263 (3) + #1801 (2)` lines that mean nothing. The log reads the
+//! chains through two filters:
+//!
+//! 1. **Hysteresis over samples**: the chains are those of
+//!    [`LastingClusters`](super::lasting_clusters), which join two particles only when they
+//!    shared a contact cluster in three of the last five frames, so a split or join of one or
+//!    two frames is never seen; and every change below must hold for `persistence` frames
+//!    ([`PERSISTENCE_FRAMES`]) before it is written.
+//! 2. **Minimum size with hysteresis**: only chains of `min_size` particles or more are
+//!    reported (the recording uses [`MIN_REPORTED_CHAIN_SIZE`], a quarter of the 06-C05 box
+//!    length in particles), and once reported a chain lasts while it keeps half of that.
+//!
+//! The lines:
 //!
 //! - a chain is **established** once it has had at least `min_size` particles for
-//!   `persistence` frames in a row: "chain #7 formed (5 particles)", or "chain #9 split off #7
-//!   (4 particles)" when most of its particles were last in the established chain #7;
+//!   `persistence` frames in a row: "chain #7 formed (12 particles)", or "chain #9 split off #7
+//!   (11 particles)" when most of its particles were last in the established chain #7 (a big
+//!   chain broke in two);
 //! - an established chain **ends** when its id retires (its particles all went to other chains
-//!   or became singlets) or it stays below `min_size` for `persistence` frames. Its end is
-//!   judged `persistence` frames later from where its last particles are then: most of them in
-//!   another established chain: "chain #4 merged into #7 (12 particles)"; most of them in one
-//!   chain that is not established: the same chain under a new id (the tracker gave it one
-//!   after a brief split or dissolution), which silently takes over the established status;
-//!   otherwise "chain #4 broke up (6 particles; largest part 2)" or "chain #4 dissolved (6
-//!   particles)";
+//!   or became singlets) or it stays below `keep_size = ceil(min_size / 2)` for `persistence`
+//!   frames. Its end is judged `persistence` frames later from where its last particles are
+//!   then: most of them in another established chain: "chain #4 merged into #7 (32 particles)"
+//!   (two big chains merged); most of them in one chain that is not established: the same chain
+//!   under a new id (the tracker gave it one after a brief split or dissolution), which silently
+//!   takes over the established status; otherwise "chain #4 broke up (16 particles; largest part
+//!   4)" or "chain #4 dissolved (16 particles)";
 //! - everything the tracker saw (every chain of two or more, announced or not) is counted and
-//!   summarised every `summary_every` frames and at the end: "t = 1.0e-4 .. 2.0e-4 s: 120
-//!   chains formed, 97 broke, 88 merged, 31 dissolved (most for less than 3 frames); 4 lasting
-//!   changes listed".
+//!   summarised every `summary_every` frames ([`SUMMARY_EVERY_FRAMES`]) and at the end: "t =
+//!   1.0e-4 .. 2.0e-4 s: 120 chains formed, 97 broke, 88 merged, 31 dissolved (most for less
+//!   than 3 frames); 4 lasting changes listed".
+//!
+//! The double layer's opening of the contacts is an engine event, logged beside these.
 //!
 //! A line is written in the frame a change is confirmed and names the time it began; so a
-//! lasting change appears `persistence - 1` frames after it happened. No physics units: sizes
-//! are particle counts, times seconds.
+//! lasting change appears `persistence - 1` frames after it happened (and a frame more for the
+//! lasting clusters). No physics units: sizes are particle counts, times seconds.
+//!
+//! [`MIN_REPORTED_CHAIN_SIZE`]: super::layout::MIN_REPORTED_CHAIN_SIZE
 
 use std::collections::HashMap;
 
 use super::chain_identity::{ChainEvent, ChainId};
 
-/// Frames a change must last before it is reported.
-pub const PERSISTENCE_FRAMES: u32 = 3;
+/// Frames a change must last before it is reported: 25 ms of the main command's 1 s. Over
+/// 0.1 s of 06-C05 (200 frames) the event log had 46 lines with five, 61 with three.
+pub const PERSISTENCE_FRAMES: u32 = 5;
 /// Frames between two summaries of the transient changes (about 5 per run at the default
 /// cadence of 200 frames).
 pub const SUMMARY_EVERY_FRAMES: u32 = 40;
@@ -56,9 +73,9 @@ struct Candidate {
 /// An established chain.
 #[derive(Clone, Debug)]
 struct Established {
-    /// Its particles the last frame it had `min_size` or more.
+    /// Its particles the last frame it had `keep_size` or more.
     members: Vec<u32>,
-    /// Frames in a row it has had fewer than `min_size` particles.
+    /// Frames in a row it has had fewer than `keep_size` particles.
     below: u32,
     /// When it first fell below (or 0).
     below_since_s: f64,
@@ -95,6 +112,8 @@ impl Counts {
 #[derive(Clone, Debug)]
 pub struct ChainLog {
     min_size: usize,
+    /// Particles an established chain keeps while it lasts: half of `min_size`, rounded up.
+    keep_size: usize,
     persistence: u32,
     summary_every: u32,
     candidates: HashMap<ChainId, Candidate>,
@@ -114,6 +133,7 @@ impl ChainLog {
     pub fn new(min_size: usize, persistence: u32, summary_every: u32) -> Self {
         Self {
             min_size: min_size.max(2),
+            keep_size: min_size.max(2).div_ceil(2).max(2),
             persistence: persistence.max(1),
             summary_every: summary_every.max(1),
             candidates: HashMap::new(),
@@ -189,11 +209,11 @@ impl ChainLog {
     /// Updates the established chains; those that retired or stayed small too long start
     /// ending.
     fn follow_established(&mut self, members: &HashMap<ChainId, Vec<u32>>, time_s: f64) {
-        let (min_size, persistence) = (self.min_size, self.persistence);
+        let (keep_size, persistence) = (self.keep_size, self.persistence);
         let mut ended = Vec::new();
         for (&id, chain) in &mut self.established {
             match members.get(&id) {
-                Some(now) if now.len() >= min_size => {
+                Some(now) if now.len() >= keep_size => {
                     chain.members.clone_from(now);
                     chain.below = 0;
                 }
@@ -409,8 +429,13 @@ mod tests {
 
     /// Feeds the frames (one pattern each, 1 ms apart) and returns the texts of every line.
     fn run(frames: &[&str]) -> Vec<String> {
+        run_from(3, frames)
+    }
+
+    /// [`run`] reporting chains from `min_size` particles on.
+    fn run_from(min_size: usize, frames: &[&str]) -> Vec<String> {
         let mut tracker = ChainTracker::new();
-        let mut log = ChainLog::new(3, 3, 1000);
+        let mut log = ChainLog::new(min_size, 3, 1000);
         let mut out = Vec::new();
         for (k, f) in frames.iter().enumerate() {
             let events = tracker.update(&labels(f));
@@ -482,13 +507,25 @@ mod tests {
 
     #[test]
     fn a_chain_small_for_long_enough_breaks_up() {
-        let lines = run(&["aaaa..", "aaaa..", "aaaa..", "aa.b..", "aa....", "aa...."]);
+        let frames = ["aaaaaa", "aaaaaa", "aaaaaa", "aa.bb.", "aa.bb.", "aa.bb."];
         assert_eq!(
-            lines,
+            run_from(6, &frames),
             [
-                "t = 0.0000e0 s: chain #1 formed (4 particles)",
-                "t = 3.0000e-3 s: chain #1 broke up (4 particles; largest part 2)"
+                "t = 0.0000e0 s: chain #1 formed (6 particles)",
+                "t = 3.0000e-3 s: chain #1 broke up (6 particles; largest part 2)"
             ]
+        );
+    }
+
+    #[test]
+    fn an_established_chain_lasts_while_it_keeps_half_its_reporting_size() {
+        // Reported from 6 particles on, kept down to 3: losing three for long is no event.
+        let frames = [
+            "aaaaaa", "aaaaaa", "aaaaaa", "aaa...", "aaa...", "aaa...", "aaa...", "aaaaaa",
+        ];
+        assert_eq!(
+            run_from(6, &frames),
+            ["t = 0.0000e0 s: chain #1 formed (6 particles)"]
         );
     }
 

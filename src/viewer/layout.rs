@@ -142,10 +142,11 @@ pub fn to_viewer_length(length_m: f64) -> f32 {
     (length_m * VIEWER_UNITS_PER_M) as f32
 }
 
-/// Particles a chain needs before the event log reports it ([`super::chain_log`]). Contacts open
-/// and close under Brownian motion, so pairs come and go by the hundred in a run; from three
-/// particles on, a lasting chain is worth a line.
-pub const MIN_REPORTED_CHAIN_SIZE: usize = 3;
+/// Particles a chain needs before the event log reports it ([`super::chain_log`]): 10, a quarter
+/// of the 06-C05 box length (40 particle diameters), where a chain is seen across the room.
+/// Chains of three to nine form, break and merge by the hundred and go into the summaries: over
+/// 0.1 s of 06-C05 a minimum of 3 gave 441 chain lines, a minimum of 10 gave 163.
+pub const MIN_REPORTED_CHAIN_SIZE: usize = 10;
 
 /// Opacity of the shells, 0–255 (cores are opaque).
 pub const SHELL_ALPHA: u8 = 70;

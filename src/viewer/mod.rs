@@ -14,6 +14,7 @@ pub mod channel;
 pub mod colouring;
 pub mod error;
 pub mod frame;
+pub mod lasting_clusters;
 pub mod layout;
 mod live_sink;
 pub mod logger;

@@ -16,12 +16,15 @@ use rerun::{
     components::{MarkerShape, MediaType, Radius, TextLogLevel},
 };
 
-use super::chain_identity::{ChainTracker, chain_color};
+use std::collections::HashMap;
+
+use super::chain_identity::{ChainId, ChainTracker, chain_color};
 use super::chain_log::{ChainLine, ChainLog, PERSISTENCE_FRAMES, SUMMARY_EVERY_FRAMES};
 use super::colouring::ChainColouring;
 use super::frame::{
     ControlChange, ControlRecord, ControlValues, Event, EventLevel, Frame, MetricsSample, RunInfo,
 };
+use super::lasting_clusters::{LastingClusters, QUORUM_FRAMES, WINDOW_FRAMES};
 use super::layout::{
     self, CONTROL_SERIES, METRICS, SHELL_ALPHA, change_marker_path, to_viewer_length,
 };
@@ -142,8 +145,11 @@ fn parameters_markdown(info: &RunInfo) -> String {
 /// last coloured and the control values.
 #[derive(Debug)]
 pub(crate) struct SceneLogger {
-    /// Contact chains (every chain of two or more, for the colours and the chain log).
+    /// Contact chains (every chain of two or more, for the colours).
     tracker: ChainTracker,
+    /// The contact clusters that last over frames, and their chains: what the chain log reads.
+    lasting: LastingClusters,
+    lasting_tracker: ChainTracker,
     /// Aligned chains (for the colours only).
     aligned: ChainTracker,
     chain_log: ChainLog,
@@ -161,6 +167,8 @@ impl SceneLogger {
     pub(crate) fn new(info: &RunInfo, colouring: ChainColouring) -> Self {
         Self {
             tracker: ChainTracker::new(),
+            lasting: LastingClusters::new(WINDOW_FRAMES, QUORUM_FRAMES),
+            lasting_tracker: ChainTracker::new(),
             aligned: ChainTracker::new(),
             chain_log: ChainLog::new(
                 layout::MIN_REPORTED_CHAIN_SIZE,
@@ -175,29 +183,58 @@ impl SceneLogger {
         }
     }
 
-    /// Logs positions and the particle colours; returns the chain log's lines of this frame.
+    /// Logs positions and the particle colours; returns the chain log's lines of this frame,
+    /// each with the colour its chain has on screen.
     fn log_particles(
         &mut self,
         rec: &RecordingStream,
         frame: &Frame,
-    ) -> RecordingStreamResult<Vec<ChainLine>> {
+    ) -> RecordingStreamResult<Vec<(ChainLine, [u8; 3])>> {
         let positions: Vec<[f32; 3]> = frame
             .positions_m
             .iter()
             .map(|p| p.map(|c| (f64::from(c) * layout::VIEWER_UNITS_PER_M) as f32))
             .collect();
-        let chain_events = self.tracker.update(&frame.cluster_of);
+        self.tracker.update(&frame.cluster_of);
         if frame.aligned_cluster_of.len() == frame.cluster_of.len() {
             self.aligned.update(&frame.aligned_cluster_of);
         }
-        let lines = self
-            .chain_log
-            .update(self.tracker.chain_of(), &chain_events, frame.time_s);
+        let lasting = self.lasting.update(&frame.cluster_of);
+        let chain_events = self.lasting_tracker.update(&lasting);
+        let lines =
+            self.chain_log
+                .update(self.lasting_tracker.chain_of(), &chain_events, frame.time_s);
 
         let cores = Points3D::update_fields().with_positions(positions.iter().copied());
         let shells = Ellipsoids3D::update_fields().with_centers(positions.iter().copied());
         self.log_colours(rec, cores, shells)?;
-        Ok(lines)
+        Ok(lines
+            .into_iter()
+            .map(|line| {
+                let colour = self.colour_on_screen(line.chain);
+                (line, colour)
+            })
+            .collect())
+    }
+
+    /// The colour most particles of the chain log's chain `id` have on screen; a chain no
+    /// longer there (it broke up or dissolved) gets its own hue, a summary the text colour.
+    fn colour_on_screen(&self, id: Option<ChainId>) -> [u8; 3] {
+        let Some(id) = id else {
+            return INFO_TEXT_COLOR;
+        };
+        let mut votes: HashMap<[u8; 3], usize> = HashMap::new();
+        if let Some(colours) = &self.coloured {
+            for (colour, chain) in colours.iter().zip(self.lasting_tracker.chain_of()) {
+                if *chain == Some(id) {
+                    *votes.entry(*colour).or_default() += 1;
+                }
+            }
+        }
+        votes
+            .into_iter()
+            .max_by_key(|&(colour, n)| (n, colour))
+            .map_or_else(|| chain_color(Some(id)), |(colour, _)| colour)
     }
 
     /// Logs `cores` and `shells`, with the particle colours when they changed.
@@ -254,8 +291,8 @@ impl SceneLogger {
             }
             self.last_sample = Some(sample.clone());
         }
-        for line in &chain_lines {
-            log_chain_line(rec, line)?;
+        for (line, colour) in &chain_lines {
+            log_chain_line(rec, line, *colour)?;
         }
         for event in &frame.events {
             log_event(rec, event)?;
@@ -325,7 +362,7 @@ impl SceneLogger {
     /// point).
     pub(crate) fn finish(&mut self, rec: &RecordingStream) -> RecordingStreamResult<()> {
         if let Some(line) = self.chain_log.finish() {
-            log_chain_line(rec, &line)?;
+            log_chain_line(rec, &line, INFO_TEXT_COLOR)?;
         }
         if let Some(last) = self.controls.last {
             log_control_values(rec, &last)?;
@@ -334,12 +371,12 @@ impl SceneLogger {
     }
 }
 
-/// Logs one line of the chain log, in the colour of its chain (summaries as engine events).
-fn log_chain_line(rec: &RecordingStream, line: &ChainLine) -> RecordingStreamResult<()> {
-    let [r, g, b] = match line.chain {
-        Some(id) => chain_color(Some(id)),
-        None => INFO_TEXT_COLOR,
-    };
+/// Logs one line of the chain log in `colour` (its chain's, or the text colour for a summary).
+fn log_chain_line(
+    rec: &RecordingStream,
+    line: &ChainLine,
+    [r, g, b]: [u8; 3],
+) -> RecordingStreamResult<()> {
     let text = TextLog::new(line.text.as_str())
         .with_level(TextLogLevel::INFO)
         .with_color(Color::from_rgb(r, g, b));

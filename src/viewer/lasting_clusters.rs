@@ -68,7 +68,10 @@ impl LastingClusters {
         for chosen in subsets(frames.len(), quorum) {
             let mut first_with: HashMap<Vec<u32>, u32> = HashMap::new();
             for i in 0..n {
-                let labels: Option<Vec<u32>> = chosen.iter().map(|&f| frames[f][i]).collect();
+                let labels: Option<Vec<u32>> = chosen
+                    .iter()
+                    .map(|&f| frames[f].get(i).copied().flatten())
+                    .collect();
                 if let Some(labels) = labels {
                     let first = *first_with.entry(labels).or_insert(i as u32);
                     union(&mut parent, first, i as u32);

@@ -87,7 +87,7 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
     (
         "implicit",
         &["integrator=overdamped-implicit"],
-        "overdamped, Hertz and EDL implicit per pair, adaptive step (drift <= 0.01 d_p), Boltzmann-sampled well gaps",
+        "overdamped, Hertz and EDL implicit per pair, adaptive step (drift <= 0.02 d_p at the default implicit_limit_scale), Boltzmann-sampled well gaps",
     ),
     (
         "implicit-tight",
@@ -97,6 +97,11 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
             "hard_sphere_max_noise_dp=0.00125",
         ],
         "the implicit path at a quarter of its drift limit and half its Brownian step",
+    ),
+    (
+        "implicit-unscaled",
+        &["integrator=overdamped-implicit", "implicit_limit_scale=1"],
+        "the implicit path at the hard-sphere path's step limits (implicit_limit_scale = 1)",
     ),
 ];
 

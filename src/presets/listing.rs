@@ -8,7 +8,8 @@
 //!   1 s run took ([`MEASURED_STEPS_1S`], scaled to the duration) where that was measured, and
 //!   never fewer than `duration / (r x dt)`, where `dt` is the path's longest step in a run of
 //!   that duration (the sample interval caps it) and `r` the ratio of the mean step to it on the
-//!   main command's run ([`ADAPTIVE_MEAN_STEP_RATIO`]). The drift limit, not the longest step,
+//!   main command's run ([`ADAPTIVE_MEAN_STEP_RATIO`]; [`IMPLICIT_MEAN_STEP_RATIO`] on the
+//!   implicit path). The drift limit, not the longest step,
 //!   sets most steps of the larger particles (80-C40 takes 38,814 steps in 1 s, where its
 //!   longest step alone would allow 100), so an unmeasured adaptive case is a lower bound;
 //! - cost per particle-step: measured per path ([`COST_PER_PARTICLE_STEP_S`]) on 06-C05's 500
@@ -42,21 +43,30 @@ pub const COST_PER_PARTICLE_STEP_S: [(PathCost, f64); 3] = [
 /// cost more per simulated second than this estimate says.
 pub const ADAPTIVE_MEAN_STEP_RATIO: f64 = (1.0 / 671_680.0) / 1.545e-6;
 
+/// The same ratio for the implicit path: the main command's 1 s of 06-C05-sigma15 at the default
+/// `implicit_limit_scale` (1 s / 379,755 steps) over its longest step, 6.182e-6 s. Its drift
+/// limit binds for most steps, so the ratio is lower than the hard-sphere path's. The cost per
+/// step ([`COST_PER_PARTICLE_STEP_S`]) is that measured at the hard-sphere path's limits.
+pub const IMPLICIT_MEAN_STEP_RATIO: f64 = (1.0 / IMPLICIT_STEPS) / 6.182e-6;
+
+/// Steps of the main command's 1 s of 06-C05-sigma15 at the default `implicit_limit_scale`.
+const IMPLICIT_STEPS: f64 = 379_755.0;
+
 /// Steps of the 1 s run of each adaptive preset at its scene default and the default seed
 /// (`coreshell-view --preset NAME --duration 1 --headless`, the `completed:` line of its
 /// summary): the count does not depend on the machine, only its cost does. Measured for every
-/// paper preset whose estimate from the longest step alone was under two minutes, and 06-C05;
-/// for 10-C10 a lower bound (its run was stopped after 265 s of CPU, at most 2.1e-4 s a step).
-pub const MEASURED_STEPS_1S: [(&str, u64); 28] = [
-    ("10-C10", 1_260_000),
+/// hard-sphere paper preset whose estimate from the longest step alone was under two minutes,
+/// and 06-C05; for 10-C10 a lower bound (its run was stopped after 265 s of CPU, at most 2.1e-4 s
+/// a step). The implicit path's presets are estimated from [`IMPLICIT_MEAN_STEP_RATIO`].
+pub const MEASURED_STEPS_1S: [(&str, u64); 26] = [
     ("06-C05", 671_680),
     ("07-C05", 422_329),
     ("08-C05", 284_455),
     ("10-C05", 146_511),
     ("12-C05", 84_223),
     ("15-C05", 42_134),
-    ("15-C05-sigma3", 42_076),
     ("20-C05", 17_500),
+    ("10-C10", 1_260_000),
     ("12-C10", 539_710),
     ("15-C10", 152_379),
     ("20-C10", 38_159),
@@ -73,7 +83,6 @@ pub const MEASURED_STEPS_1S: [(&str, u64); 28] = [
     ("80-C40", 38_814),
     ("100-C40", 20_985),
     ("120-C40", 13_271),
-    ("120-C40-sigma5", 13_070),
     ("150-C40", 5_520),
     ("210-C40", 1_135),
 ];
@@ -127,7 +136,9 @@ pub fn estimated_wall_s(preset: &Preset, duration_s: f64) -> Option<f64> {
     let sim = Simulation::new(params, preset.initial_positions_dp.as_deref()).ok()?;
     let kind = sim.params().integrator_in_use();
     let path = PathCost::of(kind);
-    let mean_step_s = if kind.is_adaptive() {
+    let mean_step_s = if kind == IntegratorKind::OverdampedImplicit {
+        IMPLICIT_MEAN_STEP_RATIO * sim.dt_s()
+    } else if kind.is_adaptive() {
         ADAPTIVE_MEAN_STEP_RATIO * sim.dt_s()
     } else {
         sim.dt_s()
@@ -231,6 +242,19 @@ mod tests {
         // 06-C05 is the calibration case: the estimate is its measured 94.5 s as long as its
         // longest step is the 1.545e-6 s the ratio was taken against.
         assert!((60.0..150.0).contains(&wall), "{wall} s");
+    }
+
+    #[test]
+    fn the_implicit_estimate_is_its_measured_step_count_at_the_measured_cost() {
+        let preset = super::super::load("06-C05-sigma15").unwrap();
+        let wall = estimated_wall_s(&preset, 1.0).unwrap();
+        // Its steps at the implicit path's cost per particle-step (both cores): the estimate
+        // holds as long as its longest step is the 6.182e-6 s the ratio was taken against.
+        let expected = IMPLICIT_STEPS * 500.0 * PathCost::Implicit.per_particle_step_s();
+        assert!(
+            (wall / expected - 1.0).abs() < 1e-3,
+            "{wall} s against {expected} s"
+        );
     }
 
     #[test]

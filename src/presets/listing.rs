@@ -55,10 +55,13 @@ const IMPLICIT_STEPS: f64 = 379_755.0;
 /// Steps of the 1 s run of each adaptive preset at its scene default and the default seed
 /// (`coreshell-view --preset NAME --duration 1 --headless`, the `completed:` line of its
 /// summary): the count does not depend on the machine, only its cost does. Measured for every
-/// hard-sphere paper preset whose estimate from the longest step alone was under two minutes,
-/// and 06-C05; for 10-C10 a lower bound (its run was stopped after 265 s of CPU, at most 2.1e-4 s
-/// a step). The implicit path's presets are estimated from [`IMPLICIT_MEAN_STEP_RATIO`].
-pub const MEASURED_STEPS_1S: [(&str, u64); 26] = [
+/// paper preset whose estimate from the longest step alone was under two minutes, and 06-C05;
+/// for 10-C10 a lower bound (its run was stopped after 265 s of CPU, at most 2.1e-4 s a step).
+/// The two implicit-path presets at the default `implicit_limit_scale`: 120-C40-sigma5's 6,485
+/// steps are 20x what its longest step alone gives.
+pub const MEASURED_STEPS_1S: [(&str, u64); 28] = [
+    ("15-C05-sigma3", 11_633),
+    ("120-C40-sigma5", 6_485),
     ("06-C05", 671_680),
     ("07-C05", 422_329),
     ("08-C05", 284_455),

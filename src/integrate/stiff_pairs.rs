@@ -267,6 +267,13 @@ fn make_stiff_pairs_implicit(
     flipped
 }
 
+impl StiffScratch {
+    /// Whether a kept factorisation is held (checkpoints: such a state is not resumable).
+    pub fn keeps_factorisations(&self) -> bool {
+        self.tree.keeps_factorisations()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

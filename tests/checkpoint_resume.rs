@@ -53,6 +53,10 @@ fn rows_sans_wall(csv: &Path) -> Vec<String> {
         .collect()
 }
 
+/// The wall-clock checkpoint interval of run B, s. Every run below lasts at least ten times this
+/// on an idle machine, so its first checkpoint comes before its end however fast the machine.
+const CHECKPOINT_EVERY_S: &str = "0.01";
+
 /// How run B is interrupted.
 #[derive(Clone, Copy)]
 enum Cut {
@@ -85,7 +89,7 @@ fn cut_and_resumed_matches(name: &str, args: &[&str], cut: Cut) -> u64 {
         "--metrics".into(),
         s(&b_csv),
         "--checkpoint-every".into(),
-        "0.05".into(),
+        CHECKPOINT_EVERY_S.into(),
         "--checkpoint".into(),
         s(&ckpt),
         "-q".into(),
@@ -208,7 +212,7 @@ fn a_resumed_overdamped_run_is_the_uninterrupted_run() {
             "--set",
             "threads=1",
             "--steps",
-            "20000",
+            "60000",
         ],
     );
 }
@@ -228,7 +232,7 @@ fn a_resumed_hard_sphere_run_is_the_uninterrupted_run_on_one_and_two_threads() {
                 "--set",
                 threads,
                 "--duration",
-                "2e-3",
+                "2e-2",
             ],
         );
     }
@@ -248,7 +252,7 @@ fn a_resumed_overdamped_implicit_run_is_the_uninterrupted_run() {
             "--set",
             "threads=1",
             "--duration",
-            "1e-3",
+            "1e-2",
         ],
     );
 }

@@ -234,11 +234,15 @@ fn a_head_to_tail_pair_settles_where_the_double_layer_balances_the_dipoles() {
     assert_eq!(m.n_contacts, 0);
 }
 
-#[test]
-fn a_thermal_pair_samples_the_boltzmann_gap_of_its_well() {
-    // The pair's gap at the samples against exp(-(U_EDL(g) + U_ht(g)) / kT) along the axis
-    // (the angular factor changes the radial force by kT/r, 1e-5 of the pull).
-    let params = pair_scene(15.0, true);
+/// The mean and spread of a thermal pair's gap at the samples, and those of the Boltzmann weight
+/// `exp(-(U_EDL(g) + U_ht(g)) / kT)` along the axis (the angular factor changes the radial force
+/// by kT/r, 1e-5 of the pull), at the step limits `implicit_limit_scale` times the hard-sphere
+/// path's: `(sampled mean, exact mean, sampled spread, exact spread)`, m.
+fn thermal_pair_gap(limit_scale: f64) -> (f64, f64, f64, f64) {
+    let params = Parameters {
+        implicit_limit_scale: limit_scale,
+        ..pair_scene(15.0, true)
+    };
     let d = params.particle_diameter_m;
     let kt = params.thermal_energy_j();
     let start = [DVec3::ZERO, DVec3::new(0.0, 0.0, 1.006)];
@@ -273,8 +277,34 @@ fn a_thermal_pair_samples_the_boltzmann_gap_of_its_well() {
     let n = gaps.len() as f64;
     let s_mean = gaps.iter().sum::<f64>() / n;
     let s_std = (gaps.iter().map(|g| (g - s_mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    (s_mean, mean, s_std, std)
+}
+
+#[test]
+fn a_thermal_pair_samples_the_boltzmann_gap_of_its_well() {
+    // At the hard-sphere path's step limits the sampler itself is checked: 0.01 nm on the mean
+    // (a few standard errors of the 2,900 correlated samples, whose spread is 0.14 nm) and 10 %
+    // on the spread.
+    let (s_mean, mean, s_std, std) = thermal_pair_gap(1.0);
     assert!(
         (s_mean - mean).abs() < 0.01e-9,
+        "mean gap {s_mean:e} vs {mean:e}"
+    );
+    assert!(
+        (s_std / std - 1.0).abs() < 0.1,
+        "spread {s_std:e} vs {std:e}"
+    );
+}
+
+#[test]
+fn at_the_default_wider_step_a_thermal_pair_keeps_its_boltzmann_gap_within_a_tenth_of_the_bar() {
+    // The default step limits (`implicit_limit_scale` = 2, a 4x longer longest step) cost some
+    // of that: the mean gap moves by 0.015 nm here, held to 0.03 nm, a tenth of the 0.3 nm
+    // bar on the minimum gap (`docs/speed-and-accuracy.md`); the spread to 10 %.
+    let (s_mean, mean, s_std, std) = thermal_pair_gap(Parameters::default().implicit_limit_scale);
+    eprintln!("default scale: mean {s_mean:e} vs {mean:e}, spread {s_std:e} vs {std:e}");
+    assert!(
+        (s_mean - mean).abs() < 0.03e-9,
         "mean gap {s_mean:e} vs {mean:e}"
     );
     assert!(

@@ -250,20 +250,16 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
     assert!(!cores.contains("index_name: log_time"), "{cores}");
 
     // The event log holds the chain story and the engine's events, each at its step: a chain
-    // is reported once it has had three particles for three frames, the transient changes are
-    // summarised every 40 frames and at the end.
+    // is reported once it has had ten particles, its change held for five frames (so it is
+    // logged at the step four frames after its time); the smaller and transient changes are
+    // summarised every 40 frames and at the end (`src/viewer/chain_log.rs`).
     let (ok, events) = rerun(&["rrd", "print", "-vvv", "--entity", "/events"], &file);
     assert!(ok, "{events}");
     let expected = [
         (0, "field on"),
-        (11_000, "t = 9.0000e-3 s: chain #1 formed (3 particles)"),
-        (21_000, "t = 1.9000e-2 s: chain #2 formed (3 particles)"),
+        (36_000, "t = 3.2000e-2 s: chain #1 formed (11 particles)"),
         (39_000, "2 chains formed, 0 broke, 0 merged, 0 dissolved"),
         (40_000, "EDL on: surface charge 10 mC/m2"),
-        (
-            42_000,
-            "t = 4.0000e-2 s: chain #3 split off #2 (4 particles)",
-        ),
         (47_000, "0 chains formed, 1 broke, 0 merged, 0 dissolved"),
         (47_000, "run ended: 48 frames logged, none dropped"),
     ];
@@ -277,7 +273,10 @@ fn save_writes_a_recording_the_rerun_cli_verifies_with_all_entities_and_timeline
         );
     }
     let chain_events = events.matches("chain #").count();
-    assert_eq!(chain_events, 3, "exactly the three chain events:\n{events}");
+    assert_eq!(
+        chain_events, 1,
+        "exactly the one big chain's event:\n{events}"
+    );
 }
 
 /// Regression: Rerun's gRPC client blocks its sender once 100 messages wait for a viewer that

@@ -3,7 +3,7 @@
 //! long, and at the default scale the paper's metrics stay with those of the unscaled step
 //! (`implicit_limit_scale = 1`, the step the path took before) on the same starts of a small
 //! 06-C05 scene at 15 mC/m^2: the aligned (well-bonded) chain metrics within 3 SE, the
-//! minimum gap within the 0.3 nm.
+//! minimum gap within the 0.3 nm bar of `docs/speed-and-accuracy.md`.
 
 mod common;
 

@@ -57,9 +57,9 @@ fn a_subset_of_the_stress_rows_runs_clean_and_is_reported() {
     assert_eq!(std::fs::read_to_string(&report).unwrap(), "an older report");
 }
 
-/// `bench stress` stopped by SIGTERM (or SIGINT, SIGHUP) used to die at once and leave the row's
-/// run going; it now stops that run before it exits with 128 + the signal, and leaves the report
-/// it had not finished alone.
+/// `bench stress` stopped by SIGTERM (or SIGINT, SIGHUP) stops the row's run before it exits
+/// with 128 + the signal (no run is left going), and leaves the report it had not finished
+/// alone.
 #[test]
 fn a_stopped_stress_suite_stops_its_running_row() {
     let dir = tempfile::tempdir().unwrap();

@@ -114,8 +114,9 @@ pub fn run(args: &ReportArgs) -> Result<String, SweepError> {
         figures += super::figures::draw_all(&fig_dir, &s.plan, &s.runs, &s.results)
             .map_err(SweepError::Output)?;
     }
-    figures += super::thermal::draw(&fig_dir, &studies).map_err(SweepError::Output)?;
-    let text = write(&studies, &fig_dir, &args.to);
+    let pairs = super::thermal::pairs();
+    figures += super::thermal::draw(&fig_dir, &studies, &pairs).map_err(SweepError::Output)?;
+    let text = write(&studies, &pairs, &fig_dir, &args.to);
     super::tables::write_atomically(&args.to, &text)
         .map_err(|e| SweepError::Output(e.to_string()))?;
     Ok(format!(
@@ -136,12 +137,17 @@ fn link(fig_dir: &Path, to: &Path, stem: &str) -> String {
 
 /// The report's text: the first study's sections (the paper's figures), the thermal bond
 /// opening, then every further study's sections.
-pub fn write(studies: &[Study], fig_dir: &Path, to: &Path) -> String {
+pub fn write(
+    studies: &[Study],
+    pairs: &super::thermal::PairTable,
+    fig_dir: &Path,
+    to: &Path,
+) -> String {
     let mut out = format!("{GENERATED}\n# Reproduction of Neville & Moreno-Atanasio (2018)\n\n");
     for (k, study) in studies.iter().enumerate() {
         write_study(&mut out, study, fig_dir, to);
         if k == 0 {
-            super::thermal::section(&mut out, studies, fig_dir, to);
+            super::thermal::section(&mut out, studies, pairs, fig_dir, to);
         } else {
             attribution_section(&mut out, &studies[0], study);
         }

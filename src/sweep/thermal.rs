@@ -185,8 +185,12 @@ fn rst_points(study: &Study) -> Vec<RstPoint<'_>> {
     out
 }
 
-/// The faithful pairs, measured once per report.
-fn pairs() -> Vec<(&'static str, Result<PairMeasurement, String>)> {
+/// The faithful pairs' measurements, by case (or why one failed).
+pub type PairTable = Vec<(&'static str, Result<PairMeasurement, String>)>;
+
+/// The faithful pairs, measured once per report (four short BAOAB runs): the figure and the
+/// section both read this table.
+pub fn pairs() -> PairTable {
     PAIRS
         .iter()
         .map(|&(case, dp, dc)| (case, measure_pair(dp, dc, 11)))
@@ -194,11 +198,11 @@ fn pairs() -> Vec<(&'static str, Result<PairMeasurement, String>)> {
 }
 
 /// Draws the figure when the first study has an RST series; returns how many figures.
-pub fn draw(dir: &Path, studies: &[Study]) -> Result<usize, String> {
+pub fn draw(dir: &Path, studies: &[Study], pairs: &PairTable) -> Result<usize, String> {
     let Some(study) = studies.first().filter(|s| has_rst(s)) else {
         return Ok(0);
     };
-    let fig = figure(&rst_points(study), &pairs());
+    let fig = figure(&rst_points(study), pairs);
     fig.save(&dir.join(STEM)).map_err(|e| e.to_string())?;
     Ok(1)
 }
@@ -279,12 +283,11 @@ fn figure(points: &[RstPoint<'_>], pairs: &[(&str, Result<PairMeasurement, Strin
 }
 
 /// The report's section.
-pub fn section(out: &mut String, studies: &[Study], dir: &Path, to: &Path) {
+pub fn section(out: &mut String, studies: &[Study], pairs: &PairTable, dir: &Path, to: &Path) {
     let Some(study) = studies.first().filter(|s| has_rst(s)) else {
         return;
     };
     let points = rst_points(study);
-    let pairs = pairs();
     let _ = writeln!(
         out,
         "## Thermal bond opening: why the contact metrics depend on the core size\n\n\
@@ -301,7 +304,7 @@ pub fn section(out: &mut String, studies: &[Study], dir: &Path, to: &Path) {
          | pair | F (N) | kT/F (pm) | a | Boltzmann P(contact) | measured, faithful path |\n\
          |---|---|---|---|---|---|"
     );
-    for (case, m) in &pairs {
+    for (case, m) in pairs {
         match m {
             Ok(m) => {
                 let _ = writeln!(

@@ -52,7 +52,7 @@
 //! step. Units: SI.
 
 use super::AdaptiveStats;
-use super::stepper::{AdaptiveStepper, MAX_STEP_HALVINGS, collect_candidates};
+use super::stepper::{AdaptiveStepper, collect_candidates};
 use crate::forces::brownian::NoiseSource;
 use crate::model::PeriodicBox;
 use crate::neighbours::NeighbourList;
@@ -259,16 +259,7 @@ impl AdaptiveStepper {
             let deterministic = std::mem::take(&mut self.inertia.deterministic_force);
             let v_max = self.largest_unheld_speed(&deterministic, mobility, dt, true);
             self.inertia.deterministic_force = deterministic;
-            let by_drift = if v_max > 0.0 {
-                s.max_drift_m / v_max
-            } else {
-                f64::INFINITY
-            };
-            self.predicted_step_s = if halvings > 0 {
-                by_drift.min(2.0 * dt)
-            } else {
-                by_drift
-            };
+            let by_drift = self.predict_next_step(v_max, dt, halvings);
             if attempt == 1 || dt <= super::PREDICTED_DRIFT_OVERSHOOT * by_drift {
                 break;
             }
@@ -337,7 +328,7 @@ impl AdaptiveStepper {
         }
     }
 
-    /// The loads of the inertial step `dt` (see [`Self::solve_shortening`] for the halvings of
+    /// The loads of the inertial step `dt` (see [`Self::solve_halving`] for the halvings of
     /// an unconverged implicit solve): the forces with the free motion folded in as the
     /// equivalent force `gamma (tau a v0 + n_x) / (tau (h - a))` at mobility
     /// `tau (h - a) / (gamma dt)`. Leaves the deterministic equivalent force (without `n_x`) in
@@ -350,20 +341,12 @@ impl AdaptiveStepper {
         tau: f64,
         kt_per_m: f64,
     ) -> (u32, f64, u32) {
-        let implicit = self.settings.law.is_some();
-        if implicit {
-            self.entry_loads.clear();
-            self.entry_loads
-                .extend(self.candidates.iter().map(|c| c.load_n));
-        }
         let gamma = self.settings.friction_kg_per_s;
-        let mut dt = dt;
-        let mut sweeps = 0;
-        for halvings in 0..=MAX_STEP_HALVINGS {
+        self.solve_halving(dt, |stepper, dt| {
             let step = LangevinStep::new(dt, tau, kt_per_m);
             let per_displacement = gamma / step.drift_s;
             let mobility = step.drift_s / (gamma * dt);
-            let scratch = &mut self.inertia;
+            let scratch = &mut stepper.inertia;
             scratch.deterministic_force.clear();
             scratch.deterministic_force.extend(
                 force_n
@@ -371,12 +354,13 @@ impl AdaptiveStepper {
                     .zip(velocity_m_per_s)
                     .map(|(f, v)| *f + *v * (step.inertial_s * per_displacement)),
             );
-            self.noisy_force.clear();
+            stepper.noisy_force.clear();
             if scratch.xi_v.is_empty() {
-                self.noisy_force
+                stepper
+                    .noisy_force
                     .extend_from_slice(&scratch.deterministic_force);
             } else {
-                self.noisy_force.extend(
+                stepper.noisy_force.extend(
                     scratch
                         .deterministic_force
                         .iter()
@@ -384,22 +368,11 @@ impl AdaptiveStepper {
                         .map(|(f, (xv, xx))| *f + step.position_noise(*xv, *xx) * per_displacement),
                 );
             }
-            let forces = std::mem::take(&mut self.noisy_force);
-            let (more, converged) = self.solve_loads(&forces, mobility, dt);
-            self.noisy_force = forces;
-            sweeps += more;
-            if converged {
-                return (sweeps, dt, halvings);
-            }
-            if halvings == MAX_STEP_HALVINGS {
-                break;
-            }
-            dt *= 0.5;
-            for (c, &load) in self.candidates.iter_mut().zip(&self.entry_loads) {
-                c.load_n = load;
-            }
-        }
-        (sweeps, dt, MAX_STEP_HALVINGS + 1)
+            let forces = std::mem::take(&mut stepper.noisy_force);
+            let converged = stepper.solve_loads(&forces, mobility, dt);
+            stepper.noisy_force = forces;
+            converged
+        })
     }
 }
 

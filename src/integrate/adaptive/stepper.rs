@@ -202,18 +202,7 @@ impl AdaptiveStepper {
             halvings += took;
             dt = shortened;
             let v_max = self.largest_unheld_speed(force_n, mobility, dt, s.thermal_energy_j > 0.0);
-            let by_drift = if v_max > 0.0 {
-                s.max_drift_m / v_max
-            } else {
-                f64::INFINITY
-            };
-            // After a shortened step the step grows back by doubling, not to the drift limit
-            // at which the Newton solve failed.
-            self.predicted_step_s = if halvings > 0 {
-                by_drift.min(2.0 * dt)
-            } else {
-                by_drift
-            };
+            let by_drift = self.predict_next_step(v_max, dt, halvings);
             if attempt == 1 || dt <= PREDICTED_DRIFT_OVERSHOOT * by_drift {
                 break;
             }
@@ -298,11 +287,42 @@ impl AdaptiveStepper {
         self.last
     }
 
-    /// [`Self::solve_with_noise`] at `dt`, halved while the Newton solve of the implicit pair
-    /// law does not converge (from the step's entry loads each time, the same normal draws
-    /// rescaled), at most [`MAX_STEP_HALVINGS`] times. Returns the sweeps or iterations, the step
-    /// solved and the halvings (`MAX_STEP_HALVINGS + 1`: the last solve did not converge).
+    /// The step the drift limit allows at the largest speed `v_max` of the step `dt` just solved
+    /// (infinite at rest), kept as the next step's prediction; after `halvings` of an
+    /// unconverged solve the step grows back by doubling, not to the drift limit at which the
+    /// Newton solve failed.
+    pub(super) fn predict_next_step(&mut self, v_max: f64, dt: f64, halvings: u32) -> f64 {
+        let by_drift = if v_max > 0.0 {
+            self.settings.max_drift_m / v_max
+        } else {
+            f64::INFINITY
+        };
+        self.predicted_step_s = if halvings > 0 {
+            by_drift.min(2.0 * dt)
+        } else {
+            by_drift
+        };
+        by_drift
+    }
+
+    /// [`Self::solve_with_noise`] at `dt`, halved while the Newton solve does not converge
+    /// ([`Self::solve_halving`]).
     fn solve_shortening(&mut self, force_n: &[DVec3], mobility: f64, dt: f64) -> (u32, f64, u32) {
+        self.solve_halving(dt, |stepper, dt| {
+            stepper.solve_with_noise(force_n, mobility, dt)
+        })
+    }
+
+    /// `solve(self, dt)` at `dt`, halved while the Newton solve of the implicit pair law does
+    /// not converge (from the step's entry loads each time, the same normal draws rescaled), at
+    /// most [`MAX_STEP_HALVINGS`] times. `solve` returns its sweeps or iterations and whether it
+    /// converged. Returns the sweeps or iterations, the step solved and the halvings
+    /// (`MAX_STEP_HALVINGS + 1`: the last solve did not converge).
+    pub(super) fn solve_halving(
+        &mut self,
+        dt: f64,
+        mut solve: impl FnMut(&mut Self, f64) -> (u32, bool),
+    ) -> (u32, f64, u32) {
         let implicit = self.settings.law.is_some();
         if implicit {
             self.entry_loads.clear();
@@ -312,7 +332,7 @@ impl AdaptiveStepper {
         let mut dt = dt;
         let mut sweeps = 0;
         for halvings in 0..=MAX_STEP_HALVINGS {
-            let (more, converged) = self.solve_with_noise(force_n, mobility, dt);
+            let (more, converged) = solve(self, dt);
             sweeps += more;
             if converged {
                 return (sweeps, dt, halvings);

@@ -86,6 +86,13 @@ pub struct Cli {
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
 
+    /// Replace an existing --save, --metrics or --checkpoint file (refused without it). The new
+    /// recording and CSV go to NAME.partial-PID beside the old file and are renamed over it when
+    /// the run ends whole (exit 0, 129, 130, 143); after a blow-up or a failed write the old file
+    /// is kept and the new output stays in NAME.partial-PID.
+    #[arg(long)]
+    pub force: bool,
+
     /// No progress bar and no summary.
     #[arg(long, short)]
     pub quiet: bool,

@@ -10,6 +10,10 @@
 //! - 129 / 130 / 143: stopped by SIGHUP / SIGINT / SIGTERM, or 130 by the live controls' quit
 //!   key or Ctrl-C (recording and CSV complete, summary printed).
 //!
+//! An existing `--save` or `--metrics` file is refused (2) without `--force`; with it, the new
+//! file is written beside the old one and renamed over it only when the run ends with exit code
+//! 0, 129, 130 or 143 ([`coreshell_view::output::replace`]).
+//!
 //! The live controls are on when a presenter is at the terminal (standard input and standard
 //! error are the terminal, not a background job) or with `--controls-from`; the session restores
 //! the terminal before anything below prints.
@@ -21,6 +25,7 @@ use coreshell_view::checkpoint;
 use coreshell_view::cli::{Cli, Command};
 use coreshell_view::controls;
 use coreshell_view::model::IntegratorKind;
+use coreshell_view::output::replace::Replacement;
 use coreshell_view::presets::{self, InputError, Preset, keys};
 use coreshell_view::run::{RunEnd, RunError, WriteFailure};
 use coreshell_view::session::{SessionOptions, SessionOutcome, run_session};
@@ -119,6 +124,18 @@ fn simulate(cli: &Cli) -> ExitCode {
             say(notice);
         }
     }
+    // With --force an existing file is written anew beside itself and replaced at the end.
+    let replacements = Replacements {
+        save: cli
+            .viewer
+            .save
+            .as_deref()
+            .filter(|_| cli.force)
+            .and_then(Replacement::of),
+        metrics: (cli.metrics.as_deref())
+            .filter(|_| cli.force && cli.resume.is_none())
+            .and_then(Replacement::of),
+    };
     let options = SessionOptions {
         metrics_path: cli.metrics.clone(),
         frame_every_s: cli.viewer.frame_every,
@@ -128,13 +145,55 @@ fn simulate(cli: &Cli) -> ExitCode {
         max_steps: cli.steps,
         checkpoints: checkpoints.plan,
         resume: checkpoints.resume,
+        save_via: replacements.save.as_ref().map(|r| r.temp.clone()),
+        metrics_via: replacements.metrics.as_ref().map(|r| r.temp.clone()),
     };
-    match run_session(&preset, sim, &plan, options) {
+    let code = match run_session(&preset, sim, &plan, options) {
         Ok(outcome) => finish(cli, &plan, outcome),
         Err(e) => {
             say(format!("error: {e}"));
-            ExitCode::from(EXIT_INPUT)
+            EXIT_INPUT
         }
+    };
+    ExitCode::from(replacements.settle(code))
+}
+
+/// The existing files a `--force` run replaces ([`coreshell_view::output::replace`]).
+struct Replacements {
+    save: Option<Replacement>,
+    metrics: Option<Replacement>,
+}
+
+impl Replacements {
+    /// Puts the new outputs in place when the run ended with them whole (exit code 0 or a stop
+    /// by a signal or the quit key), removes them when the run did not start (2), and otherwise
+    /// keeps the old files and says where the new outputs are. Returns the exit code, which a
+    /// failed rename makes [`EXIT_WRITE`].
+    fn settle(&self, code: u8) -> u8 {
+        let whole = code == 0 || code > 128;
+        let mut code = code;
+        for r in self.save.iter().chain(&self.metrics) {
+            if code == EXIT_INPUT {
+                r.discard();
+            } else if whole {
+                if let Err(e) = r.commit() {
+                    say(format!(
+                        "error: replacing {} with {}: {e}",
+                        r.path.display(),
+                        r.temp.display()
+                    ));
+                    code = EXIT_WRITE;
+                }
+            } else if let Some(new) = r.abandon() {
+                say(format!(
+                    "kept {} as it was (--force replaces it only when the run ends whole); this \
+                     run's output is in {}",
+                    r.path.display(),
+                    new.display()
+                ));
+            }
+        }
+        code
     }
 }
 
@@ -192,7 +251,7 @@ fn banner(preset: &Preset, sim: &Simulation, plan: &SinkPlan) -> String {
 
 /// Reports the run (logger problems, the summary, the error that ended it) and maps how it
 /// ended to the exit code.
-fn finish(cli: &Cli, plan: &SinkPlan, outcome: SessionOutcome) -> ExitCode {
+fn finish(cli: &Cli, plan: &SinkPlan, outcome: SessionOutcome) -> u8 {
     let SessionOutcome {
         sim,
         summary,
@@ -214,10 +273,10 @@ fn finish(cli: &Cli, plan: &SinkPlan, outcome: SessionOutcome) -> ExitCode {
             if let Some(failure) = &incomplete {
                 say(format!("error: {failure}"));
             }
-            return ExitCode::from(match e {
+            return match e {
                 RunError::CreateMetrics(_) => EXIT_WRITE,
                 _ => EXIT_INPUT,
-            });
+            };
         }
     };
     if let (Some(failure), RunEnd::Completed) = (&incomplete, &summary.end) {
@@ -231,22 +290,22 @@ fn finish(cli: &Cli, plan: &SinkPlan, outcome: SessionOutcome) -> ExitCode {
         say(format!("error: {failure}"));
     }
     let code = match &summary.end {
-        RunEnd::Completed => ExitCode::SUCCESS,
-        RunEnd::Signal(s) => ExitCode::from(128u8.saturating_add(*s as u8)),
-        RunEnd::Quit => ExitCode::from(EXIT_QUIT),
+        RunEnd::Completed => 0,
+        RunEnd::Signal(s) => 128u8.saturating_add(*s as u8),
+        RunEnd::Quit => EXIT_QUIT,
         RunEnd::BlowUp(b) => {
             say(format!("error: {b}"));
-            return ExitCode::from(EXIT_BLOWUP);
+            return EXIT_BLOWUP;
         }
         RunEnd::WriteFailed(f) => {
             if incomplete.as_ref() != Some(f) {
                 say(format!("error: {f}"));
             }
-            return ExitCode::from(EXIT_WRITE);
+            return EXIT_WRITE;
         }
     };
     if incomplete.is_some() {
-        ExitCode::from(EXIT_WRITE)
+        EXIT_WRITE
     } else {
         code
     }

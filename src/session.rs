@@ -40,6 +40,12 @@ pub struct SessionOptions {
     pub checkpoints: Option<run::CheckpointPlan>,
     /// The loop state of the checkpoint `sim` was restored from (`--resume`).
     pub resume: Option<run::LoopMark>,
+    /// Write the recording here instead of the plan's `--save` path, and the CSV here instead of
+    /// `metrics_path` (the new versions of existing files, which the caller renames over them:
+    /// [`crate::output::replace`]). The paths named to the user stay the plan's.
+    pub save_via: Option<PathBuf>,
+    /// See `save_via`.
+    pub metrics_via: Option<PathBuf>,
 }
 
 /// What a session did.
@@ -108,7 +114,7 @@ pub fn run_session(
     let recorded = !plan.is_headless();
     let mut config = RunOptions {
         schedule: preset.schedule.clone(),
-        metrics_path: opts.metrics_path,
+        metrics_path: opts.metrics_via.or(opts.metrics_path.clone()),
         frame_interval_s: opts.frame_every_s,
         progress: opts.progress,
         stop_signal: opts.stop_signal,
@@ -134,8 +140,11 @@ pub fn run_session(
     } else {
         let (tx, rx) = viewer::channel::frame_channel(FRAME_CHANNEL_CAPACITY);
         let info = run_info(preset, &sim);
-        let mut logger =
-            LoggerOptions::new(plan.clone(), info, rx).with_drops(tx.dropped_counter());
+        let mut written = plan.clone();
+        if let Some(via) = &opts.save_via {
+            written.save = Some(via.clone());
+        }
+        let mut logger = LoggerOptions::new(written, info, rx).with_drops(tx.dropped_counter());
         if let Some(records) = records_rx {
             logger = logger.with_controls(records);
         }
@@ -152,7 +161,7 @@ pub fn run_session(
                 console.line(controls::HELP);
                 let checkpoints = CheckpointTarget::next_to(
                     plan.save.as_deref(),
-                    config.metrics_path.as_deref(),
+                    opts.metrics_path.as_deref(),
                     preset,
                 );
                 live = Some(LiveControls::new(

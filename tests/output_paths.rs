@@ -3,8 +3,13 @@
 //! These broke before: `--save good.rrd --metrics /proc/m.csv` exited 2 after the logger had
 //! already truncated `good.rrd` (2.71 MB to 164 KB); `--metrics r.rrd --save r.rrd` wrote CSV into
 //! the recording and exited 0; `--preset ./mypreset.toml --metrics mypreset.toml` overwrote the
-//! preset; a parent path that is a regular file was reported as a missing directory.
+//! preset; a parent path that is a regular file was reported as a missing directory; an existing
+//! `--save` or `--metrics` file was replaced by any run that could start, and a failed run left
+//! it cut short.
 
+mod common;
+
+use common::BLOW_UP_SCENE;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -153,7 +158,8 @@ fn an_output_equal_to_another_output_or_to_an_input_is_refused() {
              would overwrite the input: give each its own path",
         );
     }
-    // Distinct paths still run, and the preset is read, not written.
+    // Distinct paths still run (the existing r.rrd replaced with --force), and the preset is
+    // read, not written.
     let o = run_in(
         dir.path(),
         &[
@@ -163,6 +169,7 @@ fn an_output_equal_to_another_output_or_to_an_input_is_refused() {
             "m.csv",
             "--save",
             "r.rrd",
+            "--force",
             "--steps",
             "2",
             "-q",
@@ -177,5 +184,169 @@ fn an_output_equal_to_another_output_or_to_an_input_is_refused() {
         std::fs::read_to_string(dir.path().join("m.csv"))
             .unwrap()
             .starts_with("time_s,")
+    );
+}
+
+/// `--save`, `--metrics` and `--checkpoint` onto a file that exists: refused without `--force`
+/// (exit 2, one line naming the flag and the file, the directory as it was); an empty file holds
+/// nothing and is written.
+#[test]
+fn an_existing_output_is_refused_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["r.rrd", "m.csv", "m.ckpt"] {
+        std::fs::write(dir.path().join(name), format!("the user's {name}")).unwrap();
+    }
+    let advice = "name another file, or pass --force to replace it once the run ends (a run that \
+                  fails leaves it as it is)";
+    assert_refused_untouched(
+        dir.path(),
+        &["--save", "r.rrd", "--steps", "2"],
+        &format!("error: --save r.rrd: exists; {advice}"),
+    );
+    assert_refused_untouched(
+        dir.path(),
+        &["--headless", "--metrics", "m.csv", "--steps", "2"],
+        &format!("error: --metrics m.csv: exists; {advice}"),
+    );
+    assert_refused_untouched(
+        dir.path(),
+        &[
+            "--headless",
+            "--checkpoint-every",
+            "60",
+            "--checkpoint",
+            "m.ckpt",
+            "--steps",
+            "2",
+        ],
+        "error: --checkpoint m.ckpt: exists; continue that run with --resume, name another file \
+         with --checkpoint, or pass --force to replace it at the first checkpoint",
+    );
+    std::fs::write(dir.path().join("empty.csv"), "").unwrap();
+    let o = run_in(
+        dir.path(),
+        &["--headless", "--metrics", "empty.csv", "--steps", "2", "-q"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.path().join("empty.csv")).unwrap();
+    assert!(csv.starts_with("time_s,"), "{csv}");
+}
+
+/// The files whose names begin with `prefix` in `dir`.
+fn named(dir: &Path, prefix: &str) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(prefix))
+        .collect();
+    v.sort();
+    v
+}
+
+/// With `--force` a run that ends whole replaces the old files, and leaves nothing beside them;
+/// a run stopped by the stability guard (exit 3) leaves them byte-identical and its own output in
+/// `NAME.partial-PID`, which it names.
+#[test]
+fn with_force_only_a_run_that_ends_whole_replaces_the_old_files() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("r.rrd"), "the user's recording").unwrap();
+    std::fs::write(dir.path().join("m.csv"), "the user's table").unwrap();
+    let o = run_in(
+        dir.path(),
+        &[
+            "--save",
+            "r.rrd",
+            "--metrics",
+            "m.csv",
+            "--force",
+            "--steps",
+            "3",
+            "-q",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.path().join("m.csv")).unwrap();
+    assert!(
+        csv.starts_with("time_s,") && csv.lines().count() > 1,
+        "{csv}"
+    );
+    let rrd = std::fs::read(dir.path().join("r.rrd")).unwrap();
+    assert!(
+        rrd.len() > 1000 && rrd.starts_with(b"RRF"),
+        "not a recording"
+    );
+    assert_eq!(named(dir.path(), "m.csv."), Vec::<String>::new());
+    assert_eq!(named(dir.path(), "r.rrd."), Vec::<String>::new());
+
+    std::fs::write(dir.path().join("m.csv"), "the user's table").unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut args: Vec<String> = BLOW_UP_SCENE
+        .iter()
+        .map(|a| {
+            a.replace(
+                "tests/presets",
+                &root.join("tests/presets").display().to_string(),
+            )
+        })
+        .collect();
+    args.extend(["--headless", "--metrics", "m.csv", "--force", "-q"].map(String::from));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = run_in(dir.path(), &args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("m.csv")).unwrap(),
+        "the user's table"
+    );
+    let partial = named(dir.path(), "m.csv.partial-");
+    assert_eq!(partial.len(), 1, "{partial:?}");
+    assert!(err.contains(&partial[0]) && err.contains("kept"), "{err}");
+    let rows = std::fs::read_to_string(dir.path().join(&partial[0])).unwrap();
+    assert!(
+        rows.starts_with("time_s,") && rows.lines().count() > 1,
+        "{rows}"
+    );
+}
+
+/// A `--force` run killed by SIGKILL leaves the old file byte-identical: the new one was only
+/// ever written beside it.
+#[test]
+fn with_force_a_killed_run_leaves_the_old_file() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("m.csv"), "the user's table").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+        .current_dir(dir.path())
+        .args([
+            "--headless",
+            "--no-controls",
+            "-q",
+            "--metrics",
+            "m.csv",
+            "--force",
+            "--steps",
+            "100000000",
+            "--set",
+            "n_particles=40",
+            "--set",
+            "sample_interval_s=1e-7",
+        ])
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let rows = || {
+        named(dir.path(), "m.csv.partial-")
+            .first()
+            .and_then(|p| std::fs::read_to_string(dir.path().join(p)).ok())
+            .map_or(0, |t| t.lines().count())
+    };
+    while rows() < 3 {
+        assert!(start.elapsed().as_secs() < 120, "no rows");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("m.csv")).unwrap(),
+        "the user's table"
     );
 }

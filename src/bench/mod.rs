@@ -14,6 +14,7 @@ pub mod report_table;
 pub mod run_store;
 pub mod save_cost;
 pub mod stress;
+mod stress_rows;
 mod stress_stop;
 pub mod work_precision;
 

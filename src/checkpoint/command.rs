@@ -4,9 +4,10 @@
 //!
 //! Resuming takes the interrupted run's command line with `--resume FILE` added. Refused (exit
 //! code 2): a checkpoint that does not match the run (see [`super::Origin::check`]); a metrics
-//! CSV that does not begin with the rows the checkpoint counted; `--save` to a file that exists
-//! (the recording of the run before the checkpoint is kept; the resumed part is recorded to a new
-//! file); a new run (without `--resume`) whose checkpoint file exists already.
+//! CSV that does not begin with the rows the checkpoint counted. Without `--force`, the output
+//! checks ([`crate::output::preflight`]) refuse `--save` to a file that exists (the recording of
+//! the run before the checkpoint is kept; the resumed part is recorded to a new file) and a
+//! checkpoint file that exists and is not the one resumed from.
 
 use super::{Checkpoint, Origin, default_path};
 use crate::cli::Cli;
@@ -63,24 +64,12 @@ pub fn prepare(cli: &Cli, preset: &Preset, sim: &mut Simulation) -> Result<Prepa
                 )
             })?;
         }
-        if let Some(save) = cli.viewer.save.as_deref().filter(|p| p.exists()) {
-            return Err(InputError::new(
-                format!("--save {}", save.display()),
-                "exists: a resumed run records its part to a new file, so the recording of the \
-                 run before the checkpoint is kept; name a new file",
-            ));
-        }
         ck.restore(sim).map_err(|e| refuse(e.reason))?;
         prepared.notice = Some(format!(
             "resuming {shown}: step {}, t = {:.4e} s",
             ck.step, ck.time_s
         ));
         prepared.resume = Some(ck.mark);
-    } else if cli.checkpoint_every.is_some() && path.exists() {
-        return Err(InputError::new(
-            format!("--checkpoint {}", path.display()),
-            "exists: continue that run with --resume, or name another file with --checkpoint",
-        ));
     }
     if let Some(every_s) = cli.checkpoint_every {
         if let Some(why) = sim.checkpoint_unsupported() {

@@ -41,6 +41,7 @@ use crate::simulation::Simulation;
 use sha2::{Digest, Sha256};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 /// Version of the file layout; a checkpoint of another version is refused.
 pub const FORMAT_VERSION: u32 = 1;
@@ -314,6 +315,54 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     Ok(())
 }
 
+/// The longest wall-clock interval between checkpoints, s (about 32 years; a longer one means
+/// "never" and is clamped to this, which `Duration` holds).
+pub const MAX_INTERVAL_S: f64 = 1e9;
+
+/// The checkpoint interval `text` (seconds of wall time) given by `source` (e.g. an environment
+/// variable): a positive number, clamped to [`MAX_INTERVAL_S`]; `Err` says what is wrong with it
+/// (not a number, not positive). `Ok((interval, Some(note)))` when it was clamped.
+pub fn wall_interval(text: &str, source: &str) -> Result<(Duration, Option<String>), String> {
+    let shown = crate::presets::error::cut(text);
+    match text.trim().parse::<f64>() {
+        Ok(s) if s > MAX_INTERVAL_S => Ok((
+            Duration::from_secs_f64(MAX_INTERVAL_S),
+            Some(format!(
+                "{source} = {shown} s is above {MAX_INTERVAL_S:e} s: using {MAX_INTERVAL_S:e} s"
+            )),
+        )),
+        Ok(s) if s > 0.0 => Ok((Duration::from_secs_f64(s), None)),
+        Ok(_) => Err(format!(
+            "{source} = {shown}: expected a number of seconds above 0"
+        )),
+        Err(_) => Err(format!(
+            "{source} = {shown}: expected a number of seconds, e.g. 60"
+        )),
+    }
+}
+
+/// The wall time between a sweep run's checkpoints: `default`, or the environment variable
+/// `name` when it is set ([`wall_interval`]: a value above [`MAX_INTERVAL_S`] is clamped; one
+/// that is not a positive number is ignored); what was done about a bad value is said on
+/// standard error once per process.
+pub fn interval_from_env(name: &str, default: Duration) -> Duration {
+    static SAID: std::sync::Once = std::sync::Once::new();
+    let Ok(text) = std::env::var(name) else {
+        return default;
+    };
+    let (every, note) = match wall_interval(&text, name) {
+        Ok(ok) => ok,
+        Err(why) => (
+            default,
+            Some(format!("{why}; using {} s", default.as_secs_f64())),
+        ),
+    };
+    if let Some(note) = note {
+        SAID.call_once(|| eprintln!("warning: {note}"));
+    }
+    every
+}
+
 /// The default checkpoint path: beside the metrics CSV, else the recording, named after it with
 /// the extension [`EXTENSION`], else `coreshell.ckpt` in the working directory.
 pub fn default_path(metrics: Option<&Path>, recording: Option<&Path>) -> PathBuf {
@@ -346,6 +395,21 @@ mod tests {
         let mut other = file.clone();
         other[MAGIC.len()] = 9;
         assert!(unwrap_file(&other).unwrap_err().contains("version 9"));
+    }
+
+    #[test]
+    fn a_huge_interval_is_clamped_and_a_bad_one_refused() {
+        let (d, note) = wall_interval("1e30", "X").unwrap();
+        assert_eq!(d, Duration::from_secs_f64(MAX_INTERVAL_S));
+        assert!(note.unwrap().contains("1e30"));
+        assert_eq!(wall_interval("inf", "X").unwrap().0, d);
+        assert_eq!(
+            wall_interval("0.5", "X").unwrap(),
+            (Duration::from_millis(500), None)
+        );
+        for bad in ["0", "-1", "NaN", "soon"] {
+            assert!(wall_interval(bad, "X").unwrap_err().contains("X"), "{bad}");
+        }
     }
 
     #[test]

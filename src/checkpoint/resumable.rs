@@ -19,11 +19,7 @@ use std::time::Duration;
 /// Wall time between a sweep run's checkpoints: 60 s, or `CORESHELL_SWEEP_CHECKPOINT_S` seconds
 /// (the tests' short interval).
 pub fn sweep_checkpoint_every() -> Duration {
-    std::env::var("CORESHELL_SWEEP_CHECKPOINT_S")
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok())
-        .filter(|s| s.is_finite() && *s > 0.0)
-        .map_or(Duration::from_secs(60), Duration::from_secs_f64)
+    super::interval_from_env("CORESHELL_SWEEP_CHECKPOINT_S", Duration::from_secs(60))
 }
 
 /// Runs `params` on `seed`, observed at `observe_at_s`, checkpointing to `path` under the

@@ -14,9 +14,12 @@
 //!   same file: paths are compared after canonicalisation (through symlinks, `./` and `..`), and
 //!   existing files also by device and inode, so a hard link is caught as well.
 //!
+//! * an output that names an existing file is refused without `--force` ([`super::replace`]).
+//!
 //! Nothing here creates, truncates or modifies a file the user named; the only file created is
 //! the probe, which is removed before the check returns.
 
+use super::replace;
 use crate::cli::Cli;
 use crate::presets::InputError;
 use std::fs::OpenOptions;
@@ -186,7 +189,38 @@ pub fn check_run(cli: &Cli) -> Result<(), InputError> {
             path: p,
         });
     }
-    check(&outputs, &inputs).map_err(InputError::from)
+    check(&outputs, &inputs).map_err(InputError::from)?;
+    check_existing(cli, &checkpoint)
+}
+
+/// Refuses, without `--force`, an output that would replace a file the user has
+/// ([`replace::existing_output`]): `--save`; `--metrics` unless the run resumes (it continues
+/// that CSV); the checkpoint unless it is the file resumed from.
+fn check_existing(cli: &Cli, checkpoint: &Path) -> Result<(), InputError> {
+    let force = cli.force;
+    if let Some(p) = &cli.viewer.save {
+        let why = if cli.resume.is_some() {
+            "a resumed run records its part to a new file, so that the recording of the run \
+             before the checkpoint is kept; name a new file, or pass --force to replace it"
+        } else {
+            replace::FORCE_OR_RENAME
+        };
+        replace::existing_output("--save", p, force, why)?;
+    }
+    if let Some(p) = cli.metrics.as_deref().filter(|_| cli.resume.is_none()) {
+        replace::existing_output("--metrics", p, force, replace::FORCE_OR_RENAME)?;
+    }
+    let resumed_from = cli.resume.as_deref().map(identity);
+    if cli.checkpoint_every.is_some() && resumed_from != Some(identity(checkpoint)) {
+        replace::existing_output(
+            "--checkpoint",
+            checkpoint,
+            force,
+            "continue that run with --resume, name another file with --checkpoint, or pass \
+             --force to replace it at the first checkpoint",
+        )?;
+    }
+    Ok(())
 }
 
 /// Checks every output, then that no two of them and no output and input are the same file.

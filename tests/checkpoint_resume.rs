@@ -1,6 +1,8 @@
 //! Checkpoints through the real binary: a run killed with SIGKILL after a checkpoint and resumed
 //! with `--resume` writes the same metrics rows (every column but the wall time) as the same run
-//! uninterrupted, on every integrator family, with a schedule, and on two threads; and a
+//! uninterrupted, on every integrator family (the inertial ones included), with a schedule, on
+//! two threads, with the Ewald far field, and on a dense hard-sphere scene whose load solve holds
+//! kept loop factorisations; a state saved and restored goes on bit for bit; and a
 //! checkpoint that is truncated, damaged, or made for another preset or other parameters is
 //! refused with exit code 2, leaving the files as they were.
 //!
@@ -238,6 +240,31 @@ fn a_resumed_hard_sphere_run_is_the_uninterrupted_run_on_one_and_two_threads() {
     }
 }
 
+/// Dense 40-C40 on hard spheres holds a kept loop factorisation of the load solve from its
+/// first steps on ([`a_state_saved_while_a_loop_factorisation_is_held_goes_on_bit_for_bit`]):
+/// before, every checkpoint of such a run was postponed, and none ever came.
+#[test]
+fn a_resumed_dense_hard_sphere_run_holding_a_loop_factorisation_is_the_uninterrupted_run() {
+    let step = killed_and_resumed_matches(
+        "dense hard-sphere",
+        &[
+            "--preset",
+            "40-C40",
+            "--set",
+            "integrator=hard-sphere",
+            "--set",
+            "n_particles=300",
+            "--set",
+            "volume_fraction=0.3",
+            "--set",
+            "threads=1",
+            "--duration",
+            "1e-3",
+        ],
+    );
+    assert!(step > 0);
+}
+
 #[test]
 fn a_resumed_overdamped_implicit_run_is_the_uninterrupted_run() {
     killed_and_resumed_matches(
@@ -253,6 +280,67 @@ fn a_resumed_overdamped_implicit_run_is_the_uninterrupted_run() {
             "threads=1",
             "--duration",
             "1e-2",
+        ],
+    );
+}
+
+#[test]
+fn a_resumed_inertial_hard_sphere_run_is_the_uninterrupted_run() {
+    killed_and_resumed_matches(
+        "inertial-hard-sphere",
+        &[
+            "--preset",
+            "06-C05",
+            "--set",
+            "integrator=inertial-hard-sphere",
+            "--set",
+            "n_particles=60",
+            "--set",
+            "threads=1",
+            "--duration",
+            "2e-2",
+        ],
+    );
+}
+
+#[test]
+fn a_resumed_inertial_implicit_run_is_the_uninterrupted_run() {
+    killed_and_resumed_matches(
+        "inertial-implicit",
+        &[
+            "--preset",
+            "06-C05-sigma10",
+            "--set",
+            "integrator=inertial-implicit",
+            "--set",
+            "n_particles=60",
+            "--set",
+            "threads=1",
+            "--duration",
+            "5e-3",
+        ],
+    );
+}
+
+/// The Ewald far field (before, refused for checkpoints): its plan and real-space pair list are
+/// saved, so the resumed run sums the same pairs in the same order.
+#[test]
+fn a_resumed_run_with_the_ewald_far_field_is_the_uninterrupted_run() {
+    killed_and_resumed_matches(
+        "ewald",
+        &[
+            "--preset",
+            "06-C05",
+            "--set",
+            "integrator=langevin",
+            "--set",
+            "n_particles=200",
+            "--set",
+            "dipole_far_sum=ewald",
+            "--set",
+            "threads=1",
+            "--duration",
+            "4e-5",
         ],
     );
 }
@@ -451,4 +539,107 @@ fn a_checkpoint_of_another_preset_or_other_parameters_is_refused_with_exit_2() {
     ]);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     assert!(text(&out).contains("--resume"), "{}", text(&out));
+}
+
+/// A dense hard-sphere scene of 40-C40 (N = 300 at a volume fraction of 0.3) whose contact
+/// network holds loops: the load solve keeps factorisations between steps.
+fn dense_hard_sphere() -> coreshell_view::model::Parameters {
+    let mut preset = coreshell_view::presets::load("40-C40").unwrap();
+    for a in [
+        "integrator=hard-sphere",
+        "n_particles=300",
+        "volume_fraction=0.3",
+        "threads=1",
+        "duration_s=1",
+    ] {
+        coreshell_view::presets::apply_assignment(&mut preset, a, "test").unwrap();
+    }
+    preset.params
+}
+
+/// The positions' bits, the step and the time of `s`.
+fn state_bits(s: &coreshell_view::simulation::Simulation) -> (u64, u64, Vec<[u64; 3]>) {
+    let p = s
+        .state()
+        .position_m
+        .iter()
+        .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+        .collect();
+    (s.step_count(), s.time_s().to_bits(), p)
+}
+
+/// Saved after 3,000 adaptive hard-sphere steps of a run with the Ewald far field and restored
+/// into a fresh simulation, the state goes on bit for bit (that a list built again would sum in
+/// another order is shown on a larger box by the pair list's own test,
+/// `a_restored_list_sums_as_the_kept_one_and_a_fresh_one_does_not`).
+#[test]
+fn a_state_saved_with_the_ewald_far_field_goes_on_bit_for_bit() {
+    use coreshell_view::checkpoint::{SavedState, StateReader, StateWriter};
+    use coreshell_view::simulation::Simulation;
+    let mut preset = coreshell_view::presets::load("06-C05").unwrap();
+    for a in [
+        "integrator=hard-sphere",
+        "n_particles=200",
+        "dipole_far_sum=ewald",
+        "threads=1",
+    ] {
+        coreshell_view::presets::apply_assignment(&mut preset, a, "test").unwrap();
+    }
+    let mut a = Simulation::new(preset.params.clone(), None).unwrap();
+    a.set_horizon_s(1.0);
+    for _ in 0..3_000 {
+        a.step().unwrap();
+    }
+    let mut w = StateWriter::new();
+    a.save_state(&mut w).unwrap();
+    let bytes = w.into_bytes();
+    let mut b = Simulation::new(preset.params, None).unwrap();
+    b.load_state(&mut StateReader::new(&bytes)).unwrap();
+    b.set_horizon_s(1.0);
+    for k in 0..1000 {
+        a.step().unwrap();
+        b.step().unwrap();
+        assert!(
+            state_bits(&a) == state_bits(&b),
+            "{k} steps after the checkpoint, the states differ"
+        );
+    }
+}
+
+/// Saved while the load solve holds a kept loop factorisation (before, such a state refused
+/// every checkpoint, and on dense scenes a checkpoint never came) and restored into a fresh
+/// simulation, the state goes on bit for bit as the uninterrupted simulation does.
+#[test]
+fn a_state_saved_while_a_loop_factorisation_is_held_goes_on_bit_for_bit() {
+    use coreshell_view::checkpoint::{SavedState, StateReader, StateWriter};
+    use coreshell_view::simulation::Simulation;
+    let params = dense_hard_sphere();
+    let mut a = Simulation::new(params.clone(), None).unwrap();
+    a.set_horizon_s(1.0);
+    let mut held_at = None;
+    for _ in 0..20_000 {
+        a.step().unwrap();
+        if a.holds_kept_factorisation() {
+            held_at = Some(a.step_count());
+            break;
+        }
+    }
+    let held_at = held_at.expect("no kept factorisation in 20,000 steps: make the scene denser");
+    let mut w = StateWriter::new();
+    a.save_state(&mut w).unwrap();
+    let bytes = w.into_bytes();
+    let mut b = Simulation::new(params, None).unwrap();
+    b.load_state(&mut StateReader::new(&bytes)).unwrap();
+    b.set_horizon_s(1.0);
+    let mut held_after = 0;
+    for k in 0..300 {
+        a.step().unwrap();
+        b.step().unwrap();
+        held_after += usize::from(a.holds_kept_factorisation());
+        assert!(
+            state_bits(&a) == state_bits(&b),
+            "held at step {held_at}: {k} steps on, the states differ"
+        );
+    }
+    eprintln!("held at step {held_at}; held at {held_after} of the next 300 steps");
 }

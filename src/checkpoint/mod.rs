@@ -44,7 +44,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// Version of the file layout; a checkpoint of another version is refused.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The first bytes of every checkpoint.
 pub const MAGIC: &[u8] = b"coreshell-view checkpoint\n";
 /// The extension of a checkpoint's default name.

@@ -470,10 +470,8 @@ impl ForceField {
     }
 }
 
-// Checkpoints: the held far field, its reference positions and age. The Ewald plan is scratch,
-// but its real-space pair list orders a float sum by the positions it was built at, which are
-// not saved: a run with the Ewald far field is refused
-// ([`crate::simulation::Simulation::checkpoint_blocker`]).
+// Checkpoints: the held far field, its reference positions and age, and the Ewald plan with its
+// real-space pair list, which orders a float sum by the positions it was built at.
 impl crate::checkpoint::SavedState for FarFieldCache {
     fn save_state(
         &self,
@@ -483,7 +481,7 @@ impl crate::checkpoint::SavedState for FarFieldCache {
         w.vec3s(&self.position_m);
         w.u32(self.age_steps);
         w.bool(self.valid);
-        Ok(())
+        self.ewald.save_state(w)
     }
     fn load_state(
         &mut self,
@@ -493,6 +491,6 @@ impl crate::checkpoint::SavedState for FarFieldCache {
         self.position_m = r.vec3s()?;
         self.age_steps = r.u32()?;
         self.valid = r.bool()?;
-        Ok(())
+        self.ewald.load_state(r)
     }
 }

@@ -340,9 +340,9 @@ fn balance(components: &mut [Component], parts: usize, rebalance: bool) {
     }
 }
 
-// Checkpoints: the last deal between threads and the solve counts that steer the next one
-// (with one thread there is no deal). Kept factorisations are not saved: while one is held the
-// state is not resumable ([`LoadGroups::keeps_factorisations`]).
+// Checkpoints: the last deal between threads, the solve counts that steer the next one (with
+// one thread there is no deal), and each part's kept solver state with its factorisations
+// ([`LoadSolverState`]'s `SavedState`).
 impl LoadGroups {
     /// Whether a part holds a kept factorisation (the next solve's bits depend on it).
     pub fn keeps_factorisations(&self) -> bool {
@@ -360,6 +360,7 @@ impl crate::checkpoint::SavedState for LoadGroups {
             w.u32s(&part.origin);
             let counts: Vec<u32> = part.tree.solve_counts().iter().map(|&c| c.into()).collect();
             w.u32s(&counts);
+            crate::checkpoint::SavedState::save_state(&part.tree, w)?;
         }
         w.bytes(&self.last_part);
         w.usize(self.deals_since_rebalance);
@@ -386,6 +387,7 @@ impl crate::checkpoint::SavedState for LoadGroups {
                 .map(|c| u16::try_from(c).unwrap_or(u16::MAX))
                 .collect();
             part.tree.set_solve_counts(counts);
+            crate::checkpoint::SavedState::load_state(&mut part.tree, r)?;
         }
         self.last_part = r.bytes()?.to_vec();
         self.deals_since_rebalance = r.usize()?;

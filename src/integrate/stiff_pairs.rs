@@ -268,9 +268,26 @@ fn make_stiff_pairs_implicit(
 }
 
 impl StiffScratch {
-    /// Whether a kept factorisation is held (checkpoints: such a state is not resumable).
+    /// Whether a kept factorisation is held (the next solve's bits depend on it).
     pub fn keeps_factorisations(&self) -> bool {
         self.tree.keeps_factorisations()
+    }
+}
+
+// Checkpoints: only the load solver's kept state lasts from one solve to the next; the rest is
+// set up again by every solve.
+impl crate::checkpoint::SavedState for StiffScratch {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        self.tree.save_state(w)
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        self.tree.load_state(r)
     }
 }
 

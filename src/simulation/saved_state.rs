@@ -17,7 +17,6 @@
 
 use super::{Simulation, Stepper};
 use crate::checkpoint::{SavedState, StateError, StateReader, StateWriter};
-use crate::forces::{DipoleSum, FarSum};
 use crate::model::Parameters;
 
 impl Stepper {
@@ -33,29 +32,26 @@ impl Stepper {
 }
 
 impl Simulation {
-    /// Why this run can never be checkpointed (None: it can, at least at some steps).
+    /// Why this run can never be checkpointed (None: it can). Every integrator and far-field
+    /// sum saves its state; this stays the one place a refusal of a kind of run would go.
     pub fn checkpoint_unsupported(&self) -> Option<String> {
-        if let DipoleSum::Split {
-            far_sum: FarSum::Ewald { .. },
-            ..
-        } = self.field.dipole
-        {
-            return Some(
-                "the Ewald far field is not saved in checkpoints (its pair list orders a float \
-                 sum by positions it does not keep): set dipole_far_sum = \"minimum-image\""
-                    .into(),
-            );
-        }
         None
     }
 
-    /// Why the state cannot be checkpointed now (None: it can).
+    /// Why the state cannot be checkpointed now (None: it can). Every state of a supported run
+    /// can be saved, kept factorisations of the load solve included; this stays the one place a
+    /// state-dependent refusal would go.
     pub fn checkpoint_blocker(&self) -> Option<String> {
         self.checkpoint_unsupported()
-            .or_else(|| match &self.stepper {
-                Stepper::Fixed(_) => None,
-                Stepper::Adaptive(stepper, _) => stepper.checkpoint_blocker(),
-            })
+    }
+
+    /// Whether the adaptive stepper's load solve holds a kept factorisation now (the case a
+    /// checkpoint must carry for the next step to be the same: tests and diagnostics).
+    pub fn holds_kept_factorisation(&self) -> bool {
+        match &self.stepper {
+            Stepper::Fixed(_) => false,
+            Stepper::Adaptive(stepper, _) => stepper.holds_kept_factorisation(),
+        }
     }
 }
 

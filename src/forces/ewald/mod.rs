@@ -57,6 +57,33 @@ struct Plan {
     mesh: ReciprocalMesh,
 }
 
+impl Plan {
+    /// The plan of `key`: parameters, box edge (m), prefactor (J m^3) and switch. Everything but
+    /// the pair list's contents follows from the key.
+    fn new(key: (EwaldParameters, f64, f64, Switch)) -> Self {
+        let (parameters, box_length_m, prefactor, switch) = key;
+        Self {
+            key,
+            pairs: PairList::new(
+                parameters.real_cutoff_m,
+                PAIR_LIST_SKIN * parameters.real_cutoff_m,
+            ),
+            kernel: FarPairKernel::new(
+                prefactor,
+                parameters.alpha_per_m,
+                parameters.real_cutoff_m,
+                switch,
+            ),
+            mesh: ReciprocalMesh::new(
+                box_length_m,
+                parameters.alpha_per_m,
+                parameters.mesh_points_per_side,
+                parameters.spline_order,
+            ),
+        }
+    }
+}
+
 impl EwaldFarField {
     /// Adds the far field `FAR` (module docs) of moments of prefactor `P` (J m^3) to `force_n`,
     /// with the parameters [`EwaldParameters::choose`] picks for this box, N and diameter.
@@ -90,29 +117,78 @@ impl EwaldFarField {
         );
         let key = (*parameters, bx.length_m, prefactor, *switch);
         if self.plan.as_ref().is_none_or(|p| p.key != key) {
-            self.plan = Some(Plan {
-                key,
-                pairs: PairList::new(
-                    parameters.real_cutoff_m,
-                    PAIR_LIST_SKIN * parameters.real_cutoff_m,
-                ),
-                kernel: FarPairKernel::new(
-                    prefactor,
-                    parameters.alpha_per_m,
-                    parameters.real_cutoff_m,
-                    *switch,
-                ),
-                mesh: ReciprocalMesh::new(
-                    bx.length_m,
-                    parameters.alpha_per_m,
-                    parameters.mesh_points_per_side,
-                    parameters.spline_order,
-                ),
-            });
+            self.plan = Some(Plan::new(key));
         }
         let plan = self.plan.as_mut().expect("just planned");
         plan.pairs
             .add_pair_forces(position_m, bx, &plan.kernel, force_n);
         plan.mesh.add_forces(prefactor, position_m, force_n);
+    }
+}
+
+// Checkpoints: the plan's key (the table and the mesh are made from it again, the same) and its
+// pair list, whose pairs and order the next real-space sum follows ([`PairList`]'s
+// `SavedState`).
+impl crate::checkpoint::SavedState for EwaldFarField {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        w.bool(self.plan.is_some());
+        if let Some(plan) = &self.plan {
+            let (p, box_length_m, prefactor, switch) = plan.key;
+            w.f64s(&[
+                p.alpha_per_m,
+                p.real_cutoff_m,
+                box_length_m,
+                prefactor,
+                switch.inner_m,
+                switch.outer_m,
+            ]);
+            w.usize(p.mesh_points_per_side);
+            w.usize(p.spline_order);
+            plan.pairs.save_state(w)?;
+        }
+        Ok(())
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        self.plan = None;
+        if !r.bool()? {
+            return Ok(());
+        }
+        let reals = r.f64s()?;
+        let [
+            alpha_per_m,
+            real_cutoff_m,
+            box_length_m,
+            prefactor,
+            inner_m,
+            outer_m,
+        ] = reals[..]
+        else {
+            return Err(crate::checkpoint::StateError::Corrupt(
+                "the Ewald plan".into(),
+            ));
+        };
+        let (mesh_points_per_side, spline_order) = (r.usize()?, r.usize()?);
+        if !(matches!(spline_order, 4 | 6 | 8) && (1..=4096).contains(&mesh_points_per_side)) {
+            return Err(crate::checkpoint::StateError::Corrupt(
+                "the Ewald mesh".into(),
+            ));
+        }
+        let parameters = EwaldParameters {
+            alpha_per_m,
+            real_cutoff_m,
+            mesh_points_per_side,
+            spline_order,
+        };
+        let switch = Switch { inner_m, outer_m };
+        let mut plan = Plan::new((parameters, box_length_m, prefactor, switch));
+        plan.pairs.load_state(r)?;
+        self.plan = Some(plan);
+        Ok(())
     }
 }

@@ -275,6 +275,51 @@ fn half_xy_stencil(s: i64, cell_len: f64, reach_m: f64) -> Vec<[i64; 2]> {
     out
 }
 
+// Checkpoints: the list fixes which pairs the real-space sum visits and in what order, and when
+// it is next rebuilt; a list rebuilt at a resumed run's positions would sum the same forces in
+// another order. Saved: the slots, the pairs, the reference positions and the box; the rest is
+// scratch of one pass, sized to the slots.
+impl crate::checkpoint::SavedState for PairList {
+    fn save_state(
+        &self,
+        w: &mut crate::checkpoint::StateWriter,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        w.f64(self.built_for_box_m);
+        w.u32s(&self.particle_of_slot);
+        w.pairs(&self.pairs);
+        w.vec3s(&self.reference_position_m);
+        w.u64(self.builds);
+        Ok(())
+    }
+    fn load_state(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        self.built_for_box_m = r.f64()?;
+        self.particle_of_slot = r.u32s()?;
+        self.pairs = r.pairs()?;
+        self.reference_position_m = r.vec3s()?;
+        self.builds = r.u64()?;
+        let slots = self.particle_of_slot.len();
+        let n = self.reference_position_m.len();
+        let in_range = |v: u32| (v as usize) < slots;
+        if slots != n
+            || self.particle_of_slot.iter().any(|&i| i as usize >= n)
+            || self
+                .pairs
+                .iter()
+                .any(|&[a, b]| !in_range(a) || !in_range(b))
+        {
+            return Err(crate::checkpoint::StateError::Corrupt(
+                "the Ewald pair list".into(),
+            ));
+        }
+        self.position_of_slot = vec![DVec3::ZERO; slots];
+        self.force_of_slot = vec![DVec3::ZERO; slots];
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -328,5 +373,45 @@ mod tests {
             }
             assert!((2..6).contains(&list.builds()), "{}", list.builds());
         }
+    }
+
+    /// A list saved and restored sums as the kept one does; a list built afresh at the same
+    /// positions (some particles in other cells since the kept one was built) sums the same
+    /// pairs in another order, with other last bits: what a checkpoint without the list would
+    /// change.
+    #[test]
+    fn a_restored_list_sums_as_the_kept_one_and_a_fresh_one_does_not() {
+        use crate::checkpoint::{SavedState, StateReader, StateWriter};
+        let bx = PeriodicBox { length_m: 20.0 };
+        let law = Law { cut2: 3.5 * 3.5 };
+        let mut noise = crate::forces::brownian::NoiseSource::new(3, 0);
+        let mut pos: Vec<DVec3> = (0..400)
+            .map(|_| bx.wrap(noise.standard_normal() * 7.0).0)
+            .collect();
+        let mut kept = PairList::new(3.5, 1.0);
+        kept.add_pair_forces(&pos, &bx, &law, &mut vec![DVec3::ZERO; pos.len()]);
+        // Less than half the skin: the kept list is not rebuilt.
+        for p in &mut pos {
+            *p = bx
+                .wrap(*p + (noise.standard_normal() * 0.2).clamp_length_max(0.45))
+                .0;
+        }
+        let sum = |list: &mut PairList| {
+            let mut f = vec![DVec3::ZERO; pos.len()];
+            list.add_pair_forces(&pos, &bx, &law, &mut f);
+            f.iter()
+                .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])
+                .collect::<Vec<_>>()
+        };
+        let mut w = StateWriter::new();
+        kept.save_state(&mut w).unwrap();
+        let bytes = w.into_bytes();
+        let mut restored = PairList::new(3.5, 1.0);
+        restored.load_state(&mut StateReader::new(&bytes)).unwrap();
+        let expected = sum(&mut kept);
+        assert_eq!(kept.builds(), 1);
+        assert_eq!(sum(&mut restored), expected);
+        assert_eq!(restored.builds(), 1, "the restored list was rebuilt");
+        assert_ne!(sum(&mut PairList::new(3.5, 1.0)), expected);
     }
 }

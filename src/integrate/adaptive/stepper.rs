@@ -519,15 +519,13 @@ pub(super) fn solve(
 
 // Checkpoints: what one adaptive step leaves for the next (the warm loads, the carried
 // Leimkuhler-Matthews draws, the predicted step, the counters, the pairs near contact, the
-// overlap the guard reads, the deal between threads); the rest is scratch of one step.
+// overlap the guard reads, the deal between threads, the load solvers' kept structures and
+// factorisations); the rest is scratch of one step.
 impl AdaptiveStepper {
-    /// Why this state cannot be saved now, if it cannot: a kept factorisation of the load solve
-    /// would make the next step's bits differ from a fresh solver's.
-    pub fn checkpoint_blocker(&self) -> Option<String> {
-        (self.loads.keeps_factorisations() || self.stiff.keeps_factorisations()).then(|| {
-            "the contact-load solve holds a kept loop factorisation (not saved in checkpoints)"
-                .to_string()
-        })
+    /// Whether a load solve holds a kept factorisation, which the next step's bits depend on
+    /// (saved in checkpoints with the rest of the solvers' state).
+    pub fn holds_kept_factorisation(&self) -> bool {
+        self.loads.keeps_factorisations() || self.stiff.keeps_factorisations()
     }
 }
 
@@ -536,9 +534,6 @@ impl crate::checkpoint::SavedState for AdaptiveStepper {
         &self,
         w: &mut crate::checkpoint::StateWriter,
     ) -> Result<(), crate::checkpoint::StateError> {
-        if let Some(why) = self.checkpoint_blocker() {
-            return Err(crate::checkpoint::StateError::Unsupported(why));
-        }
         w.section("adaptive");
         w.usize(self.warm_loads.len());
         for &(key, load) in &self.warm_loads {
@@ -560,7 +555,8 @@ impl crate::checkpoint::SavedState for AdaptiveStepper {
         let (overlap_m, particle) = self.overlap_after_step.unwrap_or((0.0, 0));
         w.f64(overlap_m);
         w.usize(particle);
-        self.loads.save_state(w)
+        self.loads.save_state(w)?;
+        self.stiff.save_state(w)
     }
     fn load_state(
         &mut self,
@@ -596,6 +592,7 @@ impl crate::checkpoint::SavedState for AdaptiveStepper {
         let some = r.bool()?;
         let overlap = (r.f64()?, r.usize()?);
         self.overlap_after_step = some.then_some(overlap);
-        self.loads.load_state(r)
+        self.loads.load_state(r)?;
+        self.stiff.load_state(r)
     }
 }

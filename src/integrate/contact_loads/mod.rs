@@ -48,6 +48,7 @@ mod loop_pattern;
 mod loop_update;
 mod pivoting;
 mod problem;
+mod saved_state;
 mod state;
 mod structure;
 #[cfg(test)]

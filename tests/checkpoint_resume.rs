@@ -643,3 +643,46 @@ fn a_state_saved_while_a_loop_factorisation_is_held_goes_on_bit_for_bit() {
     }
     eprintln!("held at step {held_at}; held at {held_after} of the next 300 steps");
 }
+
+/// A checkpoint interval too long for a `Duration` (1e30 s) once panicked in
+/// `Duration::from_secs_f64`: `--checkpoint-every 1e30` is refused with the range, and
+/// `CORESHELL_SWEEP_CHECKPOINT_S=1e30` is clamped to 1e9 s with a warning, the sweep completing.
+#[test]
+fn a_huge_checkpoint_interval_is_refused_or_clamped_not_a_panic() {
+    let out = run(&[
+        "--steps".into(),
+        "2".into(),
+        "--checkpoint-every".into(),
+        "1e30".into(),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("1e9"), "{}", text(&out));
+
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("one.toml");
+    std::fs::write(
+        &file,
+        "name = \"one\"\nbase = \"06-C05\"\nseeds = [1]\nduration_s = 1e-4\n\
+         [axes]\nsurface_charge_mC_per_m2 = [0.0]\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+        .args([
+            "sweep",
+            &s(&file),
+            "--out",
+            &s(&dir.path().join("o")),
+            "--jobs",
+            "1",
+            "-q",
+        ])
+        .env("CORESHELL_SWEEP_CHECKPOINT_S", "1e30")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("warning: CORESHELL_SWEEP_CHECKPOINT_S = 1e30 s is above 1e9 s"),
+        "{err}"
+    );
+}

@@ -42,11 +42,21 @@
 //! Units: N, m, m/s, kg/s.
 
 use super::contact_loads::{self, ContactPair, LoadSolverState};
-use crate::forces::pair_law::PairLaw;
+use crate::forces::pair_law::{InverseTolerance, LoadPoint, PairLaw};
 use glam::DVec3;
 
 /// Most Newton iterations of one solve.
 const MAX_NEWTON: u32 = 40;
+
+/// How close to its load a pair's linearisation point must be: the tangent at a gap whose force
+/// is `L (1 + e)` leaves a mismatch of about `e^2 L / 2` where the iterations converge, so a
+/// fraction 1e-3 of the load (a mismatch of 5e-7 of the load, against a tolerance of 1e-4 of the
+/// head-to-tail pull) costs no iteration; one Newton step of the inversion from the last
+/// iteration's gap usually reaches it (`crate::forces::pair_law`, the inverse).
+const LINEARISATION_TOLERANCE: InverseTolerance = InverseTolerance {
+    gap_m: 0.0,
+    relative_force: 1e-3,
+};
 
 /// Scratch space of [`solve_stiff`], kept between calls.
 #[derive(Clone, Debug, Default)]
@@ -222,14 +232,19 @@ fn linearise(pairs: &mut [ContactPair], dt: f64, law: &PairLaw, s: &mut StiffScr
             c.load_n = 0.0;
             continue;
         }
-        let end_gap = s.start_gap[k] + dt * s.speed[k];
-        let g = if s.loads[k] > 0.0 {
-            law.gap_for_load_near_m(s.loads[k], s.linear_gap[k])
+        let point = if s.loads[k] > 0.0 {
+            law.load_point_near(s.loads[k], s.linear_gap[k], LINEARISATION_TOLERANCE)
         } else {
-            end_gap
+            let end_gap = s.start_gap[k] + dt * s.speed[k];
+            let (force_n, stiffness_n_per_m) = law.force_and_stiffness(end_gap);
+            LoadPoint {
+                gap_m: end_gap,
+                force_n,
+                stiffness_n_per_m,
+            }
         };
+        let (g, f, stiffness) = (point.gap_m, point.force_n, point.stiffness_n_per_m);
         s.linear_gap[k] = g;
-        let (f, stiffness) = law.force_and_stiffness(g);
         if stiffness > 0.0 {
             // lambda = f - k (g0 + dt u - g): the target speed (g - g0)/dt + f/(k dt) less
             // the compliance 1/(k dt), written as the gap the solver divides by dt.
@@ -288,13 +303,13 @@ mod tests {
         let kappa = 1.0 / 3e-9;
         let q = 4.0 * std::f64::consts::PI * (0.5 * d) * (0.5 * d) * 15e-3;
         let one_plus = 1.0 + kappa * 0.5 * d;
-        PairLaw {
-            contact_distance_m: d,
-            hertz_prefactor: 4.0 / 3.0 * 3.7e10 * (1.5e-7f64).sqrt(),
-            edl_prefactor: q * q / (4.0 * std::f64::consts::PI * eps * one_plus * one_plus),
-            kappa_per_m: kappa,
-            edl_cutoff_distance_m: d + 36e-9,
-        }
+        PairLaw::from_parts(
+            d,
+            4.0 / 3.0 * 3.7e10 * (1.5e-7f64).sqrt(),
+            q * q / (4.0 * std::f64::consts::PI * eps * one_plus * one_plus),
+            kappa,
+            d + 36e-9,
+        )
     }
 
     /// One backward Euler step of 06-C05 particles, every pair implicit.

@@ -17,22 +17,38 @@
 //! with the stiffness at the cap, so that an implicit solver's trial overlaps stay finite. Units:
 //! m, N, N/m, J.
 
+mod inverse;
+
+pub use inverse::{InverseTolerance, LoadPoint};
+
 use super::{contact, edl};
 use crate::model::PairConstants;
 
-/// The Hertz + EDL law of identical spheres.
+/// The Hertz + EDL law of identical spheres, with the constants of its inversion
+/// ([`Self::load_point_near`]) computed once.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairLaw {
     /// Contact distance 2R, m.
-    pub contact_distance_m: f64,
+    contact_distance_m: f64,
     /// Hertz prefactor `(4/3) E* sqrt(R*)`, N/m^(3/2) (0: no contact force).
-    pub hertz_prefactor: f64,
+    hertz_prefactor: f64,
     /// EDL prefactor (see [`edl`]), N m^2 (0: no double layer).
-    pub edl_prefactor: f64,
+    edl_prefactor: f64,
     /// Inverse Debye length, 1/m.
-    pub kappa_per_m: f64,
+    kappa_per_m: f64,
     /// Centre distance beyond which the EDL is cut, m.
-    pub edl_cutoff_distance_m: f64,
+    edl_cutoff_distance_m: f64,
+    /// The gap at the overlap cap (negative), m.
+    cap_gap_m: f64,
+    /// The force and the stiffness at the cap, N and N/m.
+    force_at_cap_n: f64,
+    stiffness_at_cap: f64,
+    /// The force at contact (the EDL's; 0 without it), N.
+    force_at_contact_n: f64,
+    /// `ln` of the EDL prefactor and of the EDL force just inside the cut-off (both -inf
+    /// without the double layer).
+    ln_edl_prefactor: f64,
+    ln_force_at_range_end: f64,
 }
 
 /// The overlap cap in particle diameters, and in Debye lengths when the EDL is on.
@@ -42,17 +58,65 @@ const CAP_DEBYE_LENGTHS: f64 = 20.0;
 impl PairLaw {
     /// The law of the pair constants, with each part on or off.
     pub fn new(c: &PairConstants, contact_on: bool, edl_on: bool) -> Self {
-        Self {
-            contact_distance_m: c.contact_distance_m,
-            hertz_prefactor: if contact_on { c.hertz_prefactor } else { 0.0 },
-            edl_prefactor: if edl_on { c.edl_prefactor } else { 0.0 },
-            kappa_per_m: c.kappa_per_m,
-            edl_cutoff_distance_m: if edl_on {
+        Self::from_parts(
+            c.contact_distance_m,
+            if contact_on { c.hertz_prefactor } else { 0.0 },
+            if edl_on { c.edl_prefactor } else { 0.0 },
+            c.kappa_per_m,
+            if edl_on {
                 c.edl_cutoff_distance_m
             } else {
                 c.contact_distance_m
             },
+        )
+    }
+
+    /// The law of contact distance `2R` (m), Hertz prefactor (N/m^(3/2); 0: no contact force),
+    /// EDL prefactor (N m^2; 0: no double layer), inverse Debye length (1/m) and EDL cut-off
+    /// centre distance (m).
+    pub fn from_parts(
+        contact_distance_m: f64,
+        hertz_prefactor: f64,
+        edl_prefactor: f64,
+        kappa_per_m: f64,
+        edl_cutoff_distance_m: f64,
+    ) -> Self {
+        let mut law = Self {
+            contact_distance_m,
+            hertz_prefactor,
+            edl_prefactor,
+            kappa_per_m,
+            edl_cutoff_distance_m,
+            cap_gap_m: 0.0,
+            force_at_cap_n: 0.0,
+            stiffness_at_cap: 0.0,
+            force_at_contact_n: 0.0,
+            ln_edl_prefactor: f64::NEG_INFINITY,
+            ln_force_at_range_end: f64::NEG_INFINITY,
+        };
+        let mut cap = CAP_DIAMETERS * contact_distance_m;
+        if law.has_edl() {
+            cap = cap.min(CAP_DEBYE_LENGTHS / kappa_per_m);
         }
+        law.cap_gap_m = -cap;
+        law.force_at_cap_n = law.uncapped_force_n(-cap);
+        law.stiffness_at_cap = law.uncapped_stiffness(-cap);
+        law.force_at_contact_n = law.uncapped_force_n(0.0);
+        if law.has_edl() {
+            law.ln_edl_prefactor = edl_prefactor.ln();
+            let range = law.range_m();
+            if range > 0.0 {
+                let r = contact_distance_m + range;
+                law.ln_force_at_range_end =
+                    edl::edl_force_n(edl_prefactor, kappa_per_m, contact_distance_m, r).ln();
+            }
+        }
+        law
+    }
+
+    /// Contact distance 2R, m.
+    pub fn contact_distance_m(&self) -> f64 {
+        self.contact_distance_m
     }
 
     /// True when the double layer acts.
@@ -67,19 +131,15 @@ impl PairLaw {
 
     /// The gap at the overlap cap (negative), m.
     pub fn cap_gap_m(&self) -> f64 {
-        let mut cap = CAP_DIAMETERS * self.contact_distance_m;
-        if self.has_edl() {
-            cap = cap.min(CAP_DEBYE_LENGTHS / self.kappa_per_m);
-        }
-        -cap
+        self.cap_gap_m
     }
 
     /// The repulsive force `f(g)`, N.
     #[inline]
     pub fn force_n(&self, gap_m: f64) -> f64 {
-        let cap = self.cap_gap_m();
+        let cap = self.cap_gap_m;
         if gap_m < cap {
-            return self.uncapped_force_n(cap) + self.uncapped_stiffness(cap) * (cap - gap_m);
+            return self.force_at_cap_n + self.stiffness_at_cap * (cap - gap_m);
         }
         self.uncapped_force_n(gap_m)
     }
@@ -87,14 +147,21 @@ impl PairLaw {
     /// The stiffness `k(g) = -df/dg`, N/m.
     #[inline]
     pub fn stiffness_n_per_m(&self, gap_m: f64) -> f64 {
-        self.uncapped_stiffness(gap_m.max(self.cap_gap_m()))
+        if gap_m < self.cap_gap_m {
+            return self.stiffness_at_cap;
+        }
+        self.uncapped_stiffness(gap_m)
     }
 
     /// The force and the stiffness together (one exponential), (N, N/m).
     #[inline]
     pub fn force_and_stiffness(&self, gap_m: f64) -> (f64, f64) {
-        let cap = self.cap_gap_m();
-        let g = gap_m.max(cap);
+        let cap = self.cap_gap_m;
+        if gap_m < cap {
+            let k = self.stiffness_at_cap;
+            return (self.force_at_cap_n + k * (cap - gap_m), k);
+        }
+        let g = gap_m;
         let r = self.contact_distance_m + g;
         let (mut f, mut k) = (0.0, 0.0);
         if self.edl_prefactor > 0.0 && r < self.edl_cutoff_distance_m {
@@ -108,20 +175,16 @@ impl PairLaw {
             f += self.hertz_prefactor * (-g) * root;
             k += 1.5 * self.hertz_prefactor * root;
         }
-        if gap_m < cap {
-            f += k * (cap - gap_m);
-        }
         (f, k)
     }
 
     /// The energy `U(g)`, J (zero beyond the range).
     pub fn energy_j(&self, gap_m: f64) -> f64 {
-        let cap = self.cap_gap_m();
+        let cap = self.cap_gap_m;
         if gap_m < cap {
             let depth = cap - gap_m;
             return self.uncapped_energy_j(cap)
-                + depth
-                    * (self.uncapped_force_n(cap) + 0.5 * self.uncapped_stiffness(cap) * depth);
+                + depth * (self.force_at_cap_n + 0.5 * self.stiffness_at_cap * depth);
         }
         self.uncapped_energy_j(gap_m)
     }
@@ -180,59 +243,25 @@ impl PairLaw {
         u
     }
 
-    /// The gap at which the force equals `load_n > 0`, by Newton's method on `ln f` from `guess_m`
-    /// (a few iterations from a nearby gap: `ln f` is nearly linear in the EDL well), falling
-    /// back to [`Self::gap_for_load_m`] for loads outside the law's range. m.
-    ///
-    /// The Newton steps are safeguarded by the bracket of the root that the evaluations give (`f`
-    /// decreases with `g`): a step that leaves it is replaced by bisection. Without the bracket,
-    /// a load above the EDL force at contact (the root is then an overlap) can make Newton cycle
-    /// between the two branches of `ln f`, the EDL's straight line and the Hertz logarithm, and
-    /// stop at a gap whose force is far from the load (a regression test below).
+    /// The gap at which the force equals `load_n > 0`, to round-off (within
+    /// [`Self::round_off_gap_m`]), from a nearby gap `guess_m` ([`Self::load_point_near`]), m.
     pub fn gap_for_load_near_m(&self, load_n: f64, guess_m: f64) -> f64 {
-        let tolerance_m = 1e-8 * self.contact_distance_m.min(1e-6);
-        // f(lo) > load >= f(hi), from the search range of `gap_for_load_m`.
-        let (mut lo, mut hi) = (-0.1 * self.contact_distance_m, self.range_m());
-        if self.force_n(lo) <= load_n || lo >= hi {
-            return self.gap_for_load_m(load_n);
-        }
-        let mut g = guess_m.clamp(lo, hi);
-        for _ in 0..100 {
-            let (f, k) = self.force_and_stiffness(g);
-            if f > load_n {
-                lo = g;
-            } else {
-                hi = g;
-            }
-            if f <= 0.0 || k <= 0.0 {
-                g = 0.5 * (lo + hi);
-                continue;
-            }
-            let newton = g + (f / load_n).ln() * f / k;
-            let next = if newton > lo && newton < hi {
-                newton
-            } else {
-                0.5 * (lo + hi)
-            };
-            let step = next - g;
-            g = next;
-            // Quadratic convergence: the step after one of 1e-8 m is below 1e-16 m.
-            if step.abs() <= tolerance_m || hi - lo <= tolerance_m {
-                let (f, k) = self.force_and_stiffness(g);
-                if f > 0.0 && k > 0.0 {
-                    let last = g + (f / load_n).ln() * f / k;
-                    if last > lo && last < hi {
-                        g = last;
-                    }
-                }
-                break;
-            }
-        }
-        g
+        let tolerance = InverseTolerance {
+            gap_m: self.round_off_gap_m(),
+            relative_force: 0.0,
+        };
+        self.invert(load_n, guess_m, tolerance).1
     }
 
-    /// The gap at which the force equals `load_n > 0` (bisection to round-off), m. Loads the law
-    /// never reaches (a law without the EDL or contact) give the nearest end of the search.
+    /// The gap tolerance of [`Self::gap_for_load_near_m`]: `1e-8` of the contact distance or of
+    /// a micrometre, whichever is less, m.
+    pub fn round_off_gap_m(&self) -> f64 {
+        1e-8 * self.contact_distance_m.min(1e-6)
+    }
+
+    /// The gap at which the force equals `load_n > 0` (bisection to round-off), m: the
+    /// reference the Newton inversion is tested against. Loads the law never reaches (a law
+    /// without the EDL or contact) give the nearest end of the search.
     pub fn gap_for_load_m(&self, load_n: f64) -> f64 {
         let mut hi = self.range_m();
         let mut lo = -0.1 * self.contact_distance_m;
@@ -256,13 +285,13 @@ mod tests {
     use super::*;
 
     fn law() -> PairLaw {
-        PairLaw {
-            contact_distance_m: 6e-7,
-            hertz_prefactor: 4.0 / 3.0 * 3.7e10 * (1.5e-7f64).sqrt(),
-            edl_prefactor: 3.6e-22,
-            kappa_per_m: 1.0 / 3e-9,
-            edl_cutoff_distance_m: 6e-7 + 36e-9,
-        }
+        PairLaw::from_parts(
+            6e-7,
+            4.0 / 3.0 * 3.7e10 * (1.5e-7f64).sqrt(),
+            3.6e-22,
+            1.0 / 3e-9,
+            6e-7 + 36e-9,
+        )
     }
 
     #[test]
@@ -302,13 +331,13 @@ mod tests {
     fn large_particle_law() -> PairLaw {
         let d = 4.1e-6;
         let kappa = 1.0 / 3e-9;
-        PairLaw {
-            contact_distance_m: d,
-            hertz_prefactor: 4.0 / 3.0 * 3.7e10 * (0.25 * d).sqrt(),
-            edl_prefactor: 2.2e-8 * d * d / (1.0 + kappa * d),
-            kappa_per_m: kappa,
-            edl_cutoff_distance_m: d + 36e-9,
-        }
+        PairLaw::from_parts(
+            d,
+            4.0 / 3.0 * 3.7e10 * (0.25 * d).sqrt(),
+            2.2e-8 * d * d / (1.0 + kappa * d),
+            kappa,
+            d + 36e-9,
+        )
     }
 
     #[test]

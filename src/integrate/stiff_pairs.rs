@@ -248,8 +248,9 @@ fn linearise(pairs: &mut [ContactPair], dt: f64, law: &PairLaw, s: &mut StiffScr
         if stiffness > 0.0 {
             // lambda = f - k (g0 + dt u - g): the target speed (g - g0)/dt + f/(k dt) less
             // the compliance 1/(k dt), written as the gap the solver divides by dt.
-            c.compliance = 1.0 / (stiffness * dt);
-            c.gap_m = s.start_gap[k] - g - f / stiffness;
+            let inv_k = 1.0 / stiffness;
+            c.compliance = inv_k / dt;
+            c.gap_m = s.start_gap[k] - g - f * inv_k;
         } else {
             c.compliance = f64::INFINITY;
             c.gap_m = s.start_gap[k];

@@ -12,9 +12,10 @@
 //!   (`d^2 ln f / dg^2 = 2/r^2 - kappa^2/(1 + kappa r)^2 > 1/r^2`), so Newton's method on
 //!   `ln f - ln L` needs no bracket: from the right it overshoots once, to the left of the root,
 //!   and from the left it climbs to the root monotonically, with the error squared times about
-//!   `1/(kappa r^2)` per step (8.4e3 /m for 06-C05: from 2 nm off, 3e-14 m after one step). Each
-//!   iteration costs one logarithm; the force at the returned gap is `L exp(ln f - ln L)`, whose
-//!   exponent is then tiny. Loads below the force at the cut-off, which the law never meets
+//!   `1/(kappa r^2)` per step (8.4e3 /m for 06-C05: from 2 nm off, 3e-14 m after one step). The
+//!   first evaluation costs one logarithm, the later ones none (the step's change of
+//!   `ln((1 + kappa r) / r^2)` by its series in `step / r`, a few 1e-3), and the force at the
+//!   returned gap is `L exp(ln f - ln L)`, whose exponent is then tiny. Loads below the force at the cut-off, which the law never meets
 //!   inside its range, give the end of the range;
 //! * `f(0) < L < f(cap)` with a contact force: the overlap, Hertz and double layer together.
 //!   The root lies between the Hertz-only overlap of `L` (where the total force exceeds `L` by
@@ -64,6 +65,17 @@ fn exp_near_zero(x: f64) -> f64 {
     } else {
         x.exp()
     }
+}
+
+/// Steps (over the centre distance) below which the double layer's branch updates
+/// `ln((1 + kappa r) / r^2)` by series instead of a logarithm (the series' error, `x^6 / 6`, is
+/// below 1e-15 there).
+const SERIES_STEP_OVER_R: f64 = 4e-3;
+
+/// `ln(1 + x)` for `|x| <= 4e-3`, by its series to `x^5`.
+#[inline]
+fn ln_1p_small(x: f64) -> f64 {
+    x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * (0.25 - 0.2 * x))))
 }
 
 impl PairLaw {
@@ -137,14 +149,26 @@ impl PairLaw {
         }
         let (d, kappa) = (self.contact_distance_m, self.kappa_per_m);
         let mut g = guess_m.clamp(lower, upper);
+        // ln((1 + kappa r) / r^2) at the last evaluation, with 1/r and 1/(1 + kappa r) there.
+        let mut last: Option<(f64, f64, f64)> = None;
+        let mut step = 0.0;
         for evaluation in 1..=MAX_EVALUATIONS {
             let r = d + g;
-            let inv_r = 1.0 / r;
             let q = 1.0 + kappa * r;
-            let excess = self.ln_edl_prefactor - kappa * g + (q * inv_r * inv_r).ln() - ln_load;
+            let w = 1.0 / (r * q);
+            let (inv_r, inv_q) = (q * w, r * w);
+            let shape = match last {
+                // The step's change of ln(1 + kappa r) - 2 ln r, by series in the step over r.
+                Some((shape, inv_r0, inv_q0)) if (step * inv_r0).abs() < SERIES_STEP_OVER_R => {
+                    shape + ln_1p_small(kappa * step * inv_q0) - 2.0 * ln_1p_small(step * inv_r0)
+                }
+                _ => (q * inv_r * inv_r).ln(),
+            };
+            last = Some((shape, inv_r, inv_q));
+            let excess = self.ln_edl_prefactor - kappa * g + shape - ln_load;
             // d ln f / dg < 0.
-            let slope = kappa / q - kappa - 2.0 * inv_r;
-            let step = -excess / slope;
+            let slope = kappa * inv_q - kappa - 2.0 * inv_r;
+            step = -excess / slope;
             let done = step.abs() <= tolerance.gap_m
                 || excess.abs() <= tolerance.relative_force
                 || evaluation == MAX_EVALUATIONS;
@@ -364,6 +388,19 @@ mod tests {
             assert!(p.gap_m < end && p.gap_m > end - 1e-12, "{p:?}");
             assert!(p.force_n > 0.0 && p.stiffness_n_per_m > 0.0, "{p:?}");
             assert!((law.gap_for_load_near_m(faint, 1e-9) - end).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_series_steps_match_the_logarithm() {
+        for k in -100..=100 {
+            let x = SERIES_STEP_OVER_R * f64::from(k) / 100.0;
+            assert!((ln_1p_small(x) - x.ln_1p()).abs() < 1e-15, "{x}");
+            // Two units in the last place of 1.
+            assert!(
+                (exp_near_zero(x / 4.0) - (x / 4.0).exp()).abs() < 5e-16,
+                "{x}"
+            );
         }
     }
 

@@ -7,55 +7,30 @@
 mod common;
 
 use common::boltzmann::overlap_probability;
-use coreshell_view::model::{IntegratorKind, PairConstants, Parameters, Species};
-use coreshell_view::simulation::Simulation;
-use glam::DVec3;
+use coreshell_view::model::{PairConstants, Parameters, Species};
+use coreshell_view::sweep::thermal::measure_pair;
 
+/// The sampled overlapped fraction of a bonded pair (the reproduction report's own sampler: the
+/// faithful path, seed 11, 40 batches of 100 momentum times), its standard error, and the
+/// Boltzmann weight computed here, independently of the library's `ThermalBond`.
 fn sampled_overlap_fraction(dp_um: f64, dc_um: f64) -> (f64, f64, f64) {
     let params = Parameters {
         particle_diameter_m: dp_um * 1e-6,
         core_diameter_m: dc_um * 1e-6,
-        n_particles: 2,
-        volume_fraction: 1e-5,
-        dipole_far_every_steps: 1,
-        integrator: IntegratorKind::Langevin,
-        seed: 11,
         ..Parameters::default()
     };
     let s = Species::from_parameters(&params);
     let c = PairConstants::new(&params, &s);
     let f = c.head_to_tail_contact_force_n();
     let expected = overlap_probability(f, c.hertz_prefactor, params.thermal_energy_j());
-    let start = [DVec3::new(20.0, 20.0, 20.0), DVec3::new(20.0, 20.0, 21.0)];
-    let mut sim = Simulation::new(params, Some(&start)).unwrap();
-    let d = c.contact_distance_m;
-    // Decorrelation: the bond relaxes on tau_p (weak drag), about 230 steps here.
-    let tau_steps = (s.momentum_time_s() / sim.dt_s()).ceil() as usize;
-    for _ in 0..20 * tau_steps {
-        sim.step().unwrap();
-    }
-    let batches = 40;
-    let per_batch = 100 * tau_steps;
-    let mut fractions = Vec::with_capacity(batches);
-    for _ in 0..batches {
-        let mut inside = 0usize;
-        let mut samples = 0usize;
-        for k in 0..per_batch {
-            sim.step().unwrap();
-            if k % 5 == 0 {
-                let r = sim
-                    .periodic_box()
-                    .minimum_image(sim.state().position_m[1] - sim.state().position_m[0])
-                    .length();
-                inside += usize::from(r < d);
-                samples += 1;
-            }
-        }
-        fractions.push(inside as f64 / samples as f64);
-    }
-    let mean = fractions.iter().sum::<f64>() / batches as f64;
-    let var = fractions.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (batches as f64 - 1.0);
-    (mean, (var / batches as f64).sqrt(), expected)
+    let m = measure_pair(dp_um, dc_um, 11).unwrap();
+    // Two quadratures of one integral: they agree to about 1e-5.
+    assert!(
+        (m.load.p_contact - expected).abs() < 1e-4,
+        "the library's Boltzmann weight {} against this test's {expected}",
+        m.load.p_contact
+    );
+    (m.fraction, m.se, expected)
 }
 
 #[test]

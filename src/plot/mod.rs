@@ -29,6 +29,7 @@
 pub mod check;
 pub mod draw;
 pub mod layout;
+pub mod legend;
 pub mod palette;
 pub mod text;
 pub mod ticks;

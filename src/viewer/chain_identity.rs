@@ -392,14 +392,7 @@ fn hsv_to_rgb(hue: f64, saturation: f64, value: f64) -> [u8; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Cluster labels from a compact string: `.` singlet, a letter is a cluster label.
-    fn labels(pattern: &str) -> Vec<Option<u32>> {
-        pattern
-            .chars()
-            .map(|c| (c != '.').then_some(c as u32))
-            .collect()
-    }
+    use crate::viewer::test_labels::labels;
 
     fn ids(tracker: &ChainTracker) -> Vec<Option<u32>> {
         tracker

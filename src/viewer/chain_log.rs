@@ -418,14 +418,7 @@ fn members_by_chain(chain_of: &[Option<ChainId>]) -> HashMap<ChainId, Vec<u32>> 
 mod tests {
     use super::super::chain_identity::ChainTracker;
     use super::*;
-
-    /// Cluster labels from a compact string: `.` singlet, a letter is a cluster label.
-    fn labels(pattern: &str) -> Vec<Option<u32>> {
-        pattern
-            .chars()
-            .map(|c| (c != '.').then_some(c as u32))
-            .collect()
-    }
+    use crate::viewer::test_labels::labels;
 
     /// Feeds the frames (one pattern each, 1 ms apart) and returns the texts of every line.
     fn run(frames: &[&str]) -> Vec<String> {

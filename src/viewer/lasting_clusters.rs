@@ -127,14 +127,7 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Labels from a compact string: `.` a singlet, a letter a cluster.
-    fn labels(pattern: &str) -> Vec<Option<u32>> {
-        pattern
-            .chars()
-            .map(|c| (c != '.').then_some(c as u32))
-            .collect()
-    }
+    use crate::viewer::test_labels::labels;
 
     /// The lasting clusters as a string: each cluster lettered by its label's order.
     fn feed(frames: &[&str]) -> String {

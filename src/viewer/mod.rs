@@ -21,6 +21,8 @@ pub mod logger;
 mod recording;
 mod rrd_sink;
 mod scene;
+#[cfg(test)]
+mod test_labels;
 
 pub use args::{LiveViewer, SinkPlan, ViewerArgs};
 pub use chain_identity::{ChainEvent, ChainId, ChainTracker, chain_color, open_chain_color};

@@ -162,6 +162,8 @@ mod tests {
                 .collect(),
             final_positions_m: vec![],
             wall: Duration::from_secs(1),
+            cpu: None,
+            budget_s: None,
             steps: 10,
             mean_dt_s: 1e-9,
         }

@@ -19,6 +19,13 @@ pub struct Trajectory {
     pub final_positions_m: Vec<DVec3>,
     /// Wall time.
     pub wall: Duration,
+    /// CPU time of the run's thread ([`super::cpu_clock`]; None for runs stored before it was
+    /// recorded).
+    pub cpu: Option<Duration>,
+    /// `Some(b)`: the run stopped at the first checkpoint after it had spent `b` CPU seconds (a
+    /// sweep's run budget), so `metrics` holds fewer checkpoints than asked for; None: it ran to
+    /// its end.
+    pub budget_s: Option<f64>,
     /// Steps taken.
     pub steps: u64,
     /// Mean step, s.
@@ -62,6 +69,7 @@ pub fn run_one(
     };
     let mut sim =
         Simulation::new(params, initial_dp).expect("placement was checked when the preset loaded");
+    let cpu_start = super::cpu_clock::thread_cpu_time();
     let options = RunOptions {
         observe_at_s: checkpoints_s.to_vec(),
         on_observation: Some(Box::new(at_checkpoint)),
@@ -76,6 +84,8 @@ pub fn run_one(
         metrics: summary.observed,
         final_positions_m: sim.state().position_m.clone(),
         wall: summary.wall,
+        cpu: Some(super::cpu_clock::thread_cpu_time().saturating_sub(cpu_start)),
+        budget_s: None,
         steps: sim.step_count(),
         mean_dt_s: sim.time_s() / sim.step_count().max(1) as f64,
     })

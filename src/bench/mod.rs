@@ -8,6 +8,7 @@
 
 pub mod comparison;
 pub mod configs;
+pub mod cpu_clock;
 pub mod ensemble;
 pub mod figure;
 pub mod report_table;

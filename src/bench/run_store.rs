@@ -3,12 +3,26 @@
 //!
 //! A run is one configuration on one seed. When it ends it is written to
 //! `<out>/runs/<config>-seed<k>.toml`, first under a temporary name and then renamed, so a file
-//! there is always complete. It holds the run's metrics at every checkpoint, its final positions,
-//! its wall time and steps, and a fingerprint: the SHA-256 of the program that ran it (the bytes
-//! of the executable), of its parameters (seed included), of its start and of its checkpoint
-//! times. A later benchmark reuses a stored run only when it computes the same fingerprint;
-//! another build, another `--set`, duration or checkpoint count reruns the run and replaces the
-//! file. A reused run keeps the wall time measured when it ran.
+//! there is always complete. It holds the run's metrics at every checkpoint it reached, its final
+//! positions, its wall time, the CPU time of its thread and its steps, and two fingerprints
+//! ([`RunKey`]): the *inputs* fingerprint, the SHA-256 of its parameters (seed included, every
+//! field printed exactly), its start and its checkpoint times; and the run's fingerprint, the
+//! SHA-256 of the format version, the program that ran it (the SHA-256 of the executable's bytes,
+//! also stored as the file's `program`) and the inputs fingerprint. A later benchmark or sweep
+//! reuses a stored run when it computes the same fingerprint; another `--set`, duration or
+//! checkpoint count reruns the run and replaces the file. A run another build made has the same
+//! inputs fingerprint but another fingerprint: the sweep reuses it only when asked to
+//! (`--reuse-other-builds`). A build that adds a parameter changes every inputs fingerprint (the
+//! parameters are printed whole), so its runs are never taken for an older build's. A reused run
+//! keeps the wall and CPU time measured when it ran.
+//!
+//! A run that stopped early (a sweep's `--run-budget`) is stored the same way with the metrics of
+//! the checkpoints it reached, fewer than its checkpoint times, and the budget that stopped it
+//! ([`Trajectory::budget_s`]).
+//!
+//! Format version 2 added the program, the inputs fingerprint, the CPU time and the budget.
+//! Version-1 files (no inputs fingerprint, no CPU time, always complete) are still read by
+//! [`RunStore::load_record`] for reports, and never reused to skip a run.
 
 use super::ensemble::Trajectory;
 use crate::analysis::Metrics;
@@ -22,7 +36,10 @@ use std::str::FromStr;
 use std::time::Duration;
 
 /// Version of the stored run format.
-pub const RUN_FORMAT_VERSION: u32 = 1;
+pub const RUN_FORMAT_VERSION: u32 = 2;
+
+/// The oldest format version [`RunStore::load_record`] still reads.
+pub const OLDEST_READABLE_VERSION: u32 = 1;
 
 /// One task's share of the runs: the runs whose index `j` (configurations in order, seeds within
 /// each) has `j % count == index`. Written `I/N` with `0 <= I < N`, as
@@ -66,23 +83,72 @@ pub fn program_identity() -> std::io::Result<String> {
     Ok(hex(&Sha256::digest(&bytes)))
 }
 
-/// The fingerprint of a run: what makes its result what it is.
-pub fn fingerprint(
-    program: &str,
+/// The inputs fingerprint of a run: what makes its result what it is, apart from the program.
+pub fn inputs_fingerprint(
     params: &Parameters,
     initial_dp: Option<&[DVec3]>,
     checkpoints_s: &[f64],
 ) -> String {
     let mut h = Sha256::new();
-    h.update(format!("format {RUN_FORMAT_VERSION}\nprogram {program}\n"));
     // Debug prints every field, and each f64 exactly (shortest round-trip form).
-    h.update(format!("{params:?}\n"));
+    h.update(format!("inputs\n{params:?}\n"));
     match initial_dp {
         Some(p) => h.update(format!("start {p:?}\n")),
         None => h.update("start random\n"),
     }
     h.update(format!("checkpoints {checkpoints_s:?}\n"));
     hex(&h.finalize())
+}
+
+/// The fingerprint of a run of `program` on inputs with the fingerprint `inputs`.
+pub fn fingerprint_of(program: &str, inputs: &str) -> String {
+    let mut h = Sha256::new();
+    h.update(format!(
+        "format {RUN_FORMAT_VERSION}\nprogram {program}\ninputs {inputs}\n"
+    ));
+    hex(&h.finalize())
+}
+
+/// The fingerprint of a run: what makes its result what it is, the program included.
+pub fn fingerprint(
+    program: &str,
+    params: &Parameters,
+    initial_dp: Option<&[DVec3]>,
+    checkpoints_s: &[f64],
+) -> String {
+    fingerprint_of(
+        program,
+        &inputs_fingerprint(params, initial_dp, checkpoints_s),
+    )
+}
+
+/// A run's identity in the store: the program, the inputs fingerprint, and the fingerprint of
+/// both.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RunKey {
+    /// The SHA-256 of the program ([`program_identity`]).
+    pub program: String,
+    /// [`inputs_fingerprint`].
+    pub inputs: String,
+    /// [`fingerprint_of`] the two.
+    pub fingerprint: String,
+}
+
+impl RunKey {
+    /// The key of a run of `program` on these inputs.
+    pub fn new(
+        program: &str,
+        params: &Parameters,
+        initial_dp: Option<&[DVec3]>,
+        checkpoints_s: &[f64],
+    ) -> Self {
+        let inputs = inputs_fingerprint(params, initial_dp, checkpoints_s);
+        Self {
+            program: program.to_string(),
+            fingerprint: fingerprint_of(program, &inputs),
+            inputs,
+        }
+    }
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -99,7 +165,22 @@ struct RunFile {
     config: String,
     seed: u64,
     fingerprint: String,
+    /// The program's SHA-256 (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    program: Option<String>,
+    /// The inputs fingerprint (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    inputs: Option<String>,
     wall_s: f64,
+    /// CPU time of the run's thread, s (version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    cpu_s: Option<f64>,
+    /// The simulated time reached, s (version 2; the last checkpoint time in version 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    reached_s: Option<f64>,
+    /// The run budget (CPU s) that stopped the run before its end; absent: it ran to its end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    budget_s: Option<f64>,
     steps: u64,
     mean_dt_s: f64,
     checkpoints_s: Vec<f64>,
@@ -118,10 +199,25 @@ impl RunFile {
                 .map(|&p| DVec3::from_array(p))
                 .collect(),
             wall: Duration::from_secs_f64(self.wall_s.max(0.0)),
+            cpu: self.cpu_s.map(|s| Duration::from_secs_f64(s.max(0.0))),
+            budget_s: self.budget_s,
             steps: self.steps,
             mean_dt_s: self.mean_dt_s,
         }
     }
+}
+
+/// A stored run as [`RunStore::load_record`] reads it, whatever made it.
+#[derive(Clone, Debug)]
+pub struct StoredRun {
+    /// The run.
+    pub trajectory: Trajectory,
+    /// The file's format version.
+    pub format_version: u32,
+    /// The program that made it (None in version-1 files).
+    pub program: Option<String>,
+    /// Its inputs fingerprint (None in version-1 files: the inputs cannot be checked).
+    pub inputs: Option<String>,
 }
 
 /// What the store holds for a run.
@@ -189,6 +285,33 @@ impl RunStore {
 
     /// The stored run of `config` on `seed`, if its fingerprint is `fingerprint`.
     pub fn load(&self, config: &str, seed: u64, fingerprint: &str) -> Stored {
+        self.load_keyed(config, seed, fingerprint, None)
+    }
+
+    /// The stored run of `config` on `seed`, if its fingerprint is `key`'s, or, with
+    /// `other_builds`, if its inputs fingerprint is `key`'s although another program made it.
+    pub fn load_reusing(
+        &self,
+        config: &str,
+        seed: u64,
+        key: &RunKey,
+        other_builds: bool,
+    ) -> Stored {
+        self.load_keyed(
+            config,
+            seed,
+            &key.fingerprint,
+            Some((key.inputs.as_str(), other_builds)),
+        )
+    }
+
+    fn load_keyed(
+        &self,
+        config: &str,
+        seed: u64,
+        fingerprint: &str,
+        inputs: Option<(&str, bool)>,
+    ) -> Stored {
         let path = self.path(config, seed);
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
@@ -206,25 +329,53 @@ impl RunStore {
                 file.format_version
             ));
         }
-        if file.config != config || file.seed != seed || file.fingerprint != fingerprint {
-            return Stored::Stale(format!(
-                "{}: made by another build of the program or with other parameters",
-                path.display()
-            ));
+        if file.config != config || file.seed != seed {
+            return Stored::Stale(format!("{}: another run's file", path.display()));
         }
-        Stored::Reusable(file.into_trajectory())
+        if file.fingerprint == fingerprint {
+            return Stored::Reusable(file.into_trajectory());
+        }
+        match inputs {
+            Some((inputs, other_builds)) if file.inputs.as_deref() == Some(inputs) => {
+                if other_builds {
+                    Stored::Reusable(file.into_trajectory())
+                } else {
+                    Stored::Stale(format!(
+                        "{}: made by another build of the program (--reuse-other-builds reuses it)",
+                        path.display()
+                    ))
+                }
+            }
+            _ => Stored::Stale(format!(
+                "{}: made with other parameters or by another build of the program",
+                path.display()
+            )),
+        }
     }
 
     /// The stored run of `config` on `seed` whatever program or parameters made it (for reports
     /// made from stored runs by another build), if there is a readable one.
     pub fn load_any(&self, config: &str, seed: u64) -> Option<Trajectory> {
+        self.load_record(config, seed).map(|r| r.trajectory)
+    }
+
+    /// The stored run of `config` on `seed` with where it came from, whatever program or
+    /// parameters made it, in any readable format version.
+    pub fn load_record(&self, config: &str, seed: u64) -> Option<StoredRun> {
         let text = std::fs::read_to_string(self.path(config, seed)).ok()?;
         let file: RunFile = toml::from_str(&text).ok()?;
-        (file.format_version == RUN_FORMAT_VERSION && file.config == config && file.seed == seed)
-            .then(|| file.into_trajectory())
+        let readable =
+            (OLDEST_READABLE_VERSION..=RUN_FORMAT_VERSION).contains(&file.format_version);
+        (readable && file.config == config && file.seed == seed).then(|| StoredRun {
+            format_version: file.format_version,
+            program: file.program.clone(),
+            inputs: file.inputs.clone(),
+            trajectory: file.into_trajectory(),
+        })
     }
 
     /// Writes a finished run (atomically: a temporary file renamed into place); returns its path.
+    /// The file records the fingerprint only (the benchmark's runs).
     pub fn save(
         &self,
         config: &str,
@@ -232,12 +383,45 @@ impl RunStore {
         checkpoints_s: &[f64],
         run: &Trajectory,
     ) -> std::io::Result<PathBuf> {
+        self.write(config, fingerprint, None, checkpoints_s, run)
+    }
+
+    /// Writes a run, finished or stopped by its budget, with its program and inputs fingerprint
+    /// (atomically); returns its path.
+    pub fn save_keyed(
+        &self,
+        config: &str,
+        key: &RunKey,
+        checkpoints_s: &[f64],
+        run: &Trajectory,
+    ) -> std::io::Result<PathBuf> {
+        self.write(config, &key.fingerprint, Some(key), checkpoints_s, run)
+    }
+
+    fn write(
+        &self,
+        config: &str,
+        fingerprint: &str,
+        key: Option<&RunKey>,
+        checkpoints_s: &[f64],
+        run: &Trajectory,
+    ) -> std::io::Result<PathBuf> {
+        let reached = run
+            .metrics
+            .len()
+            .checked_sub(1)
+            .and_then(|k| checkpoints_s.get(k).copied());
         let file = RunFile {
             format_version: RUN_FORMAT_VERSION,
             config: config.to_string(),
             seed: run.seed,
             fingerprint: fingerprint.to_string(),
+            program: key.map(|k| k.program.clone()),
+            inputs: key.map(|k| k.inputs.clone()),
             wall_s: run.wall.as_secs_f64(),
+            cpu_s: run.cpu.map(|c| c.as_secs_f64()),
+            reached_s: reached,
+            budget_s: run.budget_s,
             steps: run.steps,
             mean_dt_s: run.mean_dt_s,
             checkpoints_s: checkpoints_s.to_vec(),
@@ -272,6 +456,8 @@ mod tests {
             ],
             final_positions_m: vec![DVec3::new(1e-6, -2.5e-7, 1.0 / 3.0)],
             wall: Duration::from_millis(1234),
+            cpu: Some(Duration::from_millis(1000)),
+            budget_s: None,
             steps: 99,
             mean_dt_s: 1.0 / 7.0 * 1e-9,
         }

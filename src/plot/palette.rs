@@ -62,6 +62,7 @@ const FIXED: &[(&str, usize)] = &[
     ("C10", 1),
     ("C20", 2),
     ("C40", 3),
+    (SHORT_KEY, 6),
 ];
 
 fn hash(key: &str) -> usize {
@@ -77,6 +78,10 @@ fn hash(key: &str) -> usize {
 /// Prefix of a key for the aligned-chain version of a case's curve (`aligned:06-C05`): the case's
 /// colour, with the aligned-chain marker.
 pub const ALIGNED_PREFIX: &str = "aligned:";
+
+/// Key of the overlay that marks points short of their plan's duration (a sweep's partial
+/// runs): a black open circle drawn over the point's own marker.
+pub const SHORT_KEY: &str = "short-of-duration";
 
 /// The colour of `key` in every figure.
 pub fn colour(key: &str) -> RGBColor {
@@ -96,6 +101,7 @@ pub fn marker(key: &str) -> Marker {
         "coordination_number" => Marker::Square,
         "largest_fragment_ratio" => Marker::Triangle,
         "min_surface_gap_m" => Marker::Diamond,
+        SHORT_KEY => Marker::Circle,
         k if k.starts_with("aligned_") || k.starts_with(ALIGNED_PREFIX) => Marker::Dot,
         k => MARKERS[hash(k) % MARKERS.len()],
     }

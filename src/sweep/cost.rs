@@ -1,6 +1,11 @@
-//! What a sweep's runs cost, in wall seconds per simulated second on one thread, by kind of run:
+//! What a sweep's runs cost, in CPU seconds of their thread per simulated second, by kind of run:
 //! its preset and the integrator its parameters resolve to (a charge can move a case from the
 //! hard-sphere path to the implicit double-layer path, at a very different cost).
+//!
+//! CPU time, not wall time: on a loaded machine (more runs than cores, or other users) a run's
+//! wall time grows while its cost does not. Runs stored before CPU time was recorded count their
+//! wall time. A partial run (stopped by its budget) costs its CPU time over the simulated time it
+//! reached.
 //!
 //! Costs come from runs already measured (finished now or stored earlier) and, for `--dry-run`,
 //! from a probe: the first [`PROBE_S`] of a run of that kind, extrapolated linearly. A probe sees
@@ -13,7 +18,7 @@
 //! it (a measured figure where one exists, else a probe).
 
 use super::plan::Run;
-use crate::bench::ensemble::run_one;
+use crate::bench::ensemble::{Trajectory, run_one};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -28,7 +33,7 @@ pub const PROBE_S: f64 = 1e-4;
 /// Measured and probed costs, by kind of run.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CostModel {
-    /// Wall seconds per simulated second, with how many runs measured it.
+    /// CPU seconds per simulated second, with how many runs measured it.
     measured: BTreeMap<String, (f64, usize)>,
     /// From probes.
     probed: BTreeMap<String, f64>,
@@ -61,9 +66,14 @@ impl CostModel {
         self
     }
 
-    /// Records a finished run's wall time.
-    pub fn record(&mut self, run: &Run, wall: Duration) {
-        let per_s = wall.as_secs_f64() / run.params.duration_s;
+    /// Records a stored run's CPU time (its wall time if it has none) over the simulated time
+    /// it reached.
+    pub fn record(&mut self, run: &Run, t: &Trajectory) {
+        let reached_s = run.reached_s(t);
+        if reached_s <= 0.0 {
+            return;
+        }
+        let per_s = cost_of(t).as_secs_f64() / reached_s;
         let e = self.measured.entry(kind(run)).or_insert((0.0, 0));
         e.0 = (e.0 * e.1 as f64 + per_s) / (e.1 + 1) as f64;
         e.1 += 1;
@@ -87,14 +97,14 @@ impl CostModel {
                 &[probe_s],
                 |_, _| {},
             ) {
-                Ok(t) => t.wall.as_secs_f64() / probe_s,
+                Ok(t) => cost_of(&t).as_secs_f64() / probe_s,
                 Err(_) => f64::NAN,
             };
             self.probed.insert(k, per_s);
         }
     }
 
-    /// Wall seconds per simulated second of this kind of run, and where the figure comes from.
+    /// CPU seconds per simulated second of this kind of run, and where the figure comes from.
     pub fn per_simulated_s(&self, run: &Run) -> (f64, &'static str) {
         let k = kind(run);
         if let Some(&(c, _)) = self.measured.get(&k) {
@@ -110,8 +120,13 @@ impl CostModel {
         (mean, "mean of other kinds")
     }
 
-    /// Estimated wall time of a run, s (NaN when nothing is known yet).
+    /// Estimated CPU time of a run, s (NaN when nothing is known yet).
     pub fn estimate_s(&self, run: &Run) -> f64 {
         self.per_simulated_s(run).0 * run.params.duration_s
     }
+}
+
+/// What a run cost: its thread's CPU time, or its wall time when that was not recorded.
+pub fn cost_of(t: &Trajectory) -> Duration {
+    t.cpu.unwrap_or(t.wall)
 }

@@ -4,7 +4,10 @@
 //! chosen axis of a user sweep. Every point is the mean over seeds with its standard error as an
 //! error bar; the contact metric (overlap > 0, the paper's) and the aligned-chain metric (bonds
 //! within the alignment criteria, open or closed) of a curve share its colour on the same axes,
-//! so the thermally open bonds show as the gap between the two. Drawn with [`crate::plot`].
+//! so the thermally open bonds show as the gap between the two. A point whose stored seeds did
+//! not all reach the plan's duration (a run budget stopped one) is drawn at the time they all
+//! reached ([`super::tables`]) and ringed with a black open circle, legend entry "short of 1 s"
+//! (the plan's duration). Drawn with [`crate::plot`].
 
 use super::plan::{Plan, Run};
 use super::tables::{PointValue, point_values};
@@ -112,11 +115,18 @@ fn figures_of(plan: &Plan, values: &[PointValue], series: &str) -> Vec<(String, 
                 plan.seeds.len(),
                 plan.duration_s,
                 if gap {
-                    ", each run's gap averaged over its last 80 %"
+                    ", each run's gap averaged over the last 80 % of the time it reached"
                 } else {
                     ""
                 }
             ));
+            let short: Vec<&PointValue> = values
+                .iter()
+                .filter(|v| v.metric == *contact || (!aligned.is_empty() && v.metric == *aligned))
+                .filter(|v| plan.points[v.point].series == series)
+                .filter(|v| v.reached_s < plan.duration_s)
+                .collect();
+            let shortfall = short_label(plan.duration_s);
             let in_series: Vec<usize> = (0..plan.points.len())
                 .filter(|&k| plan.points[k].series == series)
                 .collect();
@@ -180,6 +190,26 @@ fn figures_of(plan: &Plan, values: &[PointValue], series: &str) -> Vec<(String, 
                     });
                 }
             }
+            if !short.is_empty() {
+                let n = short
+                    .iter()
+                    .map(|v| v.point)
+                    .collect::<std::collections::BTreeSet<_>>();
+                fig.caption.push(format!(
+                    "{} points {shortfall} (ringed): their runs were stopped by a run budget; \
+                     drawn at the time all their seeds reached",
+                    n.len()
+                ));
+                fig.series.push(Series {
+                    name: shortfall.clone(),
+                    key: palette::SHORT_KEY.to_string(),
+                    line: false,
+                    points: short
+                        .iter()
+                        .map(|v| Point::new(plan.points[v.point].x, v.mean))
+                        .collect(),
+                });
+            }
             let stem = match number {
                 Some(n) => format!("fig{n}-{contact}"),
                 None => format!("{series}-{contact}"),
@@ -187,6 +217,14 @@ fn figures_of(plan: &Plan, values: &[PointValue], series: &str) -> Vec<(String, 
             (stem, fig)
         })
         .collect()
+}
+
+/// The legend entry of the points short of the plan's duration: "short of 1 s".
+pub fn short_label(duration_s: f64) -> String {
+    format!(
+        "short of {} s",
+        crate::plot::ticks::format_number(duration_s)
+    )
 }
 
 /// The paper's three contact metrics with their aligned-chain twins and axis titles.

@@ -11,8 +11,23 @@
 //! and the same command without `--shard` then writes the tables and figures from the stored
 //! runs. The plan is written to `<out>/sweep.toml`, and an `--out` that holds another plan is
 //! refused, so two studies never mix their runs.
+//!
+//! Runs are numbered point-major (shards own `j % N`) but run seed-major: every selected point's
+//! first seed before any point's second ([`plan::seed_major`]), so a sweep stopped early has its
+//! seeds spread evenly over the points.
+//!
+//! `--run-budget SECONDS` bounds every run's CPU time (of its own thread, so a loaded machine
+//! does not shorten runs): a run that spends it stops at its next sample time and is stored as a
+//! partial run, which a later sweep with a larger budget or none continues from its checkpoint
+//! ([`queue`]). The tables, figures and report take every value of a point at the last sample
+//! time all its stored seeds reached, and say how far each point got ([`tables`]).
+//!
+//! A stored run is reused by the build that made it; `--reuse-other-builds` also reuses one that
+//! another build made on the same inputs (the same inputs fingerprint). Version-1 run files (no
+//! inputs fingerprint) are read by `report` but never reused.
 
 pub mod cost;
+pub mod coverage;
 pub mod figures;
 pub mod plan;
 pub mod queue;
@@ -64,6 +79,17 @@ pub struct SweepArgs {
     /// figures and report list what did not run.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub cases: Option<Vec<String>>,
+    /// Stop every run at its first sample time after it has spent SECONDS of CPU time (the CPU
+    /// time of the run's own thread, CLOCK_THREAD_CPUTIME_ID, so a loaded machine does not
+    /// shorten runs) and store it as a partial run with its checkpoint. A later sweep with a
+    /// larger budget, or none, continues it from there; one with the same or a smaller budget
+    /// reuses it as it is. The report says how far every point got.
+    #[arg(long, value_name = "SECONDS")]
+    pub run_budget: Option<f64>,
+    /// Reuse stored runs made by another build of the program when their inputs (parameters,
+    /// start, sample times) are the same; without it such runs are run again.
+    #[arg(long)]
+    pub reuse_other_builds: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -122,6 +148,15 @@ pub fn plan_of(args: &SweepArgs) -> Result<Plan, SweepError> {
         )
         .into());
     }
+    if let Some(b) = args.run_budget
+        && !(b > 0.0 && b.is_finite())
+    {
+        return Err(InputError::new(
+            "--run-budget",
+            format!("{b}: must be a positive number of CPU seconds per run"),
+        )
+        .into());
+    }
     let duration_s = args.duration.or(file_duration).unwrap_or(PAPER_DURATION_S);
     let seeds = match (args.seeds, file_seeds) {
         (Some(n), _) => (1..=n).collect(),
@@ -165,7 +200,7 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
         |j| j as usize,
     );
     if args.dry_run {
-        return dry_run(&plan, &runs, &selection, jobs, &args.out);
+        return dry_run(&plan, &runs, &selection, jobs, &args.out, args.run_budget);
     }
     if args.out.is_file() {
         return Err(InputError::new(
@@ -197,10 +232,15 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
     let started = std::time::Instant::now();
     let outcome = queue::run_all(
         &runs,
+        &plan.seeds,
         |r| args.shard.is_none_or(|s| s.owns(r.index)) && selection.selects(&plan.points[r.point]),
         &store,
-        jobs,
-        !args.quiet,
+        &queue::QueueOptions {
+            jobs,
+            progress: !args.quiet,
+            run_budget_s: args.run_budget,
+            reuse_other_builds: args.reuse_other_builds,
+        },
         &cost::CostModel::load(&args.out).without_measured(),
     )?;
     let stored = outcome.runs.iter().flatten().count();
@@ -218,6 +258,21 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
         jobs,
         outcome.reused
     );
+    if outcome.continued > 0 {
+        let _ = writeln!(
+            text,
+            "{} of the runs run now continued a stored partial run from its checkpoint",
+            outcome.continued
+        );
+    }
+    if outcome.partial > 0 {
+        let _ = writeln!(
+            text,
+            "{} stored runs are partial (stopped by a run budget before {:e} s); a sweep with a \
+             larger --run-budget, or none, continues them",
+            outcome.partial, plan.duration_s
+        );
+    }
     if stored < runs.len() && args.shard.is_none() {
         let _ = writeln!(
             text,
@@ -265,7 +320,7 @@ fn store_costs(
     let mut model = cost::CostModel::load(out).without_measured();
     for (r, t) in runs.iter().zip(results) {
         if let Some(t) = t {
-            model.record(r, t.wall);
+            model.record(r, t);
         }
     }
     if let Err(e) = model.save(out) {
@@ -282,6 +337,7 @@ fn dry_run(
     selection: &Selection,
     jobs: usize,
     out: &Path,
+    run_budget_s: Option<f64>,
 ) -> Result<String, SweepError> {
     let mut model = cost::CostModel::load(out).without_measured();
     let mut stored = vec![false; runs.len()];
@@ -290,8 +346,8 @@ fn dry_run(
     {
         for r in runs {
             if let Some(t) = store.load_any(&r.name, r.seed) {
-                model.record(r, t.wall);
-                stored[r.index] = true;
+                model.record(r, &t);
+                stored[r.index] = !queue::goes_further(&t, run_budget_s);
             }
         }
     }
@@ -320,7 +376,8 @@ fn dry_run(
             .entry(cost::kind(r))
             .or_insert((0, per_s, 0.0, source));
         e.0 += 1;
-        e.2 += per_s * r.params.duration_s;
+        // A budget caps what a run can cost (NaN, unknown, gives way to the cap).
+        e.2 += (per_s * r.params.duration_s).min(run_budget_s.unwrap_or(f64::INFINITY));
     }
     let mut out = format!(
         "sweep {}: {} points x {} seeds = {} runs of {:e} s{}; {n_stored} stored, {} to run{}\n\n",
@@ -345,7 +402,7 @@ fn dry_run(
     let _ = writeln!(
         out,
         "{:<width$}  {:>5}  {:>16}  {:>12}  estimate from",
-        "kind", "runs", "wall per sim. s", "wall, total"
+        "kind", "runs", "CPU per sim. s", "CPU, total"
     );
     let mut total = 0.0;
     for (kind, (n, per_s, all, source)) in &by_kind {

@@ -2,12 +2,16 @@
 //! the seeds of every point, and the sample times of every run.
 //!
 //! A run is one point on one seed. Runs are numbered points first, seeds within each, so a shard
-//! `I/N` ([`Shard`]) owns the same runs whatever machine computes the list. A point's run of a seed
+//! `I/N` ([`Shard`]) owns the same runs whatever machine computes the list. They are *run* in
+//! another order, seed-major ([`seed_major`]): every point's first seed, then every point's
+//! second, and so on, so a sweep stopped early (or still going) has its seeds spread evenly over
+//! the points rather than all seeds of the first points and none of the last. A point's run of a seed
 //! is the main command's run of that seed with the same preset and assignments: the sweep samples
 //! at the run loop's own sample times (`sample_interval_s`), so its adaptive steps land where the
 //! main command's do.
 
-use crate::bench::run_store::{Shard, fingerprint};
+use crate::bench::ensemble::Trajectory;
+use crate::bench::run_store::{RunKey, Shard};
 use crate::model::Parameters;
 use crate::presets::{self, InputError, Preset};
 use glam::DVec3;
@@ -101,8 +105,34 @@ pub struct Run {
     pub initial_dp: Option<Vec<DVec3>>,
     /// Sample times, s (from 0 to the duration).
     pub checkpoints_s: Vec<f64>,
-    /// Fingerprint under which the run is stored.
-    pub fingerprint: String,
+    /// Program, inputs fingerprint and fingerprint under which the run is stored.
+    pub key: RunKey,
+}
+
+impl Run {
+    /// The simulated time `t` (a result of this run) reached: its last sample's time, s (the
+    /// duration for a finished run, less for one stopped by its budget).
+    pub fn reached_s(&self, t: &Trajectory) -> f64 {
+        self.reached_at(t.metrics.len())
+    }
+
+    /// The time of the last of `samples` samples, s (0 when there are none).
+    pub fn reached_at(&self, samples: usize) -> f64 {
+        samples
+            .checked_sub(1)
+            .and_then(|k| self.checkpoints_s.get(k).copied())
+            .unwrap_or(0.0)
+    }
+}
+
+/// `runs` in the order a sweep works through them: by the seed's place in the plan's seeds, then
+/// by point (the run index breaks ties), so every point's first seed comes before any point's
+/// second.
+pub fn seed_major<'a>(runs: impl IntoIterator<Item = &'a Run>, seeds: &[u64]) -> Vec<&'a Run> {
+    let rank = |seed: u64| seeds.iter().position(|&s| s == seed).unwrap_or(usize::MAX);
+    let mut ordered: Vec<&Run> = runs.into_iter().collect();
+    ordered.sort_by_key(|r| (rank(r.seed), r.point, r.index));
+    ordered
 }
 
 /// The sample interval of a series: the gap series samples every 1e-4 s as the paper averaged
@@ -137,7 +167,7 @@ impl Plan {
                     ..preset.params.clone()
                 };
                 let initial = preset.initial_positions_dp.clone();
-                let fp = fingerprint(program, &params, initial.as_deref(), &checkpoints);
+                let key = RunKey::new(program, &params, initial.as_deref(), &checkpoints);
                 runs.push(Run {
                     index: runs.len(),
                     point: k,
@@ -147,7 +177,7 @@ impl Plan {
                     params,
                     initial_dp: initial,
                     checkpoints_s: checkpoints.clone(),
-                    fingerprint: fp,
+                    key,
                 });
             }
         }
@@ -173,6 +203,48 @@ mod tests {
         assert_eq!(t.len(), 5);
         assert_eq!(*t.last().unwrap(), 1e-3);
         assert_eq!(sample_times_s(1.0, 0.01).len(), 101);
+    }
+
+    #[test]
+    fn runs_go_seed_major_and_keep_their_point_major_indices() {
+        let plan = Plan {
+            name: "t".into(),
+            duration_s: 1e-4,
+            paper_duration: false,
+            seeds: vec![1, 2, 3],
+            points: ["0.0", "20.0"]
+                .iter()
+                .map(|q| Point {
+                    series: "t".into(),
+                    curve: "06-C05".into(),
+                    preset: "06-C05".into(),
+                    assignments: vec![format!("surface_charge_mC_per_m2={q}")],
+                    x_name: "surface_charge_mC_per_m2".into(),
+                    x: q.parse().unwrap(),
+                })
+                .collect(),
+        };
+        let runs = plan.runs("prog").unwrap();
+        let order: Vec<(usize, u64, usize)> = seed_major(&runs, &plan.seeds)
+            .iter()
+            .map(|r| (r.point, r.seed, r.index))
+            .collect();
+        assert_eq!(
+            order,
+            [
+                (0, 1, 0),
+                (1, 1, 3),
+                (0, 2, 1),
+                (1, 2, 4),
+                (0, 3, 2),
+                (1, 3, 5)
+            ]
+        );
+        // The same inputs under another program: the same inputs fingerprint, another key.
+        let other = plan.runs("prog2").unwrap();
+        assert_eq!(other[4].key.inputs, runs[4].key.inputs);
+        assert_ne!(other[4].key.fingerprint, runs[4].key.fingerprint);
+        assert_ne!(runs[3].key.inputs, runs[4].key.inputs);
     }
 
     #[test]

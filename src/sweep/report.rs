@@ -4,9 +4,11 @@
 //! their numbers, gives ours with their standard errors over seeds (the contact metric the paper
 //! uses, and beside it the aligned-chain metric, whose difference is the bonds that are thermally
 //! open: `docs/model.md`, "Thermal bond opening"), the difference, and our figure. It states what
-//! the sweep cost (runs, their summed wall time, the machine) and which points did not reach the
-//! planned seeds. It reads only the stored runs, so a report is remade without rerunning; runs made
-//! by another build of the program are used and counted.
+//! the sweep cost (runs, their summed CPU and wall time, the builds that made them, the machine)
+//! and which points did not reach the planned seeds or the planned duration; its opening lists
+//! every point short of the duration with how far it got ([`super::coverage`]). It reads only the
+//! stored runs, so a report is remade without rerunning; runs made by another build of the
+//! program (version-1 files included) are used and counted.
 //!
 //! Derived quantities, each computed on the seeds' means:
 //! - the onset of hindering: the smallest x at which the mean singlet ratio reaches
@@ -17,7 +19,6 @@
 
 use super::cost::CostModel;
 use super::plan::{Plan, Run};
-use super::queue::human_duration;
 use super::tables::{PointValue, mean_se, point_values};
 use super::{SweepError, stored_plan};
 use crate::bench::ensemble::Trajectory;
@@ -44,6 +45,15 @@ pub struct ReportArgs {
     pub to: PathBuf,
 }
 
+/// What made a stored run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Made {
+    /// Its file's format version.
+    pub format_version: u32,
+    /// The program's SHA-256 (None in version-1 files).
+    pub program: Option<String>,
+}
+
 /// One study the report is made from: its plan, runs, stored results and costs.
 pub struct Study {
     /// The `--out` directory it was read from.
@@ -54,6 +64,8 @@ pub struct Study {
     pub runs: Vec<Run>,
     /// The stored result of every run, if any.
     pub results: Vec<Option<Trajectory>>,
+    /// Which program and format version made every stored run.
+    pub made: Vec<Option<Made>>,
     /// Costs per kind: measured from the stored runs, else the kept probes.
     pub costs: CostModel,
 }
@@ -70,14 +82,23 @@ impl Study {
         let runs = plan.runs("")?;
         let store = RunStore::open(dir.join("runs"))
             .map_err(|e| SweepError::Output(format!("{}: {e}", dir.display())))?;
-        let results: Vec<Option<Trajectory>> = runs
+        let (results, made): (Vec<Option<Trajectory>>, Vec<Option<Made>>) = runs
             .iter()
-            .map(|r| store.load_any(&r.name, r.seed))
-            .collect();
+            .map(|r| match store.load_record(&r.name, r.seed) {
+                Some(s) => (
+                    Some(s.trajectory),
+                    Some(Made {
+                        format_version: s.format_version,
+                        program: s.program,
+                    }),
+                ),
+                None => (None, None),
+            })
+            .unzip();
         let mut costs = CostModel::load(dir).without_measured();
         for (r, t) in runs.iter().zip(&results) {
             if let Some(t) = t {
-                costs.record(r, t.wall);
+                costs.record(r, t);
             }
         }
         Ok(Self {
@@ -85,6 +106,7 @@ impl Study {
             plan,
             runs,
             results,
+            made,
             costs,
         })
     }
@@ -144,6 +166,7 @@ pub fn write(
     to: &Path,
 ) -> String {
     let mut out = format!("{GENERATED}\n# Reproduction of Neville & Moreno-Atanasio (2018)\n\n");
+    super::coverage::short_points(&mut out, studies);
     for (k, study) in studies.iter().enumerate() {
         write_study(&mut out, study, fig_dir, to);
         if k == 0 {
@@ -252,7 +275,7 @@ fn attribution_section(out: &mut String, main: &Study, study: &Study) {
 fn write_study(out: &mut String, study: &Study, fig_dir: &Path, to: &Path) {
     let (plan, runs, results) = (&study.plan, &study.runs[..], &study.results[..]);
     let values = point_values(plan, runs, results);
-    cost_section(out, study);
+    super::coverage::cost_section(out, study);
     let has = |s: &str| plan.points.iter().any(|p| p.series == s);
     if has("rst") {
         rst_section(out, plan, &values, fig_dir, to);
@@ -287,8 +310,8 @@ fn user_section(
 ) {
     let _ = writeln!(
         out,
-        "## {series}\n\n| point | x | singlets | aligned | CN | aligned CN | largest fragment | \
-         aligned | min gap (nm) |\n|---|---|---|---|---|---|---|---|---|"
+        "## {series}\n\n| point | x | reached (s) | singlets | aligned | CN | aligned CN | largest \
+         fragment | aligned | min gap (nm) |\n|---|---|---|---|---|---|---|---|---|---|"
     );
     for (k, p) in plan.points.iter().enumerate() {
         if p.series != series {
@@ -301,9 +324,15 @@ fn user_section(
                 .map(|v| (p.x, v.mean, v.se))
         };
         let gap = get("min_surface_gap_m").map(|(x, m, se)| (x, m * 1e9, se * 1e9));
+        let reached = values
+            .iter()
+            .find(|v| v.point == k)
+            .map_or("not run".to_string(), |v| {
+                reached_text(v.reached_s, plan.duration_s)
+            });
         let _ = writeln!(
             out,
-            "| {} | {} = {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} = {} | {reached} | {} | {} | {} | {} | {} | {} | {} |",
             p.id(),
             p.x_name,
             p.x,
@@ -326,135 +355,6 @@ fn user_section(
     }
 }
 
-fn cost_section(out: &mut String, study: &Study) {
-    let (plan, runs, results) = (&study.plan, &study.runs[..], &study.results[..]);
-    let done = results.iter().flatten().count();
-    let _ = writeln!(
-        out,
-        "## The sweep `{}`\n\n{} points x {} seeds, {:e} s of simulated time per run{}, stored in \
-         `{}` (`coreshell-view sweep SERIES --out DIR --seeds N [--cases ...]` adds runs to it; \
-         the same command without --cases runs the rest). Values are at the end of the run (the \
-         minimum surface distance of Fig. 8: the mean over its last 80 %), as the mean over \
-         seeds with its standard error.\n",
-        plan.name,
-        plan.points.len(),
-        plan.seeds.len(),
-        plan.duration_s,
-        if plan.paper_duration {
-            ", the paper's 1 s".to_string()
-        } else {
-            format!(
-                " (**not the paper's 1 s**: every statement below is about t = {:e} s)",
-                plan.duration_s
-            )
-        },
-        study.dir.display()
-    );
-    let _ = writeln!(
-        out,
-        "| series | runs stored | wall time (sum over runs, one thread each) | steps | not run: \
-         estimated cost |\n|---|---|---|---|---|"
-    );
-    let mut series: Vec<&str> = plan.points.iter().map(|p| p.series.as_str()).collect();
-    series.dedup();
-    for s in series {
-        let (mut n, mut total, mut wall, mut steps, mut left) = (0, 0, 0.0, 0u64, 0.0);
-        for (r, t) in runs.iter().zip(results) {
-            if plan.points[r.point].series != s {
-                continue;
-            }
-            total += 1;
-            match t {
-                Some(t) => {
-                    n += 1;
-                    wall += t.wall.as_secs_f64();
-                    steps += t.steps;
-                }
-                None => left += study.costs.estimate_s(r),
-            }
-        }
-        let _ = writeln!(
-            out,
-            "| {s} | {n} of {total} | {} | {steps} | {} |",
-            human_duration(wall),
-            if n == total {
-                "none left".to_string()
-            } else {
-                human_duration(left)
-            }
-        );
-    }
-    let _ = writeln!(out, "\nMachine: {}.\n", machine());
-    let mut missing = Vec::new();
-    for (k, p) in plan.points.iter().enumerate() {
-        let mine: Vec<(&Run, &Option<Trajectory>)> = runs
-            .iter()
-            .zip(results)
-            .filter(|(r, _)| r.point == k)
-            .collect();
-        let got = mine.iter().filter(|(_, t)| t.is_some()).count();
-        if got == plan.seeds.len() {
-            continue;
-        }
-        let left: Vec<&Run> = mine
-            .iter()
-            .filter(|(_, t)| t.is_none())
-            .map(|(r, _)| *r)
-            .collect();
-        let (per_s, source) = study.costs.per_simulated_s(left[0]);
-        let cost = left.len() as f64 * per_s * plan.duration_s;
-        missing.push(format!(
-            "| {} | {got} of {} | not run (estimated cost {}, {}) |",
-            p.id(),
-            plan.seeds.len(),
-            human_duration(cost),
-            match source {
-                "measured" => "measured on its stored runs",
-                "probe" => "from a probe of its first 1e-4 s",
-                "unknown" => "no estimate: run `sweep --dry-run` on this --out",
-                _ => "mean of the measured kinds",
-            }
-        ));
-    }
-    if missing.is_empty() {
-        let _ = writeln!(
-            out,
-            "Every point reached {:e} s on every seed.\n",
-            plan.duration_s
-        );
-    } else {
-        let _ = writeln!(
-            out,
-            "{} of {} points lack runs; their values below are over the seeds stored, and the \
-             figures leave out the points with none:\n\n| point | seeds stored | runs left |\n\
-             |---|---|---|\n{}\n",
-            missing.len(),
-            plan.points.len(),
-            missing.join("\n")
-        );
-    }
-    if done == 0 {
-        let _ = writeln!(
-            out,
-            "No run is stored yet: the sections below have no values.\n"
-        );
-    }
-}
-
-fn machine() -> String {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    format!("{cores} cores, {cpu}")
-}
-
 /// The mean and SE of `metric` at every point of `curve` in `series`, by x.
 fn curve(
     plan: &Plan,
@@ -471,6 +371,15 @@ fn curve(
         .collect();
     v.sort_by(|a, b| a.0.total_cmp(&b.0));
     v
+}
+
+/// A point's reached time: `1e0` when it is the plan's duration, else `4e-1 (short)`.
+fn reached_text(reached_s: f64, duration_s: f64) -> String {
+    if reached_s >= duration_s {
+        format!("{reached_s:e}")
+    } else {
+        format!("{reached_s:e} (short)")
+    }
 }
 
 fn pm(v: Option<&(f64, f64, f64)>, digits: usize) -> String {
@@ -711,15 +620,17 @@ fn gap_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
         "## Fig. 8: minimum surface distance against surface charge density\n\n\
          > \"a separation distance 4-15 nm was obtained for the 0.5 um core particles\"; \"the \
          minimum surface distance increases 'linearly' with surface charge density on the \
-         linear-log scale\".\n\n\
-         | case | gaps over the charges (nm) | slope per e-fold of sigma (nm) | R^2 of the line in ln sigma | contacts at the end |\n\
-         |---|---|---|---|---|"
+         linear-log scale\".\n\nEach run's gap is its mean over the last 80 % of the time its \
+         point reached (0.2-1.0 s for a point that reached 1 s, as the paper averaged; a point \
+         whose runs a budget stopped at t_r is averaged over 0.2 t_r - t_r).\n\n\
+         | case | gaps over the charges (nm) | slope per e-fold of sigma (nm) | R^2 of the line in ln sigma | contacts at the end | points short of the duration (reached, s) |\n\
+         |---|---|---|---|---|---|"
     );
     for case in ["06-C05", "15-C05", "120-C40"] {
         let gaps = curve(plan, values, "gap", case, "min_surface_gap_m");
         let contacts = curve(plan, values, "gap", case, "n_contacts");
         if gaps.is_empty() {
-            let _ = writeln!(out, "| {case} | not run | | | |");
+            let _ = writeln!(out, "| {case} | not run | | | | |");
             continue;
         }
         let listed: Vec<String> = gaps
@@ -740,10 +651,21 @@ fn gap_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
             ("one point".into(), String::new())
         };
         let max_contacts = contacts.iter().map(|c| c.1).fold(0.0, f64::max);
+        let short: Vec<String> = values
+            .iter()
+            .filter(|v| v.metric == "min_surface_gap_m" && v.reached_s < plan.duration_s)
+            .filter(|v| plan.points[v.point].series == "gap" && plan.points[v.point].curve == case)
+            .map(|v| format!("{}: {:e}", plan.points[v.point].x, v.reached_s))
+            .collect();
         let _ = writeln!(
             out,
-            "| {case} | {} | {slope} | {r2} | {max_contacts:.1} at most |",
-            listed.join("; ")
+            "| {case} | {} | {slope} | {r2} | {max_contacts:.1} at most | {} |",
+            listed.join("; "),
+            if short.is_empty() {
+                "none".to_string()
+            } else {
+                short.join("; ")
+            }
         );
     }
     let _ = writeln!(out, "\n{}\n", link(dir, to, "fig8-min_surface_gap_m"));

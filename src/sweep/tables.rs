@@ -6,6 +6,12 @@
 //! samples in the last 80 % of the run (the paper averaged it over 0.2-1.0 s at 1e-4 s
 //! intervals). The standard error is the seeds' standard deviation over sqrt(seeds); with one seed
 //! it is not defined and is written empty.
+//!
+//! Partial runs (stopped by a run budget): a point's *reached* time is the last sample time all
+//! its stored seeds reached (the smallest over its seeds), and every value of the point is taken
+//! there, so its seeds are averaged at one time: "the end" is the reached time, and the gap
+//! window is the last 80 % of the reached time. The tidy table holds every sample each run
+//! reached; `points.csv` gives every point's `reached_s`.
 
 use super::plan::{Plan, Point, Run};
 use crate::analysis::Metrics;
@@ -48,16 +54,29 @@ pub struct PointValue {
     pub mean: f64,
     /// Standard error of the mean (NaN with one seed).
     pub se: f64,
-    /// Seeds that reached the end.
+    /// Seeds stored.
     pub seeds: usize,
+    /// The last sample time all of them reached, where the value is taken, s.
+    pub reached_s: f64,
 }
 
-/// The value of `metric` for one run of `point`: at the end, or the gap series' window mean.
-pub fn run_value(point: &Point, run: &Trajectory, checkpoints_s: &[f64], metric: usize) -> f64 {
+/// The value of `metric` for one run of `point` over its first `samples` samples: at the last of
+/// them, or the gap series' mean over the last 80 % of the time they reach.
+pub fn run_value(
+    point: &Point,
+    run: &Trajectory,
+    checkpoints_s: &[f64],
+    metric: usize,
+    samples: usize,
+) -> f64 {
     let (name, get) = METRICS[metric];
+    let samples = samples.min(run.metrics.len()).min(checkpoints_s.len());
+    if samples == 0 {
+        return f64::NAN;
+    }
     if point.series == "gap" && name == "min_surface_gap_m" {
-        let end = checkpoints_s.last().copied().unwrap_or(0.0);
-        let window: Vec<f64> = checkpoints_s
+        let end = checkpoints_s[samples - 1];
+        let window: Vec<f64> = checkpoints_s[..samples]
             .iter()
             .zip(&run.metrics)
             .filter(|(t, _)| **t >= GAP_WINDOW_START * end - 1e-12)
@@ -65,7 +84,27 @@ pub fn run_value(point: &Point, run: &Trajectory, checkpoints_s: &[f64], metric:
             .collect();
         return window.iter().sum::<f64>() / window.len().max(1) as f64;
     }
-    run.metrics.last().map_or(f64::NAN, get)
+    get(&run.metrics[samples - 1])
+}
+
+/// The samples all stored seeds of point `k` reached (None: no seed stored).
+pub fn common_samples(k: usize, runs: &[Run], results: &[Option<Trajectory>]) -> Option<usize> {
+    runs.iter()
+        .zip(results)
+        .filter(|(r, _)| r.point == k)
+        .filter_map(|(_, t)| t.as_ref().map(|t| t.metrics.len()))
+        .min()
+}
+
+/// Every point's reached time ([`common_samples`]' last time), s; None: no seed stored.
+pub fn reached_s(plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) -> Vec<Option<f64>> {
+    (0..plan.points.len())
+        .map(|k| {
+            let samples = common_samples(k, runs, results)?;
+            let run = runs.iter().find(|r| r.point == k)?;
+            Some(run.reached_at(samples))
+        })
+        .collect()
 }
 
 /// Mean and standard error of `xs`.
@@ -83,12 +122,20 @@ pub fn mean_se(xs: &[f64]) -> (f64, f64) {
 pub fn point_values(plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) -> Vec<PointValue> {
     let mut out = Vec::new();
     for (k, point) in plan.points.iter().enumerate() {
+        let Some(samples) = common_samples(k, runs, results).filter(|&n| n > 0) else {
+            continue;
+        };
+        let mut reached = 0.0;
         for (m, (name, _)) in METRICS.iter().enumerate() {
             let xs: Vec<f64> = runs
                 .iter()
                 .zip(results)
                 .filter(|(r, _)| r.point == k)
-                .filter_map(|(r, t)| t.as_ref().map(|t| run_value(point, t, &r.checkpoints_s, m)))
+                .filter_map(|(r, t)| {
+                    reached = r.reached_at(samples);
+                    t.as_ref()
+                        .map(|t| run_value(point, t, &r.checkpoints_s, m, samples))
+                })
                 .collect();
             if xs.is_empty() {
                 continue;
@@ -100,6 +147,7 @@ pub fn point_values(plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) -
                 mean,
                 se,
                 seeds: xs.len(),
+                reached_s: reached,
             });
         }
     }
@@ -179,12 +227,12 @@ pub fn write_all(
         )?;
     }
     write_atomically(&out.join("sweep.csv"), &tidy)?;
-    let mut points = String::from("series,curve,point,x_name,x,metric,mean,se,seeds\n");
+    let mut points = String::from("series,curve,point,x_name,x,metric,mean,se,seeds,reached_s\n");
     for v in point_values(plan, runs, results) {
         let p = &plan.points[v.point];
         let _ = writeln!(
             points,
-            "{},{},{},{},{:e},{},{},{},{}",
+            "{},{},{},{},{:e},{},{},{},{},{:e}",
             p.series,
             csv_field(&p.curve),
             csv_field(&p.id()),
@@ -193,7 +241,8 @@ pub fn write_all(
             v.metric,
             num(v.mean),
             num(v.se),
-            v.seeds
+            v.seeds,
+            v.reached_s
         );
     }
     write_atomically(&out.join("points.csv"), &points)
@@ -244,6 +293,8 @@ mod tests {
             ],
             final_positions_m: Vec::new(),
             wall: std::time::Duration::ZERO,
+            cpu: None,
+            budget_s: None,
             steps: 0,
             mean_dt_s: 0.0,
         };
@@ -257,8 +308,61 @@ mod tests {
             x: 1.0,
         };
         // The window 0.2-1.0 leaves out t = 0: (1 + 2 + 3 + 6) / 4.
-        assert_eq!(run_value(&point("gap"), &run, &times, 3), 3.0);
-        assert_eq!(run_value(&point("edl"), &run, &times, 3), 6.0);
-        assert_eq!(run_value(&point("gap"), &run, &times, 0), 6.0);
+        assert_eq!(run_value(&point("gap"), &run, &times, 3, 5), 3.0);
+        assert_eq!(run_value(&point("edl"), &run, &times, 3, 5), 6.0);
+        assert_eq!(run_value(&point("gap"), &run, &times, 0, 5), 6.0);
+        // Reached 0.75 s: the end is 0.75 s and the window 0.15-0.75 s: (1 + 2 + 3) / 3.
+        assert_eq!(run_value(&point("gap"), &run, &times, 3, 4), 2.0);
+        assert_eq!(run_value(&point("edl"), &run, &times, 3, 4), 3.0);
+    }
+
+    #[test]
+    fn a_point_is_taken_where_all_its_seeds_reached() {
+        let plan = Plan {
+            name: "t".into(),
+            duration_s: 1e-4,
+            paper_duration: false,
+            seeds: vec![1, 2],
+            points: vec![Point {
+                series: "t".into(),
+                curve: "06-C05".into(),
+                preset: "06-C05".into(),
+                assignments: vec![],
+                x_name: "x".into(),
+                x: 1.0,
+            }],
+        };
+        let runs = plan.runs("prog").unwrap();
+        let n = runs[0].checkpoints_s.len();
+        assert!(n > 10, "{n}");
+        let traj = |seed: u64, samples: usize, budget_s: Option<f64>| Trajectory {
+            seed,
+            metrics: (0..samples)
+                .map(|k| Metrics {
+                    singlet_ratio: k as f64 + seed as f64 * 1000.0,
+                    ..Metrics::default()
+                })
+                .collect(),
+            final_positions_m: Vec::new(),
+            wall: std::time::Duration::ZERO,
+            cpu: None,
+            budget_s,
+            steps: 0,
+            mean_dt_s: 0.0,
+        };
+        // Seed 2 stopped by its budget after 7 samples: both seeds are read at sample 6.
+        let results = vec![Some(traj(1, n, None)), Some(traj(2, 7, Some(1.0)))];
+        let values = point_values(&plan, &runs, &results);
+        let singlets = values.iter().find(|v| v.metric == "singlet_ratio").unwrap();
+        assert_eq!(singlets.mean, (1006.0 + 2006.0) / 2.0);
+        assert_eq!(singlets.reached_s, runs[0].checkpoints_s[6]);
+        assert_eq!(
+            reached_s(&plan, &runs, &results),
+            [Some(runs[0].checkpoints_s[6])]
+        );
+        // Both finished: the end.
+        let results = vec![Some(traj(1, n, None)), Some(traj(2, n, None))];
+        let v = point_values(&plan, &runs, &results);
+        assert_eq!(v[0].reached_s, 1e-4);
     }
 }

@@ -23,7 +23,7 @@
 
 use super::plan::Point;
 use super::report::Study;
-use super::tables::mean_se;
+use super::tables::{common_samples, mean_se};
 use crate::analysis::thermal_bond::ThermalBond;
 use crate::model::{IntegratorKind, PairConstants, Parameters, Species};
 use crate::plot::{Axis, Figure, Point as PlotPoint, Scale, Series, Unit};
@@ -152,12 +152,18 @@ fn rst_points(study: &Study) -> Vec<RstPoint<'_>> {
         let Ok(preset) = presets::load(&point.preset) else {
             continue;
         };
+        // At the last sample all the point's seeds reached (the end, unless a run budget
+        // stopped one).
+        let Some(samples) = common_samples(k, &study.runs, &study.results).filter(|&n| n > 0)
+        else {
+            continue;
+        };
         let finals: Vec<_> = study
             .runs
             .iter()
             .zip(&study.results)
             .filter(|(r, _)| r.point == k)
-            .filter_map(|(_, t)| t.as_ref().and_then(|t| t.metrics.last()))
+            .filter_map(|(_, t)| t.as_ref().and_then(|t| t.metrics.get(samples - 1)))
             .collect();
         if finals.is_empty() {
             continue;

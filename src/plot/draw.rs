@@ -85,6 +85,7 @@ pub fn marker<DB: DrawingBackend>(
     match m {
         Marker::Circle => area.draw(&Circle::new(ip(x, y), r as i32, stroke)),
         Marker::Dot => area.draw(&Circle::new(ip(x, y), r as i32, colour.filled())),
+        Marker::Ring => area.draw(&Circle::new(ip(x, y), (1.6 * r) as i32, stroke)),
         Marker::Square => area.draw(&Rectangle::new(
             [ip(x - r + 1.0, y - r + 1.0), ip(x + r - 1.0, y + r - 1.0)],
             stroke,

@@ -32,6 +32,8 @@ pub enum Marker {
     Diamond,
     /// Filled circle.
     Dot,
+    /// Open circle larger than the others, drawn around a point's own marker to single it out.
+    Ring,
 }
 
 const MARKERS: [Marker; 5] = [
@@ -80,7 +82,7 @@ fn hash(key: &str) -> usize {
 pub const ALIGNED_PREFIX: &str = "aligned:";
 
 /// Key of the overlay that marks points short of their plan's duration (a sweep's partial
-/// runs): a black open circle drawn over the point's own marker.
+/// runs): a black ring around the point's own marker.
 pub const SHORT_KEY: &str = "short-of-duration";
 
 /// The colour of `key` in every figure.
@@ -101,7 +103,7 @@ pub fn marker(key: &str) -> Marker {
         "coordination_number" => Marker::Square,
         "largest_fragment_ratio" => Marker::Triangle,
         "min_surface_gap_m" => Marker::Diamond,
-        SHORT_KEY => Marker::Circle,
+        SHORT_KEY => Marker::Ring,
         k if k.starts_with("aligned_") || k.starts_with(ALIGNED_PREFIX) => Marker::Dot,
         k => MARKERS[hash(k) % MARKERS.len()],
     }

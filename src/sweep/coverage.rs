@@ -10,8 +10,8 @@
 
 use super::plan::Run;
 use super::queue::human_duration;
-use super::report::Study;
-use super::tables::reached_s;
+use super::report::{Study, seconds};
+use super::tables::reached;
 use crate::bench::ensemble::Trajectory;
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
@@ -22,14 +22,14 @@ pub fn short_points(out: &mut String, studies: &[Study]) {
     let mut rows = Vec::new();
     for study in studies {
         let plan = &study.plan;
-        for (k, reached) in reached_s(plan, &study.runs, &study.results)
+        for (k, got) in reached(plan, &study.runs, &study.results)
             .into_iter()
             .enumerate()
         {
-            let Some(reached) = reached else { continue };
-            if reached >= plan.duration_s {
+            let Some(got) = got.filter(|g| g.short) else {
                 continue;
-            }
+            };
+            let reached = got.time_s;
             let stopped = study
                 .runs
                 .iter()
@@ -37,10 +37,11 @@ pub fn short_points(out: &mut String, studies: &[Study]) {
                 .filter(|(r, t)| r.point == k && t.as_ref().is_some_and(|t| t.budget_s.is_some()))
                 .count();
             rows.push(format!(
-                "| {} | {} | {reached:e} s of {:e} s ({:.0} %) | {stopped} |",
+                "| {} | {} | {} s of {} s ({:.0} %) | {stopped} |",
                 plan.name,
                 plan.points[k].id(),
-                plan.duration_s,
+                seconds(reached),
+                seconds(plan.duration_s),
                 100.0 * reached / plan.duration_s
             ));
         }
@@ -54,12 +55,16 @@ pub fn short_points(out: &mut String, studies: &[Study]) {
     }
     let _ = writeln!(
         out,
-        "**{} points did not reach their plan's duration**: a run budget stopped some of their \
+        "**{} did not reach the plan's duration**: a run budget stopped some of their \
          runs (`sweep --run-budget`; a later sweep with a larger budget or none continues them). \
          Every value of such a point below is taken at the time all its stored seeds reached, \
          not at the end of the plan.\n\n| sweep | point | reached | seeds stopped by the budget \
          |\n|---|---|---|---|\n{}\n",
-        rows.len(),
+        if rows.len() == 1 {
+            "1 point".to_string()
+        } else {
+            format!("{} points", rows.len())
+        },
         rows.join("\n")
     );
 }
@@ -192,7 +197,7 @@ fn builds(study: &Study, wall_only: usize) -> String {
 /// their estimated cost, and how far it got.
 fn points_table(out: &mut String, study: &Study) {
     let (plan, runs, results) = (&study.plan, &study.runs[..], &study.results[..]);
-    let reached = reached_s(plan, runs, results);
+    let reached = reached(plan, runs, results);
     let mut rows = Vec::new();
     for (k, p) in plan.points.iter().enumerate() {
         let mine: Vec<(&Run, Option<&Trajectory>)> = runs
@@ -202,7 +207,7 @@ fn points_table(out: &mut String, study: &Study) {
             .map(|(r, t)| (r, t.as_ref()))
             .collect();
         let got = mine.iter().filter(|(_, t)| t.is_some()).count();
-        let short = reached[k].is_some_and(|t| t < plan.duration_s);
+        let short = reached[k].is_some_and(|r| r.short);
         if got == plan.seeds.len() && !short {
             continue;
         }
@@ -229,7 +234,7 @@ fn points_table(out: &mut String, study: &Study) {
                 "unknown" => "no estimate: run `sweep --dry-run` on this --out",
                 _ => "mean of the measured kinds",
             },
-            reached[k].map_or("none".to_string(), |t| format!("{t:e} s"))
+            reached[k].map_or("none".to_string(), |r| format!("{} s", seconds(r.time_s)))
         ));
     }
     if rows.is_empty() {

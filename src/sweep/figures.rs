@@ -6,7 +6,7 @@
 //! within the alignment criteria, open or closed) of a curve share its colour on the same axes,
 //! so the thermally open bonds show as the gap between the two. A point whose stored seeds did
 //! not all reach the plan's duration (a run budget stopped one) is drawn at the time they all
-//! reached ([`super::tables`]) and ringed with a black open circle, legend entry "short of 1 s"
+//! reached ([`super::tables`]) and ringed in black, legend entry "short of 1 s"
 //! (the plan's duration). Drawn with [`crate::plot`].
 
 use super::plan::{Plan, Run};
@@ -124,7 +124,7 @@ fn figures_of(plan: &Plan, values: &[PointValue], series: &str) -> Vec<(String, 
                 .iter()
                 .filter(|v| v.metric == *contact || (!aligned.is_empty() && v.metric == *aligned))
                 .filter(|v| plan.points[v.point].series == series)
-                .filter(|v| v.reached_s < plan.duration_s)
+                .filter(|v| v.short)
                 .collect();
             let shortfall = short_label(plan.duration_s);
             let in_series: Vec<usize> = (0..plan.points.len())
@@ -196,9 +196,13 @@ fn figures_of(plan: &Plan, values: &[PointValue], series: &str) -> Vec<(String, 
                     .map(|v| v.point)
                     .collect::<std::collections::BTreeSet<_>>();
                 fig.caption.push(format!(
-                    "{} points {shortfall} (ringed): their runs were stopped by a run budget; \
-                     drawn at the time all their seeds reached",
-                    n.len()
+                    "{} {shortfall} (ringed): a run budget stopped their runs; drawn at the time \
+                     all their seeds reached",
+                    if n.len() == 1 {
+                        "1 point".to_string()
+                    } else {
+                        format!("{} points", n.len())
+                    }
                 ));
                 fig.series.push(Series {
                     name: shortfall.clone(),

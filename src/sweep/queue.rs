@@ -145,7 +145,8 @@ pub fn run_all(
         if let Some(b) = t.budget_s {
             bar.suspend(|| {
                 eprintln!(
-                    "{} seed {}: stopped by its run budget ({b} s of CPU) at t = {:e} s of {:e}                      s; stored as a partial run",
+                    "{} seed {}: stopped by its run budget ({b} s of CPU) at t = {:e} s of {:e} s; \
+                     stored as a partial run",
                     run.name,
                     run.seed,
                     run.reached_s(&t),

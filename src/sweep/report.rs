@@ -327,9 +327,7 @@ fn user_section(
         let reached = values
             .iter()
             .find(|v| v.point == k)
-            .map_or("not run".to_string(), |v| {
-                reached_text(v.reached_s, plan.duration_s)
-            });
+            .map_or("not run".to_string(), |v| reached_text(v, plan.duration_s));
         let _ = writeln!(
             out,
             "| {} | {} = {} | {reached} | {} | {} | {} | {} | {} | {} | {} |",
@@ -373,13 +371,18 @@ fn curve(
     v
 }
 
-/// A point's reached time: `1e0` when it is the plan's duration, else `4e-1 (short)`.
-fn reached_text(reached_s: f64, duration_s: f64) -> String {
-    if reached_s >= duration_s {
-        format!("{reached_s:e}")
+/// A point's reached time: the plan's duration at its end, else `0.4 (short)`.
+fn reached_text(v: &PointValue, duration_s: f64) -> String {
+    if v.short {
+        format!("{} (short)", seconds(v.reached_s))
     } else {
-        format!("{reached_s:e} (short)")
+        seconds(duration_s)
     }
+}
+
+/// A time in seconds as the figures write numbers (`0.4`, `5.4e-5`), without round-off digits.
+pub fn seconds(s: f64) -> String {
+    crate::plot::ticks::format_number(s)
 }
 
 fn pm(v: Option<&(f64, f64, f64)>, digits: usize) -> String {
@@ -653,9 +656,9 @@ fn gap_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
         let max_contacts = contacts.iter().map(|c| c.1).fold(0.0, f64::max);
         let short: Vec<String> = values
             .iter()
-            .filter(|v| v.metric == "min_surface_gap_m" && v.reached_s < plan.duration_s)
+            .filter(|v| v.metric == "min_surface_gap_m" && v.short)
             .filter(|v| plan.points[v.point].series == "gap" && plan.points[v.point].curve == case)
-            .map(|v| format!("{}: {:e}", plan.points[v.point].x, v.reached_s))
+            .map(|v| format!("{}: {}", plan.points[v.point].x, seconds(v.reached_s)))
             .collect();
         let _ = writeln!(
             out,

@@ -58,6 +58,17 @@ pub struct PointValue {
     pub seeds: usize,
     /// The last sample time all of them reached, where the value is taken, s.
     pub reached_s: f64,
+    /// Whether that is before the last sample time of the plan (a run budget stopped a seed).
+    pub short: bool,
+}
+
+/// How far a point's stored seeds all got.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reached {
+    /// The last sample time all of them reached, s.
+    pub time_s: f64,
+    /// Whether that is before the plan's last sample time.
+    pub short: bool,
 }
 
 /// The value of `metric` for one run of `point` over its first `samples` samples: at the last of
@@ -96,13 +107,16 @@ pub fn common_samples(k: usize, runs: &[Run], results: &[Option<Trajectory>]) ->
         .min()
 }
 
-/// Every point's reached time ([`common_samples`]' last time), s; None: no seed stored.
-pub fn reached_s(plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) -> Vec<Option<f64>> {
+/// How far every point got ([`common_samples`]); None: no seed stored.
+pub fn reached(plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) -> Vec<Option<Reached>> {
     (0..plan.points.len())
         .map(|k| {
             let samples = common_samples(k, runs, results)?;
             let run = runs.iter().find(|r| r.point == k)?;
-            Some(run.reached_at(samples))
+            Some(Reached {
+                time_s: run.reached_at(samples),
+                short: samples < run.checkpoints_s.len(),
+            })
         })
         .collect()
 }
@@ -125,7 +139,7 @@ pub fn point_values(plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) -
         let Some(samples) = common_samples(k, runs, results).filter(|&n| n > 0) else {
             continue;
         };
-        let mut reached = 0.0;
+        let (mut reached, mut short) = (0.0, false);
         for (m, (name, _)) in METRICS.iter().enumerate() {
             let xs: Vec<f64> = runs
                 .iter()
@@ -133,6 +147,7 @@ pub fn point_values(plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) -
                 .filter(|(r, _)| r.point == k)
                 .filter_map(|(r, t)| {
                     reached = r.reached_at(samples);
+                    short = samples < r.checkpoints_s.len();
                     t.as_ref()
                         .map(|t| run_value(point, t, &r.checkpoints_s, m, samples))
                 })
@@ -148,6 +163,7 @@ pub fn point_values(plan: &Plan, runs: &[Run], results: &[Option<Trajectory>]) -
                 se,
                 seeds: xs.len(),
                 reached_s: reached,
+                short,
             });
         }
     }
@@ -356,13 +372,19 @@ mod tests {
         let singlets = values.iter().find(|v| v.metric == "singlet_ratio").unwrap();
         assert_eq!(singlets.mean, (1006.0 + 2006.0) / 2.0);
         assert_eq!(singlets.reached_s, runs[0].checkpoints_s[6]);
+        assert!(singlets.short);
         assert_eq!(
-            reached_s(&plan, &runs, &results),
-            [Some(runs[0].checkpoints_s[6])]
+            reached(&plan, &runs, &results),
+            [Some(Reached {
+                time_s: runs[0].checkpoints_s[6],
+                short: true
+            })]
         );
         // Both finished: the end.
         let results = vec![Some(traj(1, n, None)), Some(traj(2, n, None))];
         let v = point_values(&plan, &runs, &results);
-        assert_eq!(v[0].reached_s, 1e-4);
+        // Both finished: the last sample time (the duration, to round-off).
+        assert_eq!(v[0].reached_s, *runs[0].checkpoints_s.last().unwrap());
+        assert!(!v[0].short);
     }
 }

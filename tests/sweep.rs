@@ -1,6 +1,7 @@
 //! The sweep end to end through the binary, on a tiny study (two points, short runs): its tables
-//! and figures, a sweep killed and resumed, the same sweep as two shards merged by the plain
-//! command (the same tables as one unsharded sweep), the dry run, bad input, and the report.
+//! and figures, a sweep killed and resumed (in seed-major order), the same sweep as two shards
+//! merged by the plain command (the same tables as one unsharded sweep), the dry run, bad input,
+//! the report, a run budget's partial runs continued bit for bit, and runs of another build.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -73,6 +74,21 @@ fn stored_runs(out: &Path) -> Vec<String> {
         .unwrap_or_default();
     names.sort();
     names
+}
+
+/// The stored runs in the order they were written.
+fn by_mtime(out: &Path) -> Vec<String> {
+    let mut names: Vec<(std::time::SystemTime, String)> = stored_runs(out)
+        .into_iter()
+        .map(|n| {
+            let t = std::fs::metadata(out.join("runs").join(&n))
+                .and_then(|m| m.modified())
+                .unwrap();
+            (t, n)
+        })
+        .collect();
+    names.sort();
+    names.into_iter().map(|(_, n)| n).collect()
 }
 
 #[test]
@@ -210,6 +226,11 @@ fn a_killed_sweep_resumes_and_runs_only_what_had_not_finished() {
     child.wait().unwrap();
     let before = stored_runs(&out);
     assert!(!before.is_empty() && before.len() < 4, "{before:?}");
+    // Seed-major: the first run stored is the first point's first seed.
+    assert_eq!(
+        by_mtime(&out)[0],
+        "tiny-06-C05-surface_charge_mC_per_m2_0.0-seed1.toml"
+    );
     let o = sweep(&file, &out, &[]);
     assert!(o.status.success(), "{}", text(&o));
     let ran = 4 - before.len();
@@ -220,6 +241,16 @@ fn a_killed_sweep_resumes_and_runs_only_what_had_not_finished() {
         text(&o)
     );
     assert_eq!(stored_runs(&out).len(), 4);
+    // Every point's first seed was run before any point's second, across the kill.
+    assert_eq!(
+        by_mtime(&out),
+        [
+            "tiny-06-C05-surface_charge_mC_per_m2_0.0-seed1.toml",
+            "tiny-06-C05-surface_charge_mC_per_m2_20.0-seed1.toml",
+            "tiny-06-C05-surface_charge_mC_per_m2_0.0-seed2.toml",
+            "tiny-06-C05-surface_charge_mC_per_m2_20.0-seed2.toml",
+        ]
+    );
     // No temporary file is left behind by the kill.
     let leftovers: Vec<_> = std::fs::read_dir(out.join("runs"))
         .unwrap()
@@ -370,4 +401,215 @@ fn a_partial_sweep_stores_runs_of_the_whole_plan_and_the_report_lists_what_did_n
         .unwrap_or_else(|| panic!("{md}"));
     assert!(row.ends_with("| 1 / 1 |"), "{row}");
     assert!(!row.contains("not run"), "{row}");
+}
+
+#[test]
+fn a_run_budget_stores_partial_runs_that_a_later_sweep_continues_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path(), "1");
+    let whole = dir.path().join("whole");
+    let o = sweep(&file, &whole, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+
+    // Each run costs about 0.2 s of CPU: a budget of 0.02 s stops both early.
+    let part = dir.path().join("part");
+    let o = sweep(&file, &part, &["--run-budget", "0.02"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("2 stored runs are partial"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        text(&o).contains("stopped by its run budget"),
+        "{}",
+        text(&o)
+    );
+    for name in stored_runs(&part) {
+        let stored = std::fs::read_to_string(part.join("runs").join(&name)).unwrap();
+        assert!(stored.contains("budget_s = 0.02"), "{name}");
+        assert!(stored.contains("cpu_s = "), "{name}");
+        let ckpt = part.join("runs").join(name.replace(".toml", ".ckpt"));
+        assert!(ckpt.is_file(), "the checkpoint is kept beside {name}");
+    }
+    let rows = |out: &Path| {
+        std::fs::read_to_string(out.join("sweep.csv"))
+            .unwrap()
+            .lines()
+            .count()
+    };
+    assert!(
+        rows(&part) < rows(&whole),
+        "{} {}",
+        rows(&part),
+        rows(&whole)
+    );
+    // points.csv says how far each point got.
+    let points = std::fs::read_to_string(part.join("points.csv")).unwrap();
+    assert!(points.lines().next().unwrap().ends_with(",reached_s"));
+    let reached: f64 = points
+        .lines()
+        .nth(1)
+        .unwrap()
+        .rsplit(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(reached < 2e-4, "{reached}");
+
+    // The same budget reuses the partial runs as they are.
+    let o = sweep(&file, &part, &["--run-budget", "0.02"]);
+    assert!(
+        text(&o).contains("0 run now") && text(&o).contains("2 stored before"),
+        "{}",
+        text(&o)
+    );
+
+    // The report names how far the points got, and the figures ring them.
+    let report = dir.path().join("docs/reproduction.md");
+    std::fs::create_dir_all(report.parent().unwrap()).unwrap();
+    let o = report_of(&part, &report);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(&report).unwrap();
+    let opening: String = md.lines().take(12).collect::<Vec<_>>().join("\n");
+    assert!(
+        opening.contains("**2 points did not reach the plan's duration**"),
+        "{md}"
+    );
+    assert!(
+        opening.contains("| tiny | tiny-06-C05-surface_charge_mC_per_m2=0.0 | "),
+        "{md}"
+    );
+    assert!(md.contains(" (short) |"), "{md}");
+    assert!(md.contains("| tiny | 2 of 2 | 2 |"), "{md}");
+    let svg =
+        std::fs::read_to_string(report.with_extension("").join("tiny-singlet_ratio.svg")).unwrap();
+    assert!(
+        svg.contains("short of 2e-4 s"),
+        "the legend names the short points"
+    );
+    assert!(coreshell_view::plot::check::problems(&svg).is_empty());
+
+    // Without a budget the partial runs continue from their checkpoints, to the same rows as
+    // the runs never stopped.
+    let o = sweep(&file, &part, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("2 run now"), "{}", text(&o));
+    assert!(
+        text(&o).contains("2 of the runs run now continued"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(
+        text(&o).matches(": resumed at step ").count(),
+        2,
+        "{}",
+        text(&o)
+    );
+    for table in ["sweep.csv", "points.csv"] {
+        assert_eq!(
+            std::fs::read_to_string(part.join(table)).unwrap(),
+            std::fs::read_to_string(whole.join(table)).unwrap(),
+            "{table}"
+        );
+    }
+    let left: Vec<_> = std::fs::read_dir(part.join("runs"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".ckpt"))
+        .collect();
+    assert!(left.is_empty(), "finished runs keep no checkpoint");
+    let o = report_of(&part, &report);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(&report).unwrap();
+    assert!(md.contains("Every point with stored runs reached"), "{md}");
+
+    let o = sweep(&file, &part, &["--run-budget", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+#[test]
+fn runs_of_another_build_are_rerun_unless_asked_for_and_version_1_files_are_only_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path(), "1");
+    let out = dir.path().join("out");
+    let o = sweep(&file, &out, &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    // Another build: the same program with one byte more, so its SHA-256 differs.
+    let other = dir.path().join("other-build");
+    std::fs::copy(env!("CARGO_BIN_EXE_coreshell-view"), &other).unwrap();
+    let mut bytes = std::fs::read(&other).unwrap();
+    bytes.push(0);
+    std::fs::write(&other, bytes).unwrap();
+    let other_sweep = |extra: &[&str]| {
+        Command::new(&other)
+            .args([
+                "sweep",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--jobs", "1", "-q"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = other_sweep(&["--reuse-other-builds"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("0 run now") && text(&o).contains("2 stored before"),
+        "{}",
+        text(&o)
+    );
+    let o = other_sweep(&["--cases", "tiny-06-C05-surface_charge_mC_per_m2=20.0"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("1 run now"), "{}", text(&o));
+    assert!(
+        text(&o).contains("(--reuse-other-builds reuses it)"),
+        "{}",
+        text(&o)
+    );
+    let report = dir.path().join("report.md");
+    let o = report_of(&out, &report);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(&report).unwrap();
+    assert!(md.contains("The 2 stored runs come from 2 builds"), "{md}");
+
+    // A version-1 file (no program, inputs or CPU time): reported, never reused.
+    let path = out.join("runs/tiny-06-C05-surface_charge_mC_per_m2_0.0-seed1.toml");
+    let v2 = std::fs::read_to_string(&path).unwrap();
+    let v1: String = v2
+        .lines()
+        .filter(|l| {
+            !["program =", "inputs =", "cpu_s =", "reached_s ="]
+                .iter()
+                .any(|k| l.starts_with(k))
+        })
+        .map(|l| {
+            if l.starts_with("format_version") {
+                "format_version = 1"
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&path, v1).unwrap();
+    let o = report_of(&out, &report);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(&report).unwrap();
+    assert!(md.contains("| tiny | 2 of 2 |"), "{md}");
+    assert!(md.contains("1 of them from version-1 run files"), "{md}");
+    assert!(
+        md.contains("1 stored runs have no CPU time recorded"),
+        "{md}"
+    );
+    let o = sweep(&file, &out, &["--reuse-other-builds"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("1 run now") && text(&o).contains("format version 1"),
+        "{}",
+        text(&o)
+    );
 }

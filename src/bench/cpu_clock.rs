@@ -26,20 +26,41 @@ pub fn thread_cpu_time() -> Duration {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::time::Instant;
+
+    fn spin_until(done: impl Fn() -> bool) {
+        let mut x = 1.0_f64;
+        while !done() {
+            for _ in 0..10_000 {
+                x = std::hint::black_box(x * 1.000_000_1 + 1e-9);
+            }
+        }
+    }
 
     #[test]
-    fn the_thread_clock_counts_work_and_not_sleep() {
+    fn the_thread_clock_counts_this_threads_work_and_not_its_sleep_or_other_threads() {
+        // While this thread sleeps another one works: neither counts here.
         let t0 = thread_cpu_time();
-        std::thread::sleep(Duration::from_millis(200));
-        let slept = thread_cpu_time() - t0;
-        assert!(slept < Duration::from_millis(50), "{slept:?}");
+        std::thread::scope(|s| {
+            s.spawn(|| {
+                let start = thread_cpu_time();
+                let wall = Instant::now();
+                spin_until(|| {
+                    thread_cpu_time() - start > Duration::from_millis(100)
+                        || wall.elapsed() > Duration::from_secs(20)
+                });
+            });
+            std::thread::sleep(Duration::from_millis(200));
+        });
+        let idle = thread_cpu_time() - t0;
+        assert!(idle < Duration::from_millis(50), "{idle:?}");
+        // Work counts (however loaded the machine: the loop waits for the clock, not the wall).
         let t1 = thread_cpu_time();
-        let start = std::time::Instant::now();
-        let mut x = 1.0_f64;
-        while start.elapsed() < Duration::from_millis(200) {
-            x = std::hint::black_box(x * 1.000_000_1 + 1e-9);
-        }
-        let worked = thread_cpu_time() - t1;
-        assert!(worked > Duration::from_millis(50), "{worked:?} ({x})");
+        let wall = Instant::now();
+        spin_until(|| {
+            thread_cpu_time() - t1 > Duration::from_millis(50)
+                || wall.elapsed() > Duration::from_secs(30)
+        });
+        assert!(thread_cpu_time() - t1 > Duration::from_millis(50));
     }
 }

@@ -279,7 +279,7 @@ fn a_resumed_run_with_a_schedule_is_the_uninterrupted_run() {
 }
 
 /// A sweep killed while a run is in progress resumes that run from its checkpoint and stores
-/// the result an uninterrupted sweep stores (all but the wall time).
+/// the result an uninterrupted sweep stores (all but the wall and CPU time).
 #[test]
 fn a_killed_sweep_resumes_its_run_from_the_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
@@ -305,7 +305,7 @@ fn a_killed_sweep_resumes_its_run_from_the_checkpoint() {
             .expect("a stored run");
         let text = std::fs::read_to_string(toml).unwrap();
         text.lines()
-            .filter(|l| !l.starts_with("wall_s"))
+            .filter(|l| !l.starts_with("wall_s") && !l.starts_with("cpu_s"))
             .collect::<Vec<_>>()
             .join("\n")
     };

@@ -508,9 +508,10 @@ fn rst_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
     }
 }
 
-/// Least-squares slope of ln S against ln t over the second half of a run.
+/// Least-squares slope of ln S against ln t over the second half of the time a run reached.
 fn growth_exponent(run: &Run, t: &Trajectory) -> Option<f64> {
-    let end = *run.checkpoints_s.last()?;
+    // The second half of the time the run reached (all of it unless a budget stopped it).
+    let end = run.reached_s(t);
     let pts: Vec<(f64, f64)> = run
         .checkpoints_s
         .iter()

@@ -39,6 +39,8 @@ pub enum RunOneError {
     BlowUp(BlowUp),
     /// The run loop refused it (a cadence finer than the step, or no step at all).
     Refused(RunError),
+    /// A file the run writes (its checkpoint) could not be written, which ended it early.
+    WriteFailed(crate::run::WriteFailure),
 }
 
 impl std::fmt::Display for RunOneError {
@@ -46,6 +48,7 @@ impl std::fmt::Display for RunOneError {
         match self {
             Self::BlowUp(b) => b.fmt(f),
             Self::Refused(e) => e.fmt(f),
+            Self::WriteFailed(w) => w.fmt(f),
         }
     }
 }

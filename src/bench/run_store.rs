@@ -489,6 +489,65 @@ mod tests {
     }
 
     #[test]
+    fn another_builds_run_is_reused_only_when_asked_and_a_version_1_file_only_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = RunStore::open(dir.path().to_path_buf()).unwrap();
+        let p = Parameters::default();
+        let mine = RunKey::new("prog", &p, None, &[1e-3]);
+        let theirs = RunKey::new("prog2", &p, None, &[1e-3]);
+        assert_eq!(mine.inputs, theirs.inputs);
+        assert_ne!(mine.fingerprint, theirs.fingerprint);
+        store.save_keyed("c", &theirs, &[1e-3], &run(2)).unwrap();
+        let Stored::Stale(why) = store.load_reusing("c", 2, &mine, false) else {
+            panic!("reused without being asked")
+        };
+        assert!(why.contains("--reuse-other-builds"), "{why}");
+        assert!(matches!(
+            store.load_reusing("c", 2, &mine, true),
+            Stored::Reusable(_)
+        ));
+        let other_inputs = RunKey::new("prog", &p, None, &[2e-3]);
+        assert!(matches!(
+            store.load_reusing("c", 2, &other_inputs, true),
+            Stored::Stale(_)
+        ));
+        let record = store.load_record("c", 2).unwrap();
+        assert_eq!(record.program.as_deref(), Some("prog2"));
+        assert_eq!(record.trajectory.cpu, Some(Duration::from_millis(1000)));
+
+        // The same file as version 1 wrote it: no program, inputs or CPU time.
+        let text = std::fs::read_to_string(store.path("c", 2)).unwrap();
+        let v1: String = text
+            .lines()
+            .filter(|l| {
+                !["program", "inputs", "cpu_s", "reached_s"]
+                    .iter()
+                    .any(|k| l.starts_with(k))
+            })
+            .map(|l| {
+                if l.starts_with("format_version") {
+                    "format_version = 1"
+                } else {
+                    l
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        std::fs::write(store.path("c", 2), v1).unwrap();
+        let record = store.load_record("c", 2).unwrap();
+        assert_eq!(
+            (record.format_version, record.program, record.inputs),
+            (1, None, None)
+        );
+        assert_eq!(record.trajectory.cpu, None);
+        assert_eq!(record.trajectory.metrics, run(2).metrics);
+        assert!(matches!(
+            store.load_reusing("c", 2, &theirs, true),
+            Stored::Stale(_)
+        ));
+    }
+
+    #[test]
     fn a_damaged_file_is_stale_not_an_error() {
         let dir = tempfile::tempdir().unwrap();
         let store = RunStore::open(dir.path().to_path_buf()).unwrap();

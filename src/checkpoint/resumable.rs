@@ -130,6 +130,8 @@ pub fn run_resumable(
     let cpu = Duration::from_secs_f64(cpu_before) + thread_cpu_time().saturating_sub(cpu_start);
     let budget_s = match summary.end {
         RunEnd::BlowUp(b) => return Err(RunOneError::BlowUp(b)),
+        // Not a short run to store as finished: the sweep reports it and a re-run resumes.
+        RunEnd::WriteFailed(w) => return Err(RunOneError::WriteFailed(w)),
         RunEnd::Signal(BUDGET_SPENT) => budget.cpu_s,
         _ => None,
     };

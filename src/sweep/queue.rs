@@ -23,7 +23,7 @@
 
 use super::cost::CostModel;
 use super::plan::{Run, seed_major};
-use crate::bench::ensemble::Trajectory;
+use crate::bench::ensemble::{RunOneError, Trajectory};
 use crate::bench::run_store::{RunStore, Stored};
 use crate::checkpoint::resumable::{RunBudget, run_resumable};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -138,7 +138,13 @@ pub fn run_all(
             &ckpt,
             budget,
         )
-        .map_err(|b| QueueError::BlowUp(format!("{} seed {}: {b}", run.name, run.seed)))?;
+        .map_err(|e| {
+            let what = format!("{} seed {}: {e}", run.name, run.seed);
+            match e {
+                RunOneError::WriteFailed(_) => QueueError::Output(what),
+                _ => QueueError::BlowUp(what),
+            }
+        })?;
         if let Some(step) = resumed_at {
             bar.suspend(|| eprintln!("{} seed {}: resumed at step {step}", run.name, run.seed));
         }

@@ -97,10 +97,20 @@ pub fn run_all(
     let bar = progress_bar(to_run.len(), options.progress);
     let running = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
+    // A continued partial run has its spent CPU time behind it.
+    // (NaN, not known yet, stays NaN.)
+    let estimate = |model: &CostModel, j: &Job| {
+        let e = model.estimate_s(j.run);
+        if e.is_nan() {
+            e
+        } else {
+            (e - j.spent_cpu_s.unwrap_or(0.0)).max(0.0)
+        }
+    };
     let left_s = Mutex::new(
         to_run
             .iter()
-            .map(|j| measured.lock().estimate_s(j.run))
+            .map(|j| estimate(&measured.lock(), j))
             .collect::<Vec<f64>>(),
     );
     let update = |bar: &ProgressBar| {
@@ -182,7 +192,7 @@ pub fn run_all(
             left[slot] = 0.0;
             for (k, j) in to_run.iter().enumerate() {
                 if left[k] > 0.0 {
-                    left[k] = model.estimate_s(j.run);
+                    left[k] = estimate(&model, j);
                 }
             }
         }

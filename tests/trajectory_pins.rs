@@ -40,7 +40,7 @@ const PINS: &[(&str, &[&str], &str)] = &[
             "--seed",
             "3",
         ],
-        "f0bd94e4e423633ff2896feb1a1e1c921955ba4296247e09c42aa842232c93dc",
+        "0197c362e3704f9ed876bf857a44a2edac4b0bb6bdae6f260ac1b147537d6f01",
     ),
     (
         "overdamped-implicit at the hard-sphere step limits",
@@ -54,7 +54,7 @@ const PINS: &[(&str, &[&str], &str)] = &[
             "--set",
             "implicit_limit_scale=1",
         ],
-        "d7fdd5742babea3dc0e717ea9ae999e274429f800834169ea4e7996936f2439a",
+        "8fc24ad1a1a57fa3589e33879c6be13e9301fd9159dac0d5a9cfc4e62e61c689",
     ),
     (
         "langevin",

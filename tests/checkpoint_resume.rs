@@ -241,8 +241,8 @@ fn a_resumed_hard_sphere_run_is_the_uninterrupted_run_on_one_and_two_threads() {
 }
 
 /// Dense 40-C40 on hard spheres holds a kept loop factorisation of the load solve from its
-/// first steps on ([`a_state_saved_while_a_loop_factorisation_is_held_goes_on_bit_for_bit`]):
-/// before, every checkpoint of such a run was postponed, and none ever came.
+/// first steps on ([`a_state_saved_while_a_loop_factorisation_is_held_goes_on_bit_for_bit`]),
+/// so its checkpoints must carry that factorisation.
 #[test]
 fn a_resumed_dense_hard_sphere_run_holding_a_loop_factorisation_is_the_uninterrupted_run() {
     let step = killed_and_resumed_matches(

@@ -1,11 +1,10 @@
 //! A refused run never destroys a file: every output is checked before anything is created.
 //!
-//! These broke before: `--save good.rrd --metrics /proc/m.csv` exited 2 after the logger had
-//! already truncated `good.rrd` (2.71 MB to 164 KB); `--metrics r.rrd --save r.rrd` wrote CSV into
-//! the recording and exited 0; `--preset ./mypreset.toml --metrics mypreset.toml` overwrote the
-//! preset; a parent path that is a regular file was reported as a missing directory; an existing
-//! `--save` or `--metrics` file was replaced by any run that could start, and a failed run left
-//! it cut short.
+//! The cases: an output that cannot be written (`--metrics /proc/m.csv`) leaves an existing
+//! `--save` file byte for byte; an output equal to another output or to an input (`--metrics
+//! r.rrd --save r.rrd`, `--metrics` over the preset file) is refused; a parent path that is a
+//! regular file is named as such; an existing `--save` or `--metrics` file is refused without
+//! `--force`, and with it is replaced only by a run that ends whole.
 
 mod common;
 

@@ -591,6 +591,12 @@ fn runs_of_another_build_are_rerun_unless_asked_for_and_version_1_files_are_only
     assert!(o.status.success(), "{}", text(&o));
     let md = std::fs::read_to_string(&report).unwrap();
     assert!(md.contains("The 2 stored runs come from 2 builds"), "{md}");
+    // A --to without an extension would put the figures in the report's own path: refused.
+    let bare = dir.path().join("notes");
+    let o = report_of(&out, &bare);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--to"), "{}", text(&o));
+    assert!(!bare.exists());
 
     // A version-1 file (no program, inputs or CPU time): reported, never reused.
     let path = out.join("runs/tiny-06-C05-surface_charge_mC_per_m2_0.0-seed1.toml");

@@ -69,11 +69,37 @@ impl CheckpointTarget {
     }
 }
 
-/// Writes the checkpoint of `sim` and returns its path.
+/// Writes the checkpoint of `sim` and returns its path. A file of that name that exists (an
+/// earlier run of the same seed reaches the same step) is kept: the snapshot then takes the first
+/// free name `<stem>-snapshot-step<N>.<k>.toml`.
 pub fn write(target: &CheckpointTarget, sim: &Simulation) -> std::io::Result<PathBuf> {
-    let path = target.path_for(sim.step_count());
-    std::fs::write(&path, checkpoint_toml(target, sim))?;
-    Ok(path)
+    use std::io::Write as _;
+    let first = target.path_for(sim.step_count());
+    let text = checkpoint_toml(target, sim);
+    for k in 0..1000u32 {
+        let path = if k == 0 {
+            first.clone()
+        } else {
+            first.with_extension(format!("{k}.toml"))
+        };
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&path)
+        {
+            Ok(mut f) => {
+                f.write_all(text.as_bytes())?;
+                f.sync_all()?;
+                return Ok(path);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::Error::new(
+        std::io::ErrorKind::AlreadyExists,
+        format!("{} and 999 numbered names beside it exist", first.display()),
+    ))
 }
 
 /// The checkpoint of `sim` as preset TOML.
@@ -238,6 +264,34 @@ mod tests {
                 d.length()
             );
         }
+    }
+
+    #[test]
+    fn a_snapshot_never_replaces_a_file_that_exists() {
+        let preset = presets::load("tests/presets/two-touching.toml").unwrap();
+        let sim = Simulation::new(
+            preset.params.clone(),
+            preset.initial_positions_dp.as_deref(),
+        )
+        .unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let rrd = dir.path().join("run.rrd");
+        let target = CheckpointTarget::next_to(Some(&rrd), None, &preset);
+        let theirs = target.path_for(0);
+        std::fs::write(&theirs, "a file the user had").unwrap();
+        let first = write(&target, &sim).unwrap();
+        let second = write(&target, &sim).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&theirs).unwrap(),
+            "a file the user had"
+        );
+        assert_eq!(first, dir.path().join("run-snapshot-step0.1.toml"));
+        assert_eq!(second, dir.path().join("run-snapshot-step0.2.toml"));
+        assert!(
+            std::fs::read_to_string(&first)
+                .unwrap()
+                .contains("# taken at step 0")
+        );
     }
 
     #[test]

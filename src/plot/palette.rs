@@ -36,12 +36,13 @@ pub enum Marker {
     Ring,
 }
 
-const MARKERS: [Marker; 5] = [
+/// The open markers a key without a fixed one is given: the filled dot stays the aligned-chain
+/// metrics' own, as the figures' captions say ("open markers: contacts; dots: aligned").
+const OPEN_MARKERS: [Marker; 4] = [
     Marker::Circle,
     Marker::Square,
     Marker::Triangle,
     Marker::Diamond,
-    Marker::Dot,
 ];
 
 /// Keys with a fixed palette index: the paper's metrics (contact and aligned-chain versions
@@ -105,7 +106,7 @@ pub fn marker(key: &str) -> Marker {
         "min_surface_gap_m" => Marker::Diamond,
         SHORT_KEY => Marker::Ring,
         k if k.starts_with("aligned_") || k.starts_with(ALIGNED_PREFIX) => Marker::Dot,
-        k => MARKERS[hash(k) % MARKERS.len()],
+        k => OPEN_MARKERS[hash(k) % OPEN_MARKERS.len()],
     }
 }
 
@@ -138,6 +139,15 @@ mod tests {
         assert_eq!(colour("my-case"), colour("my-case"));
         assert_eq!(colour("aligned:120-C40"), colour("120-C40"));
         assert_eq!(marker("aligned:120-C40"), Marker::Dot);
+        // A curve's contact key is never drawn as the aligned metrics' dot, whatever its hash.
+        for case in [
+            "06-C05", "15-C05", "41-C40", "48-C40", "120-C40", "C05", "C10", "C20", "C40",
+        ] {
+            for k in 0..50 {
+                let key = format!("{case}-{k}");
+                assert_ne!(marker(&key), Marker::Dot, "{key}");
+            }
+        }
         // Yellow is kept for nothing by default: it is too pale for a marker on white.
         assert_ne!(colour("my-case"), OKABE_ITO[7]);
     }

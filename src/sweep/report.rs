@@ -122,6 +122,17 @@ pub fn run(args: &ReportArgs) -> Result<String, SweepError> {
         .iter()
         .map(|d| Study::load(d))
         .collect::<Result<Vec<_>, _>>()?;
+    if args.to.extension().is_none() {
+        return Err(InputError::new(
+            "--to",
+            format!(
+                "{}: must name a file with an extension (such as reproduction.md); its figures \
+                 go in the folder of the same name without it",
+                args.to.display()
+            ),
+        )
+        .into());
+    }
     crate::output::replace::check_generated("--to", &args.to, args.force)?;
     let fig_dir = args.to.with_extension("");
     std::fs::create_dir_all(&fig_dir)

@@ -46,6 +46,21 @@ fn s(p: &Path) -> String {
     p.to_str().unwrap().to_string()
 }
 
+/// A sweep file in `dir` of one point (06-C05 without the double layer) and one seed, each run
+/// `duration_s` long.
+fn one_point_sweep(dir: &Path, duration_s: &str) -> PathBuf {
+    let file = dir.join("one.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "name = \"one\"\nbase = \"06-C05\"\nseeds = [1]\nduration_s = {duration_s}\n\
+             [axes]\nsurface_charge_mC_per_m2 = [0.0]\n"
+        ),
+    )
+    .unwrap();
+    file
+}
+
 /// The CSV without its last column (the wall time).
 fn rows_sans_wall(csv: &Path) -> Vec<String> {
     let t = std::fs::read_to_string(csv).unwrap();
@@ -371,13 +386,7 @@ fn a_resumed_run_with_a_schedule_is_the_uninterrupted_run() {
 #[test]
 fn a_killed_sweep_resumes_its_run_from_the_checkpoint() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("one.toml");
-    std::fs::write(
-        &file,
-        "name = \"one\"\nbase = \"06-C05\"\nseeds = [1]\nduration_s = 2e-2\n\
-         [axes]\nsurface_charge_mC_per_m2 = [0.0]\n",
-    )
-    .unwrap();
+    let file = one_point_sweep(dir.path(), "2e-2");
     let sweep = |out: &Path| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_coreshell-view"));
         c.args(["sweep", &s(&file), "--out", &s(out), "--jobs", "1", "-q"])
@@ -659,13 +668,7 @@ fn a_huge_checkpoint_interval_is_refused_or_clamped_not_a_panic() {
     assert!(text(&out).contains("1e9"), "{}", text(&out));
 
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("one.toml");
-    std::fs::write(
-        &file,
-        "name = \"one\"\nbase = \"06-C05\"\nseeds = [1]\nduration_s = 1e-4\n\
-         [axes]\nsurface_charge_mC_per_m2 = [0.0]\n",
-    )
-    .unwrap();
+    let file = one_point_sweep(dir.path(), "1e-4");
     let out = Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
         .args([
             "sweep",

@@ -219,6 +219,111 @@ fn a_run_stored_under_other_settings_is_rerun() {
     assert!(!text(&other.stdout).contains("were stored by an earlier"));
 }
 
+/// Runs `bench` with the executable `exe` instead of the test's binary.
+fn bench_with(exe: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "bench",
+        "work-precision",
+        "--preset",
+        "06-C05",
+        "--set",
+        "n_particles=40",
+        "--duration",
+        "2e-6",
+        "--seeds",
+        "2",
+        "--checkpoints",
+        "2",
+        "--configs",
+        "faithful,hard-sphere",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    Command::new(exe)
+        .args(&args)
+        .output()
+        .expect("run the build")
+}
+
+#[test]
+fn runs_of_another_build_on_the_same_inputs_are_reused_only_when_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("wp");
+    let this = Path::new(env!("CARGO_BIN_EXE_coreshell-view"));
+    let fresh = bench_with(this, &out, &[]);
+    assert!(fresh.status.success(), "{}", text(&fresh.stderr));
+    let fresh_table = table_without_wall(&text(&fresh.stdout));
+    // Another build: the same program with one byte more, so its SHA-256 differs.
+    let other = dir.path().join("other-build");
+    let mut bytes = std::fs::read(this).unwrap();
+    bytes.push(0);
+    std::fs::write(&other, bytes).unwrap();
+    std::fs::set_permissions(&other, std::fs::metadata(this).unwrap().permissions()).unwrap();
+
+    let reused = bench_with(&other, &out, &["--reuse-other-builds"]);
+    assert!(reused.status.success(), "{}", text(&reused.stderr));
+    let log = text(&reused.stderr);
+    assert!(
+        log.contains("6 stored in") && log.contains("0 to run"),
+        "{log}"
+    );
+    let report = text(&reused.stdout);
+    assert!(
+        report.contains("6 of 6 runs were stored")
+            && report.contains("6 of them by another build on the same inputs"),
+        "{report}"
+    );
+    assert_eq!(table_without_wall(&report), fresh_table);
+
+    // The files as the benchmark wrote them before it recorded program and inputs: another
+    // build reuses them only for the earlier executable that made them.
+    for entry in std::fs::read_dir(out.join("runs")).unwrap() {
+        let path = entry.unwrap().path();
+        let kept: Vec<String> = std::fs::read_to_string(&path)
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with("program =") && !l.starts_with("inputs ="))
+            .map(str::to_string)
+            .collect();
+        std::fs::write(&path, kept.join("\n")).unwrap();
+    }
+    let named = bench_with(&other, &out, &["--earlier-build", this.to_str().unwrap()]);
+    assert!(named.status.success(), "{}", text(&named.stderr));
+    let log = text(&named.stderr);
+    assert!(
+        log.contains("6 stored in") && log.contains("0 to run"),
+        "{log}"
+    );
+    assert_eq!(table_without_wall(&text(&named.stdout)), fresh_table);
+    // Another earlier build (here the other build itself) did not make them: all rerun.
+    let wrong = bench_with(
+        &other,
+        &out,
+        &[
+            "--reuse-other-builds",
+            "--earlier-build",
+            other.to_str().unwrap(),
+        ],
+    );
+    assert!(wrong.status.success(), "{}", text(&wrong.stderr));
+    let log = text(&wrong.stderr);
+    assert!(
+        log.contains("0 stored in") && log.contains("6 to run now"),
+        "{log}"
+    );
+    // Now stored by the other build with their inputs: this build reruns them unless asked.
+    let asked_not = bench_with(this, &out, &[]);
+    assert!(asked_not.status.success(), "{}", text(&asked_not.stderr));
+    let log = text(&asked_not.stderr);
+    assert!(log.contains("6 to run now"), "{log}");
+    assert!(log.contains("(--reuse-other-builds reuses it)"), "{log}");
+    assert!(!text(&asked_not.stdout).contains("were stored by an earlier"));
+    let missing = bench_with(this, &out, &["--earlier-build", "/nonexistent/build"]);
+    assert_eq!(missing.status.code(), Some(2), "{}", text(&missing.stderr));
+    assert!(text(&missing.stderr).contains("--earlier-build"));
+}
+
 #[test]
 fn first_seed_runs_fresh_seeds_whose_runs_a_longer_ensemble_reuses() {
     let dir = tempfile::tempdir().unwrap();

@@ -11,8 +11,10 @@
 //! also stored as the file's `program`) and the inputs fingerprint. A later benchmark or sweep
 //! reuses a stored run when it computes the same fingerprint; another `--set`, duration or
 //! checkpoint count reruns the run and replaces the file. A run another build made has the same
-//! inputs fingerprint but another fingerprint: the sweep reuses it only when asked to
-//! (`--reuse-other-builds`). A build that adds a parameter changes every inputs fingerprint (the
+//! inputs fingerprint but another fingerprint: the sweep and the benchmark reuse it only when
+//! asked to (`--reuse-other-builds`). The benchmark's runs stored before it recorded their
+//! inputs fingerprint are reused only for an earlier program named by its executable
+//! (`--earlier-build`), whose fingerprint on these inputs must be the file's. A build that adds a parameter changes every inputs fingerprint (the
 //! parameters are printed whole), so its runs are never taken for an older build's. A reused run
 //! keeps the wall and CPU time measured when it ran.
 //!
@@ -81,6 +83,12 @@ pub fn program_identity() -> std::io::Result<String> {
     let bytes = std::fs::read("/proc/self/exe")
         .or_else(|_| std::env::current_exe().and_then(std::fs::read))?;
     Ok(hex(&Sha256::digest(&bytes)))
+}
+
+/// The SHA-256 of the executable at `path`, in hex, as [`program_identity`] gives it for the
+/// running one.
+pub fn program_identity_of(path: &Path) -> std::io::Result<String> {
+    Ok(hex(&Sha256::digest(std::fs::read(path)?)))
 }
 
 /// The inputs fingerprint of a run: what makes its result what it is, apart from the program.
@@ -303,6 +311,46 @@ impl RunStore {
             &key.fingerprint,
             Some((key.inputs.as_str(), other_builds)),
         )
+    }
+
+    /// As [`load_reusing`](Self::load_reusing), and also a file written without its inputs
+    /// fingerprint (the benchmark stored none before it could reuse other builds' runs) when its
+    /// fingerprint is that of `key`'s inputs run by one of the `earlier` programs (SHA-256 of
+    /// executables, [`program_identity_of`]): the inputs are checked all the same, through the
+    /// fingerprint.
+    pub fn load_reusing_earlier(
+        &self,
+        config: &str,
+        seed: u64,
+        key: &RunKey,
+        other_builds: bool,
+        earlier: &[String],
+    ) -> Stored {
+        match self.load_reusing(config, seed, key, other_builds) {
+            Stored::Stale(why) if !earlier.is_empty() => {
+                let Some(file) = self.read_file(config, seed) else {
+                    return Stored::Stale(why);
+                };
+                let by_earlier = file.inputs.is_none()
+                    && earlier
+                        .iter()
+                        .any(|p| fingerprint_of(p, &key.inputs) == file.fingerprint);
+                if by_earlier {
+                    Stored::Reusable(file.into_trajectory())
+                } else {
+                    Stored::Stale(why)
+                }
+            }
+            other => other,
+        }
+    }
+
+    /// The file of `config` on `seed` in this format version, if it is readable and its own.
+    fn read_file(&self, config: &str, seed: u64) -> Option<RunFile> {
+        let text = std::fs::read_to_string(self.path(config, seed)).ok()?;
+        let file: RunFile = toml::from_str(&text).ok()?;
+        (file.format_version == RUN_FORMAT_VERSION && file.config == config && file.seed == seed)
+            .then_some(file)
     }
 
     fn load_keyed(
@@ -543,6 +591,35 @@ mod tests {
         assert_eq!(record.trajectory.metrics, run(2).metrics);
         assert!(matches!(
             store.load_reusing("c", 2, &theirs, true),
+            Stored::Stale(_)
+        ));
+    }
+
+    #[test]
+    fn a_file_without_inputs_is_reused_only_for_a_named_earlier_program_on_the_same_inputs() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = RunStore::open(dir.path().to_path_buf()).unwrap();
+        let p = Parameters::default();
+        let mine = RunKey::new("prog", &p, None, &[1e-3]);
+        // As the benchmark stored runs before: the fingerprint only.
+        let old = fingerprint("old", &p, None, &[1e-3]);
+        store.save("c", &old, &[1e-3], &run(2)).unwrap();
+        let earlier = ["other".to_string(), "old".to_string()];
+        assert!(matches!(
+            store.load_reusing("c", 2, &mine, true),
+            Stored::Stale(_)
+        ));
+        assert!(matches!(
+            store.load_reusing_earlier("c", 2, &mine, true, &earlier[..1]),
+            Stored::Stale(_)
+        ));
+        assert!(matches!(
+            store.load_reusing_earlier("c", 2, &mine, false, &earlier),
+            Stored::Reusable(_)
+        ));
+        let other_inputs = RunKey::new("prog", &p, None, &[2e-3]);
+        assert!(matches!(
+            store.load_reusing_earlier("c", 2, &other_inputs, true, &earlier),
             Stored::Stale(_)
         ));
     }

@@ -21,14 +21,17 @@
 //! it: an interrupted benchmark resumes where it stopped, and `--shard I/N` runs only its share
 //! of the runs, so the tasks of a job array can share them out. A shard only stores its runs and
 //! says how many of all the runs are stored; the same command without `--shard` then reports
-//! from the stored runs (running any that are still missing).
+//! from the stored runs (running any that are still missing). A run another build of the program
+//! made on the same inputs is reused only with `--reuse-other-builds` (the sweep's rule, through
+//! the same store); runs stored before the benchmark recorded their inputs, only for the earlier
+//! executable named by `--earlier-build`, whose fingerprint on these inputs must match.
 
 use super::comparison::{PERMUTATIONS, compare, ensemble_stats, permutation_p};
 use super::configs::{self, Config};
 use super::ensemble::{Trajectory, run_one};
 use super::figure;
 use super::report_table::{self, Row};
-use super::run_store::{self, RunStore, Shard, Stored};
+use super::run_store::{self, RunKey, RunStore, Shard, Stored};
 use crate::model::IntegratorKind;
 use crate::presets::{self, InputError};
 use rayon::prelude::*;
@@ -87,6 +90,15 @@ pub struct WorkPrecisionArgs {
     /// then reports from them.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
+    /// Reuse stored runs made by another build of the program when their inputs (parameters,
+    /// start, checkpoint times) are the same; without it such runs are run again.
+    #[arg(long)]
+    pub reuse_other_builds: bool,
+    /// An earlier build's executable whose runs in --out/runs, stored before the benchmark
+    /// recorded their inputs, are reused when that build on these inputs gives their
+    /// fingerprint (repeatable).
+    #[arg(long, value_name = "EXECUTABLE")]
+    pub earlier_build: Vec<PathBuf>,
     /// Only redraw the figure from the work_precision.csv already in --out (the caption's
     /// preset, seeds, duration, checkpoints and reference are this command's flags: give the
     /// benchmark's).
@@ -232,6 +244,22 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
     let program = run_store::program_identity().map_err(|e| {
         WorkPrecisionError::Output(format!("reading the program's own executable: {e}"))
     })?;
+    let earlier = args
+        .earlier_build
+        .iter()
+        .map(|p| {
+            run_store::program_identity_of(p).map_err(|e| {
+                WorkPrecisionError::Input(InputError::new(
+                    "--earlier-build",
+                    format!("cannot read {}: {e}", p.display()),
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let reuse = Reuse {
+        other_builds: args.reuse_other_builds,
+        earlier: &earlier,
+    };
     let (results, reused) = match run_or_load(
         &prepared,
         &seeds,
@@ -239,6 +267,7 @@ pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {
         &store,
         &program,
         args.shard,
+        reuse,
     )? {
         Runs::All { by_config, reused } => (by_config, reused),
         Runs::ShardDone {
@@ -341,7 +370,7 @@ fn report_header(
     preset: &presets::Preset,
     seeds: &[u64],
     checkpoints: &[f64],
-    reused: usize,
+    reused: Reused,
     configurations: usize,
     store: &RunStore,
 ) -> String {
@@ -368,10 +397,19 @@ fn report_header(
             .map_or("a custom configuration", |(_, _, w)| *w);
         let _ = writeln!(report, "reference: {} ({what})", args.reference);
     }
-    if reused > 0 {
+    if reused.total() > 0 {
+        let others = if reused.other_builds > 0 {
+            format!(
+                ", {} of them by another build on the same inputs",
+                reused.other_builds
+            )
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             report,
-            "{reused} of {} runs were stored by an earlier benchmark in {} (same program and settings; wall times as measured then)",
+            "{} of {} runs were stored by an earlier benchmark in {} (same settings{others}; wall times as measured then)",
+            reused.total(),
             configurations * seeds.len(),
             store.dir().display()
         );
@@ -441,18 +479,18 @@ fn jobs(n_configs: usize, seeds: &[u64]) -> Vec<Job> {
         .collect()
 }
 
-fn job_fingerprint(
+fn job_key(
     job: Job,
     prepared: &[(Config, presets::Preset)],
     checkpoints: &[f64],
     program: &str,
-) -> String {
+) -> RunKey {
     let p = &prepared[job.config].1;
     let params = crate::model::Parameters {
         seed: job.seed,
         ..p.params.clone()
     };
-    run_store::fingerprint(
+    RunKey::new(
         program,
         &params,
         p.initial_positions_dp.as_deref(),
@@ -460,12 +498,33 @@ fn job_fingerprint(
     )
 }
 
+/// Which stored runs of other programs may stand in for a run: any with the same inputs
+/// (`--reuse-other-builds`), and those of the `earlier` programs' SHA-256 (`--earlier-build`).
+#[derive(Clone, Copy, Debug)]
+struct Reuse<'a> {
+    other_builds: bool,
+    earlier: &'a [String],
+}
+
+/// How many runs came from the store, and how many of them another build made.
+#[derive(Clone, Copy, Debug, Default)]
+struct Reused {
+    same_build: usize,
+    other_builds: usize,
+}
+
+impl Reused {
+    fn total(&self) -> usize {
+        self.same_build + self.other_builds
+    }
+}
+
 /// What [`run_or_load`] ends with.
 enum Runs {
     /// Every configuration's runs, and how many of them were loaded from the store.
     All {
         by_config: Vec<(String, Vec<Trajectory>)>,
-        reused: usize,
+        reused: Reused,
     },
     /// A shard has stored its runs; `stored` of all `total` runs are in the store.
     ShardDone {
@@ -484,24 +543,45 @@ fn run_or_load(
     store: &RunStore,
     program: &str,
     shard: Option<Shard>,
+    reuse: Reuse<'_>,
 ) -> Result<Runs, WorkPrecisionError> {
     let all = jobs(prepared.len(), seeds);
     let mut done: Vec<Option<Trajectory>> = vec![None; all.len()];
     let mut to_run = Vec::new();
+    let mut reused = Reused::default();
     for (k, &job) in all.iter().enumerate() {
         let name = &prepared[job.config].0.name;
-        let fp = job_fingerprint(job, prepared, checkpoints, program);
-        match store.load(name, job.seed, &fp) {
+        let key = job_key(job, prepared, checkpoints, program);
+        let stored = match store.load(name, job.seed, &key.fingerprint) {
+            Stored::Reusable(t) => {
+                reused.same_build += 1;
+                Stored::Reusable(t)
+            }
+            _ => {
+                let s = store.load_reusing_earlier(
+                    name,
+                    job.seed,
+                    &key,
+                    reuse.other_builds,
+                    reuse.earlier,
+                );
+                if matches!(s, Stored::Reusable(_)) {
+                    reused.other_builds += 1;
+                }
+                s
+            }
+        };
+        match stored {
             Stored::Reusable(t) => done[k] = Some(t),
-            Stored::Missing => to_run.push((k, fp)),
+            Stored::Missing => to_run.push((k, key)),
             Stored::Stale(why) => {
                 eprintln!("rerunning {name} seed {}: {why}", job.seed);
-                to_run.push((k, fp));
+                to_run.push((k, key));
             }
         }
     }
     let loaded = done.iter().flatten().count();
-    let mine: Vec<(usize, String)> = to_run
+    let mine: Vec<(usize, RunKey)> = to_run
         .into_iter()
         .filter(|(k, _)| shard.is_none_or(|s| s.owns(*k)))
         .collect();
@@ -520,7 +600,7 @@ fn run_or_load(
     );
     let finished: Vec<(usize, Trajectory)> = mine
         .par_iter()
-        .map(|(k, fp)| {
+        .map(|(k, key)| {
             let job = all[*k];
             let (c, p) = &prepared[job.config];
             // Long runs say how far they are at each checkpoint; short ones only when they end.
@@ -551,7 +631,7 @@ fn run_or_load(
                 ))
             })?;
             let path = store
-                .save(&c.name, fp, checkpoints, &run)
+                .save_keyed(&c.name, key, checkpoints, &run)
                 .map_err(|e| WorkPrecisionError::Output(format!("storing a run: {e}")))?;
             eprintln!(
                 "finished {} seed {}: {:.1} s wall, {} steps; stored in {}",
@@ -583,10 +663,7 @@ fn run_or_load(
         .iter()
         .map(|(c, _)| (c.name.clone(), runs.by_ref().take(seeds.len()).collect()))
         .collect();
-    Ok(Runs::All {
-        by_config,
-        reused: loaded,
-    })
+    Ok(Runs::All { by_config, reused })
 }
 
 /// Whether the reference is converged, from its run at half its step. A step that did not fall

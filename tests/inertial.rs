@@ -122,6 +122,50 @@ fn two_body_approach_with_inertia_matches_the_inertial_ode() {
     assert!(overdamped.abs() > 0.1, "overdamped {overdamped}");
 }
 
+/// A straight head-to-tail chain of four 40-C40 particles at contact, Brownian off: the pull
+/// presses every particle into its contacts and the loads balance it, so the chain stays at
+/// rest and the step grows. (With the loads taken as impulses at the start of a step, each
+/// pressed particle kept a speed of about `(h / 2) F / gamma` into its contact, which set the
+/// step through the drift limit: bundled chains of 40-C40 held the step near 4.5e-7 s.)
+#[test]
+fn a_chain_pressed_together_stays_at_rest_and_its_step_grows() {
+    let params = Parameters {
+        n_particles: 4,
+        ..pair_40(IntegratorKind::InertialHardSphere, false)
+    };
+    let start: Vec<DVec3> = (0..4).map(|k| DVec3::new(0.0, 0.0, k as f64)).collect();
+    let mut sim = Simulation::new(params, Some(&start)).unwrap();
+    let s = Species::from_parameters(sim.params());
+    let c = PairConstants::new(sim.params(), &s);
+    let pull_speed = c.head_to_tail_contact_force_n() / s.friction_kg_per_s;
+    let mut fastest = 0.0f64;
+    let mut last_dt = 0.0;
+    for k in 0..300 {
+        let before = sim.time_s();
+        sim.step().expect("stable");
+        last_dt = sim.time_s() - before;
+        if k >= 20 {
+            let v = sim
+                .state()
+                .velocity_m_per_s
+                .iter()
+                .map(|v| v.length())
+                .fold(0.0, f64::max);
+            fastest = fastest.max(v);
+        }
+    }
+    eprintln!(
+        "chain of 4: fastest speed after 20 steps {fastest:.3e} m/s (F_ht / gamma {pull_speed:.3} \
+         m/s), last step {last_dt:.3e} s (momentum time {:.3e} s)",
+        s.momentum_time_s()
+    );
+    assert!(fastest < 1e-4 * pull_speed, "fastest {fastest} m/s");
+    assert!(
+        last_dt > 10.0 * s.momentum_time_s(),
+        "last step {last_dt} s"
+    );
+}
+
 /// The head-on collision of a 40-C40 pair released at `r0_dp` (Brownian off) on `integrator`:
 /// the approach speed at first contact, the restitution of the first bounce (separation speed
 /// over approach speed), how far the pair separates after it (m) and the time from which it

@@ -32,12 +32,9 @@
 //! `sqrt(2 m max_drift / F_ht)`.)
 //!
 //! **Restitution.** Then every pair the loads hold gets its normal relative speed set by
-//! Newton's law in either direction (the held load of a landing turns its approach into a
-//! separation of about the same speed), by sequential pair impulses until every held pair is
-//! within a thousandth of the capture speed of its target (a closed pair left moving along its
-//! normal reflects that speed on every later step, so one pass over the pairs, which leaves
-//! the pairs of a bundle's particle with three or four contacts moving, held their speeds near
-//! 0.06 m/s on 40-C40):
+//! Newton's law, one pass over the pairs (in a chain the next step's loads take what is left),
+//! in either direction (the held load of a landing turns its approach into a separation of
+//! about the same speed):
 //! a pair that started the step approaching faster than the capture speed leaves at
 //! `e |u0|` (`e` = [`FAITHFUL_RESTITUTION`]: the undamped Hertz collision lasts ~1e-7 s, far
 //! below `tau`, and is elastic on the faithful path), any other held pair ends the step at rest
@@ -85,14 +82,6 @@ pub struct InertiaSettings {
 /// approach speeds of 0.8-1.0 m/s (40-C40, `tests/inertial.rs`).
 pub const FAITHFUL_RESTITUTION: f64 = 1.0;
 
-/// The restitution sweeps stop when every held pair's normal speed is within this fraction of
-/// the capture speed of its target (40-C40: 7e-5 m/s).
-const RESTITUTION_TOLERANCE: f64 = 1e-3;
-
-/// At most this many restitution sweeps per step (a rigid loop whose targets disagree keeps
-/// what the last sweep leaves).
-const MAX_RESTITUTION_SWEEPS: usize = 1;
-
 /// Scratch space of the inertial step, kept between steps only to reuse its allocations.
 #[derive(Clone, Debug, Default)]
 pub(super) struct InertiaScratch {
@@ -106,9 +95,6 @@ pub(super) struct InertiaScratch {
     load_force: Vec<DVec3>,
     /// The normal relative speed of each candidate at the start of the step, m/s.
     start_speed: Vec<f64>,
-    /// The normal relative speed the restitution law gives each held candidate at the end of
-    /// the step, m/s (NaN: not held).
-    target_speed: Vec<f64>,
 }
 
 /// The exact coefficients of one Langevin step of length `dt` with the force held.
@@ -322,47 +308,25 @@ impl AdaptiveStepper {
             }
             *v = v1;
         }
-        // A pair the loads hold ends the step at rest along its normal; a pair that arrived
-        // faster than the capture speed leaves at its restitution times the arrival speed. The
-        // held load turns a landing's approach into a separation of about the same speed, so
-        // the law sets the normal speed both ways, by sequential pair impulses (Gauss-Seidel)
-        // until every held pair is within RESTITUTION_TOLERANCE of the capture speed of its
-        // target: a pair left moving along its normal would reflect its speed on every later
-        // step (the held load of a closed pair turns `u` into about `-u`).
-        scratch.target_speed.clear();
-        scratch
-            .target_speed
-            .extend(
-                self.candidates
-                    .iter()
-                    .zip(&scratch.start_speed)
-                    .map(|(c, &u0)| {
-                        if c.load_n <= 0.0 {
-                            f64::NAN
-                        } else if -u0 > inertia.capture_speed_m_per_s {
-                            -inertia.restitution * u0
-                        } else {
-                            0.0
-                        }
-                    }),
-            );
-        let tolerance = RESTITUTION_TOLERANCE * inertia.capture_speed_m_per_s;
-        for _ in 0..MAX_RESTITUTION_SWEEPS {
-            let mut worst = 0.0f64;
-            for (c, &target) in self.candidates.iter().zip(&scratch.target_speed) {
-                if target.is_nan() {
-                    continue;
-                }
-                let (i, j) = (c.i as usize, c.j as usize);
-                let u1 = c.normal.dot(velocity_m_per_s[j] - velocity_m_per_s[i]);
-                worst = worst.max((u1 - target).abs());
-                let dv = c.normal * (0.5 * (target - u1));
-                velocity_m_per_s[j] += dv;
-                velocity_m_per_s[i] -= dv;
+        // A pair the loads hold ends the step at rest along its normal (one pass over the pairs:
+        // in a chain the next step's loads take what is left); a pair that arrived faster than
+        // the capture speed leaves at its restitution times the arrival speed. The held load
+        // turns a landing's approach into a separation of about the same speed, so the law
+        // sets the normal speed both ways.
+        for (c, &u0) in self.candidates.iter().zip(&scratch.start_speed) {
+            if c.load_n <= 0.0 {
+                continue;
             }
-            if worst <= tolerance {
-                break;
-            }
+            let (i, j) = (c.i as usize, c.j as usize);
+            let u1 = c.normal.dot(velocity_m_per_s[j] - velocity_m_per_s[i]);
+            let target = if -u0 > inertia.capture_speed_m_per_s {
+                -inertia.restitution * u0
+            } else {
+                0.0
+            };
+            let dv = c.normal * (0.5 * (target - u1));
+            velocity_m_per_s[j] += dv;
+            velocity_m_per_s[i] -= dv;
         }
     }
 

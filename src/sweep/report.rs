@@ -417,17 +417,68 @@ pub fn crossing(c: &[(f64, f64, f64)], level: f64, log: bool) -> Option<f64> {
     })
 }
 
+/// The points of a curve whose seeds did not all reach the plan's duration: (x, reached time).
+/// Every metric of a point is taken at the same reached time, so the singlet ratio's stand for all.
+fn short_of(plan: &Plan, values: &[PointValue], series: &str, curve: &str) -> Vec<(f64, f64)> {
+    let mut v: Vec<(f64, f64)> = values
+        .iter()
+        .filter(|v| v.metric == "singlet_ratio" && v.short)
+        .filter(|v| plan.points[v.point].series == series && plan.points[v.point].curve == curve)
+        .map(|v| (plan.points[v.point].x, v.reached_s))
+        .collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v
+}
+
+/// The points of `c` that reached the plan's duration (those not in `short`).
+fn full_only(c: &[(f64, f64, f64)], short: &[(f64, f64)]) -> Vec<(f64, f64, f64)> {
+    c.iter()
+        .filter(|p| !short.iter().any(|s| s.0 == p.0))
+        .copied()
+        .collect()
+}
+
+/// The onset x of a curve, from its points that reached the duration only (a value at a few
+/// per cent of the run is an early-time singlet ratio, not the curve's), and whether it is only
+/// an upper bound (the curve is above the level at its first such point and thinner points were
+/// planned).
+fn onset_x(full: &[(f64, f64, f64)], log: bool, first_planned: f64) -> Option<(f64, bool)> {
+    let x = crossing(full, ONSET_SINGLETS, log)?;
+    Some((x, full[0].0 > first_planned && full[0].1 >= ONSET_SINGLETS))
+}
+
 /// The onset (where the mean singlet ratio reaches [`ONSET_SINGLETS`]) of a curve whose plan
-/// starts at `first_planned` (when its first stored point is later, the onset is only bounded).
-fn onset(c: &[(f64, f64, f64)], log: bool, first_planned: f64) -> String {
-    match crossing(c, ONSET_SINGLETS, log) {
-        Some(x) if c[0].0 > first_planned && c[0].1 >= ONSET_SINGLETS => {
-            format!("≤ {x:.3} (reached at the first point run; thinner points not run)")
-        }
-        Some(x) => format!("{x:.3}"),
-        None if c.is_empty() => "not run".into(),
-        None => format!("not reached (up to {:.3})", c.last().map_or(0.0, |p| p.0)),
+/// starts at `first_planned`, from its points that reached the duration; the points left out
+/// as short (`short`: x and reached time) are named with how far they got.
+fn onset(
+    c: &[(f64, f64, f64)],
+    short: &[(f64, f64)],
+    log: bool,
+    first_planned: f64,
+    x_name: &str,
+) -> String {
+    let full = full_only(c, short);
+    let text = match onset_x(&full, log, first_planned) {
+        Some((x, true)) => format!(
+            "≤ {x:.3} (reached at the first point that ran the full duration; thinner points \
+             not run or short)"
+        ),
+        Some((x, false)) => format!("{x:.3}"),
+        None if full.is_empty() && short.is_empty() => "not run".into(),
+        None if full.is_empty() => "no point reached the duration".into(),
+        None => format!(
+            "not reached (up to {:.3})",
+            full.last().map_or(0.0, |p| p.0)
+        ),
+    };
+    if short.is_empty() {
+        return text;
     }
+    let left_out: Vec<String> = short
+        .iter()
+        .map(|(x, t)| format!("{x_name} {x:.3} at {} s", seconds(*t)))
+        .collect();
+    format!("{text}; left out as short: {}", left_out.join(", "))
 }
 
 /// The smallest x planned on a curve.
@@ -439,13 +490,24 @@ fn first_planned(plan: &Plan, series: &str, curve: &str) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// `pm` of the first stored point, saying where it is when it is not the first planned one.
-fn at_first(c: &[(f64, f64, f64)], digits: usize, first_planned: f64, x_name: &str) -> String {
-    match c.first() {
+/// `pm` of the first stored point, saying where it is when it is not the first planned one and
+/// when its seeds stopped short of the duration (`short`: x and reached time of such points).
+fn at_first(
+    c: &[(f64, f64, f64)],
+    short: &[(f64, f64)],
+    digits: usize,
+    first_planned: f64,
+    x_name: &str,
+) -> String {
+    let value = match c.first() {
         Some(v) if v.0 > first_planned => {
             format!("{} (at {x_name} {:.3})", pm(Some(v), digits), v.0)
         }
         v => pm(v, digits),
+    };
+    match c.first().and_then(|v| short.iter().find(|s| s.0 == v.0)) {
+        Some((_, t)) => format!("{value} (at t = {} s, short)", seconds(*t)),
+        None => value,
     }
 }
 
@@ -470,29 +532,29 @@ fn rst_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
         let lf = get("largest_fragment_ratio");
         let alf = get("aligned_largest_fragment_ratio");
         let x0 = first_planned(plan, "rst", core);
+        let short = short_of(plan, values, "rst", core);
         let singlets = get("singlet_ratio");
         let paper = match core {
             "C05" => Some(0.4),
             "C40" => Some(0.6),
             _ => None,
         };
-        let difference = match (paper, crossing(&singlets, ONSET_SINGLETS, false)) {
-            (Some(p), Some(x)) if singlets[0].0 > x0 && singlets[0].1 >= ONSET_SINGLETS => {
-                format!("≤ {:+.3}", x - p)
-            }
-            (Some(p), Some(x)) => format!("{:+.3}", x - p),
+        let onset_found = onset_x(&full_only(&singlets, &short), false, x0);
+        let difference = match (paper, onset_found) {
+            (Some(p), Some((x, true))) => format!("≤ {:+.3}", x - p),
+            (Some(p), Some((x, false))) => format!("{:+.3}", x - p),
             (Some(_), None) => "no onset to compare".into(),
             (None, _) => "no published value".into(),
         };
         let _ = writeln!(
             out,
             "| {core} | {} | {} | {} | {} | {} | {} | {difference} |",
-            at_first(&cn, 2, x0, "RST"),
-            at_first(&acn, 2, x0, "RST"),
-            at_first(&lf, 3, x0, "RST"),
-            at_first(&alf, 3, x0, "RST"),
-            onset(&singlets, false, x0),
-            onset(&get("aligned_singlet_ratio"), false, x0)
+            at_first(&cn, &short, 2, x0, "RST"),
+            at_first(&acn, &short, 2, x0, "RST"),
+            at_first(&lf, &short, 3, x0, "RST"),
+            at_first(&alf, &short, 3, x0, "RST"),
+            onset(&singlets, &short, false, x0, "RST"),
+            onset(&get("aligned_singlet_ratio"), &short, false, x0, "RST")
         );
     }
     let _ = writeln!(
@@ -578,15 +640,16 @@ fn edl_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
     for case in ["06-C05", "41-C40", "48-C40", "15-C05", "120-C40"] {
         let get = |m: &str| curve(plan, values, "edl", case, m);
         let x0 = first_planned(plan, "edl", case);
+        let short = short_of(plan, values, "edl", case);
         let _ = writeln!(
             out,
             "| {case} | {} | {} | {} | {} | {} | {} |",
-            at_first(&get("coordination_number"), 2, x0, "sigma"),
-            at_first(&get("aligned_coordination_number"), 2, x0, "sigma"),
-            at_first(&get("singlet_ratio"), 2, x0, "sigma"),
-            at_first(&get("largest_fragment_ratio"), 3, x0, "sigma"),
-            onset(&get("singlet_ratio"), true, x0),
-            onset(&get("aligned_singlet_ratio"), true, x0)
+            at_first(&get("coordination_number"), &short, 2, x0, "sigma"),
+            at_first(&get("aligned_coordination_number"), &short, 2, x0, "sigma"),
+            at_first(&get("singlet_ratio"), &short, 2, x0, "sigma"),
+            at_first(&get("largest_fragment_ratio"), &short, 3, x0, "sigma"),
+            onset(&get("singlet_ratio"), &short, true, x0, "sigma"),
+            onset(&get("aligned_singlet_ratio"), &short, true, x0, "sigma")
         );
     }
     let _ = writeln!(
@@ -633,7 +696,7 @@ fn gap_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
          linear-log scale\".\n\nEach run's gap is its mean over the last 80 % of the time its \
          point reached (0.2-1.0 s for a point that reached 1 s, as the paper averaged; a point \
          whose runs a budget stopped at t_r is averaged over 0.2 t_r - t_r).\n\n\
-         | case | gaps over the charges (nm) | slope per e-fold of sigma (nm) | R^2 of the line in ln sigma | contacts at the end | points short of the duration (reached, s) |\n\
+         | case | gaps over the charges (nm) | slope per e-fold of sigma, points that reached the duration (nm) | R^2 of the line in ln sigma | contacts at the end | points short of the duration (reached, s) |\n\
          |---|---|---|---|---|---|"
     );
     for case in ["06-C05", "15-C05", "120-C40"] {
@@ -653,19 +716,23 @@ fn gap_section(out: &mut String, plan: &Plan, values: &[PointValue], dir: &Path,
                 }
             })
             .collect();
-        let (slope, r2) = if gaps.len() >= 2 {
-            let pts: Vec<(f64, f64)> = gaps.iter().map(|(x, m, _)| (x.ln(), m * 1e9)).collect();
-            let (_, b, r2) = line_fit(&pts);
-            (format!("{b:.2}"), format!("{r2:.3}"))
-        } else {
-            ("one point".into(), String::new())
+        let short_points = short_of(plan, values, "gap", case);
+        // The line is fitted to the points that reached the duration; a gap averaged over the
+        // early part of a run has not yet settled.
+        let full = full_only(&gaps, &short_points);
+        let (slope, r2) = match full.len() {
+            0 => ("no point reached the duration".into(), String::new()),
+            1 => ("one point reached the duration".into(), String::new()),
+            _ => {
+                let pts: Vec<(f64, f64)> = full.iter().map(|(x, m, _)| (x.ln(), m * 1e9)).collect();
+                let (_, b, r2) = line_fit(&pts);
+                (format!("{b:.2}"), format!("{r2:.3}"))
+            }
         };
         let max_contacts = contacts.iter().map(|c| c.1).fold(0.0, f64::max);
-        let short: Vec<String> = values
+        let short: Vec<String> = short_points
             .iter()
-            .filter(|v| v.metric == "min_surface_gap_m" && v.short)
-            .filter(|v| plan.points[v.point].series == "gap" && plan.points[v.point].curve == case)
-            .map(|v| format!("{}: {}", plan.points[v.point].x, seconds(v.reached_s)))
+            .map(|(x, t)| format!("{x}: {}", seconds(*t)))
             .collect();
         let _ = writeln!(
             out,
@@ -693,6 +760,42 @@ mod tests {
         assert!((crossing(&c, 0.1, true).unwrap() - 10.0).abs() < 1e-9);
         assert_eq!(crossing(&c, 0.5, true), None);
         assert_eq!(crossing(&[(2.0, 0.9, 0.0)], 0.1, false), Some(2.0));
+    }
+
+    #[test]
+    fn a_point_short_of_the_duration_does_not_set_the_onset() {
+        // RST 0 stopped at 0.02 s, mid-aggregation, with half its particles still single.
+        let c = [
+            (0.0, 0.5, 0.01),
+            (0.5, 0.02, 0.01),
+            (0.6, 0.06, 0.01),
+            (0.7, 0.14, 0.01),
+        ];
+        let short = [(0.0, 0.02)];
+        assert_eq!(onset(&c, &[], false, 0.0, "RST"), "0.000");
+        let text = onset(&c, &short, false, 0.0, "RST");
+        assert!(
+            text.starts_with("0.650; left out as short: RST 0.000 at 0.02 s"),
+            "{text}"
+        );
+        let (x, bounded) = onset_x(&full_only(&c, &short), false, 0.0).unwrap();
+        assert!((x - 0.65).abs() < 1e-12 && !bounded);
+        // A curve above the level at its first full point, with a short point before it, is
+        // only bounded.
+        let c = [(0.0, 0.5, 0.01), (0.5, 0.2, 0.01)];
+        assert_eq!(
+            onset_x(&full_only(&c, &short), false, 0.0),
+            Some((0.5, true))
+        );
+        assert!(onset(&c, &short, false, 0.0, "RST").starts_with("≤ 0.500"));
+        assert_eq!(
+            onset(&c[..1], &short, false, 0.0, "RST"),
+            "no point reached the duration; left out as short: RST 0.000 at 0.02 s"
+        );
+        assert_eq!(
+            at_first(&c, &short, 2, 0.0, "RST"),
+            "0.50 ± 0.01 (at t = 0.02 s, short)"
+        );
     }
 
     #[test]

@@ -22,7 +22,7 @@
 //! the paper's metrics.
 
 use super::plan::Point;
-use super::report::Study;
+use super::report::{Study, seconds};
 use super::tables::{common_samples, mean_se};
 use crate::analysis::thermal_bond::ThermalBond;
 use crate::model::{IntegratorKind, PairConstants, Parameters, Species};
@@ -141,6 +141,9 @@ struct RstPoint<'a> {
     singlets: ((f64, f64), (f64, f64)),
     cn: ((f64, f64), (f64, f64)),
     seeds: usize,
+    /// The sample time the values are taken at when a run budget stopped a seed short of the
+    /// plan's duration.
+    short_at_s: Option<f64>,
 }
 
 fn rst_points(study: &Study) -> Vec<RstPoint<'_>> {
@@ -168,6 +171,12 @@ fn rst_points(study: &Study) -> Vec<RstPoint<'_>> {
         if finals.is_empty() {
             continue;
         }
+        let short_at_s = study
+            .runs
+            .iter()
+            .find(|r| r.point == k)
+            .filter(|r| samples < r.checkpoints_s.len())
+            .map(|r| r.reached_at(samples));
         let ratios: Vec<f64> = finals
             .iter()
             .filter(|m| m.aligned_coordination_number > 0.0)
@@ -186,6 +195,7 @@ fn rst_points(study: &Study) -> Vec<RstPoint<'_>> {
                 ms(&|m| m.aligned_coordination_number),
             ),
             seeds: finals.len(),
+            short_at_s,
         });
     }
     out
@@ -350,7 +360,10 @@ pub fn section(out: &mut String, studies: &[Study], pairs: &PairTable, dir: &Pat
         let _ = writeln!(
             out,
             "| {} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {} | {} | {} |",
-            p.point.preset,
+            match p.short_at_s {
+                Some(t) => format!("{} (at t = {} s, short)", p.point.preset, seconds(t)),
+                None => p.point.preset.clone(),
+            },
             p.point.x,
             p.load.reduced,
             p.load.p_contact,

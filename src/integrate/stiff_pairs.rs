@@ -185,7 +185,8 @@ fn relative_speed(c: &ContactPair, v: &[DVec3]) -> f64 {
 }
 
 /// Marks the weak pairs explicit (stiffness below `weak_stiffness` at the start gap and at the
-/// end gap of the warm-start motion `velocity`) and adds their start-gap force to
+/// end gap of the warm-start motion `velocity`, i.e. at the smaller of the two, the stiffness
+/// being non-increasing in the gap: [`PairLaw`]) and adds their start-gap force to
 /// `explicit_force` (which starts as `force_n`); `s.loads` gets the explicit pairs' forces and
 /// the others' warm loads.
 #[allow(clippy::too_many_arguments)]
@@ -206,8 +207,9 @@ fn split_weak_pairs(
     for (k, c) in pairs.iter().enumerate() {
         let g0 = s.start_gap[k];
         let g1 = g0 + dt * relative_speed(c, velocity);
-        let weak = law.stiffness_n_per_m(g0) < weak_stiffness
-            && law.stiffness_n_per_m(g1) < weak_stiffness;
+        // The stiffness never increases with the gap, so the pair is weak at both ends when it
+        // is at the nearer one: one evaluation.
+        let weak = law.stiffness_n_per_m(g0.min(g1)) < weak_stiffness;
         s.explicit.push(weak);
         if weak {
             let f = law.force_n(g0);

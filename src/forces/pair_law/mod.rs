@@ -9,7 +9,10 @@
 //!
 //! positive = repulsive. `f` never increases with `g`; with the double layer on it strictly
 //! decreases up to the cut-off, so a load `0 < L < f(0)` has one gap `f^-1(L)`. The stiffness is
-//! `k(g) = -df/dg >= 0` and the energy `U(g) = int_g^g_cut f` (the EDL energy shifted to zero at
+//! `k(g) = -df/dg >= 0`, and it never increases with `g` either (`f` is convex: the double
+//! layer's `exp(-kappa g) (1 + kappa r) / r^2` and Hertz's `delta^(3/2)` are, the continuation
+//! beyond the cap is linear, and the force is zero beyond the cut-off), so a pair is at most as
+//! stiff over a stretch of gaps as at its nearest end and the energy `U(g) = int_g^g_cut f` (the EDL energy shifted to zero at
 //! the cut-off, so `U` is continuous; the force pass cuts the EDL at the same distance).
 //!
 //! Beyond the overlap cap `delta_c = min(0.02 d, 20 / kappa)`, far deeper than any resolved step
@@ -310,6 +313,37 @@ mod tests {
                 "{g}: {f_fd} {}",
                 l.force_n(g)
             );
+        }
+    }
+
+    /// The implicit step tells a weak pair from its stiffness at the nearer end of its step
+    /// alone (`crate::integrate::stiff_pairs`), which needs `k` non-increasing in the gap.
+    #[test]
+    fn the_stiffness_never_increases_with_the_gap() {
+        for l in [
+            law(),
+            large_particle_law(),
+            PairLaw::from_parts(6e-7, 0.0, 3.6e-22, 1.0 / 3e-9, 6e-7 + 36e-9),
+            PairLaw::from_parts(
+                6e-7,
+                4.0 / 3.0 * 3.7e10 * (1.5e-7f64).sqrt(),
+                0.0,
+                1.0,
+                6e-7,
+            ),
+        ] {
+            let (lo, hi) = (1.5 * l.cap_gap_m(), 1.2 * l.range_m().max(1e-9));
+            let n = 200_000;
+            let mut last = f64::INFINITY;
+            for k in 0..=n {
+                let g = lo + (hi - lo) * k as f64 / n as f64;
+                let stiffness = l.stiffness_n_per_m(g);
+                assert!(
+                    stiffness >= 0.0 && stiffness <= last,
+                    "{l:?} at {g:e}: {stiffness:e} after {last:e}"
+                );
+                last = stiffness;
+            }
         }
     }
 

@@ -35,6 +35,17 @@
 //! solve turns out stiff (the step moved it further than its free motion said) is made implicit
 //! and the iterations go on.
 //!
+//! The iterations stop on the gap error a mismatch `r_b = |lambda_b - f(g_b + dt u_b)|` leaves,
+//! not on the mismatch itself: linearised about the solution, the load is off by
+//! `r_b / (1 + 2 mu k_b dt)` and the end gap by `2 mu dt` times that. A bond in its well
+//! (`2 mu k dt` in the hundreds) turns a mismatch into a gap error a hundred times smaller than
+//! the weakest implicit pair does (`2 mu k dt = weak_relaxation`), so each pair's mismatch is
+//! scaled by `(1 + weak_relaxation) / (1 + 2 mu k_b dt)` before it is compared with the
+//! tolerance: every pair stops at the gap error the weakest one stops at,
+//! `tolerance_n 2 mu dt / (1 + weak_relaxation)`, and the well bonds, whose loads move most
+//! from step to step, no longer need the iteration that only takes their gaps from 1e-13 m to
+//! round-off (`docs/speed-and-accuracy.md`).
+//!
 //! The step is L-stable: a pair settles in its EDL well or Hertz contact in one step whatever
 //! `k dt / gamma`, and the fixed point is the exact force balance. Its thermal motion inside the
 //! well is damped by the factor `1 / (1 + k dt / gamma)` of the relative variance, so a stiff
@@ -76,14 +87,19 @@ pub struct StiffScratch {
 pub struct StiffSolve {
     /// Newton iterations.
     pub iterations: u32,
-    /// Largest mismatch `|lambda_b - f(end gap)|` left, N.
+    /// Largest mismatch `|lambda_b - f(end gap)|` left, each pair's scaled to the weakest
+    /// implicit pair's of the same gap error by `(1 + w) / (1 + 2 mu k_b dt)`
+    /// ([`StiffSettings::tolerance_n`]), N.
     pub load_mismatch_n: f64,
 }
 
 /// How [`solve_stiff`] treats the pairs and when it stops.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StiffSettings {
-    /// The largest accepted mismatch between a load and the force at its end gap, N.
+    /// The largest accepted mismatch between a load and the force at its end gap of the
+    /// weakest implicit pair (relaxation per step `2 mu k dt = weak_relaxation`), N; a stiffer
+    /// pair's is larger in proportion to `1 + 2 mu k dt`, so that every pair stops at the same
+    /// gap error, at most `tolerance_n 2 mu dt / (1 + weak_relaxation)` (module docs).
     pub tolerance_n: f64,
     /// Pairs whose relaxation per step `2 mu k dt` stays below this are explicit.
     pub weak_relaxation: f64,
@@ -135,6 +151,8 @@ pub fn solve_stiff(
     // The loop solves must be tighter than the Newton tolerance by the loop's stiffness: at half
     // of it the Newton iterations stall at their bound on bundled chains.
     let speed_tolerance = 1e-3 * settings.tolerance_n * mobility;
+    // A pair's relaxation per step `2 mu k dt` is this times its stiffness.
+    let relaxation = 2.0 * mobility * dt;
     for iteration in 1..=MAX_NEWTON {
         result.iterations = iteration;
         linearise(pairs, dt, law, s);
@@ -155,7 +173,10 @@ pub fn solve_stiff(
             }
             s.loads[k] = c.load_n;
             let end_gap = s.start_gap[k] + dt * s.speed[k];
-            mismatch = mismatch.max((c.load_n.max(0.0) - law.force_n(end_gap)).abs());
+            let (force_n, stiffness) = law.force_and_stiffness(end_gap);
+            // The mismatch as the weakest implicit pair's of the same gap error.
+            let scale = (1.0 + settings.weak_relaxation) / (1.0 + relaxation * stiffness);
+            mismatch = mismatch.max((c.load_n.max(0.0) - force_n).abs() * scale);
         }
         result.load_mismatch_n = mismatch;
         if mismatch <= settings.tolerance_n {
@@ -341,9 +362,22 @@ mod tests {
         tolerance_n: f64,
         velocity: &mut Vec<DVec3>,
     ) -> StiffSolve {
+        step_with(pairs, force, dt, law, tolerance_n, 0.0, velocity)
+    }
+
+    /// [`step`] with pairs below the relaxation `weak_relaxation` explicit.
+    fn step_with(
+        pairs: &mut [ContactPair],
+        force: &[DVec3],
+        dt: f64,
+        law: &PairLaw,
+        tolerance_n: f64,
+        weak_relaxation: f64,
+        velocity: &mut Vec<DVec3>,
+    ) -> StiffSolve {
         let settings = StiffSettings {
             tolerance_n,
-            weak_relaxation: 0.0,
+            weak_relaxation,
         };
         let mobility = 1.0 / GAMMA;
         let mut scratch = StiffScratch::default();
@@ -383,9 +417,11 @@ mod tests {
             let mut pairs = vec![pair(0, 1, DVec3::Z, start)];
             let force = [DVec3::Z * pull, -DVec3::Z * pull];
             let mut v = Vec::new();
-            let out = step(&mut pairs, &force, dt, &law, 1e-9 * pull, &mut v);
+            // The tolerance of the weakest implicit pair: a well pair over this long step has
+            // a relaxation of 7e4, so its own mismatch may be 7e4 times larger.
+            let out = step(&mut pairs, &force, dt, &law, 1e-14 * pull, &mut v);
             let end_gap = start + dt * (v[1] - v[0]).z;
-            assert!(out.load_mismatch_n <= 1e-9 * pull, "{out:?}");
+            assert!(out.load_mismatch_n <= 1e-14 * pull, "{out:?}");
             let discrete = law.force_n(end_gap) - pull - (end_gap - start) * GAMMA / (2.0 * dt);
             assert!(discrete.abs() < 1e-8 * pull, "{start}: {discrete}");
             assert!(
@@ -424,10 +460,74 @@ mod tests {
         force[0] = DVec3::Z * pull;
         force[n as usize - 1] = -DVec3::Z * pull;
         let mut v = Vec::new();
-        step(&mut pairs, &force, 1.0, &law, 1e-9 * pull, &mut v);
+        step(&mut pairs, &force, 1.0, &law, 1e-16 * pull, &mut v);
         // One step of 1 s leaves a force offset of (gap change) gamma / (2 dt), 1e-17 N.
         for c in &pairs {
             assert!((c.load_n - pull).abs() < 1e-6 * pull, "{c:?}");
+        }
+    }
+
+    /// The iterations stop on the gap error: at a step of 06-C05's (2e-6 s), a chain of a bond
+    /// in its well (relaxation per step in the hundreds), a weak implicit pair further out
+    /// (relaxation 2) and a pair beyond the weak threshold, with warm loads off by a tenth, ends
+    /// every gap within the bound `tolerance 2 mu dt / (1 + w)` of the gaps solved to
+    /// round-off, the well bond's included (whose own mismatch may be a hundred times the
+    /// tolerance).
+    #[test]
+    fn every_pair_stops_within_the_gap_error_of_the_weakest_implicit_pair() {
+        let law = law();
+        let (mobility, dt, w) = (1.0 / GAMMA, 2e-6, 0.5);
+        let relaxation = |g: f64| 2.0 * mobility * law.stiffness_n_per_m(g) * dt;
+        let gap_at = |target: f64| {
+            let (mut lo, mut hi) = (0.0, law.range_m());
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if relaxation(mid) > target {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        };
+        let gaps = [3e-9, gap_at(2.0), gap_at(0.2)];
+        assert!(relaxation(gaps[0]) > 100.0, "{}", relaxation(gaps[0]));
+        let pull = 6.5e-10;
+        let n = gaps.len() + 1;
+        let mut force = vec![DVec3::ZERO; n];
+        force[0] = DVec3::Z * pull;
+        force[n - 1] = -DVec3::Z * 0.3 * pull;
+        force[1] = DVec3::new(1e-12, -3e-12, 2e-12);
+        force[2] = DVec3::new(-2e-12, 1e-12, 4e-12);
+        let start: Vec<ContactPair> = gaps
+            .iter()
+            .enumerate()
+            .map(|(k, &g)| {
+                let mut c = pair(k as u32, k as u32 + 1, DVec3::Z, g);
+                c.load_n = 0.9 * law.force_n(g);
+                c
+            })
+            .collect();
+        let end_gaps = |tolerance_n: f64| {
+            let mut pairs = start.clone();
+            let mut v = Vec::new();
+            let out = step_with(&mut pairs, &force, dt, &law, tolerance_n, w, &mut v);
+            assert!(out.load_mismatch_n <= tolerance_n, "{out:?}");
+            let gaps: Vec<f64> = pairs
+                .iter()
+                .map(|c| c.gap_m + dt * relative_speed(c, &v))
+                .collect();
+            gaps
+        };
+        let tolerance = 1e-4 * pull;
+        let loose = end_gaps(tolerance);
+        let exact = end_gaps(1e-4 * tolerance);
+        let bound = tolerance * 2.0 * mobility * dt / (1.0 + w);
+        for (k, (a, b)) in loose.iter().zip(&exact).enumerate() {
+            assert!(
+                (a - b).abs() <= bound,
+                "pair {k}: {a:e} vs {b:e}, bound {bound:e}"
+            );
         }
     }
 }

@@ -345,9 +345,11 @@ pub struct Parameters {
     /// Adaptive integrators: largest step, s; 0 uses the Brownian limit above. Default 0.
     pub hard_sphere_max_step_s: f64,
     /// Overdamped-implicit integrator: the Newton iterations of a step stop once every pair's
-    /// load is within this fraction of F_ht of the force at its end gap. Default 1e-4: a gap
-    /// error of 2.5e-13 m in the 06-C05 EDL well (spread 1.4e-10 m), a force error of 1 % of the
-    /// Brownian force per step.
+    /// load is within this fraction of F_ht of the force at its end gap, scaled to the weakest
+    /// implicit pair's gap error (a pair with relaxation `2 k dt / gamma` = a may be off by
+    /// `(1 + a) / (1 + implicit_weak_relaxation)` times this). Default 1e-4: a gap error of at
+    /// most 2.5e-11 m per step at the mean step of 06-C05-sigma15, 1.5 % of its rms Brownian
+    /// displacement.
     pub implicit_load_tolerance: f64,
     /// Overdamped-implicit integrator: a pair whose relaxation per step `2 k dt / gamma` stays
     /// below this (at both ends of the step) is explicit (its force joins the dipoles) instead of

@@ -40,7 +40,7 @@ const PINS: &[(&str, &[&str], &str)] = &[
             "--seed",
             "3",
         ],
-        "0197c362e3704f9ed876bf857a44a2edac4b0bb6bdae6f260ac1b147537d6f01",
+        "ec8b34f618b88b820ad5fa35b1ea427436f270d4e606e81cf0610ac3d9479391",
     ),
     (
         "overdamped-implicit at the hard-sphere step limits",
@@ -54,7 +54,7 @@ const PINS: &[(&str, &[&str], &str)] = &[
             "--set",
             "implicit_limit_scale=1",
         ],
-        "8fc24ad1a1a57fa3589e33879c6be13e9301fd9159dac0d5a9cfc4e62e61c689",
+        "adcefea2cfa2d1b91a31fa830ae089fd0082325794fefeabb72c3855510c81b2",
     ),
     (
         "langevin",

@@ -92,7 +92,7 @@ pub const NAMED: &[(&str, &[&str], &str)] = &[
     (
         "inertial",
         &["integrator=inertial-hard-sphere"],
-        "inertial hard spheres: exact drag and noise over an adaptive step (drift <= 0.01 d_p), contact loads as impulses, Boltzmann-sampled bonds (no EDL)",
+        "inertial hard spheres: exact drag and noise over an adaptive step (drift <= 0.01 d_p), contact loads held over the step, Boltzmann-sampled bonds (no EDL)",
     ),
     (
         "inertial-tight",

@@ -40,7 +40,8 @@ pub enum IntegratorKind {
     OverdampedImplicit,
     /// Inertial Langevin dynamics with hard-sphere contacts and an adaptive step not held to the
     /// Hertz period: drag and noise integrated exactly over a step with the force held, the
-    /// contact loads solved as impulses (Moreau-Jean, no restitution); bonds get their Hertz
+    /// contact loads solved and held over the step as the forces are, with Newton restitution on
+    /// the pairs they hold (Moreau-Jean time stepping); bonds get their Hertz
     /// state from the Boltzmann weight of their load (`integrate::adaptive::inertia`). No double
     /// layer.
     InertialHardSphere,

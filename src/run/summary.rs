@@ -87,7 +87,10 @@ impl RunSummary {
             // The inertial step draws the exact Ornstein-Uhlenbeck pair, not an overdamped
             // increment.
             let (dynamics, noise) = if kind.is_adaptive_inertial() {
-                ("inertial, contact loads as impulses", "Ornstein-Uhlenbeck")
+                (
+                    "inertial, contact loads held over the step",
+                    "Ornstein-Uhlenbeck",
+                )
             } else {
                 ("overdamped", noise.name())
             };
@@ -229,7 +232,9 @@ mod tests {
             ..inertial
         });
         assert!(
-            fast.contains("integrator as set, fast path: inertial, contact loads as impulses"),
+            fast.contains(
+                "integrator as set, fast path: inertial, contact loads held over the step"
+            ),
             "{fast}"
         );
         let overdamped = summary_of(Parameters {

@@ -61,8 +61,8 @@
 //! With inertia ([`AdaptiveSettings::inertia`]: `inertial-hard-sphere`, `inertial-implicit`)
 //! the same candidates, load solves and step limits advance Langevin dynamics with inertia: the
 //! free motion over the step (drag and noise integrated exactly with the force held) enters the
-//! solve as an equivalent force at an effective mobility, and the loads act as impulses
-//! (`inertia`, [`AdaptiveStepper::advance_inertial`]). Units: SI.
+//! solve as an equivalent force at an effective mobility, and the loads are held over the step
+//! as the forces are (`inertia`, [`AdaptiveStepper::advance_inertial`]). Units: SI.
 
 mod bonds;
 mod inertia;

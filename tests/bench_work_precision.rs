@@ -276,8 +276,8 @@ fn runs_of_another_build_on_the_same_inputs_are_reused_only_when_asked() {
     );
     assert_eq!(table_without_wall(&report), fresh_table);
 
-    // The files as the benchmark wrote them before it recorded program and inputs: another
-    // build reuses them only for the earlier executable that made them.
+    // Run files without program and inputs: another build reuses them only for the earlier
+    // executable that made them.
     for entry in std::fs::read_dir(out.join("runs")).unwrap() {
         let path = entry.unwrap().path();
         let kept: Vec<String> = std::fs::read_to_string(&path)

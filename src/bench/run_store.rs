@@ -12,10 +12,11 @@
 //! reuses a stored run when it computes the same fingerprint; another `--set`, duration or
 //! checkpoint count reruns the run and replaces the file. A run another build made has the same
 //! inputs fingerprint but another fingerprint: the sweep and the benchmark reuse it only when
-//! asked to (`--reuse-other-builds`). The benchmark's runs stored before it recorded their
-//! inputs fingerprint are reused only for an earlier program named by its executable
-//! (`--earlier-build`), whose fingerprint on these inputs must be the file's. A build that adds a parameter changes every inputs fingerprint (the
-//! parameters are printed whole), so its runs are never taken for an older build's. A reused run
+//! asked to (`--reuse-other-builds`). A benchmark run file without an inputs fingerprint is
+//! reused only for an earlier program named by its executable (`--earlier-build`), whose
+//! fingerprint on these inputs must be the file's. A build that adds a parameter changes every
+//! inputs fingerprint (the parameters are printed whole), so its runs are never taken for an
+//! older build's. A reused run
 //! keeps the wall and CPU time measured when it ran.
 //!
 //! A run that stopped early (a sweep's `--run-budget`) is stored the same way with the metrics of
@@ -314,7 +315,7 @@ impl RunStore {
     }
 
     /// As [`load_reusing`](Self::load_reusing), and also a file written without its inputs
-    /// fingerprint (the benchmark stored none before it could reuse other builds' runs) when its
+    /// fingerprint (a benchmark run file that records the fingerprint only) when its
     /// fingerprint is that of `key`'s inputs run by one of the `earlier` programs (SHA-256 of
     /// executables, [`program_identity_of`]): the inputs are checked all the same, through the
     /// fingerprint.
@@ -423,7 +424,7 @@ impl RunStore {
     }
 
     /// Writes a finished run (atomically: a temporary file renamed into place); returns its path.
-    /// The file records the fingerprint only (the benchmark's runs).
+    /// The file records the fingerprint only, without program and inputs.
     pub fn save(
         &self,
         config: &str,

@@ -23,8 +23,8 @@
 //! says how many of all the runs are stored; the same command without `--shard` then reports
 //! from the stored runs (running any that are still missing). A run another build of the program
 //! made on the same inputs is reused only with `--reuse-other-builds` (the sweep's rule, through
-//! the same store); runs stored before the benchmark recorded their inputs, only for the earlier
-//! executable named by `--earlier-build`, whose fingerprint on these inputs must match.
+//! the same store); run files without an inputs fingerprint, only for the earlier executable
+//! named by `--earlier-build`, whose fingerprint on these inputs must match.
 
 use super::comparison::{PERMUTATIONS, compare, ensemble_stats, permutation_p};
 use super::configs::{self, Config};
@@ -94,9 +94,8 @@ pub struct WorkPrecisionArgs {
     /// start, checkpoint times) are the same; without it such runs are run again.
     #[arg(long)]
     pub reuse_other_builds: bool,
-    /// An earlier build's executable whose runs in --out/runs, stored before the benchmark
-    /// recorded their inputs, are reused when that build on these inputs gives their
-    /// fingerprint (repeatable).
+    /// An earlier build's executable whose runs in --out/runs without an inputs fingerprint are
+    /// reused when that build on these inputs gives their fingerprint (repeatable).
     #[arg(long, value_name = "EXECUTABLE")]
     pub earlier_build: Vec<PathBuf>,
     /// Only redraw the figure from the work_precision.csv already in --out (the caption's

@@ -43,8 +43,8 @@
 //! scaled by `(1 + weak_relaxation) / (1 + 2 mu k_b dt)` before it is compared with the
 //! tolerance: every pair stops at the gap error the weakest one stops at,
 //! `tolerance_n 2 mu dt / (1 + weak_relaxation)`, and the well bonds, whose loads move most
-//! from step to step, no longer need the iteration that only takes their gaps from 1e-13 m to
-//! round-off (`docs/speed-and-accuracy.md`).
+//! from step to step, take no iteration that only moves their gaps from 1e-13 m to round-off
+//! (`docs/speed-and-accuracy.md`).
 //!
 //! The step is L-stable: a pair settles in its EDL well or Hertz contact in one step whatever
 //! `k dt / gamma`, and the fixed point is the exact force balance. Its thermal motion inside the
@@ -421,7 +421,10 @@ mod tests {
             // a relaxation of 7e4, so its own mismatch may be 7e4 times larger.
             let out = step(&mut pairs, &force, dt, &law, 1e-14 * pull, &mut v);
             let end_gap = start + dt * (v[1] - v[0]).z;
-            assert!(out.load_mismatch_n <= 1e-14 * pull, "{out:?}");
+            assert!(
+                out.iterations < MAX_NEWTON && out.load_mismatch_n <= 1e-14 * pull,
+                "{out:?}"
+            );
             let discrete = law.force_n(end_gap) - pull - (end_gap - start) * GAMMA / (2.0 * dt);
             assert!(discrete.abs() < 1e-8 * pull, "{start}: {discrete}");
             assert!(
@@ -512,7 +515,10 @@ mod tests {
             let mut pairs = start.clone();
             let mut v = Vec::new();
             let out = step_with(&mut pairs, &force, dt, &law, tolerance_n, w, &mut v);
-            assert!(out.load_mismatch_n <= tolerance_n, "{out:?}");
+            assert!(
+                out.iterations < MAX_NEWTON && out.load_mismatch_n <= tolerance_n,
+                "{out:?}"
+            );
             let gaps: Vec<f64> = pairs
                 .iter()
                 .map(|c| c.gap_m + dt * relative_speed(c, &v))

@@ -29,6 +29,7 @@
 pub mod cost;
 pub mod coverage;
 pub mod figures;
+pub mod onsets;
 pub mod plan;
 pub mod queue;
 pub mod report;

@@ -23,7 +23,7 @@
 
 use super::plan::Point;
 use super::report::{Study, seconds};
-use super::tables::{common_samples, mean_se};
+use super::tables::{common_samples, mean_se, reached};
 use crate::analysis::thermal_bond::ThermalBond;
 use crate::model::{IntegratorKind, PairConstants, Parameters, Species};
 use crate::plot::{Axis, Figure, Point as PlotPoint, Scale, Series, Unit};
@@ -148,6 +148,7 @@ struct RstPoint<'a> {
 
 fn rst_points(study: &Study) -> Vec<RstPoint<'_>> {
     let mut out = Vec::new();
+    let reached = reached(&study.plan, &study.runs, &study.results);
     for (k, point) in study.plan.points.iter().enumerate() {
         if point.series != "rst" {
             continue;
@@ -171,12 +172,7 @@ fn rst_points(study: &Study) -> Vec<RstPoint<'_>> {
         if finals.is_empty() {
             continue;
         }
-        let short_at_s = study
-            .runs
-            .iter()
-            .find(|r| r.point == k)
-            .filter(|r| samples < r.checkpoints_s.len())
-            .map(|r| r.reached_at(samples));
+        let short_at_s = reached[k].filter(|r| r.short).map(|r| r.time_s);
         let ratios: Vec<f64> = finals
             .iter()
             .filter(|m| m.aligned_coordination_number > 0.0)

@@ -25,11 +25,9 @@
 //! (`super::super::stiff_pairs`). The loads are held over the step as the forces are, so the
 //! end velocity `v1 = c v0 + a (F + lambda) / gamma + n_v` belongs to the displacement the solve
 //! found: a particle pressed into a contact by a steady force (a chain member, whose load
-//! balances the pull) ends the step at rest there. (Taking the loads as impulses at the start of
-//! the step instead gives such a particle a spurious speed of about `(h / 2) F / gamma` into
-//! its contact on every step, which sets the step through the drift limit and so grows with it:
-//! in bundled chains of 40-C40 it held every chain member near 0.09 m/s and the step near
-//! `sqrt(2 m max_drift / F_ht)`.)
+//! balances the pull) ends the step at rest there. (Loads taken as impulses at the start of the
+//! step would leave such a particle a speed of about `(h / 2) F / gamma` into its contact on
+//! every step, which would set the step through the drift limit; `docs/model.md` §12.)
 //!
 //! **Restitution.** Then every pair the loads hold gets its normal relative speed set by
 //! Newton's law, one pass over the pairs (in a chain the next step's loads take what is left),

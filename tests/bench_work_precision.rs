@@ -14,6 +14,17 @@ fn bench(out: &Path, extra: &[&str]) -> Output {
 }
 
 fn bench_configs(out: &Path, configs: &str, duration: &str, extra: &[&str]) -> Output {
+    bench_run(
+        Path::new(env!("CARGO_BIN_EXE_coreshell-view")),
+        out,
+        configs,
+        duration,
+        extra,
+    )
+}
+
+/// `bench work-precision` of the small scene, run by the executable `exe`.
+fn bench_run(exe: &Path, out: &Path, configs: &str, duration: &str, extra: &[&str]) -> Output {
     let mut args = vec![
         "bench",
         "work-precision",
@@ -33,7 +44,7 @@ fn bench_configs(out: &Path, configs: &str, duration: &str, extra: &[&str]) -> O
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    Command::new(env!("CARGO_BIN_EXE_coreshell-view"))
+    Command::new(exe)
         .args(&args)
         .output()
         .expect("run coreshell-view")
@@ -221,29 +232,7 @@ fn a_run_stored_under_other_settings_is_rerun() {
 
 /// Runs `bench` with the executable `exe` instead of the test's binary.
 fn bench_with(exe: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "bench",
-        "work-precision",
-        "--preset",
-        "06-C05",
-        "--set",
-        "n_particles=40",
-        "--duration",
-        "2e-6",
-        "--seeds",
-        "2",
-        "--checkpoints",
-        "2",
-        "--configs",
-        "faithful,hard-sphere",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    Command::new(exe)
-        .args(&args)
-        .output()
-        .expect("run the build")
+    bench_run(exe, out, "faithful,hard-sphere", "2e-6", extra)
 }
 
 #[test]

@@ -83,7 +83,8 @@ pub fn check_generated(flag: &str, path: &Path, force: bool) -> Result<(), Input
 pub struct Replacement {
     /// The file replaced (a symbolic link resolved).
     pub path: PathBuf,
-    /// Where the new output is written: `NAME.partial-PID` beside it.
+    /// Where the new output is written: `NAME.partial-PID` beside it (`NAME.partial-PID-K`, the
+    /// first such name that is free, when a file of that name is already there).
     pub temp: PathBuf,
 }
 
@@ -97,7 +98,18 @@ impl Replacement {
         let name = path
             .file_name()
             .map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
-        let temp = path.with_file_name(format!("{name}.partial-{}", std::process::id()));
+        // A file already there under the name (a killed run's output, or the user's) is kept:
+        // the next free `NAME.partial-PID-K` is used instead.
+        let pid = std::process::id();
+        let temp = (1..)
+            .map(|k| {
+                path.with_file_name(match k {
+                    1 => format!("{name}.partial-{pid}"),
+                    k => format!("{name}.partial-{pid}-{k}"),
+                })
+            })
+            .find(|t| std::fs::symlink_metadata(t).is_err())
+            .expect("some name is free");
         Some(Self { path, temp })
     }
 
@@ -154,7 +166,13 @@ mod tests {
         let f = dir.path().join("r.rrd");
         assert_eq!(Replacement::of(&f), None);
         std::fs::write(&f, "old").unwrap();
+        // A leftover under the temporary's name is not written over.
+        let leftover = dir
+            .path()
+            .join(format!("r.rrd.partial-{}", std::process::id()));
+        std::fs::write(&leftover, "a killed run's output").unwrap();
         let r = Replacement::of(&f).unwrap();
+        assert_ne!(r.temp, leftover);
         assert_eq!(r.temp.parent(), r.path.parent());
         std::fs::write(&r.temp, "new").unwrap();
         assert_eq!(r.abandon(), Some(r.temp.as_path()));
@@ -162,6 +180,10 @@ mod tests {
         r.commit().unwrap();
         assert_eq!(std::fs::read_to_string(&f).unwrap(), "new");
         assert!(!r.temp.exists());
+        assert_eq!(
+            std::fs::read_to_string(&leftover).unwrap(),
+            "a killed run's output"
+        );
     }
 
     #[cfg(unix)]

@@ -175,12 +175,25 @@ pub fn from_file(path: &Path) -> Result<UserSweep, InputError> {
             return Err(InputError::new(&shown, format!("axes.{key}: no values")));
         }
         let mut next = Vec::new();
+        let mut seen: Vec<(String, f64)> = Vec::new();
         for v in values {
             let text = v.to_string();
             let x = v
                 .as_float()
                 .or_else(|| v.as_integer().map(|i| i as f64))
                 .unwrap_or(f64::NAN);
+            // Two equal values would be two points at one place on a curve (and, written alike,
+            // one stored run for both): `1` and `1.0` are the same value.
+            if let Some((first, _)) = seen
+                .iter()
+                .find(|(t, seen_x)| *t == text || (x.is_finite() && *seen_x == x))
+            {
+                return Err(InputError::new(
+                    &shown,
+                    format!("axes.{key}: {text} is listed twice (as {first} and {text})"),
+                ));
+            }
+            seen.push((text.clone(), x));
             let mut probe = base.clone();
             presets::apply_assignment(&mut probe, &format!("{key}={text}"), &shown)?;
             for c in &combos {
@@ -195,10 +208,20 @@ pub fn from_file(path: &Path) -> Result<UserSweep, InputError> {
         path.file_stem()
             .map_or("sweep".into(), |s| s.to_string_lossy().into_owned())
     });
-    if let Some(seeds) = &file.seeds
-        && seeds.is_empty()
-    {
-        return Err(InputError::new(&shown, "seeds: give at least one seed"));
+    if let Some(seeds) = &file.seeds {
+        if seeds.is_empty() {
+            return Err(InputError::new(&shown, "seeds: give at least one seed"));
+        }
+        if let Some(s) = seeds
+            .iter()
+            .enumerate()
+            .find_map(|(i, s)| seeds[..i].contains(s).then_some(s))
+        {
+            return Err(InputError::new(
+                &shown,
+                format!("seeds: seed {s} is listed twice (one seed is one run of a point)"),
+            ));
+        }
     }
     if let Some(d) = file.duration_s
         && !(d > 0.0 && d.is_finite())
@@ -218,6 +241,17 @@ pub fn from_file(path: &Path) -> Result<UserSweep, InputError> {
         }
         None => file.axes.keys().next().cloned().unwrap_or_default(),
     };
+    if let Some(toml::Value::Array(values)) = file.axes.get(&x_axis)
+        && let Some(v) = values.iter().find(|v| !(v.is_float() || v.is_integer()))
+    {
+        return Err(InputError::new(
+            &shown,
+            format!(
+                "axes.{x_axis}: {v} is not a number, and the figures' x axis ({x_axis}) needs \
+                 numbers; put this key on another axis and name a numeric one with x = \"KEY\""
+            ),
+        ));
+    }
     let points = combos
         .into_iter()
         .map(|c| {
@@ -312,5 +346,39 @@ mod tests {
         std::fs::write(&bad, "base = \"06-C05\"\n[axes]\nno_such_key = [1]\n").unwrap();
         let e = from_file(&bad).unwrap_err().to_string();
         assert!(e.contains("no_such_key"), "{e}");
+    }
+
+    #[test]
+    fn a_sweep_file_with_a_value_or_seed_twice_or_a_word_on_x_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let refused = |body: &str| {
+            let path = dir.path().join("s.toml");
+            std::fs::write(&path, format!("base = \"06-C05\"\n{body}")).unwrap();
+            from_file(&path).unwrap_err().to_string()
+        };
+        let e = refused("[axes]\nsurface_charge_mC_per_m2 = [1, 5.0, 1.0]\n");
+        assert!(
+            e.contains("axes.surface_charge_mC_per_m2") && e.contains("listed twice"),
+            "{e}"
+        );
+        let e = refused("seeds = [1, 2, 1]\n[axes]\nsurface_charge_mC_per_m2 = [1.0]\n");
+        assert!(e.contains("seed 1 is listed twice"), "{e}");
+        let e = refused(
+            "x = \"dipole_far_sum\"\n[axes]\ndipole_far_sum = [\"minimum-image\", \"ewald\"]\n\
+             surface_charge_mC_per_m2 = [1.0]\n",
+        );
+        assert!(
+            e.contains("axes.dipole_far_sum") && e.contains("not a number"),
+            "{e}"
+        );
+        // A word on another axis is a curve, and fine.
+        let path = dir.path().join("ok.toml");
+        std::fs::write(
+            &path,
+            "base = \"06-C05\"\nx = \"surface_charge_mC_per_m2\"\n[axes]\n\
+             surface_charge_mC_per_m2 = [1.0, 2.0]\ndipole_far_sum = [\"minimum-image\", \"ewald\"]\n",
+        )
+        .unwrap();
+        assert_eq!(from_file(&path).unwrap().points.len(), 4);
     }
 }

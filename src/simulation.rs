@@ -467,7 +467,17 @@ impl Simulation {
                         hs.bonds(&self.state.position_m, &self.force_n, &self.bx)
                             .into_iter()
                             .map(|b| {
-                                let s = bond.sample_separation_m(b.load_n, rng);
+                                // A ringing bond (inertial path) from its orbit, a resting one
+                                // from the Boltzmann weight.
+                                let s = hs
+                                    .ringing_separation_m(
+                                        &b,
+                                        &self.state.position_m,
+                                        &self.state.velocity_m_per_s,
+                                        &self.bx,
+                                        rng,
+                                    )
+                                    .unwrap_or_else(|| bond.sample_separation_m(b.load_n, rng));
                                 (pair_key(b.i, b.j), s)
                             })
                             .collect(),

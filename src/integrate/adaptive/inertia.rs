@@ -56,10 +56,11 @@
 //! step. Units: SI.
 
 use super::AdaptiveStats;
+use super::ringing::{RINGING_MIN_KT, RingingOrbit};
 use super::stepper::{AdaptiveStepper, collect_candidates};
 use crate::forces::brownian::NoiseSource;
 use crate::model::PeriodicBox;
-use crate::neighbours::NeighbourList;
+use crate::neighbours::{NeighbourList, pair_key};
 use glam::DVec3;
 
 /// What the inertial step needs beyond the overdamped settings.
@@ -74,6 +75,9 @@ pub struct InertiaSettings {
     /// against twice the contact pull `F_ht`, `u^2 m / (4 F_ht)`, would stay within a tenth of
     /// the drift limit.
     pub capture_speed_m_per_s: f64,
+    /// The ringing orbit of a bond, from which the analysis draws the state of a bond whose
+    /// relative motion (or captured landing) carries far more than `kT` (`super::ringing`).
+    pub orbit: RingingOrbit,
 }
 
 /// The restitution of the shipped inertial cases' collisions on the faithful path: 1.00-1.07 at
@@ -93,6 +97,11 @@ pub(super) struct InertiaScratch {
     load_force: Vec<DVec3>,
     /// The normal relative speed of each candidate at the start of the step, m/s.
     start_speed: Vec<f64>,
+    /// The time the stepper has advanced, s.
+    pub(super) elapsed_s: f64,
+    /// Captured landings still ringing, by pair key: the relative kinetic energy at capture, J, and
+    /// the time of capture, s (`super::ringing`, "Decay").
+    pub(super) landings: std::collections::HashMap<u64, (f64, f64)>,
 }
 
 /// The exact coefficients of one Langevin step of length `dt` with the force held.
@@ -270,6 +279,7 @@ impl AdaptiveStepper {
             dt = dt0.min(by_drift);
         }
         self.keep_warm_loads();
+        self.inertia.elapsed_s += dt;
         self.finish_velocities(velocity_m_per_s, force_n, &step);
         self.take_step(position_m, bx, dt, sweeps, halvings)
     }
@@ -311,6 +321,13 @@ impl AdaptiveStepper {
         // the capture speed leaves at its restitution times the arrival speed. The held load
         // turns a landing's approach into a separation of about the same speed, so the law
         // sets the normal speed both ways.
+        // A captured landing keeps its energy for the analysis, decaying (`super::ringing`).
+        let now = scratch.elapsed_s;
+        let ringing_j = RINGING_MIN_KT * s.thermal_energy_j;
+        let decay_s = 1.5 * inertia.mass_kg / s.friction_kg_per_s;
+        scratch
+            .landings
+            .retain(|_, (e, t0)| *e * (-(now - *t0) / decay_s).exp() > ringing_j);
         for (c, &u0) in self.candidates.iter().zip(&scratch.start_speed) {
             if c.load_n <= 0.0 {
                 continue;
@@ -320,6 +337,17 @@ impl AdaptiveStepper {
             let target = if -u0 > inertia.capture_speed_m_per_s {
                 -inertia.restitution * u0
             } else {
+                let energy = 0.5 * inertia.orbit.reduced_mass_kg * u0 * u0;
+                // A landing: the pair started the step apart (a held bond's gap is 0).
+                if c.gap_m > 0.0 && u0 < 0.0 && energy > ringing_j {
+                    let kept = scratch
+                        .landings
+                        .entry(pair_key(c.i, c.j))
+                        .or_insert((0.0, now));
+                    if energy > kept.0 * (-(now - kept.1) / decay_s).exp() {
+                        *kept = (energy, now);
+                    }
+                }
                 0.0
             };
             let dv = c.normal * (0.5 * (target - u1));

@@ -67,10 +67,12 @@
 mod bonds;
 mod inertia;
 mod projection;
+mod ringing;
 mod settings;
 mod stepper;
 
 pub use bonds::{Bond, WellPair};
 pub use inertia::{InertiaSettings, LangevinStep};
+pub use ringing::{RINGING_MIN_KT, RingingOrbit};
 pub use settings::{AdaptiveSettings, AdaptiveSetup, PREDICTED_DRIFT_OVERSHOOT};
 pub use stepper::{AdaptiveStats, AdaptiveStepper, MAX_STEP_HALVINGS};

@@ -9,6 +9,7 @@
 //! pair law's range (or of the bond reach) is a candidate, and the list holds them all. Units: SI.
 
 use super::inertia::{FAITHFUL_RESTITUTION, InertiaSettings};
+use super::ringing::RingingOrbit;
 use crate::forces::ForceField;
 use crate::forces::pair_law::PairLaw;
 use crate::integrate::stiff_pairs::StiffSettings;
@@ -145,6 +146,10 @@ impl AdaptiveSetup {
                 mass_kg: species.mass_kg,
                 restitution: FAITHFUL_RESTITUTION,
                 capture_speed_m_per_s: (0.4 * pull * max_drift_m / species.mass_kg).sqrt(),
+                orbit: RingingOrbit {
+                    hertz_prefactor: field.pair.hertz_prefactor,
+                    reduced_mass_kg: 0.5 * species.mass_kg,
+                },
             }),
         };
         Self {

@@ -3,6 +3,7 @@
 //! merged by the plain command (the same tables as one unsharded sweep), the dry run, bad input,
 //! the report, a run budget's partial runs continued bit for bit, and runs of another build.
 
+use coreshell_view::bench::run_store;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -601,23 +602,7 @@ fn runs_of_another_build_are_rerun_unless_asked_for_and_version_1_files_are_only
     // A version-1 file (no program, inputs or CPU time): reported, never reused.
     let path = out.join("runs/tiny-06-C05-surface_charge_mC_per_m2_0.0-seed1.toml");
     let v2 = std::fs::read_to_string(&path).unwrap();
-    let v1: String = v2
-        .lines()
-        .filter(|l| {
-            !["program =", "inputs =", "cpu_s =", "reached_s ="]
-                .iter()
-                .any(|k| l.starts_with(k))
-        })
-        .map(|l| {
-            if l.starts_with("format_version") {
-                "format_version = 1"
-            } else {
-                l
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
-    std::fs::write(&path, v1).unwrap();
+    std::fs::write(&path, run_store::as_version_1(&v2)).unwrap();
     let o = report_of(&out, &report);
     assert!(o.status.success(), "{}", text(&o));
     let md = std::fs::read_to_string(&report).unwrap();

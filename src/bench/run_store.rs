@@ -34,6 +34,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
+use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::Duration;
@@ -43,6 +44,9 @@ pub const RUN_FORMAT_VERSION: u32 = 2;
 
 /// The oldest format version [`RunStore::load_record`] still reads.
 pub const OLDEST_READABLE_VERSION: u32 = 1;
+
+/// The format versions a run is reused from: this program's only.
+const CURRENT_VERSION: RangeInclusive<u32> = RUN_FORMAT_VERSION..=RUN_FORMAT_VERSION;
 
 /// One task's share of the runs: the runs whose index `j` (configurations in order, seeds within
 /// each) has `j % count == index`. Written `I/N` with `0 <= I < N`, as
@@ -77,17 +81,15 @@ impl FromStr for Shard {
     }
 }
 
-/// The SHA-256 of the running executable, in hex: the identity of the code that computes a run.
-/// On Linux it reads `/proc/self/exe`, which stays the started binary even if the file was
-/// rebuilt since.
+/// The SHA-256 of the running executable, in hex: the identity of the code that computes a run
+/// ([`program_identity_of`] the running executable). On Linux it reads `/proc/self/exe`, which
+/// stays the started binary even if the file was rebuilt since.
 pub fn program_identity() -> std::io::Result<String> {
-    let bytes = std::fs::read("/proc/self/exe")
-        .or_else(|_| std::env::current_exe().and_then(std::fs::read))?;
-    Ok(hex(&Sha256::digest(&bytes)))
+    program_identity_of(Path::new("/proc/self/exe"))
+        .or_else(|_| program_identity_of(&std::env::current_exe()?))
 }
 
-/// The SHA-256 of the executable at `path`, in hex, as [`program_identity`] gives it for the
-/// running one.
+/// The SHA-256 of the executable at `path`, in hex.
 pub fn program_identity_of(path: &Path) -> std::io::Result<String> {
     Ok(hex(&Sha256::digest(std::fs::read(path)?)))
 }
@@ -329,7 +331,7 @@ impl RunStore {
     ) -> Stored {
         match self.load_reusing(config, seed, key, other_builds) {
             Stored::Stale(why) if !earlier.is_empty() => {
-                let Some(file) = self.read_file(config, seed) else {
+                let Ok(file) = self.read(config, seed, CURRENT_VERSION) else {
                     return Stored::Stale(why);
                 };
                 let by_earlier = file.inputs.is_none()
@@ -346,12 +348,38 @@ impl RunStore {
         }
     }
 
-    /// The file of `config` on `seed` in this format version, if it is readable and its own.
-    fn read_file(&self, config: &str, seed: u64) -> Option<RunFile> {
-        let text = std::fs::read_to_string(self.path(config, seed)).ok()?;
-        let file: RunFile = toml::from_str(&text).ok()?;
-        (file.format_version == RUN_FORMAT_VERSION && file.config == config && file.seed == seed)
-            .then_some(file)
+    /// The file of `config` on `seed` if it is there, parses, has one of the format `versions`
+    /// and is this run's own (not another name that maps to the same file); else what the store
+    /// holds instead: [`Stored::Missing`] or [`Stored::Stale`] with why. The one reader of run
+    /// files: reuse and reports differ only in the versions they take.
+    fn read(
+        &self,
+        config: &str,
+        seed: u64,
+        versions: RangeInclusive<u32>,
+    ) -> Result<RunFile, Stored> {
+        let path = self.path(config, seed);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(Stored::Missing),
+            Err(e) => return Err(Stored::Stale(format!("{}: {e}", path.display()))),
+        };
+        let file: RunFile = toml::from_str(&text)
+            .map_err(|e| Stored::Stale(format!("{}: not a stored run: {e}", path.display())))?;
+        if !versions.contains(&file.format_version) {
+            return Err(Stored::Stale(format!(
+                "{}: format version {} (this program writes {RUN_FORMAT_VERSION})",
+                path.display(),
+                file.format_version
+            )));
+        }
+        if file.config != config || file.seed != seed {
+            return Err(Stored::Stale(format!(
+                "{}: another run's file",
+                path.display()
+            )));
+        }
+        Ok(file)
     }
 
     fn load_keyed(
@@ -361,29 +389,14 @@ impl RunStore {
         fingerprint: &str,
         inputs: Option<(&str, bool)>,
     ) -> Stored {
-        let path = self.path(config, seed);
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Stored::Missing,
-            Err(e) => return Stored::Stale(format!("{}: {e}", path.display())),
-        };
-        let file: RunFile = match toml::from_str(&text) {
+        let file = match self.read(config, seed, CURRENT_VERSION) {
             Ok(f) => f,
-            Err(e) => return Stored::Stale(format!("{}: not a stored run: {e}", path.display())),
+            Err(not) => return not,
         };
-        if file.format_version != RUN_FORMAT_VERSION {
-            return Stored::Stale(format!(
-                "{}: format version {} (this program writes {RUN_FORMAT_VERSION})",
-                path.display(),
-                file.format_version
-            ));
-        }
-        if file.config != config || file.seed != seed {
-            return Stored::Stale(format!("{}: another run's file", path.display()));
-        }
         if file.fingerprint == fingerprint {
             return Stored::Reusable(file.into_trajectory());
         }
+        let path = self.path(config, seed);
         match inputs {
             Some((inputs, other_builds)) if file.inputs.as_deref() == Some(inputs) => {
                 if other_builds {
@@ -411,11 +424,10 @@ impl RunStore {
     /// The stored run of `config` on `seed` with where it came from, whatever program or
     /// parameters made it, in any readable format version.
     pub fn load_record(&self, config: &str, seed: u64) -> Option<StoredRun> {
-        let text = std::fs::read_to_string(self.path(config, seed)).ok()?;
-        let file: RunFile = toml::from_str(&text).ok()?;
-        let readable =
-            (OLDEST_READABLE_VERSION..=RUN_FORMAT_VERSION).contains(&file.format_version);
-        (readable && file.config == config && file.seed == seed).then(|| StoredRun {
+        let file = self
+            .read(config, seed, OLDEST_READABLE_VERSION..=RUN_FORMAT_VERSION)
+            .ok()?;
+        Some(StoredRun {
             format_version: file.format_version,
             program: file.program.clone(),
             inputs: file.inputs.clone(),
@@ -482,6 +494,28 @@ impl RunStore {
         write_atomically(&path, &text)?;
         Ok(path)
     }
+}
+
+/// A version-2 run file's text as format version 1 wrote it: without the program, inputs
+/// fingerprint, CPU time and reached time, and with `format_version = 1`. Test support for the
+/// reading of old stores (the unit tests here and `tests/sweep.rs`); no command writes version 1.
+#[doc(hidden)]
+pub fn as_version_1(text: &str) -> String {
+    text.lines()
+        .filter(|l| {
+            !["program =", "inputs =", "cpu_s =", "reached_s ="]
+                .iter()
+                .any(|k| l.starts_with(k))
+        })
+        .map(|l| {
+            if l.starts_with("format_version =") {
+                "format_version = 1"
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 #[cfg(test)]
@@ -566,23 +600,7 @@ mod tests {
 
         // The same file as version 1 wrote it: no program, inputs or CPU time.
         let text = std::fs::read_to_string(store.path("c", 2)).unwrap();
-        let v1: String = text
-            .lines()
-            .filter(|l| {
-                !["program", "inputs", "cpu_s", "reached_s"]
-                    .iter()
-                    .any(|k| l.starts_with(k))
-            })
-            .map(|l| {
-                if l.starts_with("format_version") {
-                    "format_version = 1"
-                } else {
-                    l
-                }
-            })
-            .collect::<Vec<_>>()
-            .join("\n");
-        std::fs::write(store.path("c", 2), v1).unwrap();
+        std::fs::write(store.path("c", 2), as_version_1(&text)).unwrap();
         let record = store.load_record("c", 2).unwrap();
         assert_eq!(
             (record.format_version, record.program, record.inputs),

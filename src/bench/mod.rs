@@ -13,6 +13,7 @@ pub mod ensemble;
 pub mod figure;
 pub mod report_table;
 pub mod run_store;
+pub mod run_store_args;
 pub mod save_cost;
 pub mod stress;
 mod stress_rows;

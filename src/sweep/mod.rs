@@ -38,7 +38,8 @@ pub mod series;
 pub mod tables;
 pub mod thermal;
 
-use crate::bench::run_store::{RunStore, Shard, program_identity};
+use crate::bench::run_store::{RunStore, program_identity};
+use crate::bench::run_store_args::RunStoreArgs;
 use crate::presets::InputError;
 use plan::Plan;
 use select::Selection;
@@ -70,10 +71,9 @@ pub struct SweepArgs {
     /// List the runs and their estimated cost (one short probe per kind of run) without running.
     #[arg(long)]
     pub dry_run: bool,
-    /// Run only this task's share I/N of the runs (0 <= I < N); the same command without
-    /// --shard then writes the tables and figures from the stored runs.
-    #[arg(long, value_name = "I/N")]
-    pub shard: Option<Shard>,
+    /// Which task's share of the runs this is, and whether another build's runs are reused.
+    #[command(flatten)]
+    pub store: RunStoreArgs,
     /// Run only these cases: a comma list of case names (`10-C05`, every series' points of that
     /// preset), `SERIES:CASE` (`edl:15-C05`) or a point's id as --dry-run lists it. The plan stays the whole series, so the runs are
     /// the ones (same fingerprints) a later full sweep on the same --out reuses, and the tables,
@@ -87,10 +87,6 @@ pub struct SweepArgs {
     /// reuses it as it is. The report says how far every point got.
     #[arg(long, value_name = "SECONDS")]
     pub run_budget: Option<f64>,
-    /// Reuse stored runs made by another build of the program when their inputs (parameters,
-    /// start, sample times) are the same; without it such runs are run again.
-    #[arg(long)]
-    pub reuse_other_builds: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -234,13 +230,16 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
     let outcome = queue::run_all(
         &runs,
         &plan.seeds,
-        |r| args.shard.is_none_or(|s| s.owns(r.index)) && selection.selects(&plan.points[r.point]),
+        |r| {
+            args.store.shard.is_none_or(|s| s.owns(r.index))
+                && selection.selects(&plan.points[r.point])
+        },
         &store,
         &queue::QueueOptions {
             jobs,
             progress: !args.quiet,
             run_budget_s: args.run_budget,
-            reuse_other_builds: args.reuse_other_builds,
+            reuse_other_builds: args.store.reuse_other_builds,
         },
         &cost::CostModel::load(&args.out).without_measured(),
     )?;
@@ -274,7 +273,7 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
             outcome.partial, plan.duration_s
         );
     }
-    if stored < runs.len() && args.shard.is_none() {
+    if stored < runs.len() && args.store.shard.is_none() {
         let _ = writeln!(
             text,
             "{} of {} runs are not stored (not selected by --cases, or left to a later sweep); \
@@ -283,7 +282,7 @@ pub fn run(args: &SweepArgs) -> Result<String, SweepError> {
             runs.len()
         );
     }
-    if let Some(shard) = args.shard {
+    if let Some(shard) = args.store.shard {
         let _ = writeln!(
             text,
             "shard {}/{}: {stored} of {} runs are stored in {}; once every shard has finished, \

@@ -6,6 +6,7 @@
 //! other settings is rerun, never mixed in. `--check-reference` adds the reference at half its
 //! step and says whether the reference is converged.
 
+use coreshell_view::bench::run_store::RunStore;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -445,7 +446,10 @@ fn the_figure_draws_the_reference_it_names_as_a_line_and_replot_redraws_it() {
             .lines()
             .next()
             .unwrap()
-            .ends_with(",threads,permutation_p")
+            .ends_with(
+                ",threads,permutation_p,max_z_aligned_singlet_ratio,\
+                 max_z_aligned_coordination_number,max_z_aligned_largest_fragment_ratio"
+            )
     );
     assert!(
         std::fs::metadata(out.join("work_precision.png"))
@@ -466,4 +470,110 @@ fn the_figure_draws_the_reference_it_names_as_a_line_and_replot_redraws_it() {
     let again = std::fs::read_to_string(out.join("work_precision.svg")).unwrap();
     assert_eq!(again, svg, "the replot draws the same figure");
     assert!(out.join("work_precision.png").exists());
+}
+
+/// The largest z over the checkpoints of the aligned-chain metrics (singlet ratio, coordination
+/// number, largest fragment ratio) of `runs` against `reference`, computed here from the stored
+/// metrics as the benchmark defines it: both standard errors count, each floored at the
+/// metric's resolution 1/(N sqrt K) (2/(N sqrt K) for the coordination number).
+fn aligned_z(
+    runs: &[coreshell_view::bench::ensemble::Trajectory],
+    reference: &[coreshell_view::bench::ensemble::Trajectory],
+    n: f64,
+) -> [f64; 3] {
+    let value = |m: &coreshell_view::analysis::Metrics, k: usize| {
+        [
+            m.aligned_singlet_ratio,
+            m.aligned_coordination_number,
+            m.aligned_largest_fragment_ratio,
+        ][k]
+    };
+    let mean_se = |ts: &[coreshell_view::bench::ensemble::Trajectory], c: usize, k: usize| {
+        let xs: Vec<f64> = ts.iter().map(|t| value(&t.metrics[c], k)).collect();
+        let len = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / len;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (len - 1.0);
+        (mean, (var / len).sqrt())
+    };
+    let floor = |k: usize| if k == 1 { 2.0 } else { 1.0 } / (n * (runs.len() as f64).sqrt());
+    std::array::from_fn(|k| {
+        (0..runs[0].metrics.len())
+            .map(|c| {
+                let (a, sa) = mean_se(runs, c, k);
+                let (b, sb) = mean_se(reference, c, k);
+                (a - b).abs() / (sa.max(floor(k)).powi(2) + sb.max(floor(k)).powi(2)).sqrt()
+            })
+            .fold(0.0, f64::max)
+    })
+}
+
+/// The table and the CSV carry the aligned-chain metrics' z beside the contact metrics', marked
+/// `_al`, with the values the stored runs give, and the table says that the permutation p takes
+/// the contact metrics only.
+#[test]
+fn the_table_and_its_csv_carry_the_aligned_chain_metrics_z_from_the_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    // A dense start (volume fraction 0.2) has aligned bonds from the first checkpoint.
+    let o = bench_configs(
+        dir.path(),
+        "faithful,hard-sphere",
+        "2e-5",
+        &["--set", "volume_fraction=0.2"],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let report = text(&o.stdout);
+    assert!(
+        report.contains("z_*_al: the same of the aligned-chain graph")
+            && report.contains("the permutation p takes the contact metrics and z_gap only"),
+        "{report}"
+    );
+    let store = RunStore::open(dir.path().join("runs")).unwrap();
+    let runs_of = |config: &str| -> Vec<_> {
+        (1..=2)
+            .map(|seed| store.load_any(config, seed).expect("a stored run"))
+            .collect()
+    };
+    let reference = runs_of("reference");
+    // The aligned-chain graph is not empty in these runs, so the z are not 0 by construction.
+    assert!(
+        reference.iter().any(|t| t
+            .metrics
+            .iter()
+            .any(|m| m.aligned_coordination_number > 0.0)),
+        "no aligned bond in the runs"
+    );
+    let mut csv = csv::Reader::from_path(dir.path().join("work_precision.csv")).unwrap();
+    let header: Vec<String> = csv.headers().unwrap().iter().map(str::to_string).collect();
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let csv_columns = [
+        "max_z_aligned_singlet_ratio",
+        "max_z_aligned_coordination_number",
+        "max_z_aligned_largest_fragment_ratio",
+    ]
+    .map(|name| column(&header, name));
+    let records: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+    let table_columns =
+        ["z_single_al", "z_cn_al", "z_frag_al"].map(|name| table_column(&report, name));
+    let mut any_nonzero = false;
+    for (row, config) in ["reference", "faithful", "hard-sphere"].iter().enumerate() {
+        let expected = aligned_z(&runs_of(config), &reference, 40.0);
+        let record = &records[row];
+        assert_eq!(&record[0], *config);
+        for k in 0..3 {
+            let in_csv: f64 = record[csv_columns[k]].parse().unwrap();
+            assert!(
+                (in_csv - expected[k]).abs() <= 1e-9 * expected[k].max(1.0),
+                "{config} {}: {in_csv} in the CSV, {} from the runs",
+                csv_columns[k],
+                expected[k]
+            );
+            assert_eq!(
+                table_columns[k][row],
+                (config.to_string(), format!("{:.2}", expected[k])),
+                "{report}"
+            );
+            any_nonzero |= expected[k] > 0.0;
+        }
+    }
+    assert!(any_nonzero, "every aligned z is 0: {report}");
 }

@@ -19,6 +19,7 @@ fn row(name: &str, wall_s: f64, max_z: [f64; 4], p: Option<f64>) -> Row {
         steps: 1_000,
         mean_dt_s: 1e-6,
         max_z,
+        max_z_aligned: None,
         max_gap_diff_m: 1e-12,
         permutation_p: p,
     }

@@ -1,17 +1,40 @@
 //! The statistics of comparing a configuration's ensemble of runs with the reference's: the
 //! worst z per metric over the checkpoints, and the permutation p of the worst z over all of
 //! them (see the [`work_precision`](super::work_precision) module docs for the definitions).
+//!
+//! The metrics are the paper's contact metrics (overlap > 0: singlet ratio, coordination number,
+//! largest fragment ratio) with the minimum surface gap, and the aligned-chain metrics (the same
+//! three of the graph of aligned bonds, which the sweep plots beside the contact ones). Both get
+//! their z; the permutation p is of the worst z over the contact metrics and the gap only, its
+//! definition before the aligned-chain metrics were tabulated.
 
 use super::ensemble::Trajectory;
 use super::report_table::Row;
 use crate::analysis::Metrics;
 
-fn metric_values(m: &Metrics) -> [f64; 4] {
+/// The compared metrics: the [`CONTACT_METRICS`] of [`Row::max_z`], then the aligned-chain
+/// ones of [`Row::max_z_aligned`].
+const COMPARED: usize = CONTACT_METRICS + 3;
+
+/// How many of the compared metrics are the contact metrics and the gap, which the permutation
+/// test takes.
+const CONTACT_METRICS: usize = 4;
+
+/// Index of the minimum surface gap among the compared metrics.
+const GAP: usize = 3;
+
+/// Mean and standard error of every compared metric at one checkpoint.
+pub type CheckpointStats = [(f64, f64); COMPARED];
+
+fn metric_values(m: &Metrics) -> [f64; COMPARED] {
     [
         m.singlet_ratio,
         m.coordination_number,
         m.largest_fragment_ratio,
         m.min_surface_gap_m,
+        m.aligned_singlet_ratio,
+        m.aligned_coordination_number,
+        m.aligned_largest_fragment_ratio,
     ]
 }
 
@@ -27,12 +50,12 @@ fn mean_sd(xs: &[f64]) -> (f64, f64) {
 }
 
 /// Mean and standard error per checkpoint and metric.
-pub fn ensemble_stats(runs: &[Trajectory]) -> Vec<[(f64, f64); 4]> {
+pub fn ensemble_stats(runs: &[Trajectory]) -> Vec<CheckpointStats> {
     stats_of(&runs.iter().collect::<Vec<_>>())
 }
 
 /// [`ensemble_stats`] of borrowed runs (a relabelled group of the permutation test).
-fn stats_of(runs: &[&Trajectory]) -> Vec<[(f64, f64); 4]> {
+fn stats_of(runs: &[&Trajectory]) -> Vec<CheckpointStats> {
     let k = runs.len() as f64;
     (0..runs[0].metrics.len())
         .map(|c| {
@@ -54,11 +77,14 @@ pub fn compare(
     name: &str,
     threads: usize,
     runs: &[Trajectory],
-    reference: &[[(f64, f64); 4]],
+    reference: &[CheckpointStats],
     n_particles: usize,
 ) -> Row {
-    let (max_z, max_gap_diff_m) =
-        largest_z(&ensemble_stats(runs), reference, runs.len(), n_particles);
+    let (z, max_gap_diff_m) = largest_z(&ensemble_stats(runs), reference, runs.len(), n_particles);
+    let mut max_z = [0.0; CONTACT_METRICS];
+    max_z.copy_from_slice(&z[..CONTACT_METRICS]);
+    let mut max_z_aligned = [0.0; COMPARED - CONTACT_METRICS];
+    max_z_aligned.copy_from_slice(&z[CONTACT_METRICS..]);
     Row {
         name: name.to_string(),
         threads: Some(threads),
@@ -66,6 +92,7 @@ pub fn compare(
         steps: runs.iter().map(|r| r.steps).sum(),
         mean_dt_s: runs.iter().map(|r| r.mean_dt_s).sum::<f64>() / runs.len() as f64,
         max_z,
+        max_z_aligned: Some(max_z_aligned),
         max_gap_diff_m,
         permutation_p: None,
     }
@@ -73,31 +100,27 @@ pub fn compare(
 
 /// The largest z per metric over the checkpoints of `stats` against `reference`, and the largest
 /// difference of the minimum gap's means, m. The standard errors have the floors of a count
-/// metric's resolution, `1/(N sqrt K)` (2 for the coordination number) and 1 pm, with K the
+/// metric's resolution, `1/(N sqrt K)` (2 for a coordination number) and 1 pm, with K the
 /// compared ensemble's runs.
 fn largest_z(
-    stats: &[[(f64, f64); 4]],
-    reference: &[[(f64, f64); 4]],
+    stats: &[CheckpointStats],
+    reference: &[CheckpointStats],
     k: usize,
     n_particles: usize,
-) -> ([f64; 4], f64) {
+) -> ([f64; COMPARED], f64) {
     let n = n_particles as f64;
     let root_k = (k as f64).sqrt();
-    let floor = [
-        1.0 / (n * root_k),
-        2.0 / (n * root_k),
-        1.0 / (n * root_k),
-        1e-12,
-    ];
-    let mut max_z = [0.0f64; 4];
+    let ratio = 1.0 / (n * root_k);
+    let floor = [ratio, 2.0 * ratio, ratio, 1e-12, ratio, 2.0 * ratio, ratio];
+    let mut max_z = [0.0f64; COMPARED];
     let mut max_gap_diff_m = 0.0f64;
     for (s, r) in stats.iter().zip(reference) {
-        for m in 0..4 {
+        for m in 0..COMPARED {
             let se = (r[m].1.max(floor[m]).powi(2) + s[m].1.max(floor[m]).powi(2)).sqrt();
             let z = (s[m].0 - r[m].0).abs() / se;
             max_z[m] = max_z[m].max(z);
         }
-        max_gap_diff_m = max_gap_diff_m.max((s[3].0 - r[3].0).abs());
+        max_gap_diff_m = max_gap_diff_m.max((s[GAP].0 - r[GAP].0).abs());
     }
     (max_z, max_gap_diff_m)
 }
@@ -106,7 +129,8 @@ fn largest_z(
 pub const PERMUTATIONS: usize = 1000;
 
 /// How often a configuration no different from the reference would do as badly: the
-/// permutation p of the worst z over every checkpoint and metric. The runs of both are pooled
+/// permutation p of the worst z over every checkpoint and contact metric (the gap included, the
+/// aligned-chain metrics not). The runs of both are pooled
 /// and split at random into groups of the two sizes [`PERMUTATIONS`] times (a seeded generator:
 /// the same runs give the same p), and p = (1 + splits whose worst z is at least the observed
 /// one) / (1 + PERMUTATIONS). With 40 correlated z values the worst passes 2 for most
@@ -130,7 +154,7 @@ pub fn permutation_p(
             group.len(),
             n_particles,
         );
-        z.into_iter().fold(0.0f64, f64::max)
+        z[..CONTACT_METRICS].iter().copied().fold(0.0f64, f64::max)
     };
     let mut pooled: Vec<&Trajectory> = runs.iter().chain(reference).collect();
     let observed = worst(&pooled[..runs.len()], &pooled[runs.len()..]);
@@ -192,6 +216,39 @@ mod tests {
             row.max_z
         );
         assert_eq!(row.steps, 40);
+    }
+
+    #[test]
+    fn aligned_chain_metrics_get_their_z_and_leave_the_permutation_p_alone() {
+        // The same contact metrics, the aligned singlet ratio shifted by 0.1 in every run.
+        let with_aligned = |offset: f64| -> Vec<Trajectory> {
+            [0.4, 0.5, 0.6, 0.5]
+                .iter()
+                .enumerate()
+                .map(|(k, &s)| {
+                    let mut t = traj(k as u64, &[1.0, 0.5]);
+                    t.metrics[1].aligned_singlet_ratio = s + offset;
+                    t.metrics[1].aligned_coordination_number = 1.5;
+                    t
+                })
+                .collect()
+        };
+        let reference = with_aligned(0.0);
+        let shifted = with_aligned(0.1);
+        let row = compare(
+            "shifted",
+            1,
+            &shifted,
+            &ensemble_stats(&reference),
+            1_000_000,
+        );
+        assert_eq!(row.max_z, [0.0; 4]);
+        let [single, cn, frag] = row.max_z_aligned.unwrap();
+        let se = (0.02f64 / 3.0).sqrt() / 2.0;
+        assert!((single - 0.1 / (se * 2f64.sqrt())).abs() < 1e-9, "{single}");
+        assert_eq!((cn, frag), (0.0, 0.0));
+        // No contact metric differs: every relabelling is as bad as the observed split.
+        assert_eq!(permutation_p(&shifted, &reference, 1_000_000), Some(1.0));
     }
 
     #[test]

@@ -1,15 +1,18 @@
 //! The work-precision benchmark: run time against error for configurations of one preset.
 //!
 //! Every configuration runs on the same K seeds. At each checkpoint the ensemble mean of each
-//! metric (singlet ratio, coordination number, largest fragment ratio, minimum surface gap) is
-//! compared with the reference ensemble mean in units of the standard error of that difference,
+//! metric (the paper's contact metrics: singlet ratio, coordination number, largest fragment
+//! ratio; the minimum surface gap; and the aligned-chain singlet ratio, coordination number and
+//! largest fragment ratio, the table's `_al` columns) is compared with the reference ensemble mean in units of the standard error of that difference,
 //! `z = |mean - mean_ref| / sqrt(SE_ref^2 + SE^2)` with `SE = sd / sqrt(K)`. (Many-body runs
 //! decorrelate from their reference within a short time even on the same seeds, so the two means
 //! are independent estimates and both errors count; each SE is floored at the metric's resolution:
 //! 1/(N sqrt K) for ratios, 2/(N sqrt K) for the coordination number, 1 pm for the gap, so that
 //! exact agreement is not divided by 0.) The table reports the largest z over the checkpoints:
 //! z <= 2 means "within two standard errors at every checkpoint". With few seeds, and the maximum
-//! taken over checkpoints and metrics, values near 2-3 arise by chance. `reference-half-dt`, or
+//! taken over checkpoints and metrics, values near 2-3 arise by chance. The permutation p
+//! ([`comparison::permutation_p`](super::comparison::permutation_p)) is of the worst z over the
+//! contact metrics and the gap only. `reference-half-dt`, or
 //! for any reference `--check-reference` (the reference with every step control halved), shows
 //! whether the reference is converged.
 //!
@@ -43,10 +46,10 @@ use super::figure;
 use super::report_table;
 use super::run_store::{self, RunStore};
 use crate::presets::InputError;
-use std::fmt::Write as _;
 use args::{describe_configs, named_description, prepare};
 use report::{compare_to_reference, deterministic_report, report_header};
 use runs::{Reuse, Runs, run_or_load};
+use std::fmt::Write as _;
 
 /// Runs the benchmark; returns the printed report.
 pub fn run(args: &WorkPrecisionArgs) -> Result<String, WorkPrecisionError> {

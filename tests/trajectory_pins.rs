@@ -6,6 +6,9 @@
 //! commit and says so in its message. The metrics are written in Rust's shortest round-trip
 //! format, so the minimum surface gap alone pins the positions to the last bit of its pair.
 
+use coreshell_view::model::IntegratorKind;
+use coreshell_view::presets;
+use coreshell_view::simulation::Simulation;
 use sha2::{Digest, Sha256};
 use std::process::Command;
 
@@ -134,7 +137,36 @@ const PINS: &[(&str, &[&str], &str)] = &[
         ],
         "7cf13ee0efba181411e5de6c89e1ea486b28b1e459d08cf62ebbb8a9e9fbe772",
     ),
+    (
+        "inertial-hard-sphere, a chain pressed by its pull",
+        &[
+            "--preset",
+            PRESSED_CHAIN,
+            "--seed",
+            "4",
+            "--set",
+            "integrator=inertial-hard-sphere",
+        ],
+        "b8c9670f613616259e56978d04127fb267f419c74156e492a18144d02b971c77",
+    ),
+    (
+        "inertial-implicit, a chain pressed by its pull",
+        &[
+            "--preset",
+            PRESSED_CHAIN,
+            "--seed",
+            "4",
+            "--set",
+            "integrator=inertial-implicit",
+        ],
+        "1cdf899d1421705bbec9b0fe2d5c66fa184380220015c51ff922aa10bb67fc78",
+    ),
 ];
+
+/// The scene of the inertial paths' pins: a chain of five 40-C40 particles at contact, whose
+/// dipole pull presses every contact, so that each step's solve holds contact loads
+/// ([`the_inertial_pins_hold_contact_loads_on_every_step`]).
+const PRESSED_CHAIN: &str = "tests/presets/pressed-chain.toml";
 
 /// Runs the binary headless with a metrics CSV and returns the hash of the CSV without `wall_s`.
 fn csv_hash(args: &[&str]) -> String {
@@ -190,4 +222,58 @@ fn every_pinned_run_keeps_its_trajectory() {
         "trajectories moved:\n{}",
         moved.join("\n")
     );
+}
+
+/// The inertial pins run where loads are held: on every step of the pinned scene (through the
+/// library, the same preset, seed and integrator) some contact of the chain is pressed. On
+/// `inertial-hard-sphere` a bond carries a static load (`Simulation::hard_sphere_bonds`); on
+/// `inertial-implicit` a pair sits in the pair law's well at the overlap of a compressive
+/// end-of-step load (`Simulation::well_pairs`, negative balance gap). The solve's own held loads
+/// are not exposed; these are what the run shows of them.
+#[test]
+fn the_inertial_pins_hold_contact_loads_on_every_step() {
+    for (kind, set) in [
+        (
+            IntegratorKind::InertialHardSphere,
+            "integrator=inertial-hard-sphere",
+        ),
+        (
+            IntegratorKind::InertialImplicit,
+            "integrator=inertial-implicit",
+        ),
+    ] {
+        let mut preset = presets::load(PRESSED_CHAIN).unwrap();
+        presets::apply_set(&mut preset, set).unwrap();
+        presets::apply_set(&mut preset, "seed=4").unwrap();
+        assert_eq!(preset.params.integrator, kind);
+        let duration = preset.params.duration_s;
+        let mut sim = Simulation::new(
+            preset.params.clone(),
+            preset.initial_positions_dp.as_deref(),
+        )
+        .unwrap();
+        sim.set_horizon_s(duration);
+        let (mut steps, mut loaded, mut most_pressed) = (0usize, 0usize, 0usize);
+        while sim.time_s() < duration * (1.0 - 1e-9) {
+            sim.step().expect("stable");
+            steps += 1;
+            let pressed = match kind {
+                IntegratorKind::InertialHardSphere => sim
+                    .hard_sphere_bonds()
+                    .iter()
+                    .filter(|b| b.load_n > 0.0)
+                    .count(),
+                _ => sim.well_pairs().iter().filter(|w| w.gap_m < 0.0).count(),
+            };
+            loaded += usize::from(pressed > 0);
+            most_pressed = most_pressed.max(pressed);
+        }
+        eprintln!("{set}: {steps} steps, {loaded} with a pressed contact, up to {most_pressed}");
+        assert!(steps >= 5, "{set}: {steps} steps");
+        assert_eq!(loaded, steps, "{set}: steps without a pressed contact");
+        assert!(
+            most_pressed >= 2,
+            "{set}: at most {most_pressed} pressed contacts"
+        );
+    }
 }

@@ -53,6 +53,13 @@ fn sweep(file: &Path, out: &Path, extra: &[&str]) -> Output {
     run(&args)
 }
 
+/// [`sweep`], which must succeed.
+fn sweep_ok(file: &Path, out: &Path, extra: &[&str]) -> Output {
+    let o = sweep(file, out, extra);
+    assert!(o.status.success(), "{}", text(&o));
+    o
+}
+
 /// `coreshell-view report --from FROM --to TO`.
 fn report_of(from: &Path, to: &Path) -> Output {
     run(&[
@@ -62,6 +69,13 @@ fn report_of(from: &Path, to: &Path) -> Output {
         "--to",
         to.to_str().unwrap(),
     ])
+}
+
+/// [`report_of`], which must succeed: the report it writes.
+fn report_ok(from: &Path, to: &Path) -> String {
+    let o = report_of(from, to);
+    assert!(o.status.success(), "{}", text(&o));
+    std::fs::read_to_string(to).unwrap()
 }
 
 fn stored_runs(out: &Path) -> Vec<String> {
@@ -97,8 +111,7 @@ fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
     let dir = tempfile::tempdir().unwrap();
     let file = sweep_file(dir.path(), "1");
     let whole = dir.path().join("whole");
-    let o = sweep(&file, &whole, &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    let o = sweep_ok(&file, &whole, &[]);
     assert!(text(&o).contains("2 run now"), "{}", text(&o));
     assert_eq!(stored_runs(&whole).len(), 2);
 
@@ -146,13 +159,11 @@ fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
     // The same sweep as two shards on a shared --out, then the plain command merges them.
     let shared = dir.path().join("shared");
     for shard in ["0/2", "1/2"] {
-        let o = sweep(&file, &shared, &["--shard", shard]);
-        assert!(o.status.success(), "{}", text(&o));
+        let o = sweep_ok(&file, &shared, &["--shard", shard]);
         assert!(text(&o).contains("1 run now"), "{shard}: {}", text(&o));
         assert!(!shared.join("sweep.csv").exists());
     }
-    let o = sweep(&file, &shared, &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    let o = sweep_ok(&file, &shared, &[]);
     assert!(text(&o).contains("0 run now"), "{}", text(&o));
     for table in ["sweep.csv", "points.csv"] {
         assert_eq!(
@@ -165,9 +176,7 @@ fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
     // The report, from the stored runs.
     let report = dir.path().join("docs/reproduction.md");
     std::fs::create_dir_all(report.parent().unwrap()).unwrap();
-    let o = report_of(&whole, &report);
-    assert!(o.status.success(), "{}", text(&o));
-    let md = std::fs::read_to_string(&report).unwrap();
+    let md = report_ok(&whole, &report);
     assert!(md.contains("2 of 2"), "{md}");
     assert!(md.contains("not the paper's 1 s"), "{md}");
     assert!(md.contains("(reproduction/tiny-singlet_ratio.png)"), "{md}");
@@ -248,8 +257,7 @@ fn a_killed_sweep_resumes_and_runs_only_what_had_not_finished() {
         by_mtime(&out)[0],
         "tiny-06-C05-surface_charge_mC_per_m2_0.0-seed1.toml"
     );
-    let o = sweep(&file, &out, &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    let o = sweep_ok(&file, &out, &[]);
     let ran = 4 - before.len();
     assert!(
         text(&o).contains(&format!("{ran} run now"))
@@ -286,8 +294,7 @@ fn the_dry_run_lists_runs_and_costs_and_bad_input_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let file = sweep_file(dir.path(), "1, 2, 3");
     let out = dir.path().join("out");
-    let o = sweep(&file, &out, &["--dry-run"]);
-    assert!(o.status.success(), "{}", text(&o));
+    let o = sweep_ok(&file, &out, &["--dry-run"]);
     let t = text(&o);
     assert!(t.contains("2 points x 3 seeds = 6 runs"), "{t}");
     assert!(
@@ -304,8 +311,7 @@ fn the_dry_run_lists_runs_and_costs_and_bad_input_is_refused() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("positive"), "{}", text(&o));
     // Another study into the same --out is refused, so two studies never mix their runs.
-    let o = sweep(&file, &out, &["--duration", "1e-5"]);
-    assert!(o.status.success(), "{}", text(&o));
+    sweep_ok(&file, &out, &["--duration", "1e-5"]);
     let o = sweep(&file, &out, &["--duration", "2e-5"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("holds another sweep"), "{}", text(&o));
@@ -356,9 +362,7 @@ fn a_partial_sweep_stores_runs_of_the_whole_plan_and_the_report_lists_what_did_n
     // listed with its estimated cost, never dropped.
     let report = dir.path().join("docs/reproduction.md");
     std::fs::create_dir_all(report.parent().unwrap()).unwrap();
-    let o = report_of(&out, &report);
-    assert!(o.status.success(), "{}", text(&o));
-    let md = std::fs::read_to_string(&report).unwrap();
+    let md = report_ok(&out, &report);
     let figs = report.with_extension("");
     for stem in [
         "fig2-singlet_ratio",
@@ -398,8 +402,7 @@ fn a_partial_sweep_stores_runs_of_the_whole_plan_and_the_report_lists_what_did_n
     )
     .unwrap();
     let attr = dir.path().join("attr");
-    let o = sweep(&file, &attr, &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    sweep_ok(&file, &attr, &[]);
     let o = run(&[
         "report",
         "--from",
@@ -425,13 +428,11 @@ fn a_run_budget_stores_partial_runs_that_a_later_sweep_continues_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let file = sweep_file(dir.path(), "1");
     let whole = dir.path().join("whole");
-    let o = sweep(&file, &whole, &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    sweep_ok(&file, &whole, &[]);
 
     // Each run costs about 0.2 s of CPU: a budget of 0.02 s stops both early.
     let part = dir.path().join("part");
-    let o = sweep(&file, &part, &["--run-budget", "0.02"]);
-    assert!(o.status.success(), "{}", text(&o));
+    let o = sweep_ok(&file, &part, &["--run-budget", "0.02"]);
     assert!(
         text(&o).contains("2 stored runs are partial"),
         "{}",
@@ -486,9 +487,7 @@ fn a_run_budget_stores_partial_runs_that_a_later_sweep_continues_bit_for_bit() {
     // The report names how far the points got, and the figures ring them.
     let report = dir.path().join("docs/reproduction.md");
     std::fs::create_dir_all(report.parent().unwrap()).unwrap();
-    let o = report_of(&part, &report);
-    assert!(o.status.success(), "{}", text(&o));
-    let md = std::fs::read_to_string(&report).unwrap();
+    let md = report_ok(&part, &report);
     let opening: String = md.lines().take(12).collect::<Vec<_>>().join("\n");
     assert!(
         opening.contains("**2 points did not reach the plan's duration**"),
@@ -510,8 +509,7 @@ fn a_run_budget_stores_partial_runs_that_a_later_sweep_continues_bit_for_bit() {
 
     // Without a budget the partial runs continue from their checkpoints, to the same rows as
     // the runs never stopped.
-    let o = sweep(&file, &part, &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    let o = sweep_ok(&file, &part, &[]);
     assert!(text(&o).contains("2 run now"), "{}", text(&o));
     assert!(
         text(&o).contains("2 of the runs run now continued"),
@@ -537,9 +535,7 @@ fn a_run_budget_stores_partial_runs_that_a_later_sweep_continues_bit_for_bit() {
         .filter(|e| e.file_name().to_string_lossy().ends_with(".ckpt"))
         .collect();
     assert!(left.is_empty(), "finished runs keep no checkpoint");
-    let o = report_of(&part, &report);
-    assert!(o.status.success(), "{}", text(&o));
-    let md = std::fs::read_to_string(&report).unwrap();
+    let md = report_ok(&part, &report);
     assert!(md.contains("Every point with stored runs reached"), "{md}");
 
     let o = sweep(&file, &part, &["--run-budget", "0"]);
@@ -551,8 +547,7 @@ fn runs_of_another_build_are_rerun_unless_asked_for_and_version_1_files_are_only
     let dir = tempfile::tempdir().unwrap();
     let file = sweep_file(dir.path(), "1");
     let out = dir.path().join("out");
-    let o = sweep(&file, &out, &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    sweep_ok(&file, &out, &[]);
     // Another build: the same program with one byte more, so its SHA-256 differs.
     let other = dir.path().join("other-build");
     std::fs::copy(env!("CARGO_BIN_EXE_coreshell-view"), &other).unwrap();
@@ -588,9 +583,7 @@ fn runs_of_another_build_are_rerun_unless_asked_for_and_version_1_files_are_only
         text(&o)
     );
     let report = dir.path().join("report.md");
-    let o = report_of(&out, &report);
-    assert!(o.status.success(), "{}", text(&o));
-    let md = std::fs::read_to_string(&report).unwrap();
+    let md = report_ok(&out, &report);
     assert!(md.contains("The 2 stored runs come from 2 builds"), "{md}");
     // A --to without an extension would put the figures in the report's own path: refused.
     let bare = dir.path().join("notes");
@@ -603,17 +596,14 @@ fn runs_of_another_build_are_rerun_unless_asked_for_and_version_1_files_are_only
     let path = out.join("runs/tiny-06-C05-surface_charge_mC_per_m2_0.0-seed1.toml");
     let v2 = std::fs::read_to_string(&path).unwrap();
     std::fs::write(&path, run_store::as_version_1(&v2)).unwrap();
-    let o = report_of(&out, &report);
-    assert!(o.status.success(), "{}", text(&o));
-    let md = std::fs::read_to_string(&report).unwrap();
+    let md = report_ok(&out, &report);
     assert!(md.contains("| tiny | 2 of 2 |"), "{md}");
     assert!(md.contains("1 of them from version-1 run files"), "{md}");
     assert!(
         md.contains("1 stored runs have no CPU time recorded"),
         "{md}"
     );
-    let o = sweep(&file, &out, &["--reuse-other-builds"]);
-    assert!(o.status.success(), "{}", text(&o));
+    let o = sweep_ok(&file, &out, &["--reuse-other-builds"]);
     assert!(
         text(&o).contains("1 run now") && text(&o).contains("format version 1"),
         "{}",

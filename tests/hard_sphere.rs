@@ -6,6 +6,7 @@
 mod common;
 
 use common::boltzmann::{overlap_mean_and_quantile, overlap_probability};
+use common::checkpoints::{metrics_at_checkpoints, on_threads};
 use common::paired::{Bar, assert_paired, paper_metrics};
 use coreshell_view::analysis::Metrics;
 use coreshell_view::analysis::thermal_bond::ThermalBond;
@@ -265,13 +266,8 @@ fn scene(seed: u64, integrator: IntegratorKind) -> Parameters {
 fn metrics_at(params: Parameters, checkpoints: &[f64]) -> (Vec<Metrics>, f64) {
     let mut sim = Simulation::new(params, None).expect("set up");
     let d = sim.params().particle_diameter_m;
-    let mut out = Vec::new();
     let mut min_geometric_gap = f64::INFINITY;
-    for &t in checkpoints {
-        sim.set_horizon_s(t);
-        while sim.time_s() + 0.5 * sim.dt_s() < t && sim.time_s() < t {
-            sim.step().expect("stable");
-        }
+    let out = metrics_at_checkpoints(&mut sim, checkpoints, |sim| {
         let p = &sim.state().position_m;
         for i in 0..p.len() {
             for j in (i + 1)..p.len() {
@@ -279,8 +275,7 @@ fn metrics_at(params: Parameters, checkpoints: &[f64]) -> (Vec<Metrics>, f64) {
                 min_geometric_gap = min_geometric_gap.min(gap);
             }
         }
-        out.push(sim.analyse().metrics);
-    }
+    });
     (out, min_geometric_gap / d)
 }
 
@@ -290,13 +285,7 @@ fn hard_sphere_metrics_match_the_faithful_inertial_path() {
     let checkpoints = [2.5e-5, 5e-5, 1e-4];
     let seeds: Vec<u64> = (1..=6).collect();
     let run = |kind: IntegratorKind| -> Vec<(Vec<Metrics>, f64)> {
-        std::thread::scope(|s| {
-            let handles: Vec<_> = seeds
-                .iter()
-                .map(|&seed| s.spawn(move || metrics_at(scene(seed, kind), &checkpoints)))
-                .collect();
-            handles.into_iter().map(|h| h.join().unwrap()).collect()
-        })
+        on_threads(&seeds, |seed| metrics_at(scene(seed, kind), &checkpoints))
     };
     let reference = run(IntegratorKind::Langevin);
     let fast = run(IntegratorKind::HardSphere);

@@ -6,6 +6,7 @@
 
 mod common;
 
+use common::checkpoints::{metrics_at, on_threads};
 use common::paired::{Bar, assert_paired, paper_metrics};
 use coreshell_view::analysis::Metrics;
 use coreshell_view::analysis::thermal_bond::ThermalBond;
@@ -327,19 +328,6 @@ fn scene(seed: u64, integrator: IntegratorKind, sigma_mc: f64) -> Parameters {
     }
 }
 
-fn metrics_at(params: Parameters, checkpoints: &[f64]) -> Vec<Metrics> {
-    let mut sim = Simulation::new(params, None).expect("set up");
-    let mut out = Vec::new();
-    for &t in checkpoints {
-        sim.set_horizon_s(t);
-        while sim.time_s() + 0.5 * sim.dt_s() < t && sim.time_s() < t {
-            sim.step().expect("stable");
-        }
-        out.push(sim.analyse().metrics);
-    }
-    out
-}
-
 #[test]
 fn implicit_metrics_match_the_faithful_inertial_path_at_15_mc() {
     // No contacts: chains at a 2-3 nm gap.
@@ -357,12 +345,8 @@ fn compare_with_the_faithful_path(sigma_mc: f64) {
     let checkpoints = [2.5e-5, 5e-5, 1e-4];
     let seeds: Vec<u64> = (1..=6).collect();
     let run = |kind: IntegratorKind| -> Vec<Vec<Metrics>> {
-        std::thread::scope(|s| {
-            let handles: Vec<_> = seeds
-                .iter()
-                .map(|&seed| s.spawn(move || metrics_at(scene(seed, kind, sigma_mc), &checkpoints)))
-                .collect();
-            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        on_threads(&seeds, |seed| {
+            metrics_at(scene(seed, kind, sigma_mc), &checkpoints)
         })
     };
     let reference = run(IntegratorKind::Langevin);

@@ -7,6 +7,7 @@
 mod common;
 
 use common::boltzmann::overlap_probability;
+use common::checkpoints::{metrics_at, on_threads};
 use coreshell_view::analysis::Metrics;
 use coreshell_view::model::{IntegratorKind, PairConstants, Parameters, Species};
 use coreshell_view::simulation::Simulation;
@@ -322,20 +323,6 @@ fn scene(seed: u64, integrator: IntegratorKind) -> Parameters {
     }
 }
 
-/// The metrics at each checkpoint.
-fn metrics_at(params: Parameters, checkpoints: &[f64]) -> Vec<Metrics> {
-    let mut sim = Simulation::new(params, None).expect("set up");
-    let mut out = Vec::new();
-    for &t in checkpoints {
-        sim.set_horizon_s(t);
-        while sim.time_s() + 0.5 * sim.dt_s() < t && sim.time_s() < t {
-            sim.step().expect("stable");
-        }
-        out.push(sim.analyse().metrics);
-    }
-    out
-}
-
 /// The mean over seeds of `metric` at checkpoint `c`.
 fn mean_at(runs: &[Vec<Metrics>], c: usize, metric: fn(&Metrics) -> f64) -> f64 {
     runs.iter().map(|m| metric(&m[c])).sum::<f64>() / runs.len() as f64
@@ -353,13 +340,7 @@ fn inertial_fast_path_aggregates_closer_to_the_faithful_path_than_overdamped() {
     let checkpoints = [1e-4, 2e-4, 4e-4];
     let seeds: Vec<u64> = (1..=6).collect();
     let run = |kind: IntegratorKind| -> Vec<Vec<Metrics>> {
-        std::thread::scope(|s| {
-            let handles: Vec<_> = seeds
-                .iter()
-                .map(|&seed| s.spawn(move || metrics_at(scene(seed, kind), &checkpoints)))
-                .collect();
-            handles.into_iter().map(|h| h.join().unwrap()).collect()
-        })
+        on_threads(&seeds, |seed| metrics_at(scene(seed, kind), &checkpoints))
     };
     let faithful = run(IntegratorKind::Langevin);
     let inertial = run(IntegratorKind::InertialHardSphere);

@@ -1,8 +1,10 @@
 //! Helpers shared by the integration tests: the real Rerun CLI for recordings, the Boltzmann
-//! oracle of a loaded bond ([`boltzmann`]), and start positions.
+//! oracle of a loaded bond ([`boltzmann`]), runs to checkpoints on threads of seeds
+//! ([`checkpoints`]), and start positions.
 #![allow(dead_code)]
 
 pub mod boltzmann;
+pub mod checkpoints;
 pub mod paired;
 
 use glam::DVec3;

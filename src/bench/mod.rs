@@ -24,7 +24,7 @@ pub mod work_precision;
 #[derive(clap::Subcommand, Debug, Clone)]
 pub enum BenchCommand {
     /// Run time against error for configurations of one preset, on several seeds.
-    WorkPrecision(work_precision::WorkPrecisionArgs),
+    WorkPrecision(Box<work_precision::WorkPrecisionArgs>),
     /// Wall time of a run with --save against the same run headless.
     SaveCost(save_cost::SaveCostArgs),
     /// The robustness rows (oversized steps, strong double layers, dense and large systems,

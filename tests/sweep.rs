@@ -39,6 +39,15 @@ fn sweep_file(dir: &Path, seeds: &str) -> PathBuf {
     path
 }
 
+/// A temporary directory holding the tiny study's sweep file ([`sweep_file`] of `seeds`), the
+/// file, and the `--out` directory for it, not yet created.
+fn tiny_study(seeds: &str) -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path(), seeds);
+    let out = dir.path().join("out");
+    (dir, file, out)
+}
+
 fn sweep(file: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "sweep",
@@ -108,9 +117,7 @@ fn by_mtime(out: &Path) -> Vec<String> {
 
 #[test]
 fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = sweep_file(dir.path(), "1");
-    let whole = dir.path().join("whole");
+    let (dir, file, whole) = tiny_study("1");
     let o = sweep_ok(&file, &whole, &[]);
     assert!(text(&o).contains("2 run now"), "{}", text(&o));
     assert_eq!(stored_runs(&whole).len(), 2);
@@ -220,9 +227,7 @@ fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
 
 #[test]
 fn a_killed_sweep_resumes_and_runs_only_what_had_not_finished() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = sweep_file(dir.path(), "1, 2");
-    let out = dir.path().join("out");
+    let (dir, file, out) = tiny_study("1, 2");
     let mut child = binary()
         .args([
             "sweep",
@@ -291,9 +296,7 @@ fn a_killed_sweep_resumes_and_runs_only_what_had_not_finished() {
 
 #[test]
 fn the_dry_run_lists_runs_and_costs_and_bad_input_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = sweep_file(dir.path(), "1, 2, 3");
-    let out = dir.path().join("out");
+    let (dir, file, out) = tiny_study("1, 2, 3");
     let o = sweep_ok(&file, &out, &["--dry-run"]);
     let t = text(&o);
     assert!(t.contains("2 points x 3 seeds = 6 runs"), "{t}");
@@ -425,9 +428,7 @@ fn a_partial_sweep_stores_runs_of_the_whole_plan_and_the_report_lists_what_did_n
 
 #[test]
 fn a_run_budget_stores_partial_runs_that_a_later_sweep_continues_bit_for_bit() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = sweep_file(dir.path(), "1");
-    let whole = dir.path().join("whole");
+    let (dir, file, whole) = tiny_study("1");
     sweep_ok(&file, &whole, &[]);
 
     // Each run costs about 0.2 s of CPU: a budget of 0.02 s stops both early.
@@ -544,9 +545,7 @@ fn a_run_budget_stores_partial_runs_that_a_later_sweep_continues_bit_for_bit() {
 
 #[test]
 fn runs_of_another_build_are_rerun_unless_asked_for_and_version_1_files_are_only_reported() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = sweep_file(dir.path(), "1");
-    let out = dir.path().join("out");
+    let (dir, file, out) = tiny_study("1");
     sweep_ok(&file, &out, &[]);
     // Another build: the same program with one byte more, so its SHA-256 differs.
     let other = dir.path().join("other-build");

@@ -6,14 +6,18 @@
 //! the list distance, the 5 x 5 x 5 around a particle searched; a box of fewer than 5 such cells
 //! per side takes all pairs), their rows split over the simulation's threads. [`SubList`] keeps
 //! the pairs of such a list within a shorter distance with a skin of its own (the hard-sphere
-//! step's pairs near contact). [`brute_force_pairs`] is the test oracle.
+//! step's pairs near contact). [`Skin`] is the buffer rule every list with a skin keeps (the
+//! Ewald real-space pair list too). [`brute_force_pairs`] is the test oracle.
 //! Distances in m, minimum image throughout.
 
 mod cell_grid;
+mod skin;
 mod sub_list;
 
+pub use skin::Skin;
 pub use sub_list::SubList;
 
+use crate::checkpoint::SavedState;
 use crate::model::PeriodicBox;
 use crate::model::periodic_box::wrapped_minimum_image;
 use crate::workers::Workers;
@@ -24,9 +28,8 @@ use glam::DVec3;
 #[derive(Clone, Debug)]
 pub struct NeighbourList {
     cutoff_m: f64,
-    skin_m: f64,
+    skin: Skin,
     pairs: Vec<[u32; 2]>,
-    reference_position_m: Vec<DVec3>,
     builds: u64,
     grid: CellGrid,
     workers: Workers,
@@ -37,9 +40,8 @@ impl NeighbourList {
     pub fn new(cutoff_m: f64, skin_m: f64) -> Self {
         Self {
             cutoff_m,
-            skin_m,
+            skin: Skin::new(skin_m),
             pairs: Vec::new(),
-            reference_position_m: Vec::new(),
             builds: 0,
             grid: CellGrid::default(),
             workers: Workers::serial(),
@@ -64,7 +66,7 @@ impl NeighbourList {
 
     /// The skin, m.
     pub fn skin_m(&self) -> f64 {
-        self.skin_m
+        self.skin.skin_m()
     }
 
     /// How many times the list has been built.
@@ -75,9 +77,7 @@ impl NeighbourList {
     /// Rebuilds when needed (first call, particle count changed, or some particle moved more than
     /// half the skin since the last build). Returns true when it rebuilt.
     pub fn update(&mut self, position_m: &[DVec3], bx: &PeriodicBox) -> bool {
-        if self.reference_position_m.len() == position_m.len()
-            && !self.moved_half_skin(position_m, bx)
-        {
+        if self.skin.holds(position_m, bx) {
             return false;
         }
         self.rebuild(position_m, bx);
@@ -86,7 +86,7 @@ impl NeighbourList {
 
     /// Builds the list from scratch.
     pub fn rebuild(&mut self, position_m: &[DVec3], bx: &PeriodicBox) {
-        let list_distance = self.cutoff_m + self.skin_m;
+        let list_distance = self.cutoff_m + self.skin.skin_m();
         self.grid.pairs_within(
             position_m,
             bx,
@@ -94,18 +94,8 @@ impl NeighbourList {
             &self.workers,
             &mut self.pairs,
         );
-        self.reference_position_m.clear();
-        self.reference_position_m.extend_from_slice(position_m);
+        self.skin.rebase(position_m);
         self.builds += 1;
-    }
-
-    fn moved_half_skin(&self, position_m: &[DVec3], bx: &PeriodicBox) -> bool {
-        any_moved_beyond(
-            position_m,
-            &self.reference_position_m,
-            bx,
-            0.5 * self.skin_m,
-        )
     }
 }
 
@@ -151,13 +141,13 @@ pub fn brute_force_pairs(position_m: &[DVec3], bx: &PeriodicBox, distance_m: f64
 
 // Checkpoints: the pairs (their order fixes the force sums), the reference positions of the
 // buffer rule and the build count the sub-lists compare against; the grid is scratch.
-impl crate::checkpoint::SavedState for NeighbourList {
+impl SavedState for NeighbourList {
     fn save_state(
         &self,
         w: &mut crate::checkpoint::StateWriter,
     ) -> Result<(), crate::checkpoint::StateError> {
         w.pairs(&self.pairs);
-        w.vec3s(&self.reference_position_m);
+        self.skin.save_state(w)?;
         w.u64(self.builds);
         Ok(())
     }
@@ -166,7 +156,7 @@ impl crate::checkpoint::SavedState for NeighbourList {
         r: &mut crate::checkpoint::StateReader<'_>,
     ) -> Result<(), crate::checkpoint::StateError> {
         self.pairs = r.pairs()?;
-        self.reference_position_m = r.vec3s()?;
+        self.skin.load_state(r)?;
         self.builds = r.u64()?;
         Ok(())
     }

@@ -13,7 +13,8 @@
 //! The filtering needs the parent to hold every pair within `distance + skin`; when that passes
 //! the parent's cut-off, the sub-list is the parent itself. Distances in m, minimum image.
 
-use super::{NeighbourList, any_moved_beyond};
+use super::{NeighbourList, Skin};
+use crate::checkpoint::SavedState;
 use crate::model::PeriodicBox;
 use crate::model::periodic_box::wrapped_minimum_image;
 use glam::DVec3;
@@ -22,9 +23,8 @@ use glam::DVec3;
 #[derive(Clone, Debug)]
 pub struct SubList {
     distance_m: f64,
-    skin_m: f64,
+    skin: Skin,
     pairs: Vec<[u32; 2]>,
-    reference_position_m: Vec<DVec3>,
     /// The parent's build count and the box length at the last filtering.
     filtered_from: Option<(u64, f64)>,
     filterings: u64,
@@ -35,9 +35,8 @@ impl SubList {
     pub fn new(distance_m: f64, skin_m: f64) -> Self {
         Self {
             distance_m,
-            skin_m,
+            skin: Skin::new(skin_m),
             pairs: Vec::new(),
-            reference_position_m: Vec::new(),
             filtered_from: None,
             filterings: 0,
         }
@@ -53,18 +52,12 @@ impl SubList {
         position_m: &[DVec3],
         bx: &PeriodicBox,
     ) -> &'a [[u32; 2]] {
-        let filtered = self.distance_m + self.skin_m;
+        let filtered = self.distance_m + self.skin.skin_m();
         if filtered > parent.cutoff_m() {
             return parent.pairs();
         }
         let valid = self.filtered_from == Some((parent.builds(), bx.length_m))
-            && self.reference_position_m.len() == position_m.len()
-            && !any_moved_beyond(
-                position_m,
-                &self.reference_position_m,
-                bx,
-                0.5 * self.skin_m,
-            );
+            && self.skin.holds(position_m, bx);
         if !valid {
             self.filter(parent.pairs(), position_m, bx, filtered);
             self.filtered_from = Some((parent.builds(), bx.length_m));
@@ -89,20 +82,19 @@ impl SubList {
             );
             r_vec.length_squared() < r2
         }));
-        self.reference_position_m.clear();
-        self.reference_position_m.extend_from_slice(position_m);
+        self.skin.rebase(position_m);
         self.filterings += 1;
     }
 }
 
 // Checkpoints: the filtered pairs, their reference positions and what they were filtered from.
-impl crate::checkpoint::SavedState for SubList {
+impl SavedState for SubList {
     fn save_state(
         &self,
         w: &mut crate::checkpoint::StateWriter,
     ) -> Result<(), crate::checkpoint::StateError> {
         w.pairs(&self.pairs);
-        w.vec3s(&self.reference_position_m);
+        self.skin.save_state(w)?;
         w.bool(self.filtered_from.is_some());
         let (builds, length_m) = self.filtered_from.unwrap_or((0, 0.0));
         w.u64(builds);
@@ -115,7 +107,7 @@ impl crate::checkpoint::SavedState for SubList {
         r: &mut crate::checkpoint::StateReader<'_>,
     ) -> Result<(), crate::checkpoint::StateError> {
         self.pairs = r.pairs()?;
-        self.reference_position_m = r.vec3s()?;
+        self.skin.load_state(r)?;
         let some = r.bool()?;
         let from = (r.u64()?, r.f64()?);
         self.filtered_from = some.then_some(from);

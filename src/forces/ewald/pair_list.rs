@@ -13,8 +13,10 @@
 //! pairs within the cut-off with the minimum image, and scatters the forces back. The order of
 //! every sum is fixed, so results are reproducible.
 
+use crate::checkpoint::SavedState;
 use crate::model::PeriodicBox;
 use crate::model::periodic_box::wrapped_minimum_image;
+use crate::neighbours::Skin;
 use glam::DVec3;
 
 /// A pair force law, odd in the separation: `force_on_j(-r) = -force_on_j(r)` (which particle of
@@ -28,15 +30,14 @@ pub trait PairForce {
 #[derive(Clone, Debug)]
 pub struct PairList {
     cutoff_m: f64,
-    skin_m: f64,
+    /// The skin and the positions at the last build (particle order).
+    skin: Skin,
     /// Box edge at the last build, m.
     built_for_box_m: f64,
     /// Particle of each slot.
     particle_of_slot: Vec<u32>,
     /// Slot pairs `[a, b]` closer than cutoff + skin at the last build.
     pairs: Vec<[u32; 2]>,
-    /// Positions at the last build (particle order), m.
-    reference_position_m: Vec<DVec3>,
     position_of_slot: Vec<DVec3>,
     force_of_slot: Vec<DVec3>,
     cell_start: Vec<u32>,
@@ -52,11 +53,10 @@ impl PairList {
     pub fn new(cutoff_m: f64, skin_m: f64) -> Self {
         Self {
             cutoff_m,
-            skin_m,
+            skin: Skin::new(skin_m),
             built_for_box_m: 0.0,
             particle_of_slot: Vec::new(),
             pairs: Vec::new(),
-            reference_position_m: Vec::new(),
             position_of_slot: Vec::new(),
             force_of_slot: Vec::new(),
             cell_start: Vec::new(),
@@ -80,10 +80,7 @@ impl PairList {
         law: &P,
         force_n: &mut [DVec3],
     ) {
-        if self.reference_position_m.len() != position_m.len()
-            || self.built_for_box_m != bx.length_m
-            || self.moved_half_skin(position_m, bx)
-        {
+        if !self.skin.holds(position_m, bx) || self.built_for_box_m != bx.length_m {
             self.build(position_m, bx);
         }
         for (slot, &i) in self.particle_of_slot.iter().enumerate() {
@@ -107,18 +104,9 @@ impl PairList {
         }
     }
 
-    fn moved_half_skin(&self, position_m: &[DVec3], bx: &PeriodicBox) -> bool {
-        crate::neighbours::any_moved_beyond(
-            position_m,
-            &self.reference_position_m,
-            bx,
-            0.5 * self.skin_m,
-        )
-    }
-
     fn build(&mut self, position_m: &[DVec3], bx: &PeriodicBox) {
         let l = bx.length_m;
-        let reach_m = self.cutoff_m + self.skin_m;
+        let reach_m = self.cutoff_m + self.skin.skin_m();
         let cells_at = |s: i64| (l / (reach_m / s as f64)).floor() as i64;
         let s = (1..=2).rev().find(|&s| cells_at(s) > 2 * s).unwrap_or(1);
         let nc = cells_at(s).max(1) as usize;
@@ -138,8 +126,7 @@ impl PairList {
         } else {
             self.pairs_from_cells(nc as i64, s, l, reach_m);
         }
-        self.reference_position_m.clear();
-        self.reference_position_m.extend_from_slice(position_m);
+        self.skin.rebase(position_m);
         self.built_for_box_m = l;
         self.builds += 1;
     }
@@ -279,7 +266,7 @@ fn half_xy_stencil(s: i64, cell_len: f64, reach_m: f64) -> Vec<[i64; 2]> {
 // it is next rebuilt; a list rebuilt at a resumed run's positions would sum the same forces in
 // another order. Saved: the slots, the pairs, the reference positions and the box; the rest is
 // scratch of one pass, sized to the slots.
-impl crate::checkpoint::SavedState for PairList {
+impl SavedState for PairList {
     fn save_state(
         &self,
         w: &mut crate::checkpoint::StateWriter,
@@ -287,7 +274,7 @@ impl crate::checkpoint::SavedState for PairList {
         w.f64(self.built_for_box_m);
         w.u32s(&self.particle_of_slot);
         w.pairs(&self.pairs);
-        w.vec3s(&self.reference_position_m);
+        self.skin.save_state(w)?;
         w.u64(self.builds);
         Ok(())
     }
@@ -298,10 +285,10 @@ impl crate::checkpoint::SavedState for PairList {
         self.built_for_box_m = r.f64()?;
         self.particle_of_slot = r.u32s()?;
         self.pairs = r.pairs()?;
-        self.reference_position_m = r.vec3s()?;
+        self.skin.load_state(r)?;
         self.builds = r.u64()?;
         let slots = self.particle_of_slot.len();
-        let n = self.reference_position_m.len();
+        let n = self.skin.particles();
         let in_range = |v: u32| (v as usize) < slots;
         if slots != n
             || self.particle_of_slot.iter().any(|&i| i as usize >= n)

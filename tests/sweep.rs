@@ -227,7 +227,7 @@ fn a_sweep_writes_its_tables_and_figures_and_shards_merge_to_the_same_tables() {
 
 #[test]
 fn a_killed_sweep_resumes_and_runs_only_what_had_not_finished() {
-    let (dir, file, out) = tiny_study("1, 2");
+    let (_dir, file, out) = tiny_study("1, 2");
     let mut child = binary()
         .args([
             "sweep",
@@ -296,7 +296,7 @@ fn a_killed_sweep_resumes_and_runs_only_what_had_not_finished() {
 
 #[test]
 fn the_dry_run_lists_runs_and_costs_and_bad_input_is_refused() {
-    let (dir, file, out) = tiny_study("1, 2, 3");
+    let (_dir, file, out) = tiny_study("1, 2, 3");
     let o = sweep_ok(&file, &out, &["--dry-run"]);
     let t = text(&o);
     assert!(t.contains("2 points x 3 seeds = 6 runs"), "{t}");

@@ -7,6 +7,7 @@
 
 mod common;
 
+use common::checkpoints::on_threads;
 use common::paired::{Bar, Metric, assert_paired};
 use coreshell_view::analysis::Metrics;
 use coreshell_view::model::{IntegratorKind, Parameters};
@@ -70,13 +71,8 @@ fn the_default_implicit_step_keeps_the_metrics_of_the_unscaled_step() {
     let checkpoints = [2.5e-4, 5e-4, 1e-3];
     let seeds: Vec<u64> = (1..=6).collect();
     let ensemble = |scale: f64| -> (Vec<Vec<Metrics>>, u64) {
-        let runs: Vec<(Vec<Metrics>, u64)> = std::thread::scope(|s| {
-            let handles: Vec<_> = seeds
-                .iter()
-                .map(|&seed| s.spawn(move || run(scene(seed, scale), &checkpoints)))
-                .collect();
-            handles.into_iter().map(|h| h.join().unwrap()).collect()
-        });
+        let runs: Vec<(Vec<Metrics>, u64)> =
+            on_threads(&seeds, |seed| run(scene(seed, scale), &checkpoints));
         let steps = runs.iter().map(|r| r.1).sum();
         (runs.into_iter().map(|r| r.0).collect(), steps)
     };

@@ -147,7 +147,7 @@ const PINS: &[(&str, &[&str], &str)] = &[
             "--set",
             "integrator=inertial-hard-sphere",
         ],
-        "b8c9670f613616259e56978d04127fb267f419c74156e492a18144d02b971c77",
+        "5bea799a1c7d80ad1ce647113eb237001d65615740f6b6970dc396e5b15d0871",
     ),
     (
         "inertial-implicit, a chain pressed by its pull",

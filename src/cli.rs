@@ -87,7 +87,8 @@ pub struct Cli {
     pub resume: Option<PathBuf>,
 
     /// Replace an existing --save, --metrics or --checkpoint file (refused without it). The new
-    /// recording and CSV go to NAME.partial-PID beside the old file and are renamed over it when
+    /// recording and CSV go to NAME.partial-PID (NAME.partial-PID-K when that name is taken)
+    /// beside the old file and are renamed over it when
     /// the run ends whole (exit 0, 129, 130, 143); after a blow-up or a failed write the old file
     /// is kept and the new output stays in NAME.partial-PID.
     #[arg(long)]

@@ -689,3 +689,55 @@ fn a_huge_checkpoint_interval_is_refused_or_clamped_not_a_panic() {
         "{err}"
     );
 }
+
+/// Saved while the inertial path records captured landings still ringing (their energies set the
+/// sampled bond states) and restored into a fresh simulation, the state and the sampled metrics
+/// go on bit for bit as the uninterrupted simulation's do.
+#[test]
+fn a_state_saved_while_landings_ring_goes_on_bit_for_bit() {
+    use coreshell_view::checkpoint::{SavedState, StateReader, StateWriter};
+    use coreshell_view::simulation::Simulation;
+    let mut preset = coreshell_view::presets::load("40-C40").unwrap();
+    for a in [
+        "integrator=inertial-hard-sphere",
+        "n_particles=100",
+        "threads=1",
+    ] {
+        coreshell_view::presets::apply_assignment(&mut preset, a, "test").unwrap();
+    }
+    let mut a = Simulation::new(preset.params.clone(), None).unwrap();
+    a.set_horizon_s(1.0);
+    let mut ringing = 0;
+    for _ in 0..50_000 {
+        a.step().unwrap();
+        ringing = a.ringing_landings();
+        if ringing > 0 {
+            break;
+        }
+    }
+    assert!(ringing > 0, "no landing rings in 50,000 steps");
+    let mut w = StateWriter::new();
+    a.save_state(&mut w).unwrap();
+    let bytes = w.into_bytes();
+    let mut b = Simulation::new(preset.params, None).unwrap();
+    b.load_state(&mut StateReader::new(&bytes)).unwrap();
+    assert_eq!(b.ringing_landings(), ringing);
+    b.set_horizon_s(1.0);
+    let sampled = |s: &mut Simulation| {
+        let m = s.analyse().metrics;
+        [m.singlet_ratio, m.coordination_number, m.min_surface_gap_m].map(f64::to_bits)
+    };
+    for k in 1..=200 {
+        a.step().unwrap();
+        b.step().unwrap();
+        assert!(
+            state_bits(&a) == state_bits(&b),
+            "{k} steps after the checkpoint, the states differ"
+        );
+        assert!(
+            sampled(&mut a) == sampled(&mut b),
+            "{k} steps after the checkpoint ({ringing} landings ringing at it), the sampled \
+             metrics differ"
+        );
+    }
+}

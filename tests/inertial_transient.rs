@@ -1,7 +1,7 @@
 //! The inertial path in the aggregation transient: the ringing orbit a bond's state is drawn
 //! from when its relative motion carries far more than `kT`
-//! (`src/integrate/adaptive/ringing.rs`), against closed forms, and a landing's bounce train
-//! as the analysis counts it, against the faithful path (`docs/model.md` §12,
+//! (`src/integrate/adaptive/ringing.rs`), against closed forms and the orbit's own time density,
+//! and a moving pair's draw against a resting one's (`docs/model.md` §12,
 //! `docs/speed-and-accuracy.md`, "The inertial path").
 
 mod common;

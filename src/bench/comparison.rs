@@ -5,8 +5,8 @@
 //! The metrics are the paper's contact metrics (overlap > 0: singlet ratio, coordination number,
 //! largest fragment ratio) with the minimum surface gap, and the aligned-chain metrics (the same
 //! three of the graph of aligned bonds, which the sweep plots beside the contact ones). Both get
-//! their z; the permutation p is of the worst z over the contact metrics and the gap only, its
-//! definition before the aligned-chain metrics were tabulated.
+//! their z; the permutation p is of the worst z over the contact metrics and the gap only (the
+//! aligned-chain metrics are shown beside them, not tested).
 
 use super::ensemble::Trajectory;
 use super::report_table::Row;

@@ -13,7 +13,7 @@ pub struct RunStoreArgs {
     #[arg(long, value_name = "I/N")]
     pub shard: Option<Shard>,
     /// Reuse stored runs made by another build of the program when their inputs (parameters,
-    /// start, sample times) are the same; without it such runs are run again.
+    /// start, sample or checkpoint times) are the same; without it such runs are run again.
     #[arg(long)]
     pub reuse_other_builds: bool,
 }

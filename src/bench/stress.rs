@@ -299,16 +299,18 @@ pub fn run_row(exe: &Path, row: &Row, dir: &Path, timeout: Duration) -> RowResul
 }
 
 /// The new output a run that did not end whole left beside `name` in `dir`
-/// (`name.partial-PID`, [`replace::Replacement`]).
+/// (`name.partial-PID`, or `name.partial-PID-K` beside an older leftover,
+/// [`replace::Replacement`]): the most recently written of them.
 fn partial_of(dir: &Path, name: &str) -> Option<PathBuf> {
     let prefix = format!("{name}.partial-");
     std::fs::read_dir(dir)
         .ok()?
         .filter_map(|e| e.ok().map(|e| e.path()))
-        .find(|p| {
+        .filter(|p| {
             p.file_name()
                 .is_some_and(|f| f.to_string_lossy().starts_with(&prefix))
         })
+        .max_by_key(|p| std::fs::metadata(p).and_then(|m| m.modified()).ok())
 }
 
 /// Reads a metrics CSV: `None` when it still holds the sentinel, else (data rows, every cell

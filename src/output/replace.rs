@@ -4,7 +4,8 @@
 //! ends with its output whole.
 //!
 //! * The main command's `--save` and `--metrics` ([`existing_output`]): with `--force` the new
-//!   file is written to `NAME.partial-PID` in the same directory ([`Replacement`]) and renamed
+//!   file is written to `NAME.partial-PID` (`NAME.partial-PID-K` when that name is taken) in
+//!   the same directory ([`Replacement`]) and renamed
 //!   over `NAME` (an atomic replacement on one file system) when the run ends with its output
 //!   whole: completed, or stopped by a signal or the quit key (exit codes 0, 129, 130, 143). A
 //!   run stopped by the stability guard or a failed write (exit codes 3 and 4), or killed,

@@ -53,6 +53,15 @@ impl Simulation {
             Stepper::Adaptive(stepper, _) => stepper.holds_kept_factorisation(),
         }
     }
+
+    /// How many captured landings the inertial path records as still ringing now (0 on the other
+    /// paths; tests and diagnostics).
+    pub fn ringing_landings(&self) -> usize {
+        match &self.stepper {
+            Stepper::Fixed(_) => 0,
+            Stepper::Adaptive(stepper, _) => stepper.ringing_landings(),
+        }
+    }
 }
 
 impl SavedState for Simulation {

@@ -84,7 +84,9 @@ pub struct InertiaSettings {
 /// approach speeds of 0.8-1.0 m/s (40-C40, `tests/inertial.rs`).
 pub const FAITHFUL_RESTITUTION: f64 = 1.0;
 
-/// Scratch space of the inertial step, kept between steps only to reuse its allocations.
+/// Scratch space of the inertial step, kept between steps to reuse its allocations, and the
+/// record of captured landings still ringing with the stepper's clock (state: saved in
+/// checkpoints, [`InertiaScratch::save_ringing`]).
 #[derive(Clone, Debug, Default)]
 pub(super) struct InertiaScratch {
     /// This step's standard normals of the velocity noise.
@@ -102,6 +104,43 @@ pub(super) struct InertiaScratch {
     /// Captured landings still ringing, by pair key: the relative kinetic energy at capture, J, and
     /// the time of capture, s (`super::ringing`, "Decay").
     pub(super) landings: std::collections::HashMap<u64, (f64, f64)>,
+}
+
+impl InertiaScratch {
+    /// Writes the stepper's clock and the ringing landings, in the order of their pair keys so
+    /// the bytes do not depend on the map's order.
+    pub(super) fn save_ringing(&self, w: &mut crate::checkpoint::StateWriter) {
+        w.section("ringing landings");
+        w.f64(self.elapsed_s);
+        let mut landings: Vec<(u64, (f64, f64))> =
+            self.landings.iter().map(|(&k, &v)| (k, v)).collect();
+        landings.sort_unstable_by_key(|&(k, _)| k);
+        w.usize(landings.len());
+        for (key, (energy_j, captured_s)) in landings {
+            w.u64(key);
+            w.f64(energy_j);
+            w.f64(captured_s);
+        }
+    }
+
+    /// Reads what [`Self::save_ringing`] wrote.
+    pub(super) fn load_ringing(
+        &mut self,
+        r: &mut crate::checkpoint::StateReader<'_>,
+    ) -> Result<(), crate::checkpoint::StateError> {
+        r.section("ringing landings")?;
+        self.elapsed_s = r.f64()?;
+        let n = r.usize()?;
+        if n.saturating_mul(24) > r.remaining() {
+            return Err(crate::checkpoint::StateError::Truncated(format!(
+                "{n} ringing landings"
+            )));
+        }
+        self.landings = (0..n)
+            .map(|_| Ok((r.u64()?, (r.f64()?, r.f64()?))))
+            .collect::<Result<_, crate::checkpoint::StateError>>()?;
+        Ok(())
+    }
 }
 
 /// The exact coefficients of one Langevin step of length `dt` with the force held.

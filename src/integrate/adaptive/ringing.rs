@@ -195,10 +195,12 @@ impl RingingOrbit {
 
 impl super::AdaptiveStepper {
     /// The signed separation of `bond` (gap > 0, minus the overlap), m, drawn from its ringing
-    /// orbit when its relative energy exceeds [`RINGING_MIN_KT`] `kT`: the larger of its motion
-    /// now, `mu u^2 / 2 + F g` (normal relative speed `u`, geometric gap `g >= 0`), and a
-    /// captured landing's decayed energy. None for a bond at rest (its Boltzmann draw holds) and
-    /// on the overdamped paths. Call after a step, as [`Self::bonds`].
+    /// orbit when its energy above the well's bottom exceeds [`RINGING_MIN_KT`] `kT`: the larger
+    /// of its motion now, `mu u^2 / 2` (normal relative speed `u`, counted only above the capture
+    /// speed), and a captured landing's decayed energy (its kinetic energy at capture plus the
+    /// well's depth under the bond's load). The orbit is drawn at that energy above the bottom.
+    /// None for a bond at rest (its Boltzmann draw holds) and on the overdamped paths. Call after
+    /// a step, as [`Self::bonds`].
     pub fn ringing_separation_m(
         &self,
         bond: &super::Bond,

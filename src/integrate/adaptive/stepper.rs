@@ -527,6 +527,13 @@ impl AdaptiveStepper {
     pub fn holds_kept_factorisation(&self) -> bool {
         self.loads.keeps_factorisations() || self.stiff.keeps_factorisations()
     }
+
+    /// How many captured landings the inertial path records as still ringing (0 on the other
+    /// paths): their energies set the sampled bond states (`super::ringing`), so a checkpoint
+    /// carries them.
+    pub fn ringing_landings(&self) -> usize {
+        self.inertia.landings.len()
+    }
 }
 
 impl crate::checkpoint::SavedState for AdaptiveStepper {
@@ -556,7 +563,9 @@ impl crate::checkpoint::SavedState for AdaptiveStepper {
         w.f64(overlap_m);
         w.usize(particle);
         self.loads.save_state(w)?;
-        self.stiff.save_state(w)
+        self.stiff.save_state(w)?;
+        self.inertia.save_ringing(w);
+        Ok(())
     }
     fn load_state(
         &mut self,
@@ -593,6 +602,7 @@ impl crate::checkpoint::SavedState for AdaptiveStepper {
         let overlap = (r.f64()?, r.usize()?);
         self.overlap_after_step = some.then_some(overlap);
         self.loads.load_state(r)?;
-        self.stiff.load_state(r)
+        self.stiff.load_state(r)?;
+        self.inertia.load_ringing(r)
     }
 }

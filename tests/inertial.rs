@@ -8,27 +8,11 @@ mod common;
 
 use common::boltzmann::overlap_probability;
 use common::checkpoints::{metrics_at, on_threads};
+use common::pair_40;
 use coreshell_view::analysis::Metrics;
 use coreshell_view::model::{IntegratorKind, PairConstants, Parameters, Species};
 use coreshell_view::simulation::Simulation;
 use glam::DVec3;
-
-/// A 40-C40 pair (d_p = d_c = 4 um, last-approach Stokes number 1.3), alone in a large box.
-fn pair_40(integrator: IntegratorKind, brownian: bool) -> Parameters {
-    Parameters {
-        particle_diameter_m: 4e-6,
-        core_diameter_m: 4e-6,
-        n_particles: 2,
-        volume_fraction: 1e-6,
-        integrator,
-        brownian_force: brownian,
-        dipole_far_every_steps: 1,
-        sample_interval_s: 1e-3,
-        duration_s: 1e-3,
-        threads: 1,
-        ..Parameters::default()
-    }
-}
 
 /// The relative coordinate of a head-to-tail pair released at rest at `r0` (m):
 /// `r'' = -r'/tau - 2 F_ht (d/r)^4 / m`, by RK4 at a step of `tau / 20000` until `r = d`;

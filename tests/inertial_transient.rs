@@ -6,31 +6,17 @@
 
 mod common;
 
+use common::pair_40;
+
 use coreshell_view::integrate::adaptive::RingingOrbit;
 use coreshell_view::model::{IntegratorKind, PairConstants, Parameters, Species};
 use coreshell_view::simulation::Simulation;
 use glam::DVec3;
 use rand::SeedableRng;
 
-/// A 40-C40 pair (d_p = d_c = 4 um) alone in a large box, Brownian on.
-fn pair_40(integrator: IntegratorKind) -> Parameters {
-    Parameters {
-        particle_diameter_m: 4e-6,
-        core_diameter_m: 4e-6,
-        n_particles: 2,
-        volume_fraction: 1e-6,
-        integrator,
-        dipole_far_every_steps: 1,
-        sample_interval_s: 1e-3,
-        duration_s: 1e-3,
-        threads: 1,
-        ..Parameters::default()
-    }
-}
-
 /// The orbit of a 40-C40 bond and the head-to-tail pull, N.
 fn orbit_40() -> (RingingOrbit, f64) {
-    let p = pair_40(IntegratorKind::InertialHardSphere);
+    let p = pair_40(IntegratorKind::InertialHardSphere, true);
     let s = Species::from_parameters(&p);
     let c = PairConstants::new(&p, &s);
     (
@@ -163,7 +149,7 @@ fn a_bond_whose_pair_separates_fast_is_drawn_open_and_one_at_rest_closed() {
     for seed in 0..runs {
         let params = Parameters {
             seed,
-            ..pair_40(IntegratorKind::InertialHardSphere)
+            ..pair_40(IntegratorKind::InertialHardSphere, true)
         };
         let mut sim = Simulation::new(params, Some(&start)).unwrap();
         for _ in 0..5 {

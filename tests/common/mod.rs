@@ -7,6 +7,7 @@ pub mod boltzmann;
 pub mod checkpoints;
 pub mod paired;
 
+use coreshell_view::model::{IntegratorKind, Parameters};
 use glam::DVec3;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
@@ -152,4 +153,22 @@ pub fn head_to_tail_balance_gap_m(
 pub fn pair_gap_m(sim: &coreshell_view::simulation::Simulation) -> f64 {
     let p = &sim.state().position_m;
     sim.periodic_box().minimum_image(p[1] - p[0]).length() - sim.params().particle_diameter_m
+}
+
+/// A 40-C40 pair (d_p = d_c = 4 um, last-approach Stokes number 1.3) alone in a large box, on
+/// `integrator`, with or without the Brownian force.
+pub fn pair_40(integrator: IntegratorKind, brownian: bool) -> Parameters {
+    Parameters {
+        particle_diameter_m: 4e-6,
+        core_diameter_m: 4e-6,
+        n_particles: 2,
+        volume_fraction: 1e-6,
+        integrator,
+        brownian_force: brownian,
+        dipole_far_every_steps: 1,
+        sample_interval_s: 1e-3,
+        duration_s: 1e-3,
+        threads: 1,
+        ..Parameters::default()
+    }
 }
